@@ -42,6 +42,14 @@ fn main() {
         let by_inl = pick(&|c| c.inliers as f64 - c.d_cost * 1e-6);
         let mix1 = pick(&|c| c.score + 0.05 * c.inliers as f64);
         let mix2 = pick(&|c| c.score + 0.2 * c.inliers as f64);
+        if std::env::var("FP_FEAT").is_ok() {
+            let bi = errs.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).map(|x| x.0).unwrap_or(0);
+            for (tag, j) in [("best", bi), ("top ", top.unwrap_or(0))] {
+                let c = &scored[j];
+                let f: Vec<String> = c.features[..8].iter().map(|v| format!("{v:6.3}")).collect();
+                eprintln!("  {tag} err {:.3} inl {:2} d {:6.1} score {:7.3} | {}", errs[j], c.inliers, c.d_cost, c.score, f.join(" "));
+            }
+        }
         eprintln!("RANK {stem} svm {top_err:.3} inliers {by_inl:.3} mix0.05 {mix1:.3} mix0.2 {mix2:.3} best {best:.3}");
         println!("{stem} {:12} vis {:.2} corr {:4} good {:3} pts {:2}/{:2} | scored {:3} best_err {:.3} (f {:.0} vs {:.0}) n<0.1 {:2} top_err {:.3} top_inl {}",
             o.model, o.visible_fraction, corr.len(), good, good_pts.len(), s.interest_points().len(), scored.len(), best, fbest, o.focal_px, n_below, top_err, top_inl);

@@ -11,7 +11,13 @@
 //! 5. **candidates**: RANSAC from each seed pose (Algorithm 1) with LM on Eq. 4;
 //! 6. **scoring**: the best candidates by L + D get the global features G(P) and the SVM score
 //!    (Eq. 1); non-maximum suppression;
-//! 7. **refinement**: the best few are refined on the global edge alignment and scored again.
+//! 7. **refinement and verification**: the best [`SessionOptions::refine_top`] after NMS are refined
+//!    on the photo's edges ([`refine_pose`]) and ranked by their oriented edge coverage
+//!    ([`oriented_coverage`]): the fraction of the model's rendered edges that lie on a photo edge of
+//!    the same direction. That fraction is the reported score, in [0, 1] and comparable across
+//!    photos. (The SVM's score of Eq. 1 decides which candidates get refined; on the validation
+//!    scenes, ranking the refined candidates by coverage picked a correct pose about 4 times as
+//!    often as the SVM score did, docs/RESULTS.md.)
 //!
 //! The core never reads a clock: the caller passes a [`Budget`] (the facade checks
 //! `performance.now()`, the CLI runs unbounded) and measures time per stage itself. The longest
@@ -37,6 +43,7 @@ use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
+use crate::score::refine::oriented_coverage;
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression, refine_pose};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -75,8 +82,11 @@ pub struct SessionOptions {
     pub iterations_per_seed: usize,
     /// Candidates (best by L + D) that get the global features. Default: 120.
     pub score_top: usize,
-    /// Candidates refined on the global alignment after NMS. Default: 4.
+    /// Candidates refined on the global alignment after NMS; only refined candidates are
+    /// reported. Default: 24.
     pub refine_top: usize,
+    /// Refinement iterations per candidate. Default: 10.
+    pub refine_iterations: u32,
     /// Detections reported. Default: 5.
     pub report_top: usize,
 }
@@ -90,7 +100,8 @@ impl Default for SessionOptions {
             candidates_per_seed: 40,
             iterations_per_seed: 150,
             score_top: 120,
-            refine_top: 4,
+            refine_top: 24,
+            refine_iterations: 10,
             report_top: 5,
         }
     }
@@ -197,6 +208,9 @@ pub struct ScoredCandidate {
     pub score: f64,
     /// Whether the refinement produced it.
     pub refined: bool,
+    /// Oriented edge coverage after refinement ([`oriented_coverage`]), the reported score; `None`
+    /// until refined.
+    pub coverage: Option<f64>,
 }
 
 /// Photo features computed in separate units (each an indivisible step).
@@ -225,11 +239,41 @@ enum Cursor {
     Done,
 }
 
-/// Whether a candidate could be a view of the object in this photo: every corner of the model's box
-/// in front of the camera, the projected box mostly (half its area) inside
+/// The detection options of the session.
+/// Each template keeps its best [`DETECTIONS_PER_LEVEL`] on every pyramid level, not its best 10
+/// over all levels: the finest level has the most windows, so a global top 10 falls almost wholly
+/// on it and the level where the object's size matches the template is left with none
+/// (docs/RESULTS.md, "per-level detections").
+fn detect_options() -> DetectOptions {
+    DetectOptions { keep_per_level: DETECTIONS_PER_LEVEL, ..DetectOptions::default() }
+}
+
+/// Detections kept per template and pyramid level.
+const DETECTIONS_PER_LEVEL: usize = 3;
+
+/// The cosine of the largest angle between the model's up axis (+Y) and the image's up direction,
+/// [`upright`]. 0.34 ≈ cos 70°.
+const MIN_UP_COS: f64 = 0.34;
+
+/// The upright prior: furniture stands on its floor (y = 0 of the model) and is photographed by a
+/// roughly upright camera from above that floor. So the model's up axis must point up in the image
+/// within about 70° ([`MIN_UP_COS`]: camera elevation and roll together) and the camera centre
+/// must lie above the floor plane. RANSAC on clutter and symmetric shapes proposes upside-down and
+/// from-below poses that align edges as well as the truth does.
+fn upright(p: &Proposal) -> bool {
+    let r = p.pose.rotation;
+    let camera_centre = -(r.transpose() * p.pose.translation);
+    -r[(1, 1)] >= MIN_UP_COS && camera_centre.y > 0.0
+}
+
+/// Whether a candidate could be a view of the object in this photo: [`upright`], every corner of
+/// the model's box in front of the camera, the projected box mostly (half its area) inside
 /// the image. RANSAC on clutter proposes poses that fail this; the global score was never trained on
 /// them.
 fn plausible(mesh: &Mesh, p: &Proposal, w: u32, h: u32) -> bool {
+    if !upright(p) {
+        return false;
+    }
     let Some(b) = p.projected_box(mesh, w, h) else { return false };
     let (bw, bh) = (b[2] - b[0], b[3] - b[1]);
     if (bw * bw + bh * bh).sqrt() < MIN_DIAGONAL_PX || bh > 4.0 * h as f64 || bw > 4.0 * w as f64 {
@@ -244,6 +288,9 @@ fn plausible(mesh: &Mesh, p: &Proposal, w: u32, h: u32) -> bool {
 /// model's bounding sphere 120 px across and the pyramid only shrinks the photo, so nothing much
 /// smaller can have been matched.
 const MIN_DIAGONAL_PX: f64 = 60.0;
+
+/// A rendered edge pixel is covered when a photo edge of its direction lies this close, pixels.
+const COVERAGE_RADIUS_PX: f32 = 3.0;
 
 /// A detection of one model in one photo, run in slices (module docs).
 pub struct Session {
@@ -419,7 +466,7 @@ impl Session {
                         templates: std::mem::take(&mut self.templates),
                         options,
                     });
-                    self.matcher = Some(Matcher::new(DetectOptions::default()));
+                    self.matcher = Some(Matcher::new(detect_options()));
                     Cursor::Correspondences
                 }
             }
@@ -642,7 +689,7 @@ impl Session {
             .features(&self.mesh, features, &proposal, inliers as u32)
             .map_err(|e| stage_err("scoring")(&e))?;
         let score = self.svm.score(&x).map_err(|e| stage_err("scoring")(&e))?;
-        Ok(ScoredCandidate { proposal, inliers, d_cost, features: x.to_vec(), score, refined })
+        Ok(ScoredCandidate { proposal, inliers, d_cost, features: x.to_vec(), score, refined, coverage: None })
     }
 
     fn suppress(&mut self) -> Vec<usize> {
@@ -662,28 +709,29 @@ impl Session {
     fn refine(&mut self, index: usize) -> Result<(), SessionError> {
         let Some(start) = self.scored.get(index).cloned() else { return Ok(()) };
         let features = self.features.as_ref().ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
-        let options = RefineOptions { refine_focal: self.known_focal().is_none(), ..RefineOptions::default() };
+        let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
         let (w, h) = self.size();
         let range = FocalRange::for_image(w, h);
-        let sane = |p: &Proposal| plausible(&self.mesh, p, w, h) && p.focal_px >= range.min_px * 0.5 && p.focal_px <= range.max_px * 2.0;
-        if let Ok(out) = refine_pose(&mut self.renderer, &self.mesh, features, &start.proposal, &options)
-            && (self.known_focal().is_some() || sane(&out.candidate))
-            && plausible(&self.mesh, &out.candidate, w, h)
-        {
-            let s = self.score(out.candidate, start.inliers, start.d_cost, true)?;
-            // The refined pose replaces its start when it scores at least as well.
-            if s.score >= start.score {
-                self.scored[index] = s;
-            }
-        }
+        let known = self.known_focal().is_some();
+        let sane = |p: &Proposal| plausible(&self.mesh, p, w, h) && (known || (p.focal_px >= range.min_px * 0.5 && p.focal_px <= range.max_px * 2.0));
+        let refined = refine_pose(&mut self.renderer, &self.mesh, features, &start.proposal, &options)
+            .ok()
+            .map(|out| out.candidate)
+            .filter(|c| sane(c))
+            .unwrap_or(start.proposal);
+        let coverage = oriented_coverage(&mut self.renderer, &self.mesh, features, &refined, COVERAGE_RADIUS_PX).unwrap_or(0.0);
+        let mut s = self.score(refined, start.inliers, start.d_cost, true)?;
+        s.coverage = Some(coverage);
+        self.scored[index] = s;
         Ok(())
     }
 
     fn finish(&mut self) {
         let (w, h) = self.size();
         let s = self.photo.scale;
-        let mut order: Vec<usize> = self.kept.clone();
-        order.sort_by(|&a, &b| self.scored[b].score.total_cmp(&self.scored[a].score).then(a.cmp(&b)));
+        let mut order: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
+        let key = |i: usize| self.scored[i].coverage.unwrap_or(0.0);
+        order.sort_by(|&a, &b| key(b).total_cmp(&key(a)).then(a.cmp(&b)));
         let detections = order
             .iter()
             .take(self.options.report_top)
@@ -695,7 +743,7 @@ impl Session {
                 // Report in the original photo's pixels: the pose is unchanged, f and boxes scale.
                 Some(Detection {
                     model: self.options.model_name.clone(),
-                    score: c.score,
+                    score: c.coverage.unwrap_or(0.0),
                     pose: c.proposal.pose,
                     focal_px: c.proposal.focal_px / s,
                     bbox: BBox { x0: b[0] as f64 / s, y0: b[1] as f64 / s, x1: b[2] as f64 / s, y1: b[3] as f64 / s },
@@ -737,6 +785,10 @@ impl Session {
             .iter()
             .flat_map(|s| s.candidates().iter().map(|c| (c.pose, c.focal_px, c.inliers.len())))
             .collect()
+    }
+    /// The photo's features (edges, distance transform, fine HOG, superpixels, LBP), once computed.
+    pub fn photo_features(&self) -> Option<&PhotoFeatures> {
+        self.features.as_ref()
     }
     /// The mesh.
     pub fn mesh(&self) -> &Mesh {

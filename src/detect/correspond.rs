@@ -53,11 +53,14 @@ pub struct DetectOptions {
     pub alpha: f32,
     /// NMS radius as a fraction of the larger window's side. Default: 0.5.
     pub nms_fraction: f32,
+    /// When non-zero, [`Self::keep`] is ignored and each template keeps its best this many on every
+    /// pyramid level (NMS within the level). Default: 0.
+    pub keep_per_level: usize,
 }
 
 impl Default for DetectOptions {
     fn default() -> Self {
-        Self { keep: 10, alpha: 1.0, nms_fraction: 0.5 }
+        Self { keep: 10, alpha: 1.0, nms_fraction: 0.5, keep_per_level: 0 }
     }
 }
 
@@ -175,8 +178,13 @@ pub fn detect_template(bank: &TemplateBank, index: usize, pyramid: &HogPyramid, 
     let c = t.cells as usize;
     let row_len = c * HOG_DIMS;
     let mut cands: Vec<Correspondence> = Vec::new();
+    let mut kept: Vec<Correspondence> = Vec::new();
     let mut scores: Vec<f32> = Vec::new();
+    let per_level = DetectOptions { keep: o.keep_per_level, ..*o };
     for level in &pyramid.levels {
+        if o.keep_per_level > 0 && !cands.is_empty() {
+            kept.extend(nms(std::mem::take(&mut cands), c as f32 * 8.0, &per_level));
+        }
         let m = &level.map;
         let (nx, ny) = (m.cells_x as usize, m.cells_y as usize);
         if nx < c || ny < c || m.data.len() < nx * ny * HOG_DIMS {
@@ -233,6 +241,10 @@ pub fn detect_template(bank: &TemplateBank, index: usize, pyramid: &HogPyramid, 
             }
         }
     }
+    if o.keep_per_level > 0 {
+        kept.extend(nms(cands, c as f32 * 8.0, &per_level));
+        return kept;
+    }
     nms(cands, c as f32 * 8.0, o)
 }
 
@@ -265,7 +277,7 @@ pub fn per_point(found: &[Correspondence], n_points: usize, window_px: f32, keep
             v.push(*c);
         }
     }
-    let o = DetectOptions { keep, alpha: f32::NEG_INFINITY, nms_fraction };
+    let o = DetectOptions { keep, alpha: f32::NEG_INFINITY, nms_fraction, keep_per_level: 0 };
     by_point.into_iter().map(|v| nms(v, window_px, &o)).collect()
 }
 

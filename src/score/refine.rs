@@ -24,8 +24,11 @@
 //!    plus translation over depth) at the final radius, or after [`RefineOptions::max_iterations`].
 //!
 //! The pose returned is the one with the lowest truncated symmetric chamfer (Eq. 8, τ = the
-//! initial radius) over all iterates, so refinement never returns a
-//! worse alignment than its start.
+//! initial radius) of the start and the last iterate (of every iterate with
+//! [`RefineOptions::cost_every_iteration`]), among those whose projected box diagonal stays within
+//! [`MAX_SIZE_CHANGE`] of the start's, so refinement never returns a worse alignment than its start,
+//! and stays local: on clutter, an unconstrained chamfer descent shrinks the model onto a patch of
+//! dense edges.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -39,6 +42,15 @@ use crate::model::mesh::Mesh;
 use crate::image::canny::EdgeMap as PixelEdges;
 use crate::image::distance::distance_transform;
 use crate::render::{EdgeMap, EdgeOptions, RenderOptions, Renderer};
+
+/// The largest factor by which refinement may change the projected box diagonal (module docs).
+pub const MAX_SIZE_CHANGE: f64 = 1.25;
+
+/// The projected box diagonal of a candidate, pixels.
+fn diagonal(mesh: &Mesh, c: &Candidate, w: u32, h: u32) -> Option<f64> {
+    let b = c.projected_box(mesh, w, h)?;
+    Some(((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt())
+}
 
 /// Huber threshold in pixels.
 pub const HUBER_PX: f64 = 2.0;
@@ -62,11 +74,14 @@ pub struct RefineOptions {
     pub silhouette_iterations: u32,
     /// Convergence: rotation (rad) + translation / depth below this ends the search. Default: 2e-5.
     pub min_step: f64,
+    /// Evaluate the chamfer of every iterate (the best is returned) rather than of the start and
+    /// the last iterate only (the better is returned; about half the cost). Default: true.
+    pub cost_every_iteration: bool,
 }
 
 impl Default for RefineOptions {
     fn default() -> Self {
-        Self { refine_focal: false, max_iterations: 30, initial_radius_px: 24.0, final_radius_px: 6.0, radius_decay: 0.8, max_points: 800, silhouette_iterations: 6, min_step: 2e-5 }
+        Self { refine_focal: false, max_iterations: 30, initial_radius_px: 24.0, final_radius_px: 6.0, radius_decay: 0.8, max_points: 800, silhouette_iterations: 6, min_step: 2e-5, cost_every_iteration: true }
     }
 }
 
@@ -206,6 +221,36 @@ fn full_cost(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Ca
     Some(a + if n > 0 { sum / n as f64 } else { 0.0 })
 }
 
+/// Oriented edge coverage of candidate `c`: the fraction of its rendered edge pixels (silhouette,
+/// creases, depth edges) that have a photo edge within `radius_px` whose gradient direction agrees
+/// with the rendered edge's normal (|cos| ≥ [`MIN_NORMAL_COS`]); rendered pixels without a defined
+/// normal (corners) are skipped. `None` when nothing renders.
+pub fn oriented_coverage(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radius_px: f32) -> Option<f64> {
+    let cam = c.camera(photo.width, photo.height).ok()?;
+    let roi = window(mesh, c, photo.width, photo.height)?;
+    let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
+    let edges = render.edge_map(&EdgeOptions::default());
+    let [ox, oy] = render.origin;
+    let w = photo.width;
+    let (mut hit, mut n) = (0usize, 0usize);
+    for [x, y] in edges.pixels() {
+        let Some(rn) = edge_normal(&edges, x, y) else { continue };
+        n += 1;
+        let (ix, iy) = (x + ox, y + oy);
+        if !(photo.distance.dist(ix, iy) <= radius_px) {
+            continue;
+        }
+        let Some((ex, ey)) = photo.distance.nearest_edge(ix, iy) else { continue };
+        let gi = (ey * w + ex) as usize;
+        let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
+        let gn = (gx * gx + gy * gy).sqrt();
+        if gn > 1e-6 && (rn.x * gx + rn.y * gy).abs() / gn >= MIN_NORMAL_COS {
+            hit += 1;
+        }
+    }
+    (n > 0).then(|| hit as f64 / n as f64)
+}
+
 /// Refines `start` on the photo's edges (module docs).
 pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions) -> Result<RefineOutcome, ScoreError> {
     let (w, h) = (photo.width, photo.height);
@@ -216,15 +261,21 @@ pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, 
     let tau = options.initial_radius_px as f32;
     let mut best: Option<(f64, Candidate)> = None;
     let cost_before = full_cost(renderer, mesh, photo, start, tau).unwrap_or(f64::NAN);
+    let d0 = diagonal(mesh, start, w, h).unwrap_or(0.0);
+    let local = |c: &Candidate| diagonal(mesh, c, w, h).is_some_and(|d| d <= d0 * MAX_SIZE_CHANGE && d * MAX_SIZE_CHANGE >= d0);
     let mut termination = Termination::MaxIterations;
     let mut iterations = 0;
     let mut edges = EdgeMap { width: 0, height: 0, data: Vec::new() };
     let mut matches: Vec<Match> = Vec::new();
     for it in 0..options.max_iterations {
         iterations = it + 1;
-        let cost = full_cost(renderer, mesh, photo, &current, tau);
-        if let Some(cost) = cost {
-            if best.is_none_or(|(b, _)| cost < b) {
+        if !local(&current) {
+            break;
+        }
+        if options.cost_every_iteration || it == 0 {
+            if let Some(cost) = full_cost(renderer, mesh, photo, &current, tau)
+                && best.is_none_or(|(b, _)| cost < b)
+            {
                 best = Some((cost, current));
             }
         }
@@ -360,10 +411,11 @@ pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, 
         radius = (radius * options.radius_decay).max(options.final_radius_px);
     }
     // Score the last iterate too.
-    if let Some(cost) = full_cost(renderer, mesh, photo, &current, tau) {
-        if best.is_none_or(|(b, _)| cost < b) {
-            best = Some((cost, current));
-        }
+    if local(&current)
+        && let Some(cost) = full_cost(renderer, mesh, photo, &current, tau)
+        && best.is_none_or(|(b, _)| cost < b)
+    {
+        best = Some((cost, current));
     }
     if best.is_none() {
         best = full_cost(renderer, mesh, photo, start, tau).map(|c| (c, *start));

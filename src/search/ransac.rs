@@ -10,6 +10,16 @@
 //! lines, Huber); gather again. A candidate equal to an earlier one by Eq. 9 (below
 //! [`SearchConfig::duplicate_threshold`]) replaces it only if it is better (more inliers, then lower D).
 //!
+//! **Voting** (with a seed pose; an addition to the paper's sampling, after the implicit shape
+//! model of Leibe, Leonardis and Schiele, IJCV 2008): under the seed's rotation each detection of a
+//! point predicts where the model's centre projects (its pixel minus the point's offset from the
+//! centre in the seed's projection). Detections of one object agree on that centre up to the seed's
+//! rotation error; clutter does not. The distinct points voting in each cell of a grid (cell = half
+//! the seed agreement tolerance) are counted, the strongest peaks kept
+//! ([`SearchConfig::vote_peaks`]), and each iteration draws from one peak's detections (round robin),
+//! so a sample is mostly inliers even when one detection in thirty is correct. Inliers are still
+//! gathered from every detection.
+//!
 //! The search is resumable ([`Search::step`]) so a browser can run a slice per frame; it owns its
 //! seeded [`Pcg32`], so the same seed gives the same candidates natively and in wasm.
 
@@ -78,6 +88,9 @@ pub struct SearchConfig {
     pub duplicate_threshold: Real,
     /// Robust loss of the LM polish. Default: Huber at 2 px.
     pub robust: Robust,
+    /// With a seed pose, the most centre-vote peaks whose detections are sampled (module docs,
+    /// "Voting"); 0 samples from all detections. Default: 8.
+    pub vote_peaks: usize,
 }
 
 impl Default for SearchConfig {
@@ -93,6 +106,7 @@ impl Default for SearchConfig {
             seed_agreement: 0.15,
             duplicate_threshold: 0.01,
             robust: Robust::Huber { scale_px: 2.0 },
+            vote_peaks: 8,
         }
     }
 }
@@ -185,6 +199,9 @@ pub struct Search {
     config: SearchConfig,
     rng: Pcg32,
     candidates: Vec<Candidate>,
+    /// Sampling pools (module docs, "Voting"): correspondence indices grouped by 3D point; empty
+    /// when every iteration samples from [`Self::groups`].
+    pools: Vec<Vec<Vec<usize>>>,
     /// Eq. 9 denominators `Σᵢ ‖E Xᵢ‖` of the candidates, cached for the duplicate test.
     denominators: Vec<Real>,
     iterations: usize,
@@ -235,7 +252,106 @@ impl Search {
         } else {
             vertices
         };
-        Ok(Self { correspondences, groups, lines, seed, camera, vertices, config, rng, candidates: Vec::new(), denominators: Vec::new(), iterations: 0 })
+        let mut search = Self { correspondences, groups, lines, seed, camera, vertices, config, rng, candidates: Vec::new(), pools: Vec::new(), denominators: Vec::new(), iterations: 0 };
+        search.pools = search.vote_pools();
+        Ok(search)
+    }
+
+    /// The seed translated so that model point `anchor` lands on `pixel`, and the agreement
+    /// tolerance in pixels for the layout it predicts (a fraction of its projected diagonal).
+    fn anchored_seed(&self, seed: &ModelToCamera, anchor: &Point3, pixel: &Point2) -> (ModelToCamera, Real) {
+        let k = self.intrinsics(self.nominal_focal());
+        let anchored = seed.shifted_to_pixel(&k, anchor, pixel);
+        let (mut lo, mut hi) = (Point2::new(Real::INFINITY, Real::INFINITY), Point2::new(Real::NEG_INFINITY, Real::NEG_INFINITY));
+        for x in &self.vertices {
+            if let Some(p) = k.project(&anchored.apply(x)) {
+                lo = lo.inf(&p);
+                hi = hi.sup(&p);
+            }
+        }
+        let diag = if lo.x <= hi.x { (hi - lo).norm() } else { 0.0 };
+        (anchored, (self.config.seed_agreement * diag).max(2.0 * self.config.inlier_radius_px))
+    }
+
+    /// The sampling pools of the centre votes (module docs, "Voting").
+    fn vote_pools(&self) -> Vec<Vec<Vec<usize>>> {
+        let Some(seed) = self.seed else { return Vec::new() };
+        if self.config.vote_peaks == 0 || self.vertices.is_empty() {
+            return Vec::new();
+        }
+        let k = self.intrinsics(self.nominal_focal());
+        let n = self.vertices.len() as Real;
+        let centre = Point3::from(self.vertices.iter().fold(Point3::origin().coords, |a, v| a + v.coords) / n);
+        let Some(pc) = k.project(&seed.apply(&centre)) else { return Vec::new() };
+        let (_, tol) = self.anchored_seed(&seed, &centre, &pc);
+        let cell = (0.5 * tol).max(1.0);
+        // The grid spans the image and half an image beyond each side (a centre may lie outside).
+        let (w, h) = (self.camera.width as Real, self.camera.height as Real);
+        let (x0, y0) = (-0.5 * w, -0.5 * h);
+        let (nx, ny) = (((2.0 * w) / cell).ceil() as usize + 1, ((2.0 * h) / cell).ceil() as usize + 1);
+        let mut votes: Vec<(usize, usize, Point2)> = Vec::with_capacity(self.correspondences.len());
+        for (i, c) in self.correspondences.iter().enumerate() {
+            let Some(p) = k.project(&seed.apply(&c.model_xyz)) else { continue };
+            let v = c.pixel - (p - pc);
+            let (bx, by) = ((v.x - x0) / cell, (v.y - y0) / cell);
+            if bx < 0.0 || by < 0.0 || bx >= nx as Real || by >= ny as Real {
+                continue;
+            }
+            votes.push((by as usize * nx + bx as usize, i, Point2::new(v.x, v.y)));
+        }
+        // Distinct points per cell, then summed over each cell's 3 × 3 neighbourhood.
+        let mut keyed: Vec<(usize, usize)> = votes.iter().map(|&(b, i, _)| (b, self.correspondences[i].point)).collect();
+        keyed.sort_unstable();
+        keyed.dedup();
+        let mut count = vec![0u32; nx * ny];
+        for &(b, _) in &keyed {
+            count[b] += 1;
+        }
+        let mut smooth = vec![0u32; nx * ny];
+        for y in 0..ny {
+            for x in 0..nx {
+                let mut s = 0;
+                for yy in y.saturating_sub(1)..(y + 2).min(ny) {
+                    for xx in x.saturating_sub(1)..(x + 2).min(nx) {
+                        s += count[yy * nx + xx];
+                    }
+                }
+                smooth[y * nx + x] = s;
+            }
+        }
+        let mut cells: Vec<usize> = (0..nx * ny).filter(|&b| smooth[b] as usize >= self.config.min_inliers).collect();
+        cells.sort_by(|&a, &b| smooth[b].cmp(&smooth[a]).then(a.cmp(&b)));
+        let mut pools = Vec::new();
+        let mut taken: Vec<(usize, usize)> = Vec::new();
+        for b in cells {
+            if pools.len() >= self.config.vote_peaks {
+                break;
+            }
+            let (bx, by) = (b % nx, b / nx);
+            if taken.iter().any(|&(tx, ty)| tx.abs_diff(bx) <= 2 && ty.abs_diff(by) <= 2) {
+                continue;
+            }
+            taken.push((bx, by));
+            let q = Point2::new(x0 + (bx as Real + 0.5) * cell, y0 + (by as Real + 0.5) * cell);
+            let mut members: Vec<usize> = votes.iter().filter(|v| (v.2 - q).norm() <= tol).map(|v| v.1).collect();
+            members.sort_by_key(|&i| (self.correspondences[i].point, i));
+            let mut pool: Vec<Vec<usize>> = Vec::new();
+            let mut last = usize::MAX;
+            for i in members {
+                let p = self.correspondences[i].point;
+                if p != last {
+                    pool.push(Vec::new());
+                    last = p;
+                }
+                if let Some(g) = pool.last_mut() {
+                    g.push(i);
+                }
+            }
+            if pool.len() >= self.config.min_inliers.max(4) {
+                pools.push(pool);
+            }
+        }
+        pools
     }
 
     /// Run at most `max_iterations` more iterations; true when the search is finished (enough
@@ -365,48 +481,46 @@ impl Search {
         (inliers, lines)
     }
 
-    fn random_pick(&mut self, exclude_groups: &[usize]) -> Option<(usize, usize)> {
-        if exclude_groups.len() >= self.groups.len() {
+    /// A random detection of a random 3D point of the sampling pool `pool` (None: all groups) whose
+    /// group is not excluded: (group index in that pool, correspondence index).
+    fn random_pick(&mut self, pool: Option<usize>, exclude_groups: &[usize]) -> Option<(usize, usize)> {
+        let groups = match pool {
+            Some(p) => &self.pools[p],
+            None => &self.groups,
+        };
+        if exclude_groups.len() >= groups.len() {
             return None;
         }
         let g = loop {
-            let g = self.rng.below(self.groups.len() as u32) as usize;
+            let g = self.rng.below(groups.len() as u32) as usize;
             if !exclude_groups.contains(&g) {
                 break g;
             }
         };
-        let group = &self.groups[g];
+        let group = &groups[g];
         let i = group[self.rng.below(group.len() as u32) as usize];
         Some((g, i))
     }
 
     /// One iteration of Algorithm 1; a candidate when it found a supported pose.
     fn iteration(&mut self) -> Option<Candidate> {
-        // 1. A random 3D point and one of its detections.
-        let (g0, i0) = self.random_pick(&[])?;
+        // 1. A random 3D point and one of its detections (from one vote peak's pool, round robin).
+        let pool = (!self.pools.is_empty()).then(|| self.iterations % self.pools.len());
+        let (g0, i0) = self.random_pick(pool, &[])?;
         let mut chosen = vec![i0];
         let mut chosen_groups = vec![g0];
         // The seed translated so that the first point lands on its detection.
         let f_nominal = self.nominal_focal();
         let seed = self.seed.map(|s| {
             let c = &self.correspondences[i0];
-            let anchored = s.shifted_to_pixel(&self.intrinsics(f_nominal), &c.model_xyz, &c.pixel);
-            let k = self.intrinsics(f_nominal);
-            let proj: Vec<Point2> = self.vertices.iter().filter_map(|x| k.project(&anchored.apply(x))).collect();
-            let (mut lo, mut hi) = (Point2::new(Real::INFINITY, Real::INFINITY), Point2::new(Real::NEG_INFINITY, Real::NEG_INFINITY));
-            for p in &proj {
-                lo = lo.inf(p);
-                hi = hi.sup(p);
-            }
-            let diag = if proj.is_empty() { 0.0 } else { (hi - lo).norm() };
-            (anchored, (self.config.seed_agreement * diag).max(2.0 * self.config.inlier_radius_px))
+            self.anchored_seed(&s, &c.model_xyz, &c.pixel)
         });
         // 2. Up to `extra` agreeing correspondences of other 3D points.
         let mut current: Option<(ModelToCamera, Real)> = None;
         for _ in 0..self.config.extra_correspondences {
             let mut added = false;
             for _ in 0..self.config.draws_per_addition.max(1) {
-                let Some((g, i)) = self.random_pick(&chosen_groups) else { break };
+                let Some((g, i)) = self.random_pick(pool, &chosen_groups) else { break };
                 let agrees = match (&current, &seed) {
                     (Some((p, f)), _) => self.error(i, p, *f) <= 2.0 * self.config.inlier_radius_px,
                     (None, Some((p, tol))) => self.error(i, p, f_nominal) <= *tol,
