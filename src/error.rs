@@ -39,4 +39,7 @@ pub enum Error {
     /// Scoring a candidate failed.
     #[error(transparent)]
     Score(#[from] crate::score::ScoreError),
+    /// A labelling step failed.
+    #[error(transparent)]
+    Label(#[from] crate::label::LabelError),
 }

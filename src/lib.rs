@@ -10,6 +10,8 @@
 //! 4. detectors and candidates build on these; [`score`]: global alignment G(P) (Eqs. 5–8), the
 //!    linear SVM (Eq. 1), non-maximum suppression and the fine refinement.
 //! 5. [`eval`]: the Eq. 9 error, pose and box AP, synthetic ground truth.
+//! 6. [`label`]: the labelling tool of the page (the paper's Fig. 4): picking model points, fitting the
+//!    pose to clicked pairs, the labelled ground truth.
 //!
 //! [`bench`] holds the fixed inputs and units of work the native and wasm benchmarks share.
 //!
@@ -25,6 +27,7 @@ pub mod error;
 pub mod eval;
 pub mod geometry;
 pub mod image;
+pub mod label;
 pub mod model;
 pub mod preview;
 pub mod render;

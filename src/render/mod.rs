@@ -10,6 +10,7 @@
 //! - [`raster`]: scan conversion with a z-buffer, the top-left fill rule, near-plane clipping
 //!   → [`Render`] (depth, face ids), [`Mask`].
 //! - [`edges`]: the edge map of a render: silhouette, creases, depth discontinuities → [`EdgeMap`].
+//! - [`shaded`]: a headlight-shaded RGBA picture of a render (the labelling tool's model view).
 //! - [`outline`]: mesh edge analysis once per mesh ([`MeshEdges`]) and the visible projected crease
 //!   and silhouette segments for drawing outlines as vector lines ([`outline_segments`]).
 
@@ -18,9 +19,11 @@ pub mod edges;
 pub mod fingerprint;
 pub mod outline;
 pub mod raster;
+pub mod shaded;
 
 pub use draw::{draw_outline, draw_segments};
 pub use edges::{EdgeMap, EdgeOptions};
 pub use fingerprint::fingerprint;
 pub use outline::{MeshEdge, MeshEdges, OutlineKind, Segment2, outline_segments};
 pub use raster::{Mask, NO_FACE, Render, RenderOptions, Renderer, render};
+pub use shaded::shaded_rgba;
