@@ -2,6 +2,7 @@
 // matters (poses, projections, outlines) comes from the wasm core.
 import init, * as fp from "../pkg/finepose.js";
 import { setupDetection } from "./detect.js";
+import { setupLabel } from "./label.js";
 
 // One table for the pose sliders: id, label, min, max, step, default. x/y are in photo pixels.
 const SLIDERS = [
@@ -167,12 +168,30 @@ async function loadFiles(files) {
 }
 
 let detection = null;
+let label = null;
 
 function ready() {
   detection?.cancel();
   setState("idle");
-  status(`${app.modelName} over ${app.photoName}: move the sliders to lay the outline over the object.`);
+  status(label?.isActive()
+    ? `${app.modelName} over ${app.photoName}: click a point on the model, then the same point in the photo.`
+    : `${app.modelName} over ${app.photoName}: move the sliders to lay the outline over the object.`);
   redraw();
+  if (label?.isActive()) label.reset();
+}
+
+/** Switches between the pose/detection views and the labelling tool. */
+function setMode(mode) {
+  document.body.dataset.mode = mode;
+  $("tab-pose").setAttribute("aria-selected", String(mode !== "label"));
+  $("tab-label").setAttribute("aria-selected", String(mode === "label"));
+  if (mode === "label") detection?.cancel();
+  label?.setActive(mode === "label");
+  if (app.model && app.photo) {
+    status(mode === "label"
+      ? "Click a point on the model, then the same point in the photo: from 4 pairs (5 with an unknown focal length) the pose is fitted."
+      : `${app.modelName} over ${app.photoName}: move the sliders to lay the outline over the object.`);
+  }
 }
 
 function wireInputs() {
@@ -190,6 +209,8 @@ function wireInputs() {
     document.addEventListener(ev, (e) => { e.preventDefault(); target.classList.remove("dragging"); });
   }
   document.addEventListener("drop", (e) => loadFiles(e.dataTransfer.files));
+  $("tab-pose").addEventListener("click", () => setMode("pose"));
+  $("tab-label").addEventListener("click", () => setMode("label"));
 }
 
 async function fillCatalog(selected) {
@@ -221,10 +242,12 @@ async function main() {
     await fillCatalog(baseName(modelUrl));
     wireInputs();
     detection = setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw });
+    label = setupLabel({ fp, app, $ });
     const [modelBytes, imageBytes] = await Promise.all([fetchBytes(modelUrl), fetchBytes(imageUrl)]);
     if (!loadModel(modelBytes, baseName(modelUrl)) || !loadPhoto(imageBytes, baseName(imageUrl), params)) return;
     ready();
     if (params.get("focal")) $("use-focal").checked = true;
+    if (params.get("mode") === "label") setMode("label");
     if (params.get("run") === "1") detection.start();
   } catch (e) {
     fail(`The page could not start: ${e.message ?? e}`);
