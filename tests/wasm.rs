@@ -194,3 +194,70 @@ fn the_whole_session_in_wasm_equals_the_native_golden_file() {
     let json = finepose::eval::contract::write_detections(s.result().expect("finished")).expect("writable");
     assert_eq!(json, include_str!("data/truth/session_lack.json"));
 }
+
+fn from_js(v: JsValue) -> serde_json::Value {
+    serde_wasm_bindgen::from_value(v).expect("a JSON value")
+}
+
+#[wasm_bindgen_test]
+fn the_labelling_exports_pick_fit_and_round_trip_a_label() {
+    use finepose::eval::metric::pose_error;
+    use finepose::eval::scenes::fixture::catalog_scene;
+    use finepose::wasm::{Labeller, export_label, fit_pose, import_label, project_points};
+    let (mesh, scene) = catalog_scene("kallax", 9, 2).expect("scene");
+    let (w, h) = scene.image.dimensions();
+    let truth = &scene.object;
+    let model = Model::from_bytes(&write_glb(&mesh, "kallax"), "kallax.glb").map_err(JsValue::from).expect("loads");
+    let rgba: Vec<u8> = scene.image.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+    let photo = Photo::from_rgba(&rgba, w, h).map_err(JsValue::from).expect("photo");
+    let pose = js(&serde_json::json!({"R": truth.pose.rows(), "t": truth.pose.t_array(), "f": truth.focal_px}));
+
+    // Shade the model at the true pose and pick every interest point at its projection: a click
+    // there snaps to the point itself (when it is visible) and pairs it with that pixel.
+    let mut labeller = Labeller::new(&model);
+    assert!(from_js(labeller.pick(&model, 10.0, 10.0, true).map_err(JsValue::from).expect("ok")).is_null(), "nothing before a shade");
+    let shaded = labeller.shade(&model, pose.clone(), w, h).map_err(JsValue::from).expect("shades");
+    assert_eq!(shaded.len(), (w * h * 4) as usize);
+    let interest = labeller.interest_points();
+    let uv = project_points(pose.clone(), w, h, &interest).map_err(JsValue::from).expect("projects");
+    let mut pairs = Vec::new();
+    for (k, p) in interest.chunks_exact(3).enumerate() {
+        let (u, v) = (uv[2 * k], uv[2 * k + 1]);
+        let picked = from_js(labeller.pick(&model, u, v, true).map_err(JsValue::from).expect("ok"));
+        if picked["snap"] == "interest" && picked["point"] == serde_json::json!(p) {
+            pairs.extend_from_slice(&[p[0], p[1], p[2], u, v]);
+        }
+    }
+    assert!(pairs.len() >= 5 * 6, "{} interest points picked back", pairs.len() / 5);
+    let vertex = |fit: &serde_json::Value| {
+        let r: [[f64; 3]; 3] = serde_json::from_value(fit["R"].clone()).expect("R");
+        let t: [f64; 3] = serde_json::from_value(fit["t"].clone()).expect("t");
+        finepose::ModelToCamera::from_rows(r, t).expect("a pose")
+    };
+    for focal in [Some(truth.focal_px), None] {
+        let fit = from_js(fit_pose(&pairs, w, h, focal).map_err(JsValue::from).expect("fits"));
+        let err = pose_error(mesh.positions(), &vertex(&fit), &truth.pose);
+        assert!(err < 1e-6, "focal {focal:?}: Eq. 9 = {err}");
+        assert_eq!(fit["residuals"].as_array().map(Vec::len), Some(pairs.len() / 5));
+    }
+    // Export and import: the same pairs and pose come back; the file is a ground truth.
+    let fit = from_js(fit_pose(&pairs, w, h, None).map_err(JsValue::from).expect("fits"));
+    let text = export_label(&model, &photo, "0002.png", js(&fit), &pairs, false).map_err(JsValue::from).expect("exports");
+    let gt = finepose::eval::contract::read_ground_truth(text.as_bytes(), "0002.json").expect("a ground truth");
+    assert_eq!(gt.objects[0].model, "kallax.glb");
+    let back = from_js(import_label(&model, &photo, &text, "0002.json").map_err(JsValue::from).expect("imports"));
+    let got: Vec<f64> = serde_json::from_value(back["pairs"].clone()).expect("pairs");
+    assert!(got.len() == pairs.len() && got.iter().zip(&pairs).all(|(a, b)| (a - b).abs() < 1e-9));
+    assert_eq!(back["focalKnown"], false);
+
+    // Bad input becomes an exception with a sentence.
+    let text3 = message(fit_pose(&pairs[..15], w, h, Some(700.0)), "3 pairs");
+    assert!(text3.contains("at least 4"), "{text3}");
+    let odd = message(fit_pose(&pairs[..7], w, h, None), "7 numbers");
+    assert!(odd.contains("five numbers"), "{odd}");
+    let small = Photo::from_rgba(&[0; 16], 2, 2).map_err(JsValue::from).expect("2 x 2");
+    let wrong = message(import_label(&model, &small, &text, "0002.json"), "another photo size");
+    assert!(wrong.contains("2 × 2"), "{wrong}");
+    let junk = message(import_label(&model, &photo, "{\"image\": 1}", "junk.json"), "junk");
+    assert!(junk.contains("junk.json"), "{junk}");
+}
