@@ -389,7 +389,7 @@ export function setupLabel({ fp, app, $ }) {
 
   // Shortcuts (label mode only, not while typing in a field).
   document.addEventListener("keydown", (e) => {
-    if (!L.active || e.target.closest?.("input, select, textarea")) return;
+    if (!L.active || e.target.closest?.("input:not([type=checkbox]), select, textarea")) return;
     const mod = e.ctrlKey || e.metaKey;
     const k = e.key;
     let handled = true;
