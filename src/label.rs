@@ -212,6 +212,9 @@ pub fn pick(mesh: &Mesh, interest: &[Point3], render: &Render, pixel: &Point2, o
         return None;
     }
     let face = render.face_at(px as u32, py as u32)?;
+    if face as usize >= mesh.triangles().len() {
+        return None; // `render` is of another mesh
+    }
     let cam = &render.camera;
     let [a, b, c] = mesh.triangle(face as usize).map(|v| cam.pose.apply(&v).coords);
     // The ray X = s·d through the pixel meets the triangle's plane n·X = n·a at s = n·a / n·d.
@@ -478,6 +481,11 @@ mod tests {
             }
         }
         assert!(surface > 20, "{surface} surface picks");
+        // A render of another mesh gives no point rather than a panic.
+        let small = Mesh::new(vec![Point3::origin(), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0)], vec![[0, 1, 2]], vec![], vec![]).unwrap();
+        let covered = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).find(|&(x, y)| render.face_at(x, y).is_some_and(|f| f >= 1));
+        let (x, y) = covered.expect("a pixel showing a triangle other than the first");
+        assert!(pick(&small, &[], &render, &Intrinsics::pixel_centre(x, y), &PickOptions::default().snap_radius_px(0.0)).is_none());
         // The convenience form renders first.
         let p0 = pick_at(&mesh, &interest, &camera, &Point2::new(-5.0, -5.0), &PickOptions::default());
         assert!(p0.is_none());
