@@ -1,0 +1,60 @@
+//! End to end accuracy: the whole session on generated scenes over the validation photographs
+//! (tests/data/fetched/photos/val, which neither the background statistics nor the SVM saw), with
+//! a seed no measurement in docs/RESULTS.md uses; the top detection is compared with the ground
+//! truth by the symmetric Eq. 9. The floors are the rates measured when the test was written,
+//! rounded down: a change that loses correct poses fails here.
+#![cfg(not(target_arch = "wasm32"))]
+
+use finepose::eval::scenes::{SceneConfig, SceneModel, generate};
+use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
+use finepose::image::decode::{DecodeLimits, Photo, decode_image};
+use finepose::model::catalog::catalog;
+use finepose::session::{Session, SessionOptions};
+
+const SCENES: u64 = 8;
+
+fn val_photos() -> Vec<image::RgbImage> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fetched/photos/val");
+    let mut paths: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e} (the test command's test-data tier fetches the photographs: scripts/fetch_photos.sh)", dir.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "jpg" || x == "png"))
+        .collect();
+    paths.sort();
+    paths.iter().map(|p| decode_image(&std::fs::read(p).unwrap(), &DecodeLimits::default()).unwrap().rgb).collect()
+}
+
+/// Top-1 symmetric Eq. 9 errors over the scenes.
+fn top1_errors(known_focal: bool) -> Vec<f64> {
+    let photos = val_photos();
+    let models = catalog();
+    let files: Vec<String> = models.iter().map(|m| format!("{}.glb", m.name)).collect();
+    let scene_models: Vec<SceneModel> = models.iter().zip(&files).map(|(m, f)| SceneModel { name: f, mesh: &m.mesh }).collect();
+    let config = SceneConfig::default();
+    (0..SCENES)
+        .map(|i| {
+            let scene = generate(&scene_models, &photos, &config, 7001, i).expect("scene");
+            let mesh = &models[files.iter().position(|f| *f == scene.object.model).expect("model")].mesh;
+            let (w, h) = scene.image.dimensions();
+            let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h };
+            let options = SessionOptions { focal_px: known_focal.then_some(scene.object.focal_px), ..SessionOptions::default() };
+            let mut s = Session::new(mesh.clone(), photo, options).expect("session");
+            let det = s.run(|_| {}).expect("run");
+            let sym = detect_symmetry(mesh);
+            let err = det.detections.first().map_or(f64::INFINITY, |d| symmetric_pose_error(mesh.positions(), &sym, &d.pose, &scene.object.pose));
+            eprintln!("scene {i} {}: top-1 error {err:.3}", scene.object.model);
+            err
+        })
+        .collect()
+}
+
+#[test]
+fn known_focal_top_detection_is_correct_in_a_quarter_of_the_scenes() {
+    let errs = top1_errors(true);
+    let correct = errs.iter().filter(|&&e| e < 0.1).count();
+    eprintln!("known f: {correct} of {SCENES} correct at 0.1");
+    assert!(correct >= KNOWN_FLOOR, "only {correct} of {SCENES} top detections within Eq. 9 < 0.1: {errs:?}");
+}
+
+/// Measured 2 of 8 (2026-12-13, scenes 7001/0..8).
+const KNOWN_FLOOR: usize = 2;
