@@ -80,10 +80,10 @@ pub struct SessionOptions {
     pub candidates_per_seed: usize,
     /// RANSAC samples per seed group. Default: 150.
     pub iterations_per_seed: usize,
-    /// Candidates (best by L + D) that get the global features. Default: 120.
+    /// Candidates (best by L + D) that get the global features. Default: 64.
     pub score_top: usize,
     /// Candidates refined on the global alignment after NMS; only refined candidates are
-    /// reported. Default: 24.
+    /// reported. Default: 16.
     pub refine_top: usize,
     /// Refinement iterations per candidate. Default: 10.
     pub refine_iterations: u32,
@@ -99,8 +99,8 @@ impl Default for SessionOptions {
             seed: 1,
             candidates_per_seed: 40,
             iterations_per_seed: 150,
-            score_top: 120,
-            refine_top: 24,
+            score_top: 64,
+            refine_top: 16,
             refine_iterations: 10,
             report_top: 5,
         }

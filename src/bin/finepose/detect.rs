@@ -39,6 +39,12 @@ pub struct DetectArgs {
     /// file of the same name in this folder (e.g. scenes/gt).
     #[arg(long, conflicts_with = "focal")]
     focal_from_gt: Option<PathBuf>,
+    /// Candidates (best by inliers and D) that get the global features of Eq. 1 (speed/accuracy).
+    #[arg(long, default_value_t = SessionOptions::default().score_top)]
+    score_top: usize,
+    /// Candidates refined and verified after NMS (speed/accuracy).
+    #[arg(long, default_value_t = SessionOptions::default().refine_top)]
+    refine_top: usize,
     /// Process only the i-th of n deterministic slices of --images (e.g. 2/8), for fanning out.
     #[arg(long)]
     shard: Option<String>,
@@ -59,7 +65,7 @@ pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectA
         None => a.focal,
     };
     for (name, mesh) in models {
-        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), ..SessionOptions::default() };
+        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), score_top: a.score_top.max(1), refine_top: a.refine_top.max(1), ..SessionOptions::default() };
         let mut session = Session::new(mesh.clone(), photo.clone(), options).map_err(|e| e.to_string())?;
         let mut timings: BTreeMap<Stage, f64> = BTreeMap::new();
         let mut t = Instant::now();
