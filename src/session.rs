@@ -12,7 +12,7 @@
 //! 6. **scoring**: the best candidates by L + D get the global features G(P) and the SVM score
 //!    (Eq. 1); non-maximum suppression;
 //! 7. **refinement and verification**: the best [`SessionOptions::refine_top`] after NMS are refined
-//!    on the photo's edges ([`refine_pose`]) and ranked by their oriented edge coverage
+//!    on the photo's edges ([`Refiner`], one iteration per unit) and ranked by their oriented edge coverage
 //!    ([`oriented_coverage`]): the fraction of the model's rendered edges that lie on a photo edge of
 //!    the same direction. That fraction is the reported score, in [0, 1] and comparable across
 //!    photos. (The SVM's score of Eq. 1 decides which candidates get refined; on the validation
@@ -43,8 +43,8 @@ use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
-use crate::score::refine::oriented_coverage;
-use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression, refine_pose};
+use crate::score::refine::{Refiner, oriented_coverage};
+use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
 /// What a session can fail on. Each message is a sentence a person understands.
@@ -300,6 +300,8 @@ pub struct Session {
     cursor: Cursor,
     parts: ImageParts,
     features: Option<PhotoFeatures>,
+    /// The refinement in progress (resumable, one iteration per unit).
+    refiner: Option<Refiner>,
     pyramid: Option<HogPyramid>,
     edges3d: Option<MeshEdges>,
     points: Vec<InterestPoint>,
@@ -349,6 +351,7 @@ impl Session {
             cursor: Cursor::Image(0),
             parts: ImageParts::default(),
             features: None,
+            refiner: None,
             pyramid: None,
             edges3d: None,
             points: Vec::new(),
@@ -509,8 +512,7 @@ impl Session {
             }
             Cursor::Refinement(i) => {
                 if i < self.kept.len().min(self.options.refine_top) {
-                    self.refine(self.kept[i])?;
-                    Cursor::Refinement(i + 1)
+                    if self.refine_unit(self.kept[i])? { Cursor::Refinement(i + 1) } else { Cursor::Refinement(i) }
                 } else {
                     Cursor::Finish
                 }
@@ -706,21 +708,41 @@ impl Session {
         non_maximum_suppression(&items, self.mesh.positions(), &NmsOptions::default())
     }
 
-    fn refine(&mut self, index: usize) -> Result<(), SessionError> {
-        let Some(start) = self.scored.get(index).cloned() else { return Ok(()) };
+    /// One unit of the refinement of candidate `index`: the start (its cost), one iteration of
+    /// [`Refiner`], or the end (verification by coverage and the score); true when it is done.
+    fn refine_unit(&mut self, index: usize) -> Result<bool, SessionError> {
+        let Some(start) = self.scored.get(index).cloned() else { return Ok(true) };
         let features = self.features.as_ref().ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
-        let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
+        let Some(refiner) = self.refiner.as_mut() else {
+            let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
+            self.refiner = Refiner::new(&mut self.renderer, &self.mesh, features, &start.proposal, &options).ok();
+            if self.refiner.is_some() {
+                return Ok(false);
+            }
+            // The start cannot be refined (no camera): verified as it is.
+            return self.verify(index, start.proposal).map(|_| true);
+        };
+        let finished = refiner.step(&mut self.renderer, &self.mesh, features).unwrap_or(true);
+        if !finished {
+            return Ok(false);
+        }
+        let Some(refiner) = self.refiner.take() else { return Ok(true) };
+        let out = refiner.finish(&mut self.renderer, &self.mesh, features);
         let (w, h) = self.size();
         let range = FocalRange::for_image(w, h);
         let known = self.known_focal().is_some();
         let sane = |p: &Proposal| plausible(&self.mesh, p, w, h) && (known || (p.focal_px >= range.min_px * 0.5 && p.focal_px <= range.max_px * 2.0));
-        let refined = refine_pose(&mut self.renderer, &self.mesh, features, &start.proposal, &options)
-            .ok()
-            .map(|out| out.candidate)
-            .filter(|c| sane(c))
-            .unwrap_or(start.proposal);
-        let coverage = oriented_coverage(&mut self.renderer, &self.mesh, features, &refined, COVERAGE_RADIUS_PX).unwrap_or(0.0);
-        let mut s = self.score(refined, start.inliers, start.d_cost, true)?;
+        let refined = if sane(&out.candidate) { out.candidate } else { start.proposal };
+        self.verify(index, refined)?;
+        Ok(true)
+    }
+
+    /// Scores candidate `index` at `pose` and sets its coverage (the reported score).
+    fn verify(&mut self, index: usize, pose: Proposal) -> Result<(), SessionError> {
+        let Some(start) = self.scored.get(index).cloned() else { return Ok(()) };
+        let features = self.features.as_ref().ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
+        let coverage = oriented_coverage(&mut self.renderer, &self.mesh, features, &pose, COVERAGE_RADIUS_PX).unwrap_or(0.0);
+        let mut s = self.score(pose, start.inliers, start.d_cost, true)?;
         s.coverage = Some(coverage);
         self.scored[index] = s;
         Ok(())

@@ -114,7 +114,7 @@ pub struct RefineOutcome {
 }
 
 /// One match: a camera-frame surface point and the photo edge line it should lie on.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Match {
     x_cam: Point3,
     edge: Point2,
@@ -251,53 +251,116 @@ pub fn oriented_coverage(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeat
     (n > 0).then(|| hit as f64 / n as f64)
 }
 
-/// Refines `start` on the photo's edges (module docs).
+/// Refines `start` on the photo's edges (module docs), all iterations at once.
 pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions) -> Result<RefineOutcome, ScoreError> {
-    let (w, h) = (photo.width, photo.height);
-    let centre_model = mesh.bounds().centre();
-    let n_params = if options.refine_focal { 7 } else { 6 };
-    let mut current = *start;
-    let mut radius = options.initial_radius_px.max(options.final_radius_px);
-    let tau = options.initial_radius_px as f32;
-    let mut best: Option<(f64, Candidate)> = None;
-    let cost_before = full_cost(renderer, mesh, photo, start, tau).unwrap_or(f64::NAN);
-    let d0 = diagonal(mesh, start, w, h).unwrap_or(0.0);
-    let local = |c: &Candidate| diagonal(mesh, c, w, h).is_some_and(|d| d <= d0 * MAX_SIZE_CHANGE && d * MAX_SIZE_CHANGE >= d0);
-    let mut termination = Termination::MaxIterations;
-    let mut iterations = 0;
-    let mut edges = EdgeMap { width: 0, height: 0, data: Vec::new() };
-    let mut matches: Vec<Match> = Vec::new();
-    for it in 0..options.max_iterations {
-        iterations = it + 1;
-        if !local(&current) {
-            break;
+    let mut r = Refiner::new(renderer, mesh, photo, start, options)?;
+    while !r.step(renderer, mesh, photo)? {}
+    Ok(r.finish(renderer, mesh, photo))
+}
+
+/// [`refine_pose`] one iteration at a time ([`Refiner::step`]), so that a browser spends at most
+/// one render–match–solve iteration per slice.
+#[derive(Debug, Clone)]
+pub struct Refiner {
+    start: Candidate,
+    options: RefineOptions,
+    current: Candidate,
+    radius: f64,
+    tau: f32,
+    best: Option<(f64, Candidate)>,
+    cost_before: f64,
+    start_diagonal: f64,
+    termination: Option<Termination>,
+    iterations: u32,
+    edges: EdgeMap,
+    matches: Vec<Match>,
+}
+
+impl Refiner {
+    /// A refinement of `start` (the start's cost is measured here).
+    pub fn new(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions) -> Result<Self, ScoreError> {
+        start.camera(photo.width, photo.height)?;
+        let tau = options.initial_radius_px as f32;
+        Ok(Self {
+            start: *start,
+            options: *options,
+            current: *start,
+            radius: options.initial_radius_px.max(options.final_radius_px),
+            tau,
+            best: None,
+            cost_before: full_cost(renderer, mesh, photo, start, tau).unwrap_or(f64::NAN),
+            start_diagonal: diagonal(mesh, start, photo.width, photo.height).unwrap_or(0.0),
+            termination: None,
+            iterations: 0,
+            edges: EdgeMap { width: 0, height: 0, data: Vec::new() },
+            matches: Vec::new(),
+        })
+    }
+
+    /// Whether `c` stays local: its projected diagonal within [`MAX_SIZE_CHANGE`] of the start's.
+    fn local(&self, mesh: &Mesh, c: &Candidate, w: u32, h: u32) -> bool {
+        let d0 = self.start_diagonal;
+        diagonal(mesh, c, w, h).is_some_and(|d| d <= d0 * MAX_SIZE_CHANGE && d * MAX_SIZE_CHANGE >= d0)
+    }
+
+    /// Whether the refinement has stopped.
+    pub fn is_finished(&self) -> bool {
+        self.termination.is_some()
+    }
+
+    /// Iterations run so far.
+    pub fn iterations(&self) -> u32 {
+        self.iterations
+    }
+
+    fn stop(&mut self, why: Termination) -> Result<bool, ScoreError> {
+        self.termination = Some(why);
+        Ok(true)
+    }
+
+    /// One render–match–solve iteration; true when the refinement has stopped.
+    pub fn step(&mut self, renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures) -> Result<bool, ScoreError> {
+        if self.termination.is_some() {
+            return Ok(true);
+        }
+        if self.iterations >= self.options.max_iterations {
+            return self.stop(Termination::MaxIterations);
+        }
+        let (w, h) = (photo.width, photo.height);
+        let options = self.options;
+        let it = self.iterations;
+        self.iterations += 1;
+        let current = self.current;
+        if !self.local(mesh, &current, w, h) {
+            return self.stop(Termination::MaxIterations);
         }
         if options.cost_every_iteration || it == 0 {
-            if let Some(cost) = full_cost(renderer, mesh, photo, &current, tau)
-                && best.is_none_or(|(b, _)| cost < b)
+            if let Some(cost) = full_cost(renderer, mesh, photo, &current, self.tau)
+                && self.best.is_none_or(|(b, _)| cost < b)
             {
-                best = Some((cost, current));
+                self.best = Some((cost, current));
             }
         }
         let cam = current.camera(w, h)?;
         let Some(roi) = window(mesh, &current, w, h) else {
-            termination = Termination::NothingRendered;
-            break;
+            return self.stop(Termination::NothingRendered);
         };
         let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
         // Coarse to fine: the silhouette alone first (unambiguous), then creases and depth edges.
         let silhouette_only = it < options.silhouette_iterations;
         let edge_options = EdgeOptions { creases: !silhouette_only, depth: !silhouette_only, ..EdgeOptions::default() };
-        render.edge_map_into(&edge_options, &mut edges);
+        render.edge_map_into(&edge_options, &mut self.edges);
+        let edges = &self.edges;
         let pixels = edges.pixels();
         if pixels.is_empty() {
-            termination = Termination::NothingRendered;
-            break;
+            return self.stop(Termination::NothingRendered);
         }
         let [ox, oy] = render.origin;
+        let radius = self.radius;
         // Matches.
         let stride = pixels.len().div_ceil(options.max_points.max(1)).max(1);
         let k = cam.intrinsics;
+        let matches = &mut self.matches;
         matches.clear();
         for &[x, y] in pixels.iter().step_by(stride) {
             let Some(z) = render.depth_at(x, y) else { continue };
@@ -318,7 +381,7 @@ pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, 
                 if d.norm() > 0.0 { d / d.norm() } else { continue }
             };
             // Orientation test: the rendered edge's local normal must agree with the photo edge's.
-            if let Some(rn) = edge_normal(&edges, x, y) {
+            if let Some(rn) = edge_normal(edges, x, y) {
                 if rn.dot(&normal).abs() < MIN_NORMAL_COS {
                     continue;
                 }
@@ -326,22 +389,20 @@ pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, 
             matches.push(Match { x_cam: k.back_project(&pixel, z as f64), edge, normal });
         }
         if matches.len() < 12 {
-            termination = Termination::TooFewMatches;
-            break;
+            return self.stop(Termination::TooFewMatches);
         }
+        let matches = &self.matches;
         // Levenberg–Marquardt on the fixed matches.
+        let centre_model = mesh.bounds().centre();
+        let n_params = if options.refine_focal { 7 } else { 6 };
         let centre = current.pose.apply(&centre_model).coords;
         let robust_cost = |cand: &Candidate| -> f64 {
             let kk = Intrinsics { focal_px: cand.focal_px, ..k };
-            let step_pose = |m: &Match| {
-                // X' for this candidate: model point re-posed.
-                let xm = current.pose.unapply(&m.x_cam);
-                cand.pose.apply(&xm)
-            };
             matches
                 .iter()
                 .map(|m| {
-                    let xp = step_pose(m);
+                    // X' for this candidate: the model point re-posed.
+                    let xp = cand.pose.apply(&current.pose.unapply(&m.x_cam));
                     if !(xp.z > 0.0) {
                         return HUBER_PX * 100.0;
                     }
@@ -352,7 +413,7 @@ pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, 
         };
         let mut hmat = SMatrix::<f64, 7, 7>::zeros();
         let mut grad = SVector::<f64, 7>::zeros();
-        for m in &matches {
+        for m in matches {
             let (r, j) = residual_jacobian(&m.x_cam, &centre, &k, &m.edge, &m.normal);
             let wgt = huber(r);
             let jv = SVector::<f64, 7>::from_row_slice(&j);
@@ -394,34 +455,38 @@ pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, 
             lambda *= 10.0;
         }
         let at_final = radius <= options.final_radius_px + 1e-9 && !silhouette_only;
+        self.radius = (radius * options.radius_decay).max(options.final_radius_px);
         match moved {
             Some((next, size)) => {
-                current = next;
+                self.current = next;
                 if size < options.min_step && at_final {
-                    termination = Termination::Converged;
-                    break;
+                    return self.stop(Termination::Converged);
                 }
             }
-            None if at_final => {
-                termination = Termination::Converged;
-                break;
-            }
+            None if at_final => return self.stop(Termination::Converged),
             None => {}
         }
-        radius = (radius * options.radius_decay).max(options.final_radius_px);
+        Ok(false)
     }
-    // Score the last iterate too.
-    if local(&current)
-        && let Some(cost) = full_cost(renderer, mesh, photo, &current, tau)
-        && best.is_none_or(|(b, _)| cost < b)
-    {
-        best = Some((cost, current));
+
+    /// The outcome: the best iterate (module docs). Call after [`Self::step`] returned true (or to
+    /// stop early).
+    pub fn finish(mut self, renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures) -> RefineOutcome {
+        let (w, h) = (photo.width, photo.height);
+        let current = self.current;
+        // Score the last iterate too.
+        if self.local(mesh, &current, w, h)
+            && let Some(cost) = full_cost(renderer, mesh, photo, &current, self.tau)
+            && self.best.is_none_or(|(b, _)| cost < b)
+        {
+            self.best = Some((cost, current));
+        }
+        if self.best.is_none() {
+            self.best = full_cost(renderer, mesh, photo, &self.start, self.tau).map(|c| (c, self.start));
+        }
+        let (cost_after, candidate) = self.best.unwrap_or((f64::NAN, self.start));
+        RefineOutcome { candidate, cost_before: self.cost_before, cost_after, iterations: self.iterations, termination: self.termination.unwrap_or(Termination::MaxIterations) }
     }
-    if best.is_none() {
-        best = full_cost(renderer, mesh, photo, start, tau).map(|c| (c, *start));
-    }
-    let (cost_after, candidate) = best.unwrap_or((f64::NAN, *start));
-    Ok(RefineOutcome { candidate, cost_before, cost_after, iterations, termination })
 }
 
 /// [`refine_pose`], then the better of the start and the refined pose by the learnt global score
