@@ -289,6 +289,10 @@ fn plausible(mesh: &Mesh, p: &Proposal, w: u32, h: u32) -> bool {
 /// smaller can have been matched.
 const MIN_DIAGONAL_PX: f64 = 60.0;
 
+/// The NMS before refinement: poses within Eq. 9 < 0.02 of a better-scored one are duplicates; no
+/// box test ([`Session::suppress`]).
+const PRE_REFINE_NMS: NmsOptions = NmsOptions { max_pose_error: 0.02, max_iou: f64::INFINITY, max_kept: 100 };
+
 /// A rendered edge pixel is covered when a photo edge of its direction lies this close, pixels.
 const COVERAGE_RADIUS_PX: f32 = 3.0;
 
@@ -694,18 +698,25 @@ impl Session {
         Ok(ScoredCandidate { proposal, inliers, d_cost, features: x.to_vec(), score, refined, coverage: None })
     }
 
-    fn suppress(&mut self) -> Vec<usize> {
+    /// Non-maximum suppression over `indices` of the scored candidates by `key` (higher first).
+    fn suppress_by(&self, indices: &[usize], key: impl Fn(&ScoredCandidate) -> f64, options: &NmsOptions) -> Vec<usize> {
         let (w, h) = self.size();
-        let items: Vec<crate::score::nms::Scored> = self
-            .scored
+        let items: Vec<crate::score::nms::Scored> = indices
             .iter()
-            .map(|s| crate::score::nms::Scored {
-                candidate: s.proposal,
-                score: s.score,
-                bbox: s.proposal.projected_box(&self.mesh, w, h).unwrap_or([0.0; 4]),
+            .map(|&i| {
+                let s = &self.scored[i];
+                crate::score::nms::Scored { candidate: s.proposal, score: key(s), bbox: s.proposal.projected_box(&self.mesh, w, h).unwrap_or([0.0; 4]) }
             })
             .collect();
-        non_maximum_suppression(&items, self.mesh.positions(), &NmsOptions::default())
+        non_maximum_suppression(&items, self.mesh.positions(), options).into_iter().map(|k| indices[k]).collect()
+    }
+
+    /// Before refinement only near-duplicate poses are merged ([`PRE_REFINE_NMS`]): the box test
+    /// of the final NMS would let a wrong pose with a higher SVM score suppress the correct one
+    /// over the same image region before verification could tell them apart.
+    fn suppress(&mut self) -> Vec<usize> {
+        let all: Vec<usize> = (0..self.scored.len()).collect();
+        self.suppress_by(&all, |s| s.score, &PRE_REFINE_NMS)
     }
 
     /// One unit of the refinement of candidate `index`: the start (its cost), one iteration of
@@ -751,9 +762,9 @@ impl Session {
     fn finish(&mut self) {
         let (w, h) = self.size();
         let s = self.photo.scale;
-        let mut order: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
-        let key = |i: usize| self.scored[i].coverage.unwrap_or(0.0);
-        order.sort_by(|&a, &b| key(b).total_cmp(&key(a)).then(a.cmp(&b)));
+        // The final NMS (poses and boxes) over the verified candidates, best coverage first.
+        let verified: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
+        let order = self.suppress_by(&verified, |s| s.coverage.unwrap_or(0.0), &NmsOptions::default());
         let detections = order
             .iter()
             .take(self.options.report_top)
