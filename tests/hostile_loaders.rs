@@ -129,13 +129,13 @@ fn empty_truncated_and_mislabelled_glb_files_are_refused() {
     let (j, b) = triangle();
     let good = glb(&j, &b);
     assert!(load_model(&good, &none).is_ok());
-    assert_eq!(gltf_err(b""), GltfError::NotGltf);
+    assert_eq!(gltf_err(b""), GltfError::Empty);
     assert!(matches!(gltf_err(b"glTF"), GltfError::Truncated { .. }));
     assert!(matches!(gltf_err(b"gl"), GltfError::Truncated { .. }));
     // Every truncation of a valid file fails cleanly.
     for n in 0..good.len() {
         let e = gltf_err(&good[..n]);
-        assert!(matches!(e, GltfError::Truncated { .. } | GltfError::NotGltf | GltfError::BadChunk(_)), "{n}: {e}");
+        assert!(matches!(e, GltfError::Truncated { .. } | GltfError::NotGltf | GltfError::BadChunk(_) | GltfError::Empty), "{n}: {e}");
     }
     let mut magic = good.clone();
     magic[3] = b'X';
@@ -330,6 +330,11 @@ fn oversized_bombs_truncated_and_foreign_images_are_refused() {
             Err(e) => assert!(!e.to_string().is_empty()),
         }
     }
+    // Cut before its first scan, the JPEG has no pixels: an error of one line (zune-jpeg's message
+    // ended with a newline, which the page showed as a blank line under the message).
+    let sos = jpg.windows(2).position(|w| w == [0xFF, 0xDA]).expect("a scan");
+    let e = img_err(&jpg[..sos], &d).to_string();
+    assert!(e.starts_with("the JPEG image could not be decoded") && !e.contains('\n') && e == e.trim(), "{e:?}");
     let e = img_err(b"just some text, renamed photo.png", &d);
     assert!(matches!(e, ImageLoadError::UnknownFormat(_)) && e.to_string().contains("not a PNG or JPEG"));
     assert_eq!(img_err(b"", &d), ImageLoadError::Empty);

@@ -196,7 +196,8 @@ fn check_size(width: u32, height: u32, limits: &DecodeLimits) -> Result<(), Imag
 fn decode_error(format: &'static str, e: image::ImageError) -> ImageLoadError {
     match e {
         image::ImageError::Limits(_) => ImageLoadError::Decode { format, reason: format!("it needs more memory than allowed ({e})") },
-        _ => ImageLoadError::Decode { format, reason: e.to_string() },
+        // Trimmed: zune-jpeg's messages end with a newline, which a one-line message must not.
+        _ => ImageLoadError::Decode { format, reason: e.to_string().trim().to_owned() },
     }
 }
 

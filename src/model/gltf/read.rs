@@ -80,6 +80,9 @@ const GEOMETRY_CHANGING: &[&str] = &[
 /// What is wrong with a glTF file. Each message is a sentence naming the problem.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GltfError {
+    /// No bytes at all (an empty file, or a download that never arrived).
+    #[error("the model file is empty (0 bytes)")]
+    Empty,
     /// Neither the binary container nor JSON.
     #[error("the file is not glTF: it is neither a binary glTF (.glb, starting with \"glTF\") nor glTF JSON (.gltf, starting with '{{')")]
     NotGltf,
@@ -256,6 +259,9 @@ fn le_u32(bytes: &[u8], at: usize) -> Option<u32> {
 
 /// Splits a .glb into its JSON and BIN chunks, or returns a .gltf's bytes as the JSON.
 fn split_container(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), GltfError> {
+    if bytes.is_empty() {
+        return Err(GltfError::Empty);
+    }
     if bytes.starts_with(GLB_MAGIC) {
         return split_glb(bytes);
     }
