@@ -74,7 +74,7 @@ fn model_from_bytes_turns_every_bad_file_into_an_exception() {
         {"componentType":5125,"type":"SCALAR","count":3000000000}],
         "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],"nodes":[{"mesh":0}]}"#;
     let cases: [(&str, &[u8], &str); 10] = [
-        ("empty", b"", "not glTF"),
+        ("empty", b"", "is empty"),
         ("text", b"hello, I am not a model", "not glTF"),
         ("truncated", &good[..good.len() / 2], "truncated"),
         ("version 1", &version, "version 1"),
