@@ -23,12 +23,16 @@ const canvas = $("view");
 const ctx = canvas.getContext("2d");
 const app = { model: null, modelName: "", photo: null, photoName: "", image: null, viewer: null };
 
+function showError(message) {
+  document.body.dataset.error = message;
+  $("error").textContent = message;
+  $("error").hidden = false;
+}
+
 function setState(state, message) {
   document.body.dataset.state = state;
   if (state === "error") {
-    document.body.dataset.error = message;
-    $("error").textContent = message;
-    $("error").hidden = false;
+    showError(message);
   } else {
     delete document.body.dataset.error;
     $("error").hidden = true;
@@ -102,19 +106,20 @@ function showInfo(dl, rows) {
   }));
 }
 
+/** Shows an error. A running detection goes on (its inputs are unchanged) and stays "running". */
 function fail(message) {
+  if (detection?.isRunning()) { showError(message); return; }
   setState("error", message);
   status("");
 }
 
-/** Loads a model; on failure the previous model stays and the error is shown. */
+/** Loads a model; returns null, or on failure the message (and the previous model stays). */
 function loadModel(bytes, name) {
   let model;
   try {
     model = fp.Model.fromBytes(bytes, name);
   } catch (e) {
-    fail(`Could not load the model “${name}”: ${e.message ?? e}`);
-    return false;
+    return `Could not load the model “${name}”: ${e.message ?? e}`;
   }
   app.model?.free();
   app.model = model;
@@ -125,17 +130,16 @@ function loadModel(bytes, name) {
     ["file", name], ["triangles", info.triangles.toLocaleString()], ["vertices", info.vertices.toLocaleString()],
     ["parts", info.parts], ["size", `${size} m`], ...info.notes.map((n) => ["note", n]),
   ]);
-  return true;
+  return null;
 }
 
-/** Loads a photo; on failure the previous photo stays and the error is shown. */
+/** Loads a photo; returns null, or on failure the message (and the previous photo stays). */
 function loadPhoto(bytes, name, params = new URLSearchParams()) {
   let photo;
   try {
     photo = fp.Photo.decode(bytes);
   } catch (e) {
-    fail(`Could not read the photo “${name}”: ${e.message ?? e}`);
-    return false;
+    return `Could not read the photo “${name}”: ${e.message ?? e}`;
   }
   app.photo?.free();
   app.photo = photo;
@@ -146,7 +150,7 @@ function loadPhoto(bytes, name, params = new URLSearchParams()) {
     ["file", name], ["size", `${photo.originalWidth} × ${photo.originalHeight}`],
     ["working size", photo.scale < 1 ? `${photo.width} × ${photo.height} (×${photo.scale.toFixed(3)})` : "same"],
   ]);
-  return true;
+  return null;
 }
 
 async function fetchBytes(url) {
@@ -157,14 +161,31 @@ async function fetchBytes(url) {
 
 const baseName = (url) => decodeURIComponent(url.split(/[?#]/)[0].split("/").pop() || url);
 
+/**
+ * Loads every file given (dropped or picked): the good ones replace their input, each bad one leaves
+ * its input as it was and adds its message. Nothing given (a cancelled dialog, a drop of text)
+ * changes nothing.
+ */
 async function loadFiles(files) {
-  for (const file of files) {
-    const bytes = new Uint8Array(await file.arrayBuffer());
+  const list = Array.from(files ?? []);
+  if (list.length === 0) return;
+  let loaded = 0;
+  const failures = [];
+  for (const file of list) {
+    let bytes;
+    try {
+      bytes = new Uint8Array(await file.arrayBuffer());
+    } catch (e) {
+      failures.push(`Could not read the file “${file.name}”: ${e.message ?? e}`);
+      continue;
+    }
     const isModel = /\.(glb|gltf)$/i.test(file.name) || file.type.startsWith("model/");
-    const ok = isModel ? loadModel(bytes, file.name) : loadPhoto(bytes, file.name);
-    if (!ok) return;
+    const error = isModel ? loadModel(bytes, file.name) : loadPhoto(bytes, file.name);
+    if (error) failures.push(error); else loaded++;
   }
-  ready();
+  // A new input ends a running detection (it no longer matches what is shown) and is drawn.
+  if (loaded) ready();
+  if (failures.length) fail(failures.join(" "));
 }
 
 let detection = null;
@@ -199,7 +220,13 @@ function wireInputs() {
   $("image-file").addEventListener("change", (e) => loadFiles(e.target.files));
   $("catalog").addEventListener("change", async (e) => {
     const url = `assets/models/${e.target.value}.glb`;
-    if (loadModel(await fetchBytes(url), baseName(url))) ready();
+    let error;
+    try {
+      error = loadModel(await fetchBytes(url), baseName(url));
+    } catch (err) {
+      error = `Could not fetch the bundled model “${baseName(url)}”: ${err.message ?? err}`;
+    }
+    if (error) fail(error); else ready();
   });
   const target = $("drop-target");
   for (const ev of ["dragenter", "dragover"]) {
@@ -244,7 +271,8 @@ async function main() {
     detection = setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw });
     label = setupLabel({ fp, app, $ });
     const [modelBytes, imageBytes] = await Promise.all([fetchBytes(modelUrl), fetchBytes(imageUrl)]);
-    if (!loadModel(modelBytes, baseName(modelUrl)) || !loadPhoto(imageBytes, baseName(imageUrl), params)) return;
+    const error = loadModel(modelBytes, baseName(modelUrl)) ?? loadPhoto(imageBytes, baseName(imageUrl), params);
+    if (error) { fail(error); return; }
     ready();
     if (params.get("focal")) $("use-focal").checked = true;
     if (params.get("mode") === "label") setMode("label");

@@ -1,0 +1,207 @@
+// The page survives hostile files (issue 11): broken models and photos are dropped on it one after
+// another, through the file inputs and through a drop on the picture. Each must show a message (a
+// sentence naming the file and its problem), leave the page responsive (a click answered, and the
+// next frame painted, within 100 ms) and keep both inputs the user had (the model and photo shown,
+// the outline still drawn). Afterwards the bundled pair still runs: Run progresses, Cancel stops it,
+// and a second Run finishes. No uncaught exception and no console error throughout.
+import { readFileSync } from "node:fs";
+import { join } from "node:path";
+import { ROOT, serve, browser, checks } from "./harness.mjs";
+
+// ---- Hostile files, made here (small buffers) -----------------------------------------------------
+
+function crc32(buf) {
+  let c = ~0;
+  for (const b of buf) {
+    c ^= b;
+    for (let k = 0; k < 8; k++) c = (c >>> 1) ^ (0xedb88320 & -(c & 1));
+  }
+  return ~c >>> 0;
+}
+
+function pngChunk(kind, data) {
+  const len = Buffer.alloc(4); len.writeUInt32BE(data.length);
+  const body = Buffer.concat([Buffer.from(kind, "latin1"), data]);
+  const crc = Buffer.alloc(4); crc.writeUInt32BE(crc32(body));
+  return Buffer.concat([len, body, crc]);
+}
+
+/** A PNG whose header claims `w` × `h` RGB pixels, with one tiny IDAT and IEND. */
+function pngHeader(w, h) {
+  const ihdr = Buffer.alloc(13);
+  ihdr.writeUInt32BE(w, 0); ihdr.writeUInt32BE(h, 4);
+  ihdr[8] = 8; ihdr[9] = 2; // 8-bit RGB
+  return Buffer.concat([Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]), pngChunk("IHDR", ihdr),
+    pngChunk("IDAT", Buffer.from([0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01])), pngChunk("IEND", Buffer.alloc(0))]);
+}
+
+/** A .glb of `json` and the binary chunk `bin`. */
+function glb(json, bin) {
+  const pad = (b, fill) => Buffer.concat([b, Buffer.alloc((4 - (b.length % 4)) % 4, fill)]);
+  const j = pad(Buffer.from(JSON.stringify(json)), 0x20);
+  const b = pad(bin, 0);
+  const head = Buffer.alloc(12);
+  head.write("glTF", 0, "latin1"); head.writeUInt32LE(2, 4); head.writeUInt32LE(12 + 8 + j.length + 8 + b.length, 8);
+  const chunkHead = (len, kind) => { const h = Buffer.alloc(8); h.writeUInt32LE(len, 0); h.write(kind, 4, "latin1"); return h; };
+  return Buffer.concat([head, chunkHead(j.length, "JSON"), j, chunkHead(b.length, "BIN\0"), b]);
+}
+
+/** One primitive of three vertices (no indices) in `mode` (4 = triangles, 0 = points). */
+function threeVertexGlb(positions, mode) {
+  const bin = Buffer.from(new Float32Array(positions).buffer);
+  return glb({
+    asset: { version: "2.0" }, scene: 0, scenes: [{ nodes: [0] }], nodes: [{ mesh: 0 }],
+    meshes: [{ primitives: [{ attributes: { POSITION: 0 }, mode }] }],
+    accessors: [{ bufferView: 0, componentType: 5126, count: 3, type: "VEC3" }],
+    bufferViews: [{ buffer: 0, byteLength: bin.length }], buffers: [{ byteLength: bin.length }],
+  }, bin);
+}
+
+const lack = readFileSync(join(ROOT, "www/assets/models/lack.glb"));
+const jpeg = readFileSync(join(ROOT, "tests/data/images/quadrants_progressive.jpg"));
+const sos = jpeg.indexOf(Buffer.from([0xff, 0xda])); // cut before the first scan: no pixels at all
+const text = Buffer.from("These are my shopping notes, not a model and not a photograph.\n");
+
+// [file name, kind, bytes, what the message must mention]
+const HOSTILE = [
+  ["truncated.glb", "model", lack.subarray(0, 100), /truncated/i],
+  ["wrong-magic.glb", "model", Buffer.concat([Buffer.from("gLTX"), lack.subarray(4)]), /not glTF/i],
+  ["notes-renamed.glb", "model", text, /not glTF/i],
+  ["nan-positions.glb", "model", threeVertexGlb([NaN, 0, 0, 1, 0, 0, 0, 1, 0], 4), /NaN|finite/i],
+  ["no-triangles.glb", "model", threeVertexGlb([0, 0, 0, 1, 0, 0, 0, 1, 0], 0), /no triangles/i],
+  ["empty.glb", "model", Buffer.alloc(0), /empty/i],
+  ["huge-header.png", "photo", pngHeader(30000, 30000), /30000|pixels|too large|limit/i],
+  ["truncated.jpg", "photo", jpeg.subarray(0, sos), /truncated|end|incomplete|scan|corrupt|invalid|format/i],
+  ["notes-renamed.png", "photo", text, /not|unsupported|unknown|format|recogni/i],
+  ["empty.png", "photo", Buffer.alloc(0), /empty/i],
+];
+
+// ---- The page ---------------------------------------------------------------------------------------
+
+const t = checks();
+const server = await serve();
+const { context, close } = await browser();
+const started = Date.now();
+try {
+  const page = await context.newPage();
+  const errors = [];
+  page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+  page.on("pageerror", (e) => errors.push(`uncaught: ${e}`));
+  await page.goto(`${server.url}/www/`);
+  await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state), null, { timeout: 30000 });
+  t.ok(await page.evaluate(() => document.body.dataset.state) === "idle", "the page opens with the bundled pair");
+
+  // What the user has loaded: the model and photo panels, and the outline drawn over the photo.
+  const inputs = () => page.evaluate(() => ({
+    model: document.getElementById("model-info").textContent,
+    photo: document.getElementById("photo-info").textContent,
+    segments: window.fineposeOutline?.segments.length ?? 0,
+  }));
+  const before = await inputs();
+  t.ok(/lack\.glb/.test(before.model) && /default\.png/.test(before.photo) && before.segments > 40,
+    "the bundled model and photo are shown with their outline", JSON.stringify(before).slice(0, 200));
+
+  // Responsiveness: a real click (through the input pipeline) on the focal checkbox, timed from the
+  // event's creation to the first animation frame after its handler. Clicked twice: no side effect.
+  await page.evaluate(() => {
+    const box = document.getElementById("use-focal");
+    window.__clickLatency = [];
+    box.addEventListener("click", (e) => {
+      const created = e.timeStamp;
+      requestAnimationFrame(() => window.__clickLatency.push(performance.now() - created));
+    });
+  });
+  async function clickLatency() {
+    const n = await page.evaluate(() => window.__clickLatency.length);
+    await page.click("#use-focal", { timeout: 2000 });
+    await page.click("#use-focal", { timeout: 2000 });
+    await page.waitForFunction((k) => window.__clickLatency.length >= k + 2, n, { timeout: 2000 });
+    return Math.max(...await page.evaluate((k) => window.__clickLatency.slice(k), n));
+  }
+
+  /** Drops files ([name, bytes, mimeType] each) on the picture, as a drag from the desktop does. */
+  async function drop(...files) {
+    await page.evaluate((files) => {
+      const dt = new DataTransfer();
+      for (const [name, data, type] of files) dt.items.add(new File([new Uint8Array(data)], name, { type }));
+      const target = document.getElementById("drop-target");
+      target.dispatchEvent(new DragEvent("dragenter", { dataTransfer: dt, bubbles: true, cancelable: true }));
+      target.dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }, files.map(([name, bytes, type]) => [name, Array.from(bytes), type]));
+  }
+  const shownError = (name) => page.waitForFunction((n) => document.body.dataset.error?.includes(n), name, { timeout: 5000 })
+    .then(() => page.evaluate(() => {
+      const el = document.getElementById("error");
+      return el.hidden || el.getClientRects().length === 0 ? "" : el.textContent;
+    }))
+    .catch(() => "");
+
+  let i = 0, worstLatency = 0;
+  for (const [file, kind, bytes, mentions] of HOSTILE) {
+    for (const via of ["input", "drop"]) {
+      const name = `${via}-${file}`;
+      const mimeType = kind === "model" ? "model/gltf-binary" : file.endsWith(".png") ? "image/png" : "image/jpeg";
+      if (via === "input") await page.setInputFiles(kind === "model" ? "#model-file" : "#image-file", { name, mimeType, buffer: bytes });
+      else await drop([name, bytes, mimeType]);
+      const message = await shownError(name);
+      if (via === "input") console.log(`  info ${file}: ${message}`);
+      const sentence = /^[A-Z].{30,}/.test(message) && message.includes(name) && mentions.test(message.replace(name, ""));
+      t.ok(sentence, `${name}: a visible message names the file and its problem`, JSON.stringify(message));
+      const latency = await clickLatency().catch((e) => Infinity);
+      t.ok(latency < 100, `${name}: a click is answered within 100 ms`, `${latency} ms`);
+      worstLatency = Math.max(worstLatency, latency);
+      // Redraw (a slider nudged and put back) and check both inputs are still the ones loaded.
+      await page.locator("#s-azimuth").fill(String(10 + (i++ % 2)));
+      const now = await inputs();
+      t.ok(now.model === before.model && now.photo === before.photo && now.segments > 40,
+        `${name}: the loaded model and photo are kept and the outline drawn`, JSON.stringify(now).slice(0, 200));
+    }
+  }
+
+  console.log(`  info slowest click after a hostile file: ${worstLatency.toFixed(1)} ms`);
+
+  // A file list with nothing in it (a cancelled file dialog) changes nothing.
+  await page.setInputFiles("#model-file", []);
+  t.ok(await page.evaluate(() => document.body.dataset.state) === "error", "an empty file selection leaves the page as it was");
+
+  // A good photo and a bad model dropped together: the photo is loaded, the model kept, the bad
+  // one reported.
+  const png = readFileSync(join(ROOT, "www/assets/default.png"));
+  await drop(["again.png", png, "image/png"], ["also-truncated.glb", lack.subarray(0, 60), "model/gltf-binary"]);
+  const both = await shownError("also-truncated.glb");
+  await page.waitForFunction(() => document.getElementById("photo-info").textContent.includes("again.png"), null, { timeout: 5000 }).catch(() => {});
+  const mixed = await inputs();
+  t.ok(both.length > 30 && mixed.photo.includes("again.png") && mixed.model === before.model && mixed.segments > 40,
+    "a good photo and a bad model dropped together: the photo is loaded, the model kept, the error shown", JSON.stringify({ both, ...mixed }).slice(0, 300));
+
+  // A valid run afterwards, on the bundled pair: Run progresses, Cancel stops it, Run again finishes.
+  const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
+  await page.locator("#s-azimuth").fill(String(pair.view.azimuth));
+  await page.click("#run");
+  await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 5000 });
+  t.ok(await page.evaluate(() => document.getElementById("error").hidden), "Run clears the last error");
+  await page.waitForFunction(() => document.getElementById("p-image").value === 1, null, { timeout: 30000 });
+  t.ok(true, "the run progresses past the image stage");
+  const during = await clickLatency().catch(() => Infinity);
+  t.ok(during < 100, "a click is answered within 100 ms during the run", `${during} ms`);
+  await page.click("#cancel");
+  await page.waitForFunction(() => document.body.dataset.state === "idle", null, { timeout: 5000 });
+  t.ok(true, "Cancel stops the run");
+  await page.click("#run");
+  // A hostile file during the run: reported, and the run (on the inputs it was given) goes on.
+  await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 5000 });
+  await drop(["during-run.glb", text, "model/gltf-binary"]);
+  t.ok((await shownError("during-run.glb")).length > 30, "a hostile file dropped during a run is reported");
+  t.ok(await page.evaluate(() => document.body.dataset.state) === "running", "... and the run goes on");
+  const budget = Math.max(20000, 85000 - (Date.now() - started));
+  const end = await page.waitForFunction(() => ["done", "error", "idle"].includes(document.body.dataset.state), null, { timeout: budget })
+    .then(() => page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, n: window.fineposeResult?.detections.length ?? 0 })))
+    .catch(() => page.evaluate(() => ({ state: document.body.dataset.state, status: document.getElementById("status").textContent })));
+  t.ok(end.state === "done" && end.n > 0, "a second run of the bundled pair finishes with detections", JSON.stringify(end));
+  t.ok(errors.length === 0, "no uncaught exception and no console error", errors.join(" | "));
+  console.log(`  info ${HOSTILE.length * 2} hostile loads, ${((Date.now() - started) / 1000).toFixed(1)} s`);
+} finally {
+  await close();
+  server.stop();
+}
+t.finish();
