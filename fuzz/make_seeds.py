@@ -107,3 +107,11 @@ det = {"detections": [{"model": "lack.glb", "score": 1.7, "R": [[1, 0, 0], [0, 0
 put("fuzz_contract", "det.json", json.dumps(det).encode())
 put("fuzz_contract", "det_empty.json", b'{"detections": []}')
 put("fuzz_contract", "det_unknown_keys.json", b'{"detections": [], "extra": {"a": [1e308, -0.0, null, true]}, "timings_ms": {}}')
+
+# --- Sessions (arbitrary::Unstructured bytes, fuzz_targets/fuzz_session.rs): all 0xFF runs a whole
+# session of the second model, uncropped, with a known focal length and the largest caps; all 0x00
+# the smallest everything; the others mix the two with each focal kind.
+put("fuzz_session", "whole.bin", b"\xff" * 200)
+put("fuzz_session", "zeros.bin", b"\x00" * 64)
+for k, focal in enumerate([b"\x00", b"\x01" + struct.pack("<d", float("nan")), b"\x02\x03", b"\x03\x10\x00"]):
+    put("fuzz_session", f"focal{k}.bin", b"\x01\xff\xff" + focal + b"\x07" * 8 + b"\xff" * 24)

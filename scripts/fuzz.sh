@@ -8,7 +8,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/../fuzz"
 secs=${1:-300}
-targets=${FUZZ_TARGETS:-"fuzz_gltf fuzz_image fuzz_contract"}
+targets=${FUZZ_TARGETS:-"fuzz_gltf fuzz_image fuzz_contract fuzz_session"}
 rustup run nightly rustc --version >/dev/null 2>&1 || rustup toolchain install nightly --profile minimal
 cargo fuzz --version >/dev/null 2>&1 || cargo install cargo-fuzz
 # FUZZ_FLAGS: extra cargo-fuzz flags, e.g. "-a" (debug assertions and overflow checks, so an
