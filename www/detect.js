@@ -85,6 +85,11 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     return det;
   }
 
+  /** Frees a detector; after a panic inside wasm its handle may stay borrowed and refuse. */
+  function release(detector) {
+    try { detector?.free(); } catch { /* already unusable: dropped with the page's reference */ }
+  }
+
   function finish(state, message) {
     if (job) cancelAnimationFrame(job.frame);
     ui.run.disabled = false;
@@ -96,11 +101,11 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       setState("done");
       status(`Done in ${Math.round(performance.now() - job.started)} ms: ${window.fineposeResult.detections.length} detections.`);
     } else if (state === "cancelled") {
-      job.detector.free();
+      release(job.detector);
       setState("idle");
       status("Cancelled.");
     } else {
-      job.detector.free();
+      release(job.detector);
       setState("error", message);
     }
     job = null;
@@ -124,7 +129,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   function start() {
     if (!app.model || !app.photo) return;
     if (job) finish("cancelled");
-    lastResult?.detector.free();
+    release(lastResult?.detector);
     lastResult = null;
     window.fineposeResult = undefined;
     resetBars();
