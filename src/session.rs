@@ -89,6 +89,10 @@ pub struct SessionOptions {
     pub refine_iterations: u32,
     /// Detections reported. Default: 5.
     pub report_top: usize,
+    /// A starting pose and focal length (working pixels), e.g. from the labelling tool: it joins
+    /// the candidates, is always refined and verified first, and its refined pose is reported
+    /// first (the other detections follow). Default: `None`.
+    pub initial: Option<(ModelToCamera, f64)>,
 }
 
 impl Default for SessionOptions {
@@ -103,6 +107,7 @@ impl Default for SessionOptions {
             refine_top: 16,
             refine_iterations: 10,
             report_top: 5,
+            initial: None,
         }
     }
 }
@@ -259,7 +264,10 @@ const MIN_UP_COS: f64 = 0.34;
 /// roughly upright camera from above that floor. So the model's up axis must point up in the image
 /// within about 70° ([`MIN_UP_COS`]: camera elevation and roll together) and the camera centre
 /// must lie above the floor plane. RANSAC on clutter and symmetric shapes proposes upside-down and
-/// from-below poses that align edges as well as the truth does.
+/// from-below poses that align edges as well as the truth does. (A quarter of the model's height
+/// of tolerance below the floor was tried: on the end-to-end accuracy test it let a wrong pose win
+/// one more scene, and no training or validation scene has its camera below the floor.) A start
+/// the user gives ([`SessionOptions::initial`]) is exempt.
 fn upright(p: &Proposal) -> bool {
     let r = p.pose.rotation;
     let camera_centre = -(r.transpose() * p.pose.translation);
@@ -288,10 +296,6 @@ fn plausible(mesh: &Mesh, p: &Proposal, w: u32, h: u32) -> bool {
 /// model's bounding sphere 120 px across and the pyramid only shrinks the photo, so nothing much
 /// smaller can have been matched.
 const MIN_DIAGONAL_PX: f64 = 60.0;
-
-/// The NMS before refinement: poses within Eq. 9 < 0.02 of a better-scored one are duplicates; no
-/// box test ([`Session::suppress`]).
-const PRE_REFINE_NMS: NmsOptions = NmsOptions { max_pose_error: 0.02, max_iou: f64::INFINITY, max_kept: 100 };
 
 /// A rendered edge pixel is covered when a photo edge of its direction lies this close, pixels.
 const COVERAGE_RADIUS_PX: f32 = 3.0;
@@ -340,7 +344,7 @@ impl Session {
     pub fn new(mesh: Mesh, photo: Photo, options: SessionOptions) -> Result<Self, SessionError> {
         if let Some(f) = options.focal_px {
             if !(f.is_finite() && f > 0.0 && f < 1e7) {
-                return Err(SessionError::BadOption(format!("the focal length must be a positive number of pixels below 10⁷ (got {f})")));
+                return Err(SessionError::BadOption(format!("the focal length must be a positive number of pixels below 10⁷ (got {f:e})")));
             }
         }
         if options.report_top == 0 {
@@ -684,6 +688,9 @@ impl Session {
             .collect();
         all.sort_by(|a, b| b.1.cmp(&a.1).then(a.2.total_cmp(&b.2)));
         all.truncate(self.options.score_top);
+        if let Some((pose, focal_px)) = self.options.initial {
+            all.insert(0, (Proposal { pose, focal_px }, 0, 0.0));
+        }
         self.raw = all;
         self.searches.clear();
     }
@@ -711,12 +718,19 @@ impl Session {
         non_maximum_suppression(&items, self.mesh.positions(), options).into_iter().map(|k| indices[k]).collect()
     }
 
-    /// Before refinement only near-duplicate poses are merged ([`PRE_REFINE_NMS`]): the box test
-    /// of the final NMS would let a wrong pose with a higher SVM score suppress the correct one
-    /// over the same image region before verification could tell them apart.
+    /// NMS by the SVM score (poses and boxes, [`NmsOptions::default`]) before refinement. (Merging
+    /// only near-duplicate poses here, so that a wrong pose over the same region could not suppress
+    /// the correct one before verification, was tried: known-f AP rose slightly, unknown-f AP fell
+    /// from 0.15 to 0.07 on 36 validation scenes; docs/RESULTS.md.)
     fn suppress(&mut self) -> Vec<usize> {
         let all: Vec<usize> = (0..self.scored.len()).collect();
-        self.suppress_by(&all, |s| s.score, &PRE_REFINE_NMS)
+        let mut kept = self.suppress_by(&all, |s| s.score, &NmsOptions::default());
+        if self.options.initial.is_some() && !self.scored.is_empty() {
+            // The given start (scored first) is refined first, whatever its score.
+            kept.retain(|&i| i != 0);
+            kept.insert(0, 0);
+        }
+        kept
     }
 
     /// One unit of the refinement of candidate `index`: the start (its cost), one iteration of
@@ -743,7 +757,9 @@ impl Session {
         let range = FocalRange::for_image(w, h);
         let known = self.known_focal().is_some();
         let sane = |p: &Proposal| plausible(&self.mesh, p, w, h) && (known || (p.focal_px >= range.min_px * 0.5 && p.focal_px <= range.max_px * 2.0));
-        let refined = if sane(&out.candidate) { out.candidate } else { start.proposal };
+        // The user's start is theirs to judge: only RANSAC's candidates must look plausible.
+        let given = index == 0 && self.options.initial.is_some();
+        let refined = if given || sane(&out.candidate) { out.candidate } else { start.proposal };
         self.verify(index, refined)?;
         Ok(true)
     }
@@ -764,7 +780,12 @@ impl Session {
         let s = self.photo.scale;
         // The final NMS (poses and boxes) over the verified candidates, best coverage first.
         let verified: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
-        let order = self.suppress_by(&verified, |s| s.coverage.unwrap_or(0.0), &NmsOptions::default());
+        let mut order = self.suppress_by(&verified, |s| s.coverage.unwrap_or(0.0), &NmsOptions::default());
+        if self.options.initial.is_some() && self.scored.first().is_some_and(|s| s.coverage.is_some()) {
+            // The user's start, refined, is the answer they asked for: reported first.
+            order.retain(|&i| i != 0);
+            order.insert(0, 0);
+        }
         let detections = order
             .iter()
             .take(self.options.report_top)

@@ -377,6 +377,8 @@ struct DetectorOptions {
     focal: Option<f64>,
     seed: Option<u64>,
     top: Option<usize>,
+    /// A starting pose `{R, t, f}` (working pixels), e.g. the labelling tool's fit.
+    initial: Option<PoseIn>,
 }
 
 /// The whole detection pipeline, run a slice per animation frame: `step(budgetMs)` does work until
@@ -404,6 +406,10 @@ impl Detector {
             focal_px: o.focal,
             seed: o.seed.unwrap_or(defaults.seed),
             report_top: o.top.unwrap_or(defaults.report_top),
+            initial: match o.initial {
+                Some(p) => Some((crate::ModelToCamera::from_rows(p.r, p.t).map_err(js_error)?, p.f)),
+                None => None,
+            },
             ..defaults
         };
         let session = crate::session::Session::new(model.mesh.clone(), photo.photo.clone(), options).map_err(js_error)?;

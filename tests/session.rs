@@ -59,3 +59,31 @@ fn unknown_focal_runs_and_reports_a_focal_length() {
     let det = read_detections(json.as_bytes(), "session").expect("valid");
     assert!(det.detections.iter().all(|d| d.focal_px > 100.0 && d.focal_px < 5000.0));
 }
+
+#[test]
+fn a_session_started_from_a_nearby_pose_returns_a_correct_pose() {
+    // The labelling tool's "refine with the detector": a start 2° and 3 cm off the truth.
+    let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
+    let (w, h) = scene.image.dimensions();
+    let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h };
+    let truth = scene.object.pose;
+    let nudge = finepose::geometry::exp_so3(&finepose::geometry::Vector3::new(0.02, -0.025, 0.01));
+    let start = finepose::ModelToCamera { rotation: nudge * truth.rotation, translation: truth.translation + finepose::geometry::Vector3::new(0.03, -0.02, 0.03) };
+    let vertices = mesh.positions().to_vec();
+    // LACK's top is square: a quarter turn is the same table (the symmetric Eq. 9).
+    let sym = finepose::eval::symmetry::detect_symmetry(&mesh);
+    let err = |p: &finepose::ModelToCamera| finepose::eval::symmetry::symmetric_pose_error(&vertices, &sym, p, &truth);
+    let before = err(&start);
+    let options = SessionOptions { focal_px: Some(scene.object.focal_px), initial: Some((start, scene.object.focal_px)), ..SessionOptions::default() };
+    let mut s = Session::new(mesh, photo, options).expect("session");
+    let det = s.run(|_| {}).expect("run");
+    for d in &det.detections {
+        eprintln!("  detection score {:.3} error {:.4}", d.score, err(&d.pose));
+    }
+    let top = det.detections.first().expect("a detection");
+    let after = err(&top.pose);
+    eprintln!("Eq. 9: start {before:.4}, top detection {after:.4}; truth up {:.3}, camera height {:.3}", -truth.rotation[(1, 1)], -(truth.rotation.transpose() * truth.translation).y);
+    assert!(before > 0.02, "the start must be off ({before})");
+    // The start is always refined and verified; the top detection must be a correct pose.
+    assert!(after < 0.05, "top detection from a nearby start: {before:.4} -> {after:.4}");
+}

@@ -126,7 +126,8 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     }
   }
 
-  function start() {
+  /** Starts a detection; `initial` ({R, t, f}, working pixels) seeds it with a pose (the labelling tool). */
+  function start({ initial } = {}) {
     if (!app.model || !app.photo) return;
     if (job) finish("cancelled");
     release(lastResult?.detector);
@@ -138,7 +139,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     const focal = ui.useFocal.checked ? Number($("s-focal").value) : undefined;
     let detector;
     try {
-      detector = new fp.Detector(app.model, app.photo, { focal, seed: 1 });
+      detector = new fp.Detector(app.model, app.photo, { focal, seed: 1, initial });
     } catch (e) {
       setState("error", `Cannot start: ${e.message ?? e}`);
       return;

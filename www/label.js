@@ -13,12 +13,12 @@ const colour = (i) => `hsl(${(i * 137.508) % 360} 85% 55%)`;
 const clone = (pairs) => pairs.map((p) => ({ model: p.model && [...p.model], pixel: p.pixel && [...p.pixel] }));
 const complete = (p) => p.model && p.pixel;
 
-export function setupLabel({ fp, app, $ }) {
+export function setupLabel({ fp, app, $, onRefine }) {
   const ui = {
     split: $("label-split"), model: $("label-model"), photo: $("label-photo"), status: $("label-status"),
     pairs: $("label-pairs"), focalKnown: $("label-focal-known"), focal: $("label-focal"), snap: $("label-snap"),
     undo: $("label-undo"), redo: $("label-redo"), del: $("label-delete"), clear: $("label-clear"),
-    exportJson: $("label-export"), importFile: $("label-import"),
+    exportJson: $("label-export"), importFile: $("label-import"), refine: $("label-refine"),
   };
   const mctx = ui.model.getContext("2d");
   const pctx = ui.photo.getContext("2d");
@@ -266,6 +266,7 @@ export function setupLabel({ fp, app, $ }) {
     ui.redo.disabled = !L.future.length;
     ui.del.disabled = L.selected < 0;
     ui.exportJson.disabled = !L.fit;
+    ui.refine.disabled = !L.fit || !onRefine;
   }
 
   function schedule() {
@@ -469,6 +470,9 @@ export function setupLabel({ fp, app, $ }) {
     L.active = on;
     if (on) { if (L.forModel !== app.model || L.forPhoto !== app.photo) reset(); else { draw(); publish(); } }
   }
+
+  // "Refine with the detector": the detection session starts from the fitted pose.
+  ui.refine.addEventListener("click", () => { if (L.fit && onRefine) onRefine({ R: L.fit.R, t: L.fit.t, f: L.fit.f }); });
 
   return { reset, setActive, isActive: () => L.active };
 }

@@ -269,7 +269,7 @@ async function main() {
     await fillCatalog(baseName(modelUrl));
     wireInputs();
     detection = setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw });
-    label = setupLabel({ fp, app, $ });
+    label = setupLabel({ fp, app, $, onRefine: (initial) => { setMode("pose"); detection?.start({ initial }); } });
     const [modelBytes, imageBytes] = await Promise.all([fetchBytes(modelUrl), fetchBytes(imageUrl)]);
     const error = loadModel(modelBytes, baseName(modelUrl)) ?? loadPhoto(imageBytes, baseName(imageUrl), params);
     if (error) { fail(error); return; }
