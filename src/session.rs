@@ -43,7 +43,7 @@ use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
-use crate::score::refine::{Refiner, oriented_coverage};
+use crate::score::refine::{Refiner, oriented_coverages};
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -213,9 +213,12 @@ pub struct ScoredCandidate {
     pub score: f64,
     /// Whether the refinement produced it.
     pub refined: bool,
-    /// Oriented edge coverage after refinement ([`oriented_coverage`]), the reported score; `None`
-    /// until refined.
+    /// The verification score after refinement ([`VERIFY_WEIGHTS`] over
+    /// [`Session::verification_features`]), the reported score; `None` until refined.
     pub coverage: Option<f64>,
+    /// Oriented edge coverage after refinement at 1.5, 3 and 5 px ([`oriented_coverages`]).
+    #[serde(skip)]
+    pub coverages: Option<[f64; 3]>,
 }
 
 /// Photo features computed in separate units (each an indivisible step).
@@ -297,8 +300,16 @@ fn plausible(mesh: &Mesh, p: &Proposal, w: u32, h: u32) -> bool {
 /// smaller can have been matched.
 const MIN_DIAGONAL_PX: f64 = 60.0;
 
-/// A rendered edge pixel is covered when a photo edge of its direction lies this close, pixels.
-const COVERAGE_RADIUS_PX: f32 = 3.0;
+/// A rendered edge pixel is covered when a photo edge of its direction lies this close, pixels
+/// (three radii: the verification score weighs them, [`VERIFY_WEIGHTS`]).
+const COVERAGE_RADII_PX: [f32; 3] = [1.5, 3.0, 5.0];
+
+/// Length of [`Session::verification_features`].
+pub const VERIFY_DIM: usize = 14;
+
+/// Weights of the verification score over [`Session::verification_features`]: the oriented
+/// coverage at 3 px alone.
+pub const VERIFY_WEIGHTS: [f64; VERIFY_DIM] = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
 
 /// A detection of one model in one photo, run in slices (module docs).
 pub struct Session {
@@ -702,7 +713,7 @@ impl Session {
             .features(&self.mesh, features, &proposal, inliers as u32)
             .map_err(|e| stage_err("scoring")(&e))?;
         let score = self.svm.score(&x).map_err(|e| stage_err("scoring")(&e))?;
-        Ok(ScoredCandidate { proposal, inliers, d_cost, features: x.to_vec(), score, refined, coverage: None })
+        Ok(ScoredCandidate { proposal, inliers, d_cost, features: x.to_vec(), score, refined, coverage: None, coverages: None })
     }
 
     /// Non-maximum suppression over `indices` of the scored candidates by `key` (higher first).
@@ -768,9 +779,10 @@ impl Session {
     fn verify(&mut self, index: usize, pose: Proposal) -> Result<(), SessionError> {
         let Some(start) = self.scored.get(index).cloned() else { return Ok(()) };
         let features = self.features.as_ref().ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
-        let coverage = oriented_coverage(&mut self.renderer, &self.mesh, features, &pose, COVERAGE_RADIUS_PX).unwrap_or(0.0);
+        let c = oriented_coverages(&mut self.renderer, &self.mesh, features, &pose, &COVERAGE_RADII_PX).unwrap_or_default();
         let mut s = self.score(pose, start.inliers, start.d_cost, true)?;
-        s.coverage = Some(coverage);
+        s.coverages = Some([c.first().copied().unwrap_or(0.0), c.get(1).copied().unwrap_or(0.0), c.get(2).copied().unwrap_or(0.0)]);
+        s.coverage = self.verification_features(&s).map(|x| x.iter().zip(&VERIFY_WEIGHTS).map(|(a, b)| a * b).sum());
         self.scored[index] = s;
         Ok(())
     }
@@ -840,6 +852,31 @@ impl Session {
             .flat_map(|s| s.candidates().iter().map(|c| (c.pose, c.focal_px, c.inliers.len())))
             .collect()
     }
+    /// The features of the verification score of a refined candidate (`None` before refinement):
+    /// oriented coverage at 1.5, 3 and 5 px; G(P)'s HOG cosines, region (capped at 2), chamfers
+    /// over their τ (τ = ∞ over 100 px), texture; inliers / 20; the SVM score of Eq. 1; 1 (bias).
+    pub fn verification_features(&self, c: &ScoredCandidate) -> Option<[f64; VERIFY_DIM]> {
+        let cov = c.coverages?;
+        let g = &c.features;
+        let at = |i: usize| g.get(i).copied().unwrap_or(0.0);
+        Some([
+            cov[0],
+            cov[1],
+            cov[2],
+            at(0),
+            at(1),
+            at(2).min(2.0),
+            at(3) / 10.0,
+            at(4) / 25.0,
+            at(5) / 50.0,
+            (at(6) / 100.0).min(2.0),
+            at(7),
+            c.inliers as f64 / 20.0,
+            c.score,
+            1.0,
+        ])
+    }
+
     /// The photo's features (edges, distance transform, fine HOG, superpixels, LBP), once computed.
     pub fn photo_features(&self) -> Option<&PhotoFeatures> {
         self.features.as_ref()

@@ -226,18 +226,25 @@ fn full_cost(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Ca
 /// with the rendered edge's normal (|cos| ≥ [`MIN_NORMAL_COS`]); rendered pixels without a defined
 /// normal (corners) are skipped. `None` when nothing renders.
 pub fn oriented_coverage(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radius_px: f32) -> Option<f64> {
+    oriented_coverages(renderer, mesh, photo, c, &[radius_px]).map(|v| v[0])
+}
+
+/// [`oriented_coverage`] for several radii from one render.
+pub fn oriented_coverages(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radii_px: &[f32]) -> Option<Vec<f64>> {
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
     let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
     let edges = render.edge_map(&EdgeOptions::default());
     let [ox, oy] = render.origin;
     let w = photo.width;
-    let (mut hit, mut n) = (0usize, 0usize);
+    let mut hits = vec![0usize; radii_px.len()];
+    let mut n = 0usize;
     for [x, y] in edges.pixels() {
         let Some(rn) = edge_normal(&edges, x, y) else { continue };
         n += 1;
         let (ix, iy) = (x + ox, y + oy);
-        if !(photo.distance.dist(ix, iy) <= radius_px) {
+        let d = photo.distance.dist(ix, iy);
+        if !radii_px.iter().any(|&r| d <= r) {
             continue;
         }
         let Some((ex, ey)) = photo.distance.nearest_edge(ix, iy) else { continue };
@@ -245,10 +252,14 @@ pub fn oriented_coverage(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeat
         let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
         let gn = (gx * gx + gy * gy).sqrt();
         if gn > 1e-6 && (rn.x * gx + rn.y * gy).abs() / gn >= MIN_NORMAL_COS {
-            hit += 1;
+            for (h, &r) in hits.iter_mut().zip(radii_px) {
+                if d <= r {
+                    *h += 1;
+                }
+            }
         }
     }
-    (n > 0).then(|| hit as f64 / n as f64)
+    (n > 0).then(|| hits.iter().map(|&h| h as f64 / n as f64).collect())
 }
 
 /// Refines `start` on the photo's edges (module docs), all iterations at once.
@@ -311,6 +322,11 @@ impl Refiner {
     /// Iterations run so far.
     pub fn iterations(&self) -> u32 {
         self.iterations
+    }
+
+    /// The current iterate.
+    pub fn current(&self) -> &Candidate {
+        &self.current
     }
 
     fn stop(&mut self, why: Termination) -> Result<bool, ScoreError> {

@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""Learns the verification score of src/session.rs (VERIFY_WEIGHTS) from refined candidates.
+
+Input: JSON lines from `cargo run --release --example collect_verify -- SCENES N known` (training
+scenes only), and validation lines to report on. A candidate is positive when its symmetric Eq. 9
+error is below 0.1. The model is a logistic regression on the features (pointwise, so scores stay
+comparable across photos, as AP needs), L2-regularised; the regularisation is chosen on the
+validation lines by the number of scenes whose top candidate is correct.
+
+    scripts/train_verify.py TRAIN.jsonl VAL.jsonl [VAL2.jsonl ...]
+"""
+import json
+import sys
+
+import numpy as np
+
+
+def load(paths):
+    rows = [json.loads(line) for p in paths for line in open(p) if line.strip()]
+    x = np.array([r["x"] for r in rows], dtype=float)
+    y = np.array([1.0 if r["err"] < 0.1 else 0.0 for r in rows])
+    scenes = [r["scene"] for r in rows]
+    return x, y, scenes
+
+
+def top1(x, y, scenes, w):
+    s = x @ w
+    best = {}
+    for i, sc in enumerate(scenes):
+        if sc not in best or s[i] > s[best[sc]]:
+            best[sc] = i
+    return sum(int(y[i]) for i in best.values()), len(best)
+
+
+def fit(x, y, lam, steps=4000, lr=0.5):
+    # Standardise (except the bias column), fit, map back.
+    mu, sd = x.mean(0), x.std(0)
+    mu[-1], sd[-1] = 0.0, 1.0
+    sd[sd < 1e-9] = 1.0
+    z = (x - mu) / sd
+    w = np.zeros(x.shape[1])
+    pos = max(y.sum(), 1.0)
+    cw = np.where(y > 0, len(y) / (2 * pos), len(y) / (2 * max(len(y) - pos, 1.0)))
+    for _ in range(steps):
+        p = 1 / (1 + np.exp(-(z @ w)))
+        g = z.T @ (cw * (p - y)) / len(y) + lam * np.r_[w[:-1], 0.0]
+        w -= lr * g
+    wx = w / sd
+    wx[-1] = w[-1] - (mu / sd)[:-1] @ w[:-1]
+    return wx
+
+
+def fit_listwise(x, y, scenes, lam, steps=3000, lr=0.3):
+    """Per-scene softmax: maximise the probability mass of the correct candidates of each scene
+    that has one (only the ranking within a photo is learnt)."""
+    mu, sd = x.mean(0), x.std(0)
+    mu[-1], sd[-1] = 0.0, 1.0
+    sd[sd < 1e-9] = 1.0
+    z = (x - mu) / sd
+    groups = {}
+    for i, sc in enumerate(scenes):
+        groups.setdefault(sc, []).append(i)
+    groups = [np.array(g) for g in groups.values() if y[g].sum() > 0 and y[g].sum() < len(g)]
+    w = np.zeros(x.shape[1])
+    for _ in range(steps):
+        g_total = lam * np.r_[w[:-1], 0.0]
+        for g in groups:
+            s = z[g] @ w
+            p = np.exp(s - s.max()); p /= p.sum()
+            q = p * y[g]; q /= q.sum()
+            g_total += z[g].T @ (p - q) / len(groups)
+        w -= lr * g_total
+    wx = w / sd
+    wx[-1] = w[-1] - (mu / sd)[:-1] @ w[:-1]
+    return wx
+
+
+def main():
+    xt, yt, st = load([sys.argv[1]])
+    xv, yv, sv = load(sys.argv[2:])
+    base = np.zeros(xt.shape[1]); base[1] = 1.0
+    print(f"train: {len(yt)} candidates, {int(yt.sum())} positive, {len(set(st))} scenes; val: {len(yv)}, {int(yv.sum())} positive, {len(set(sv))} scenes")
+    print("coverage at 3 px alone: train top-1 %d/%d, val top-1 %d/%d" % (*top1(xt, yt, st, base), *top1(xv, yv, sv, base)))
+    best = None
+    for lam in [1e-4, 1e-3, 1e-2, 3e-2, 1e-1, 3e-1]:
+        w = fit(xt, yt, lam)
+        tr, vl = top1(xt, yt, st, w), top1(xv, yv, sv, w)
+        print(f"lambda {lam:g}: train top-1 {tr[0]}/{tr[1]}, val top-1 {vl[0]}/{vl[1]}")
+        if best is None or vl[0] > best[0]:
+            best = (vl[0], lam, w)
+    for lam in [1e-3, 1e-2, 3e-2, 1e-1]:
+        w = fit_listwise(xt, yt, st, lam)
+        tr, vl = top1(xt, yt, st, w), top1(xv, yv, sv, w)
+        print(f"listwise lambda {lam:g}: train top-1 {tr[0]}/{tr[1]}, val top-1 {vl[0]}/{vl[1]}")
+    print("chosen lambda", best[1])
+    print("VERIFY_WEIGHTS = [" + ", ".join(f"{v:.6}" for v in best[2]) + "]")
+
+
+if __name__ == "__main__":
+    main()
