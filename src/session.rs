@@ -21,7 +21,8 @@
 //!
 //! The core never reads a clock: the caller passes a [`Budget`] (the facade checks
 //! `performance.now()`, the CLI runs unbounded) and measures time per stage itself. The longest
-//! indivisible units are the superpixels of a 1024-px photo and one cluster's templates.
+//! indivisible units are one cluster's templates, one G(P) and the last superpixel step (the
+//! merges; the segmentation runs in [`Segmenter`] steps).
 
 use crate::detect::lda::{LdaOptions, LdaSolver, Template, TemplateBank};
 use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
@@ -37,7 +38,7 @@ use crate::image::gradient::Gradients;
 use crate::image::gray::{GrayF32, rgb_to_gray};
 use crate::image::hog::{HogMap, HogPyramid, hog, hog_pyramid};
 use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern};
-use crate::image::superpixels::{SuperpixelParams, Superpixels, felzenszwalb_rgb};
+use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
@@ -230,6 +231,7 @@ struct ImageParts {
     gradients: Option<Gradients>,
     edge_hog: Option<HogMap>,
     superpixels: Option<Superpixels>,
+    segmenter: Option<Segmenter>,
     lbp: Option<LbpCodes>,
 }
 
@@ -469,8 +471,13 @@ impl Session {
     fn unit(&mut self) -> Result<(), SessionError> {
         self.cursor = match std::mem::replace(&mut self.cursor, Cursor::Done) {
             Cursor::Image(i) => {
-                self.image_unit(i)?;
-                if i + 1 < IMAGE_UNITS { Cursor::Image(i + 1) } else { Cursor::Model }
+                if !self.image_unit(i)? {
+                    Cursor::Image(i)
+                } else if i + 1 < IMAGE_UNITS {
+                    Cursor::Image(i + 1)
+                } else {
+                    Cursor::Model
+                }
             }
             Cursor::Model => {
                 self.model_unit()?;
@@ -545,7 +552,8 @@ impl Session {
         Ok(())
     }
 
-    fn image_unit(&mut self, i: usize) -> Result<(), SessionError> {
+    /// Image unit `i`; false when it needs more calls (the superpixels run in [`Segmenter`] steps).
+    fn image_unit(&mut self, i: usize) -> Result<bool, SessionError> {
         let e = stage_err("image");
         let p = &mut self.parts;
         match i {
@@ -560,7 +568,19 @@ impl Session {
                 p.gradients = Some(PhotoFeatures::smoothed_gradients(g, CannyParams::default().sigma).map_err(|x| e(&x))?);
                 p.edge_hog = Some(hog(&p.edges.as_ref().ok_or_else(|| e(&"no edges"))?.to_gray(), FINE_SBIN).map_err(|x| e(&x))?);
             }
-            4 => p.superpixels = Some(felzenszwalb_rgb(&self.photo.rgb, &SuperpixelParams::default()).map_err(|x| e(&x))?),
+            4 => {
+                let seg = match p.segmenter.as_mut() {
+                    Some(seg) => seg,
+                    None => p.segmenter.insert(Segmenter::rgb(&self.photo.rgb, &SuperpixelParams::default()).map_err(|x| e(&x))?),
+                };
+                match seg.step().map_err(|x| e(&x))? {
+                    Some(sp) => {
+                        p.superpixels = Some(sp);
+                        p.segmenter = None;
+                    }
+                    None => return Ok(false),
+                }
+            }
             5 => {
                 let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
                 p.lbp = Some(local_binary_pattern(g, 8, 1.0, LbpMethod::Uniform).map_err(|x| e(&x))?);
@@ -584,7 +604,7 @@ impl Session {
                 self.features = Some(f);
             }
         }
-        Ok(())
+        Ok(true)
     }
 
     fn model_unit(&mut self) -> Result<(), SessionError> {

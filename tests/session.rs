@@ -16,7 +16,7 @@ fn run(known_focal: bool) -> (String, Vec<Stage>) {
     let mut s = Session::new(mesh, photo, options).expect("session");
     let mut stages = Vec::new();
     loop {
-        let p = s.step(&mut Units(3)).expect("step");
+        let p = s.step(&mut Units(1)).expect("step");
         if stages.last() != Some(&p.stage) {
             stages.push(p.stage);
         }

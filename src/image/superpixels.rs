@@ -50,18 +50,23 @@ pub struct Superpixels {
 
 /// Superpixels of an RGB photo (channels as 8-bit / 255).
 pub fn felzenszwalb_rgb(img: &RgbImage, params: &SuperpixelParams) -> Result<Superpixels, FeatureError> {
-    let (w, h) = img.dimensions();
-    let raw = img.as_raw();
-    let chans = (0..3)
-        .map(|c| GrayF32::from_raw(w, h, raw.iter().skip(c).step_by(3).map(|&v| v as f32 / 255.0).collect()))
-        .collect::<Result<Vec<_>, _>>()?;
-    segment(&chans, params)
+    let mut s = Segmenter::rgb(img, params)?;
+    loop {
+        if let Some(out) = s.step()? {
+            return Ok(out);
+        }
+    }
 }
 
 /// Superpixels of a grey image on the 0–255 scale (divided by 255 first, as for 8-bit input).
 pub fn felzenszwalb_gray(img: &GrayF32, params: &SuperpixelParams) -> Result<Superpixels, FeatureError> {
     let g = GrayF32::from_raw(img.width, img.height, img.data.iter().map(|v| v / 255.0).collect())?;
-    segment(&[g], params)
+    let mut s = Segmenter::new(vec![g], params)?;
+    loop {
+        if let Some(out) = s.step()? {
+            return Ok(out);
+        }
+    }
 }
 
 /// Union–find whose root is the smallest index of its set (as scikit-image's `join_trees`).
@@ -88,89 +93,185 @@ impl Forest {
     }
 }
 
-fn segment(chans: &[GrayF32], params: &SuperpixelParams) -> Result<Superpixels, FeatureError> {
-    if !(params.scale >= 0.0 && params.scale.is_finite()) {
-        return Err(FeatureError::BadParameter { name: "scale", value: params.scale.to_string(), rule: "finite and ≥ 0" });
+/// The segmentation in resumable steps ([`Segmenter::step`]), so that a browser spends one
+/// bounded slice per frame: smoothing; the graph; four passes of a stable radix sort of the edge
+/// weights (one byte each; written here, not a comparison sort, because each pass is a short,
+/// splittable O(n) loop and stability gives the same order as sorting by (weight, position));
+/// the merges and labels.
+#[derive(Debug, Clone)]
+pub struct Segmenter {
+    params: SuperpixelParams,
+    chans: Vec<GrayF32>,
+    stage: u8,
+    width: usize,
+    height: usize,
+    /// Edge weights (non-negative f32 bit patterns, which order like the values) and end points.
+    weights: Vec<u32>,
+    ends: Vec<(u32, u32)>,
+    order: Vec<u32>,
+    scratch: Vec<u32>,
+}
+
+impl Segmenter {
+    /// A segmentation of an RGB photo.
+    pub fn rgb(img: &RgbImage, params: &SuperpixelParams) -> Result<Self, FeatureError> {
+        let (w, h) = img.dimensions();
+        let raw = img.as_raw();
+        let chans = (0..3)
+            .map(|c| GrayF32::from_raw(w, h, raw.iter().skip(c).step_by(3).map(|&v| v as f32 / 255.0).collect()))
+            .collect::<Result<Vec<_>, _>>()?;
+        Self::new(chans, params)
     }
-    let smooth = chans.iter().map(|c| gaussian_blur(c, params.sigma)).collect::<Result<Vec<_>, _>>()?;
-    let (w, h) = (smooth[0].w(), smooth[0].h());
-    let n = w * h;
-    let cost = |a: usize, b: usize| -> f32 {
-        let mut s = 0.0f32;
-        for c in &smooth {
-            let d = c.data[a] - c.data[b];
-            s += d * d;
+
+    /// A segmentation of channels on [0, 1].
+    pub fn new(chans: Vec<GrayF32>, params: &SuperpixelParams) -> Result<Self, FeatureError> {
+        if !(params.scale >= 0.0 && params.scale.is_finite()) {
+            return Err(FeatureError::BadParameter { name: "scale", value: params.scale.to_string(), rule: "finite and ≥ 0" });
         }
-        s.sqrt()
-    };
-    // Edges as (sort key, a, b): right, down, down-right, up-right (scikit-image's order).
-    let mut edges: Vec<(u64, u32, u32)> = Vec::with_capacity(4 * n);
-    let mut push = |a: usize, b: usize| {
-        let k = edges.len() as u64;
-        // Non-negative f32 bit patterns order like the values.
-        edges.push((((cost(a, b).to_bits() as u64) << 32) | k, a as u32, b as u32));
-    };
-    for y in 0..h {
-        for x in 0..w.saturating_sub(1) {
-            push(y * w + x + 1, y * w + x);
-        }
+        Ok(Self { params: *params, chans, stage: 0, width: 0, height: 0, weights: Vec::new(), ends: Vec::new(), order: Vec::new(), scratch: Vec::new() })
     }
-    for y in 1..h {
-        for x in 0..w {
-            push(y * w + x, (y - 1) * w + x);
-        }
+
+    /// Steps in all (for progress).
+    pub const STEPS: u8 = 7;
+
+    /// Steps done.
+    pub fn done(&self) -> u8 {
+        self.stage
     }
-    for y in 1..h {
-        for x in 1..w {
-            push(y * w + x, (y - 1) * w + x - 1);
-        }
-    }
-    for y in 0..h.saturating_sub(1) {
-        for x in 1..w {
-            push(y * w + x, (y + 1) * w + x - 1);
-        }
-    }
-    edges.sort_unstable_by_key(|e| e.0);
-    // scikit-image divides `scale` by 255 inside its Cython kernel (checked against it).
-    let k = params.scale / 255.0;
-    let mut f = Forest { parent: (0..n as u32).collect() };
-    let mut size = vec![1u32; n];
-    let mut inner = vec![0.0f32; n];
-    for &(key, a, b) in &edges {
-        let c = f32::from_bits((key >> 32) as u32);
-        let (ra, rb) = (f.find(a), f.find(b));
-        if ra == rb {
-            continue;
-        }
-        let ta = inner[ra as usize] + k / size[ra as usize] as f32;
-        let tb = inner[rb as usize] + k / size[rb as usize] as f32;
-        if c < ta.min(tb) {
-            let r = f.join(ra, rb);
-            size[r as usize] = size[ra as usize] + size[rb as usize];
-            inner[r as usize] = c;
-        }
-    }
-    for &(_, a, b) in &edges {
-        let (ra, rb) = (f.find(a), f.find(b));
-        if ra != rb && (size[ra as usize] < params.min_size || size[rb as usize] < params.min_size) {
-            let r = f.join(ra, rb);
-            size[r as usize] = size[ra as usize] + size[rb as usize];
+
+    /// One step; the superpixels after the last.
+    pub fn step(&mut self) -> Result<Option<Superpixels>, FeatureError> {
+        let stage = self.stage;
+        self.stage = self.stage.saturating_add(1);
+        match stage {
+            0 => {
+                let sigma = self.params.sigma;
+                self.chans = self.chans.iter().map(|c| gaussian_blur(c, sigma)).collect::<Result<Vec<_>, _>>()?;
+                Ok(None)
+            }
+            1 => {
+                self.graph();
+                Ok(None)
+            }
+            2..=5 => {
+                self.radix_pass(u32::from(stage - 2) * 8);
+                Ok(None)
+            }
+            _ => Ok(Some(self.merge())),
         }
     }
-    let mut label_of_root = vec![u32::MAX; n];
-    let mut labels = vec![0u32; n];
-    let mut sizes = Vec::new();
-    for i in 0..n {
-        let r = f.find(i as u32) as usize;
-        if label_of_root[r] == u32::MAX {
-            label_of_root[r] = sizes.len() as u32;
-            sizes.push(0);
+
+    /// The 8-connected graph: right, down, down-right, up-right edges (scikit-image's order).
+    fn graph(&mut self) {
+        let Some(first) = self.chans.first() else { return };
+        let (w, h) = (first.w(), first.h());
+        (self.width, self.height) = (w, h);
+        let n = w * h;
+        let smooth = &self.chans;
+        let cost = |a: usize, b: usize| -> f32 {
+            let mut s = 0.0f32;
+            for c in smooth {
+                let d = c.data[a] - c.data[b];
+                s += d * d;
+            }
+            s.sqrt()
+        };
+        let mut weights = Vec::with_capacity(4 * n);
+        let mut ends = Vec::with_capacity(4 * n);
+        let mut push = |a: usize, b: usize| {
+            weights.push(cost(a, b).to_bits());
+            ends.push((a as u32, b as u32));
+        };
+        for y in 0..h {
+            for x in 0..w.saturating_sub(1) {
+                push(y * w + x + 1, y * w + x);
+            }
         }
-        let l = label_of_root[r];
-        labels[i] = l;
-        sizes[l as usize] += 1;
+        for y in 1..h {
+            for x in 0..w {
+                push(y * w + x, (y - 1) * w + x);
+            }
+        }
+        for y in 1..h {
+            for x in 1..w {
+                push(y * w + x, (y - 1) * w + x - 1);
+            }
+        }
+        for y in 0..h.saturating_sub(1) {
+            for x in 1..w {
+                push(y * w + x, (y + 1) * w + x - 1);
+            }
+        }
+        self.order = (0..weights.len() as u32).collect();
+        self.scratch = vec![0; weights.len()];
+        self.weights = weights;
+        self.ends = ends;
     }
-    Ok(Superpixels { width: w as u32, height: h as u32, labels, count: sizes.len() as u32, sizes })
+
+    /// One stable counting-sort pass of `order` by the weight byte at `shift`.
+    fn radix_pass(&mut self, shift: u32) {
+        let mut count = [0usize; 257];
+        for &i in &self.order {
+            count[((self.weights[i as usize] >> shift) & 0xff) as usize + 1] += 1;
+        }
+        for k in 0..256 {
+            count[k + 1] += count[k];
+        }
+        for &i in &self.order {
+            let byte = ((self.weights[i as usize] >> shift) & 0xff) as usize;
+            self.scratch[count[byte]] = i;
+            count[byte] += 1;
+        }
+        std::mem::swap(&mut self.order, &mut self.scratch);
+    }
+
+    /// The merges in increasing weight, the small-region merges, the labels.
+    fn merge(&mut self) -> Superpixels {
+        let (w, h) = (self.width, self.height);
+        let n = w * h;
+        // scikit-image divides `scale` by 255 inside its Cython kernel (checked against it).
+        let k = self.params.scale / 255.0;
+        let mut f = Forest { parent: (0..n as u32).collect() };
+        let mut size = vec![1u32; n];
+        let mut inner = vec![0.0f32; n];
+        for &e in &self.order {
+            let c = f32::from_bits(self.weights[e as usize]);
+            let (a, b) = self.ends[e as usize];
+            let (ra, rb) = (f.find(a), f.find(b));
+            if ra == rb {
+                continue;
+            }
+            let ta = inner[ra as usize] + k / size[ra as usize] as f32;
+            let tb = inner[rb as usize] + k / size[rb as usize] as f32;
+            if c < ta.min(tb) {
+                let r = f.join(ra, rb);
+                size[r as usize] = size[ra as usize] + size[rb as usize];
+                inner[r as usize] = c;
+            }
+        }
+        for &e in &self.order {
+            let (a, b) = self.ends[e as usize];
+            let (ra, rb) = (f.find(a), f.find(b));
+            if ra != rb && (size[ra as usize] < self.params.min_size || size[rb as usize] < self.params.min_size) {
+                let r = f.join(ra, rb);
+                size[r as usize] = size[ra as usize] + size[rb as usize];
+            }
+        }
+        let mut label_of_root = vec![u32::MAX; n];
+        let mut labels = vec![0u32; n];
+        let mut sizes = Vec::new();
+        for i in 0..n {
+            let r = f.find(i as u32) as usize;
+            if label_of_root[r] == u32::MAX {
+                label_of_root[r] = sizes.len() as u32;
+                sizes.push(0);
+            }
+            let l = label_of_root[r];
+            labels[i] = l;
+            sizes[l as usize] += 1;
+        }
+        Superpixels { width: w as u32, height: h as u32, labels, count: sizes.len() as u32, sizes }
+    }
 }
 
 #[cfg(test)]
