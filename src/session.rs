@@ -12,12 +12,13 @@
 //! 6. **scoring**: the best candidates by L + D get the global features G(P) and the SVM score
 //!    (Eq. 1); non-maximum suppression;
 //! 7. **refinement and verification**: the best [`SessionOptions::refine_top`] after NMS are refined
-//!    on the photo's edges ([`Refiner`], one iteration per unit) and ranked by their oriented edge coverage
-//!    ([`oriented_coverage`]): the fraction of the model's rendered edges that lie on a photo edge of
-//!    the same direction. That fraction is the reported score, in [0, 1] and comparable across
-//!    photos. (The SVM's score of Eq. 1 decides which candidates get refined; on the validation
-//!    scenes, ranking the refined candidates by coverage picked a correct pose about 4 times as
-//!    often as the SVM score did, docs/RESULTS.md.)
+//!    on the photo's edges ([`Refiner`], one iteration per unit) and ranked by a verification score
+//!    ([`VERIFY_WEIGHTS`], a logistic regression learnt on refined candidates of training scenes)
+//!    whose main terms are the oriented edge coverage ([`oriented_coverages`]: the fraction of the
+//!    model's rendered edges that lie on a photo edge of the same direction, at 1.5, 3 and 5 px)
+//!    and G(P). That score is the reported one (a logit, comparable across photos). The SVM score
+//!    of Eq. 1 decides which candidates get refined; ranking the refined ones by it picked a
+//!    correct pose far less often than coverage (docs/RESULTS.md).
 //!
 //! The core never reads a clock: the caller passes a [`Budget`] (the facade checks
 //! `performance.now()`, the CLI runs unbounded) and measures time per stage itself. The longest
@@ -309,9 +310,13 @@ const COVERAGE_RADII_PX: [f32; 3] = [1.5, 3.0, 5.0];
 /// Length of [`Session::verification_features`].
 pub const VERIFY_DIM: usize = 14;
 
-/// Weights of the verification score over [`Session::verification_features`]: the oriented
-/// coverage at 3 px alone.
-pub const VERIFY_WEIGHTS: [f64; VERIFY_DIM] = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+/// Weights of the verification score over [`Session::verification_features`] (a logit: higher is
+/// better). Learnt by `scripts/train_verify.py` (logistic regression, λ = 0.1) on the refined
+/// candidates of 168 training scenes (seeds 101 and 102 over the training photos, known f, 90
+/// correct); on the 36 validation scenes the top candidate is correct in 11 against 10 with the
+/// coverage at 3 px alone (docs/RESULTS.md).
+pub const VERIFY_WEIGHTS: [f64; VERIFY_DIM] =
+    [1.30794, 1.33103, 1.4243, 0.540246, 2.61833, 0.566006, -0.222485, 0.404665, 1.17469, 1.26999, 1.48414, 0.132686, 0.107474, -3.99911];
 
 /// A detection of one model in one photo, run in slices (module docs).
 pub struct Session {
