@@ -1,9 +1,9 @@
 //! Verification-score data: every refined (verified) candidate of the session on each scene of a
 //! folder, one JSON line each: scene, symmetric Eq. 9 error, and the candidate's features
 //! (`verification_features` in src/session.rs). `collect_verify SCENES N known|unknown [FIRST] > out.jsonl`
-use finepose::eval::contract::read_ground_truth;
+mod common;
+
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
-use finepose::image::decode::{DecodeLimits, decode_image};
 use finepose::session::{Session, SessionOptions};
 
 fn main() {
@@ -13,13 +13,8 @@ fn main() {
     let known = args.get(3).map(|s| s == "known").unwrap_or(true);
     let first: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(0);
     for i in first..first + n {
-        let stem = format!("{i:04}");
-        let Ok(gt_bytes) = std::fs::read(dir.join("gt").join(format!("{stem}.json"))) else { break };
-        let gt = read_ground_truth(&gt_bytes, "gt").unwrap();
-        let o = &gt.objects[0];
-        let bytes = std::fs::read(dir.join("models").join(&o.model)).unwrap();
-        let mesh = finepose::model::gltf::load_model(&bytes, &|_| None).unwrap().mesh;
-        let photo = decode_image(&std::fs::read(dir.join("images").join(format!("{stem}.png"))).unwrap(), &DecodeLimits::default()).unwrap();
+        let Some(common::SceneCase { stem, object, mesh, photo }) = common::load_scene(dir, i) else { break };
+        let o = &object;
         let opts = SessionOptions { focal_px: known.then_some(o.focal_px), ..SessionOptions::default() };
         let mut s = Session::new(mesh.clone(), photo, opts).unwrap();
         s.run(|_| {}).unwrap();

@@ -1,7 +1,7 @@
 //! Analysis: where the correct detections come from (cluster, scale) and how their centre votes
 //! spread under the nearest cluster's seed.
-use finepose::eval::contract::read_ground_truth;
-use finepose::image::decode::{DecodeLimits, decode_image};
+mod common;
+
 use finepose::detect::viewpoints::{ViewpointOptions, viewpoint_clusters};
 use finepose::geometry::{Point2, rotation_angle_between};
 use finepose::session::{Session, SessionOptions};
@@ -11,12 +11,8 @@ fn main() {
     let dir = std::path::Path::new(&args[1]);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
     for i in 0..n {
-        let stem = format!("{i:04}");
-        let gt = read_ground_truth(&std::fs::read(dir.join("gt").join(format!("{stem}.json"))).unwrap(), "gt").unwrap();
-        let o = &gt.objects[0];
-        let bytes = std::fs::read(dir.join("models").join(&o.model)).unwrap();
-        let mesh = finepose::model::gltf::load_model(&bytes, &|_| None).unwrap().mesh;
-        let photo = decode_image(&std::fs::read(dir.join("images").join(format!("{stem}.png"))).unwrap(), &DecodeLimits::default()).unwrap();
+        let Some(common::SceneCase { stem, object, mesh, photo }) = common::load_scene(dir, i) else { break };
+        let o = &object;
         let opts = SessionOptions { focal_px: Some(o.focal_px), ..SessionOptions::default() };
         let mut s = Session::new(mesh.clone(), photo, opts).unwrap();
         s.run(|_| {}).unwrap();

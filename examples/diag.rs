@@ -1,7 +1,7 @@
 //! Diagnostics of the pipeline on scenes: where the correct pose is lost.
-use finepose::eval::contract::read_ground_truth;
+mod common;
+
 use finepose::eval::metric::pose_error;
-use finepose::image::decode::{DecodeLimits, decode_image};
 use finepose::session::{Session, SessionOptions};
 
 fn main() {
@@ -10,12 +10,8 @@ fn main() {
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
     let known = args.get(3).map(|s| s == "known").unwrap_or(true);
     for i in 0..n {
-        let stem = format!("{i:04}");
-        let gt = read_ground_truth(&std::fs::read(dir.join("gt").join(format!("{stem}.json"))).unwrap(), "gt").unwrap();
-        let o = &gt.objects[0];
-        let bytes = std::fs::read(dir.join("models").join(&o.model)).unwrap();
-        let mesh = finepose::model::gltf::load_model(&bytes, &|_| None).unwrap().mesh;
-        let photo = decode_image(&std::fs::read(dir.join("images").join(format!("{stem}.png"))).unwrap(), &DecodeLimits::default()).unwrap();
+        let Some(common::SceneCase { stem, object, mesh, photo }) = common::load_scene(dir, i) else { break };
+        let o = &object;
         let opts = SessionOptions { focal_px: known.then_some(o.focal_px), ..SessionOptions::default() };
         let mut s = Session::new(mesh.clone(), photo, opts).unwrap();
         s.run(|_| {}).unwrap();

@@ -1,10 +1,10 @@
 //! Experiment: after the session, compare rankings of the refined (verified) candidates.
 //! `cargo run --release --example rank_refined -- SCENES N [known|unknown]`
-use finepose::eval::contract::read_ground_truth;
+mod common;
+
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
-use finepose::image::decode::{DecodeLimits, decode_image};
 use finepose::render::Renderer;
-use finepose::score::refine::oriented_coverage;
+use finepose::score::refine::oriented_coverages;
 use finepose::session::{Session, SessionOptions};
 
 fn main() {
@@ -15,12 +15,8 @@ fn main() {
     let mut renderer = Renderer::new();
     let mut tally = std::collections::BTreeMap::<&str, usize>::new();
     for i in 0..n {
-        let stem = format!("{i:04}");
-        let gt = read_ground_truth(&std::fs::read(dir.join("gt").join(format!("{stem}.json"))).unwrap(), "gt").unwrap();
-        let o = &gt.objects[0];
-        let bytes = std::fs::read(dir.join("models").join(&o.model)).unwrap();
-        let mesh = finepose::model::gltf::load_model(&bytes, &|_| None).unwrap().mesh;
-        let photo = decode_image(&std::fs::read(dir.join("images").join(format!("{stem}.png"))).unwrap(), &DecodeLimits::default()).unwrap();
+        let Some(common::SceneCase { stem, object, mesh, photo }) = common::load_scene(dir, i) else { break };
+        let o = &object;
         let rt = std::env::var("FP_RT").ok().and_then(|v| v.parse().ok()).unwrap_or(SessionOptions::default().refine_top);
         let ri = std::env::var("FP_RI").ok().and_then(|v| v.parse().ok()).unwrap_or(SessionOptions::default().refine_iterations);
         let opts = SessionOptions { focal_px: known.then_some(o.focal_px), refine_top: rt, refine_iterations: ri, ..SessionOptions::default() };
@@ -32,10 +28,8 @@ fn main() {
             .scored()
             .iter()
             .filter_map(|c| {
-                let cov = c.coverage?;
+                let [cov2, cov, cov5] = c.coverages?;
                 let err = symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose);
-                let cov2 = oriented_coverage(&mut renderer, &mesh, pf, &c.proposal, 1.5).unwrap_or(0.0);
-                let cov5 = oriented_coverage(&mut renderer, &mesh, pf, &c.proposal, 5.0).unwrap_or(0.0);
                 Some((err, cov, cov2, cov5, c.features.clone(), c.inliers, c.score))
             })
             .collect();
@@ -50,8 +44,8 @@ fn main() {
             for c in verified.iter().take(p2) {
                 let out = finepose::score::refine_pose(&mut renderer, &mesh, pf, &c.proposal, &ro).unwrap();
                 let cand = out.candidate;
-                let cov = oriented_coverage(&mut renderer, &mesh, pf, &cand, 3.0).unwrap_or(0.0);
-                let cov2 = oriented_coverage(&mut renderer, &mesh, pf, &cand, 1.5).unwrap_or(0.0);
+                let c3 = oriented_coverages(&mut renderer, &mesh, pf, &cand, &[3.0, 1.5]).unwrap_or_default();
+                let (cov, cov2) = (c3.first().copied().unwrap_or(0.0), c3.get(1).copied().unwrap_or(0.0));
                 let err = symmetric_pose_error(mesh.positions(), &sym, &cand.pose, &o.pose);
                 rows.push((err, cov, cov2, cov, c.features.clone(), c.inliers, c.score));
             }

@@ -1,7 +1,7 @@
 //! Experiment: refine every scored candidate and compare rankings after refinement.
-use finepose::eval::contract::read_ground_truth;
+mod common;
+
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
-use finepose::image::decode::{DecodeLimits, decode_image};
 use finepose::render::Renderer;
 use finepose::score::{GlobalScorer, RefineOptions, refine_pose};
 use finepose::score::refine::oriented_coverage;
@@ -15,12 +15,8 @@ fn main() {
     let mut renderer = Renderer::new();
     let mut scorer = GlobalScorer::new();
     for i in 0..n {
-        let stem = format!("{i:04}");
-        let gt = read_ground_truth(&std::fs::read(dir.join("gt").join(format!("{stem}.json"))).unwrap(), "gt").unwrap();
-        let o = &gt.objects[0];
-        let bytes = std::fs::read(dir.join("models").join(&o.model)).unwrap();
-        let mesh = finepose::model::gltf::load_model(&bytes, &|_| None).unwrap().mesh;
-        let photo = decode_image(&std::fs::read(dir.join("images").join(format!("{stem}.png"))).unwrap(), &DecodeLimits::default()).unwrap();
+        let Some(common::SceneCase { stem, object, mesh, photo }) = common::load_scene(dir, i) else { break };
+        let o = &object;
         let opts = SessionOptions { focal_px: Some(o.focal_px), ..SessionOptions::default() };
         let mut s = Session::new(mesh.clone(), photo, opts).unwrap();
         s.run(|_| {}).unwrap();

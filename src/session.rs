@@ -711,16 +711,21 @@ impl Session {
         Ok(())
     }
 
-    /// All RANSAC candidates, best by (inliers, D) first, the top `score_top` kept.
-    fn rank_candidates(&mut self) {
+    /// Whether a candidate may be scored or reported: [`plausible`], and with an unknown focal
+    /// length one within half the sweep's minimum to twice its maximum.
+    fn admissible(&self, p: &Proposal) -> bool {
         let (w, h) = self.size();
         let range = FocalRange::for_image(w, h);
-        let known = self.known_focal().is_some();
+        plausible(&self.mesh, p, w, h) && (self.known_focal().is_some() || (p.focal_px >= range.min_px * 0.5 && p.focal_px <= range.max_px * 2.0))
+    }
+
+    /// All RANSAC candidates, best by (inliers, D) first, the top `score_top` kept.
+    fn rank_candidates(&mut self) {
         let mut all: Vec<(Proposal, usize, f64)> = self
             .searches
             .iter()
             .flat_map(|s| s.candidates().iter().map(|c| (Proposal { pose: c.pose, focal_px: c.focal_px }, c.inliers.len(), c.cost)))
-            .filter(|(p, _, c)| c.is_finite() && plausible(&self.mesh, p, w, h) && (known || (p.focal_px >= range.min_px * 0.5 && p.focal_px <= range.max_px * 2.0)))
+            .filter(|(p, _, c)| c.is_finite() && self.admissible(p))
             .collect();
         all.sort_by(|a, b| b.1.cmp(&a.1).then(a.2.total_cmp(&b.2)));
         all.truncate(self.options.score_top);
@@ -789,13 +794,9 @@ impl Session {
         }
         let Some(refiner) = self.refiner.take() else { return Ok(true) };
         let out = refiner.finish(&mut self.renderer, &self.mesh, features);
-        let (w, h) = self.size();
-        let range = FocalRange::for_image(w, h);
-        let known = self.known_focal().is_some();
-        let sane = |p: &Proposal| plausible(&self.mesh, p, w, h) && (known || (p.focal_px >= range.min_px * 0.5 && p.focal_px <= range.max_px * 2.0));
         // The user's start is theirs to judge: only RANSAC's candidates must look plausible.
         let given = index == 0 && self.options.initial.is_some();
-        let refined = if given || sane(&out.candidate) { out.candidate } else { start.proposal };
+        let refined = if given || self.admissible(&out.candidate) { out.candidate } else { start.proposal };
         self.verify(index, refined)?;
         Ok(true)
     }

@@ -24,8 +24,7 @@
 //!    plus translation over depth) at the final radius, or after [`RefineOptions::max_iterations`].
 //!
 //! The pose returned is the one with the lowest truncated symmetric chamfer (Eq. 8, τ = the
-//! initial radius) of the start and the last iterate (of every iterate with
-//! [`RefineOptions::cost_every_iteration`]), among those whose projected box diagonal stays within
+//! initial radius) over the iterates, among those whose projected box diagonal stays within
 //! [`MAX_SIZE_CHANGE`] of the start's, so refinement never returns a worse alignment than its start,
 //! and stays local: on clutter, an unconstrained chamfer descent shrinks the model onto a patch of
 //! dense edges.
@@ -74,14 +73,11 @@ pub struct RefineOptions {
     pub silhouette_iterations: u32,
     /// Convergence: rotation (rad) + translation / depth below this ends the search. Default: 2e-5.
     pub min_step: f64,
-    /// Evaluate the chamfer of every iterate (the best is returned) rather than of the start and
-    /// the last iterate only (the better is returned; about half the cost). Default: true.
-    pub cost_every_iteration: bool,
 }
 
 impl Default for RefineOptions {
     fn default() -> Self {
-        Self { refine_focal: false, max_iterations: 30, initial_radius_px: 24.0, final_radius_px: 6.0, radius_decay: 0.8, max_points: 800, silhouette_iterations: 6, min_step: 2e-5, cost_every_iteration: true }
+        Self { refine_focal: false, max_iterations: 30, initial_radius_px: 24.0, final_radius_px: 6.0, radius_decay: 0.8, max_points: 800, silhouette_iterations: 6, min_step: 2e-5 }
     }
 }
 
@@ -350,12 +346,10 @@ impl Refiner {
         if !self.local(mesh, &current, w, h) {
             return self.stop(Termination::MaxIterations);
         }
-        if options.cost_every_iteration || it == 0 {
-            if let Some(cost) = full_cost(renderer, mesh, photo, &current, self.tau)
-                && self.best.is_none_or(|(b, _)| cost < b)
-            {
-                self.best = Some((cost, current));
-            }
+        if let Some(cost) = full_cost(renderer, mesh, photo, &current, self.tau)
+            && self.best.is_none_or(|(b, _)| cost < b)
+        {
+            self.best = Some((cost, current));
         }
         let cam = current.camera(w, h)?;
         let Some(roi) = window(mesh, &current, w, h) else {

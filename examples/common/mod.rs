@@ -1,0 +1,31 @@
+//! Shared by the diagnostic examples: one generated scene of a `finepose scenes` folder.
+use std::path::Path;
+
+use finepose::Mesh;
+use finepose::eval::contract::{GtObject, read_ground_truth};
+use finepose::image::decode::{DecodeLimits, Photo, decode_image};
+
+/// Scene `i` of a scenes folder: its stem, its (first) ground-truth object, that object's model and
+/// the photo.
+pub struct SceneCase {
+    pub stem: String,
+    pub object: GtObject,
+    pub mesh: Mesh,
+    pub photo: Photo,
+}
+
+/// Scene `i` of `dir` (gt/, models/, images/), or `None` when it has no ground truth file; any
+/// other failure panics with the path (these are diagnostics).
+pub fn load_scene(dir: &Path, i: usize) -> Option<SceneCase> {
+    let stem = format!("{i:04}");
+    let gt_path = dir.join("gt").join(format!("{stem}.json"));
+    let gt_bytes = std::fs::read(&gt_path).ok()?;
+    let object = read_ground_truth(&gt_bytes, "gt").unwrap_or_else(|e| panic!("{}: {e}", gt_path.display())).objects.into_iter().next()?;
+    let model_path = dir.join("models").join(&object.model);
+    let bytes = std::fs::read(&model_path).unwrap_or_else(|e| panic!("{}: {e}", model_path.display()));
+    let mesh = finepose::model::gltf::load_model(&bytes, &|_| None).unwrap_or_else(|e| panic!("{}: {e}", model_path.display())).mesh;
+    let image_path = dir.join("images").join(format!("{stem}.png"));
+    let photo = decode_image(&std::fs::read(&image_path).unwrap_or_else(|e| panic!("{}: {e}", image_path.display())), &DecodeLimits::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", image_path.display()));
+    Some(SceneCase { stem, object, mesh, photo })
+}
