@@ -318,6 +318,25 @@ pub const VERIFY_DIM: usize = 14;
 pub const VERIFY_WEIGHTS: [f64; VERIFY_DIM] =
     [1.30794, 1.33103, 1.4243, 0.540246, 2.61833, 0.566006, -0.222485, 0.404665, 1.17469, 1.26999, 1.48414, 0.132686, 0.107474, -3.99911];
 
+/// Short names of the entries of [`Session::verification_features`], in order (for reports and the
+/// page's score bars).
+pub const VERIFY_NAMES: [&str; VERIFY_DIM] = [
+    "coverage 1.5 px",
+    "coverage 3 px",
+    "coverage 5 px",
+    "HOG cosine",
+    "HOG cosine (in proposal)",
+    "region",
+    "chamfer τ=10",
+    "chamfer τ=25",
+    "chamfer τ=50",
+    "chamfer τ=∞",
+    "texture",
+    "inliers / 20",
+    "SVM score (Eq. 1)",
+    "bias",
+];
+
 /// A detection of one model in one photo, run in slices (module docs).
 pub struct Session {
     mesh: Mesh,
