@@ -10,13 +10,17 @@
 //! - [`raster`]: scan conversion with a z-buffer, the top-left fill rule, near-plane clipping
 //!   → [`Render`] (depth, face ids), [`Mask`].
 //! - [`edges`]: the edge map of a render: silhouette, creases, depth discontinuities → [`EdgeMap`].
-//! - [`shaded`]: a headlight-shaded RGBA picture of a render (the labelling tool's model view).
+//! - [`shaded`]: a headlight-shaded RGBA picture of a render (the labelling tool's model view) and
+//!   the colour-coded normal map (the paper's Fig. 9, middle).
+//! - [`novel`]: the model turned about its vertical axis with the photo projected onto it as
+//!   texture (the paper's Fig. 9, right).
 //! - [`outline`]: mesh edge analysis once per mesh ([`MeshEdges`]) and the visible projected crease
 //!   and silhouette segments for drawing outlines as vector lines ([`outline_segments`]).
 
 pub mod draw;
 pub mod edges;
 pub mod fingerprint;
+pub mod novel;
 pub mod outline;
 pub mod raster;
 pub mod shaded;
@@ -26,4 +30,5 @@ pub use edges::{EdgeMap, EdgeOptions};
 pub use fingerprint::fingerprint;
 pub use outline::{MeshEdge, MeshEdges, OutlineKind, Segment2, outline_segments};
 pub use raster::{Mask, NO_FACE, Render, RenderOptions, Renderer, render};
-pub use shaded::shaded_rgba;
+pub use novel::{NovelPicture, NovelView, turned_about_vertical};
+pub use shaded::{normals_rgba, shaded_rgba};

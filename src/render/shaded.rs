@@ -1,5 +1,6 @@
-//! A shaded picture of a render, for views a person looks at (the labelling tool's model view): a
-//! headlight Lambertian grey from the camera-frame normals, so every face reads by its slant.
+//! Pictures of a render for views a person looks at: a headlight Lambertian grey from the
+//! camera-frame normals, so every face reads by its slant (the labelling tool's model view), and the
+//! colour-coded normal map of the paper's Fig. 9 (middle).
 
 use super::raster::{NO_FACE, Render};
 
@@ -25,6 +26,30 @@ pub fn shaded_rgba(render: &Render, background: [u8; 4]) -> Vec<u8> {
     out
 }
 
+/// The normal map of a render as RGBA bytes (row-major, 4 per pixel), the paper's Fig. 9 (middle):
+/// each covered pixel's camera-frame unit normal n ([`Render::normals`], OpenCV axes, turned to the
+/// camera) in the usual normal-map colours, i.e. expressed in a viewer frame with x right, y up and z
+/// towards the viewer, `(r, g, b) = (1 + n_x, 1 − n_y, 1 − n_z) / 2`: a face turned to the camera is
+/// (128, 128, 255) blue-violet, one facing right is pink-red, one facing up is green. Covered pixels are
+/// opaque, empty ones `background`.
+pub fn normals_rgba(render: &Render, background: [u8; 4]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(render.face.len() * 4);
+    let mut last = (NO_FACE, [0u8; 4]);
+    let byte = |c: f64| (255.0 * (0.5 * c).clamp(0.0, 1.0)).round() as u8;
+    for &f in &render.face {
+        if f == NO_FACE {
+            out.extend_from_slice(&background);
+            continue;
+        }
+        if f != last.0 {
+            let n = render.facing_normal(f);
+            last = (f, [byte(1.0 + n[0]), byte(1.0 - n[1]), byte(1.0 - n[2]), 255]);
+        }
+        out.extend_from_slice(&last.1);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -43,5 +68,53 @@ mod tests {
         assert_eq!(&px[..4], &[1, 2, 3, 255], "the corner is background");
         let centre = (60 * 160 + 80) * 4;
         assert!(px[centre] > 220, "the top seen from above is bright: {}", px[centre]);
+    }
+
+    /// A unit cube seen along its body diagonal from the +x, +y (up), +z side: three faces visible.
+    fn cube_camera(azimuth_deg: f64, elevation_deg: f64) -> (crate::Mesh, Camera) {
+        use crate::geometry::Point3;
+        let mut b = crate::model::shapes::PartsBuilder::new();
+        b.part("cube", [crate::model::shapes::cuboid(Point3::new(-0.5, 0.0, -0.5), Point3::new(0.5, 1.0, 0.5))]);
+        let mesh = b.build().expect("a valid cube");
+        let target = Point3::new(0.0, 0.5, 0.0);
+        let pose = ModelToCamera::look_at(&Orbit { elevation_deg, azimuth_deg, roll_deg: 0.0, distance_m: 4.0, target });
+        (mesh, Camera { intrinsics: Intrinsics::new(400.0, 200, 200).expect("valid"), pose })
+    }
+
+    #[test]
+    fn a_face_turned_to_the_camera_is_blue_violet_in_the_normal_map() {
+        // Head-on at the +Z face: every covered pixel has n = (0, 0, −1) → (128, 128, 255).
+        let (mesh, cam) = cube_camera(0.0, 0.0);
+        let r = crate::render::render(&mesh, &cam);
+        let px = normals_rgba(&r, [0, 0, 0, 0]);
+        assert_eq!(px.len(), 200 * 200 * 4);
+        assert_eq!(&px[..4], &[0, 0, 0, 0], "the corner is background");
+        let centre = (100 * 200 + 100) * 4;
+        assert_eq!(&px[centre..centre + 4], &[128, 128, 255, 255]);
+        let covered = px.chunks_exact(4).filter(|p| p[3] == 255).count();
+        assert_eq!(covered, r.covered());
+        assert!(px.chunks_exact(4).filter(|p| p[3] == 255).all(|p| p == [128, 128, 255, 255]), "only the front face is seen");
+    }
+
+    #[test]
+    fn the_top_is_green_and_the_right_side_red_from_above_right() {
+        // From the front-right, above: the top (model +Y, camera up) is green, the +X side faces
+        // the viewer's right and is red.
+        let (mesh, cam) = cube_camera(40.0, 30.0);
+        let r = crate::render::render(&mesh, &cam);
+        let px = normals_rgba(&r, [0, 0, 0, 0]);
+        let at = |u: f64, v: f64| -> [u8; 4] {
+            let c = cam.project(&crate::geometry::Point3::new(u, 1.0, v)).expect("in front");
+            let i = (c.y as usize * 200 + c.x as usize) * 4;
+            [px[i], px[i + 1], px[i + 2], px[i + 3]]
+        };
+        // The middle of the top face.
+        let top = at(0.0, 0.0);
+        assert!(top[1] > 200 && top[1] > top[0] && top[1] > top[2] - 60, "top {top:?}");
+        // A point on the +X side, half-way down.
+        let c = cam.project(&crate::geometry::Point3::new(0.5, 0.5, 0.0)).expect("in front");
+        let i = (c.y as usize * 200 + c.x as usize) * 4;
+        let side = [px[i], px[i + 1], px[i + 2]];
+        assert!(side[0] > 180 && side[0] > side[1], "+X side {side:?}");
     }
 }
