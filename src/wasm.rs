@@ -387,6 +387,59 @@ struct DetectorOptions {
 pub struct Detector {
     session: crate::session::Session,
     timings: std::collections::BTreeMap<String, f64>,
+    /// The novel view of one reported detection (its rank and the render at its pose), kept while
+    /// the slider turns it.
+    novel: Option<(usize, crate::render::NovelView)>,
+}
+
+/// The scored candidate behind reported detection `rank` (0 = best): the one with the same pose and
+/// whose verification score is the reported score (`Session::finish` copies both).
+fn reported_candidate(session: &crate::session::Session, rank: usize) -> Option<&crate::session::ScoredCandidate> {
+    let d = session.result()?.detections.get(rank)?;
+    session.scored().iter().find(|c| c.coverage == Some(d.score) && c.proposal.pose == d.pose)
+}
+
+/// The camera of reported detection `rank` at the photo's working size.
+fn reported_camera(session: &crate::session::Session, rank: usize) -> Option<crate::Camera> {
+    let c = reported_candidate(session, rank)?;
+    let photo = session.photo();
+    let intrinsics = crate::Intrinsics::new(c.proposal.focal_px, photo.rgb.width(), photo.rgb.height()).ok()?;
+    Some(crate::Camera { intrinsics, pose: c.proposal.pose })
+}
+
+#[derive(Serialize)]
+struct ScoreTermsJs {
+    /// `VERIFY_NAMES`, in order.
+    names: Vec<&'static str>,
+    /// `VERIFY_WEIGHTS`, in order.
+    weights: Vec<f64>,
+    detections: Vec<DetectionTermsJs>,
+}
+
+#[derive(Serialize)]
+struct DetectionTermsJs {
+    rank: usize,
+    /// The reported score (the sum of `terms`).
+    score: f64,
+    /// The verification features.
+    features: Vec<f64>,
+    /// weight × feature per term.
+    terms: Vec<f64>,
+}
+
+/// The verification score of the first `n` reported detections broken down by term.
+fn score_terms(session: &crate::session::Session, n: usize) -> ScoreTermsJs {
+    use crate::session::{VERIFY_NAMES, VERIFY_WEIGHTS};
+    let count = session.result().map_or(0, |r| r.detections.len()).min(n);
+    let detections = (0..count)
+        .filter_map(|rank| {
+            let c = reported_candidate(session, rank)?;
+            let x = session.verification_features(c)?;
+            let terms = x.iter().zip(&VERIFY_WEIGHTS).map(|(a, w)| a * w).collect();
+            Some(DetectionTermsJs { rank, score: c.coverage.unwrap_or(0.0), features: x.to_vec(), terms })
+        })
+        .collect();
+    ScoreTermsJs { names: VERIFY_NAMES.to_vec(), weights: VERIFY_WEIGHTS.to_vec(), detections }
 }
 
 #[wasm_bindgen]
@@ -413,7 +466,7 @@ impl Detector {
             ..defaults
         };
         let session = crate::session::Session::new(model.mesh.clone(), photo.photo.clone(), options).map_err(js_error)?;
-        Ok(Detector { session, timings: Default::default() })
+        Ok(Detector { session, timings: Default::default(), novel: None })
     }
 
     /// Works for about `budget_ms` milliseconds (at least one indivisible unit); returns
@@ -434,6 +487,36 @@ impl Detector {
         let mut r = r.clone();
         r.timings_ms = self.timings.clone();
         crate::eval::contract::write_detections(&r).map(Some).map_err(js_error)
+    }
+
+    /// The verification score of the first `n` reported detections broken down by term, once
+    /// finished: `{names, weights, detections: [{rank, score, features, terms}]}` with
+    /// `terms[i] = weights[i] · features[i]` summing to `score` (the reported score).
+    #[wasm_bindgen(js_name = scoreTerms)]
+    pub fn score_terms(&self, n: usize) -> Result<JsValue, JsError> {
+        to_js(&score_terms(&self.session, n))
+    }
+
+    /// The normal map of reported detection `rank` (0 = best) at its pose
+    /// ([`crate::render::normals_rgba`]): RGBA bytes at the working size, transparent where the model
+    /// is not; `null` before the result or for a rank not reported.
+    #[wasm_bindgen(js_name = normalMap)]
+    pub fn normal_map(&self, rank: usize) -> Option<Vec<u8>> {
+        let cam = reported_camera(&self.session, rank)?;
+        Some(crate::render::normals_rgba(&crate::render::render(self.session.mesh(), &cam), [0, 0, 0, 0]))
+    }
+
+    /// Reported detection `rank` turned by `angle_deg` about the model's vertical axis, textured
+    /// from the photo ([`crate::render::NovelView`]): RGBA bytes at the working size, transparent
+    /// where the model is not; `null` before the result or for a rank not reported.
+    #[wasm_bindgen(js_name = novelView)]
+    pub fn novel_view(&mut self, rank: usize, angle_deg: f64) -> Option<Vec<u8>> {
+        if self.novel.as_ref().is_none_or(|(r, _)| *r != rank) {
+            let cam = reported_camera(&self.session, rank)?;
+            self.novel = Some((rank, crate::render::NovelView::new(self.session.mesh(), &cam)));
+        }
+        let (_, view) = self.novel.as_mut()?;
+        Some(view.picture(self.session.mesh(), &self.session.photo().rgb, angle_deg, [0, 0, 0, 0]).rgba)
     }
 
     /// The photo's edge map as 0/1 bytes (working size), once computed.

@@ -261,3 +261,54 @@ fn the_labelling_exports_pick_fit_and_round_trip_a_label() {
     let junk = message(import_label(&model, &photo, "{\"image\": 1}", "junk.json"), "junk");
     assert!(junk.contains("junk.json"), "{junk}");
 }
+
+#[wasm_bindgen_test]
+fn the_result_views_and_the_score_terms_of_a_finished_detector() {
+    use finepose::eval::scenes::fixture::catalog_scene;
+    use finepose::session::{VERIFY_DIM, VERIFY_NAMES};
+    use finepose::wasm::Detector;
+    let (_, scene) = catalog_scene("lack", 11, 0).expect("scene");
+    let (w, h) = scene.image.dimensions();
+    let rgba: Vec<u8> = scene.image.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+    let photo = Photo::from_rgba(&rgba, w, h).expect("photo");
+    let mut d = Detector::new(&lack(), &photo, js(&serde_json::json!({"focal": scene.object.focal_px}))).expect("detector");
+    assert!(d.normal_map(0).is_none() && d.novel_view(0, 0.0).is_none(), "no views before the result");
+    while !from_js(d.step(50.0).expect("step"))["finished"].as_bool().expect("a flag") {}
+    let result: serde_json::Value = serde_json::from_str(&d.result().expect("result").expect("finished")).expect("JSON");
+    let reported = result["detections"].as_array().expect("detections");
+    assert!(!reported.is_empty());
+
+    // Score terms: one per verification feature, summing to each reported score.
+    let terms = from_js(d.score_terms(3).expect("terms"));
+    assert_eq!(terms["names"].as_array().expect("names").len(), VERIFY_DIM);
+    assert_eq!(terms["names"][0], VERIFY_NAMES[0]);
+    let rows = terms["detections"].as_array().expect("rows");
+    assert_eq!(rows.len(), reported.len().min(3), "every reported detection has its terms");
+    for (row, det) in rows.iter().zip(reported) {
+        let t: Vec<f64> = row["terms"].as_array().expect("terms").iter().map(|v| v.as_f64().expect("number")).collect();
+        assert_eq!(t.len(), VERIFY_DIM);
+        let score = det["score"].as_f64().expect("score");
+        assert!((t.iter().sum::<f64>() - score).abs() < 1e-9, "{t:?} vs {score}");
+    }
+
+    // The normal map covers the model inside the reported box.
+    let bbox: Vec<f64> = reported[0]["bbox"].as_array().expect("bbox").iter().map(|v| v.as_f64().expect("number")).collect();
+    let normals = d.normal_map(0).expect("normals");
+    assert_eq!(normals.len(), rgba.len());
+    let opaque: Vec<usize> = (0..(w * h) as usize).filter(|&i| normals[4 * i + 3] == 255).collect();
+    assert!(opaque.len() > 100, "{} model pixels", opaque.len());
+    let inside = |i: usize| {
+        let (x, y) = ((i as u32 % w) as f64, (i as u32 / w) as f64);
+        x >= bbox[0] && x < bbox[2] && y >= bbox[1] && y < bbox[3]
+    };
+    assert!(opaque.iter().all(|&i| inside(i)), "the model's pixels lie in the reported box");
+
+    // Unturned, the novel view is the photo under the model; turned, it is another picture.
+    let same = d.novel_view(0, 0.0).expect("novel view");
+    let same_pixels: Vec<usize> = (0..(w * h) as usize).filter(|&i| same[4 * i + 3] == 255).collect();
+    assert_eq!(same_pixels, opaque, "the same pixels as the normal map");
+    assert!(same_pixels.iter().all(|&i| (0..3).all(|c| (i32::from(same[4 * i + c]) - i32::from(rgba[4 * i + c])).abs() <= 1)));
+    let turned = d.novel_view(0, 40.0).expect("novel view");
+    assert_ne!(turned, same);
+    assert_eq!(d.novel_view(0, 0.0).expect("novel view again"), same, "the cached render is the detection's");
+}
