@@ -1,15 +1,26 @@
 // The detection session on the page: Run / Cancel, a slice of work per animation frame, progress
-// per stage, and the stage views (edges, detector hits, candidate outlines, the result). All the
-// vision happens in wasm; this module schedules and draws.
+// per stage, the stage views (edges, detector hits, candidate outlines, the result), the result views
+// of the paper's Fig. 9 (normals at the pose, a novel view textured from the photo) and the score by
+// term. All the vision happens in wasm; this module schedules and draws.
 
 const STAGES = ["image", "model", "detectors", "correspondences", "candidates", "scoring", "refinement"];
 const FRAME_BUDGET_MS = 8;
+// How many detections the score table shows side by side.
+const SCORE_COLUMNS = 3;
+// The novel view's background (no photo behind it, as in Fig. 9).
+const NOVEL_BACKGROUND = "#1b1f24";
 
 export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw }) {
   const ui = {
     run: $("run"), cancel: $("cancel"), view: $("stage-view"), bars: $("stage-bars"),
     results: $("results"), exportJson: $("export-json"), exportPng: $("export-png"), useFocal: $("use-focal"),
+    angle: $("novel-angle"), angleOut: $("novel-angle-out"), scores: $("score-breakdown"), scoreTable: $("score-table"),
   };
+  // An off-screen canvas for the RGBA layers the core draws (normals, novel view), composited over the photo.
+  const layer = document.createElement("canvas");
+  const layerCtx = layer.getContext("2d");
+  // The last time (ms) each result view took to compute and draw, for tests and curious users.
+  window.fineposeViewTimes = {};
   let job = null; // {detector, started, stageTimes, frame, cancelled}
   let lastResult = null;
 
@@ -51,6 +62,8 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
         }
         ctx.putImageData(img, 0, 0);
       }
+    } else if (view === "normals" || view === "novel") {
+      drawResultView(d, view, width, height);
     } else if (view === "hits") {
       const c = d.correspondences();
       for (let i = 0; i + 3 < c.length; i += 4) {
@@ -72,6 +85,67 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
         rank++;
       }
     }
+  }
+
+  /** The RGBA layer `rgba` (working size) drawn over what is on the canvas. */
+  function drawLayer(rgba, width, height, alpha) {
+    if (layer.width !== width || layer.height !== height) { layer.width = width; layer.height = height; }
+    layerCtx.putImageData(new ImageData(new Uint8ClampedArray(rgba), width, height), 0, 0);
+    ctx.save();
+    ctx.globalAlpha = alpha;
+    ctx.drawImage(layer, 0, 0);
+    ctx.restore();
+  }
+
+  /** Fig. 9: the normals of the best detection over the photo, or its novel view on a plain background. */
+  function drawResultView(d, view, width, height) {
+    const t0 = performance.now();
+    const rgba = view === "normals" ? d.normalMap(0) : d.novelView(0, Number(ui.angle.value));
+    if (!rgba) return; // no result yet: the photo alone
+    if (view === "novel") { ctx.fillStyle = NOVEL_BACKGROUND; ctx.fillRect(0, 0, width, height); }
+    drawLayer(rgba, width, height, view === "normals" ? 0.85 : 1);
+    window.fineposeViewTimes[view] = performance.now() - t0;
+  }
+
+  /** The score table: a row per term, a diverging bar per detection (the top SCORE_COLUMNS). */
+  function showScores(d) {
+    const s = d.scoreTerms(SCORE_COLUMNS);
+    const cols = s.detections;
+    if (!cols.length) { ui.scores.hidden = true; return; }
+    const scale = Math.max(1e-9, ...cols.flatMap((c) => c.terms.map(Math.abs)));
+    const fmt = (v) => (v >= 0 ? "+" : "−") + Math.abs(v).toFixed(2);
+    const head = document.createElement("tr");
+    head.innerHTML = `<th scope="col">term</th>${cols.map((c) => `<th scope="col">#${c.rank + 1}</th>`).join("")}`;
+    const rows = s.names.map((name, i) => {
+      const tr = document.createElement("tr");
+      const th = document.createElement("th");
+      th.scope = "row";
+      th.textContent = name;
+      th.title = `weight ${s.weights[i]}`;
+      tr.append(th);
+      for (const c of cols) {
+        const v = c.terms[i];
+        const td = document.createElement("td");
+        td.className = "term";
+        td.dataset.rank = String(c.rank);
+        td.dataset.term = String(v);
+        td.title = `${name}: weight ${s.weights[i].toFixed(3)} × feature ${c.features[i].toFixed(3)} = ${v.toFixed(4)}`;
+        const bar = document.createElement("span");
+        bar.className = v >= 0 ? "bar pos" : "bar neg";
+        bar.style.width = `${(50 * Math.abs(v)) / scale}%`;
+        const num = document.createElement("span");
+        num.className = "num";
+        num.textContent = fmt(v);
+        td.append(bar, num);
+        tr.append(td);
+      }
+      return tr;
+    });
+    const total = document.createElement("tr");
+    total.className = "total";
+    total.innerHTML = `<th scope="row">score</th>${cols.map((c) => `<td data-rank="${c.rank}" data-score="${c.score}">${c.score.toFixed(3)}</td>`).join("")}`;
+    ui.scoreTable.replaceChildren(head, ...rows, total);
+    ui.scores.hidden = false;
   }
 
   function showResults(json) {
@@ -98,6 +172,8 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       lastResult = { detector: job.detector, json: job.detector.result() };
       window.fineposeResult = showResults(lastResult.json);
       ui.view.value = "result";
+      ui.angle.disabled = false;
+      showScores(job.detector);
       setState("done");
       status(`Done in ${Math.round(performance.now() - job.started)} ms: ${window.fineposeResult.detections.length} detections.`);
     } else if (state === "cancelled") {
@@ -135,6 +211,9 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     window.fineposeResult = undefined;
     resetBars();
     ui.results.replaceChildren();
+    ui.scores.hidden = true;
+    ui.scoreTable.replaceChildren();
+    ui.angle.disabled = true;
     ui.exportJson.disabled = ui.exportPng.disabled = true;
     const focal = ui.useFocal.checked ? Number($("s-focal").value) : undefined;
     let detector;
@@ -174,6 +253,11 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   ui.run.addEventListener("click", start);
   ui.cancel.addEventListener("click", () => { if (job) { job.cancelled = true; finish("cancelled"); } });
   ui.view.addEventListener("change", drawView);
+  ui.angle.addEventListener("input", () => {
+    ui.angleOut.value = ui.angle.value;
+    if (ui.view.value !== "novel") ui.view.value = "novel";
+    drawView();
+  });
   ui.exportJson.addEventListener("click", () => lastResult && download(`${app.photoName.replace(/\.[^.]*$/, "")}.json`, new Blob([lastResult.json], { type: "application/json" })));
   ui.exportPng.addEventListener("click", () => canvas.toBlob((b) => b && download("overlay.png", b)));
   return { start, cancel: () => job && finish("cancelled"), isRunning: () => !!job };

@@ -1,5 +1,7 @@
 // The detection session in the page: ?run=1 runs the whole pipeline a slice per animation frame,
-// the state goes running → done, the result is the CLI's JSON shape, and Cancel stops a run that
+// the state goes running → done, the result is the CLI's JSON shape, the result views of Fig. 9
+// (normals, a novel view turned by a slider) draw the model inside the detection's box, the score
+// table breaks the top scores into VERIFY_DIM terms that sum to them, and Cancel stops a run that
 // can then be started again.
 import { ROOT, serve, browser, checks } from "./harness.mjs";
 import { readFileSync } from "node:fs";
@@ -17,7 +19,10 @@ try {
   // Long tasks: recorded from the start of the page.
   await page.addInitScript(() => {
     window.__longTasks = [];
-    new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__longTasks.push(e.duration); }).observe({ type: "longtask", buffered: true });
+    window.__longTaskSpans = [];
+    new PerformanceObserver((l) => {
+      for (const e of l.getEntries()) { window.__longTasks.push(e.duration); window.__longTaskSpans.push([e.startTime, e.duration]); }
+    }).observe({ type: "longtask", buffered: true });
   });
   const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
   const q = new URLSearchParams({ model: pair.model, image: pair.image, focal: String(pair.view.focal), run: "1" });
@@ -40,6 +45,79 @@ try {
     `${JSON.stringify(d[0] ?? null).slice(0, 160)} vs ${JSON.stringify(native.detections[0] ?? null).slice(0, 160)}`);
   const longest = Math.max(0, ...r.long);
   console.log(`  info long tasks: ${r.long.length}, longest ${Math.round(longest)} ms`);
+
+  // ---- The result views (Fig. 9) and the score by term ----
+  const verifyDim = Number(/pub const VERIFY_DIM: usize = (\d+);/.exec(readFileSync(join(ROOT, "src/session.rs"), "utf8"))?.[1]);
+  const v = await page.evaluate(async ({ imageUrl }) => {
+    const canvas = document.getElementById("view");
+    const ctx = canvas.getContext("2d", { willReadFrequently: true });
+    const { width: w, height: h } = canvas;
+    const pixels = () => ctx.getImageData(0, 0, w, h).data;
+    // The photo as decoded by the browser, untouched (a PNG without colour chunks).
+    const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
+    const c2 = new OffscreenCanvas(w, h).getContext("2d");
+    c2.drawImage(bmp, 0, 0);
+    const photo = c2.getImageData(0, 0, w, h).data;
+    const scale = w / Number(document.getElementById("s-x").max);
+    const [x0, y0, x1, y1] = window.fineposeResult.detections[0].bbox.map((b) => b * scale);
+    const inBox = (i) => { const x = i % w, y = Math.floor(i / w); return x >= Math.floor(x0) && x < Math.ceil(x1) && y >= Math.floor(y0) && y < Math.ceil(y1); };
+    const select = document.getElementById("stage-view");
+    const slider = document.getElementById("novel-angle");
+    // Each interaction runs in a task of its own (a timer), timed, so that the long tasks it causes
+    // can be told from this analysis code's.
+    window.__interactions = [];
+    const inTask = (f) => new Promise((resolve) => setTimeout(() => {
+      const t0 = performance.now(); f(); window.__interactions.push([t0, performance.now()]); resolve(pixels());
+    }, 20));
+    const show = (view) => inTask(() => { select.value = view; select.dispatchEvent(new Event("change")); });
+    const turn = (deg) => inTask(() => { slider.value = String(deg); slider.dispatchEvent(new Event("input")); });
+    // Normals over the photo: pixels that differ from the photo, inside and outside the box.
+    const n = await show("normals");
+    const normalsMs = window.fineposeViewTimes.normals;
+    let nIn = 0, nOut = 0;
+    for (let i = 0; i < w * h; i++) {
+      const d = Math.max(Math.abs(n[4 * i] - photo[4 * i]), Math.abs(n[4 * i + 1] - photo[4 * i + 1]), Math.abs(n[4 * i + 2] - photo[4 * i + 2]));
+      if (d > 8) { if (inBox(i)) nIn++; else nOut++; }
+    }
+    // The novel view, unturned: the model's pixels (not the plain background) lie in the box and are the photo's.
+    const bg = [27, 31, 36];
+    const a = await turn(0);
+    const novelMs = window.fineposeViewTimes.novel;
+    let aIn = 0, aOut = 0, aSame = 0;
+    for (let i = 0; i < w * h; i++) {
+      if (a[4 * i] === bg[0] && a[4 * i + 1] === bg[1] && a[4 * i + 2] === bg[2]) continue;
+      if (inBox(i)) aIn++; else aOut++;
+      if ([0, 1, 2].every((c) => Math.abs(a[4 * i + c] - photo[4 * i + c]) <= 2)) aSame++;
+    }
+    // Turned by the slider, then one step by the keyboard (ArrowRight on the focused slider).
+    const b = await turn(35);
+    let changed = 0;
+    for (let i = 0; i < a.length; i += 4) if (a[i] !== b[i] || a[i + 1] !== b[i + 1] || a[i + 2] !== b[i + 2]) changed++;
+    slider.focus();
+    return { nIn, nOut, aIn, aOut, aSame, changed, normalsMs, novelMs, view: select.value };
+  }, { imageUrl: pair.image });
+  await page.keyboard.press("ArrowRight");
+  const key = await page.evaluate(() => ({ angle: document.getElementById("novel-angle").value, out: document.getElementById("novel-angle-out").value, ms: window.fineposeViewTimes.novel }));
+  t.ok(v.nIn > 300 && v.nOut === 0, "the normals view colours the model inside the detection's box and nothing outside", JSON.stringify(v));
+  t.ok(v.aIn > 300 && v.aOut === 0, "the unturned novel view draws the model inside the detection's box only", JSON.stringify(v));
+  t.ok(v.aSame >= 0.99 * v.aIn, "unturned, the novel view's texture is the photo under the model", `${v.aSame} of ${v.aIn}`);
+  t.ok(v.changed > 300, "turning the model by the slider changes the novel view", `${v.changed} pixels changed`);
+  t.ok(key.angle === "36" && key.out === "36", "the novel-view slider answers the keyboard", JSON.stringify(key));
+  const bars = await page.evaluate(() => {
+    const cols = [...document.querySelectorAll("#score-table [data-score]")].map((e) => ({ rank: Number(e.dataset.rank), score: Number(e.dataset.score) }));
+    return cols.map((c) => ({ ...c, terms: [...document.querySelectorAll(`#score-table td.term[data-rank="${c.rank}"]`)].map((e) => Number(e.dataset.term)),
+      widths: [...document.querySelectorAll(`#score-table td.term[data-rank="${c.rank}"] .bar`)].map((e) => e.getBoundingClientRect().width) }));
+  });
+  t.ok(bars.length === Math.min(3, d.length), "score bars for the top detections side by side", `${bars.length} columns for ${d.length} detections`);
+  t.ok(bars.every((c) => c.terms.length === verifyDim), `each column has VERIFY_DIM = ${verifyDim} terms`, JSON.stringify(bars.map((c) => c.terms.length)));
+  t.ok(bars.every((c) => Math.abs(c.terms.reduce((s, x) => s + x, 0) - d[c.rank].score) < 1e-6 && c.score === d[c.rank].score),
+    "each column's terms sum to its reported score (within 1e-6)", JSON.stringify(bars.map((c) => [c.terms.reduce((s, x) => s + x, 0), d[c.rank]?.score])));
+  t.ok(bars.every((c) => c.widths.some((x) => x > 5)), "the bars are drawn", JSON.stringify(bars.map((c) => Math.max(...c.widths))));
+  await page.waitForTimeout(200); // long-task entries arrive after their task
+  const longAfter = await page.evaluate(() => window.__longTaskSpans
+    .filter(([start, ms]) => window.__interactions.some(([a, b]) => start < b && start + ms > a)).map(([, ms]) => ms));
+  console.log(`  info result views: normals ${v.normalsMs.toFixed(1)} ms, novel ${v.novelMs.toFixed(1)} ms (keyboard step ${key.ms.toFixed(1)} ms); long tasks of these interactions: ${longAfter.map(Math.round).join(", ") || "none"}`);
+  t.ok(longAfter.every((x) => x <= Math.max(50, longest)), "the result views add no task longer than the run's longest", `${JSON.stringify(longAfter)} vs ${longest}`);
 
   // Cancel mid-run, then run again to the end.
   await page.click("#run");
