@@ -126,7 +126,7 @@ fn photo_colour(r: &Render, seen: &Camera, face: u32, x_model: &Point3, photo: &
         let p = seen.intrinsics.principal();
         let visible = a * (uv.x - p.x) + b * (uv.y - p.y) + c;
         let mine = 1.0 / x_cam.z;
-        if !((visible - mine).abs() <= SAME_SURFACE * mine) {
+        if !visible.is_finite() || (visible - mine).abs() > SAME_SURFACE * mine {
             return None;
         }
     }
