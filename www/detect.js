@@ -112,7 +112,11 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     const s = d.scoreTerms(SCORE_COLUMNS);
     const cols = s.detections;
     if (!cols.length) { ui.scores.hidden = true; return; }
-    const scale = Math.max(1e-9, ...cols.flatMap((c) => c.terms.map(Math.abs)));
+    // One scale for all bars; a single term far larger than the rest (the bias, typically) is clipped
+    // at the track's end, marked, so that the others stay readable. The number is always exact.
+    const rowMax = s.names.map((_, i) => Math.max(...cols.map((c) => Math.abs(c.terms[i])))).sort((a, b) => b - a);
+    const largest = rowMax.length > 1 && rowMax[0] > 2 * rowMax[1] ? rowMax[1] : rowMax[0];
+    const scale = Math.max(1e-9, rowMax[0] > largest ? 1.1 * largest : largest);
     const fmt = (v) => (v >= 0 ? "+" : "−") + Math.abs(v).toFixed(2);
     const head = document.createElement("tr");
     head.innerHTML = `<th scope="col">term</th>${cols.map((c) => `<th scope="col">#${c.rank + 1}</th>`).join("")}`;
@@ -130,20 +134,27 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
         td.dataset.rank = String(c.rank);
         td.dataset.term = String(v);
         td.title = `${name}: weight ${s.weights[i].toFixed(3)} × feature ${c.features[i].toFixed(3)} = ${v.toFixed(4)}`;
-        const bar = document.createElement("span");
-        bar.className = v >= 0 ? "bar pos" : "bar neg";
-        bar.style.width = `${(50 * Math.abs(v)) / scale}%`;
         const num = document.createElement("span");
         num.className = "num";
         num.textContent = fmt(v);
-        td.append(bar, num);
+        const track = document.createElement("span");
+        track.className = "track";
+        const bar = document.createElement("span");
+        const clipped = Math.abs(v) > scale;
+        bar.className = `bar ${v >= 0 ? "pos" : "neg"}${clipped ? " clipped" : ""}`;
+        bar.style.width = `${(50 * Math.min(Math.abs(v), scale)) / scale}%`;
+        track.append(bar);
+        const cell = document.createElement("div");
+        cell.className = "cell";
+        cell.append(num, track);
+        td.append(cell);
         tr.append(td);
       }
       return tr;
     });
     const total = document.createElement("tr");
     total.className = "total";
-    total.innerHTML = `<th scope="row">score</th>${cols.map((c) => `<td data-rank="${c.rank}" data-score="${c.score}">${c.score.toFixed(3)}</td>`).join("")}`;
+    total.innerHTML = `<th scope="row">score</th>${cols.map((c) => `<td data-rank="${c.rank}" data-score="${c.score}"><span>${c.score.toFixed(3)}</span></td>`).join("")}`;
     ui.scoreTable.replaceChildren(head, ...rows, total);
     ui.scores.hidden = false;
   }
@@ -260,5 +271,20 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   });
   ui.exportJson.addEventListener("click", () => lastResult && download(`${app.photoName.replace(/\.[^.]*$/, "")}.json`, new Blob([lastResult.json], { type: "application/json" })));
   ui.exportPng.addEventListener("click", () => canvas.toBlob((b) => b && download("overlay.png", b)));
-  return { start, cancel: () => job && finish("cancelled"), isRunning: () => !!job };
+  /** New inputs: a running detection stops and the last result (its views and scores) is dropped. */
+  function reset() {
+    if (job) finish("cancelled");
+    if (!lastResult) return;
+    release(lastResult.detector);
+    lastResult = null;
+    window.fineposeResult = undefined;
+    ui.results.replaceChildren();
+    ui.scores.hidden = true;
+    ui.scoreTable.replaceChildren();
+    ui.angle.disabled = true;
+    ui.exportJson.disabled = ui.exportPng.disabled = true;
+    ui.view.value = "pose";
+  }
+
+  return { start, reset, cancel: () => job && finish("cancelled"), isRunning: () => !!job };
 }

@@ -192,7 +192,7 @@ let detection = null;
 let label = null;
 
 function ready() {
-  detection?.cancel();
+  detection?.reset();
   setState("idle");
   status(label?.isActive()
     ? `${app.modelName} over ${app.photoName}: click a point on the model, then the same point in the photo.`
