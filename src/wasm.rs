@@ -497,6 +497,14 @@ impl Detector {
         to_js(&score_terms(&self.session, n))
     }
 
+    /// The outline of reported detection `rank` (0 = best) as `[x0, y0, x1, y1, ...]` (working
+    /// pixels); `null` before the result or for a rank not reported.
+    #[wasm_bindgen(js_name = detectionOutline)]
+    pub fn detection_outline(&self, model: &Model, rank: usize) -> Option<Vec<f32>> {
+        let cam = reported_camera(&self.session, rank)?;
+        Some(outline_flat(&model.mesh, &model.edges, &mut Renderer::new(), &cam))
+    }
+
     /// The normal map of reported detection `rank` (0 = best) at its pose
     /// ([`crate::render::normals_rgba`]): RGBA bytes at the working size, transparent where the model
     /// is not; `null` before the result or for a rank not reported.

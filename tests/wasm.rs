@@ -302,6 +302,10 @@ fn the_result_views_and_the_score_terms_of_a_finished_detector() {
         x >= bbox[0] && x < bbox[2] && y >= bbox[1] && y < bbox[3]
     };
     assert!(opaque.iter().all(|&i| inside(i)), "the model's pixels lie in the reported box");
+    let outline = d.detection_outline(&lack(), 0).expect("outline");
+    assert!(outline.len() >= 4 * 8, "{} numbers", outline.len());
+    assert!(outline.chunks_exact(2).all(|p| p[0] as f64 >= bbox[0] - 1.0 && (p[0] as f64) <= bbox[2] + 1.0 && p[1] as f64 >= bbox[1] - 1.0 && (p[1] as f64) <= bbox[3] + 1.0),
+        "the outline lies in the reported box");
 
     // Unturned, the novel view is the photo under the model; turned, it is another picture.
     let same = d.novel_view(0, 0.0).expect("novel view");

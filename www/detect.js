@@ -71,9 +71,10 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
         ctx.fillRect(c[i] - 2, c[i + 1] - 2, 5, 5);
       }
     } else {
-      // Candidates (the best brighter) or the result.
-      const n = view === "result" ? 1 : 12;
-      const flat = d.candidateOutlines(app.model, n);
+      // Candidates (the best brighter) or the result: the reported best detection once finished, the
+      // best-scored candidate so far while running.
+      const best = view === "result" ? d.detectionOutline(app.model, 0) : null;
+      const flat = best ? [best.length / 4, ...best] : d.candidateOutlines(app.model, view === "result" ? 1 : 12);
       let i = 0, rank = 0;
       while (i < flat.length) {
         const k = flat[i++];

@@ -71,6 +71,14 @@ try {
     }, 20));
     const show = (view) => inTask(() => { select.value = view; select.dispatchEvent(new Event("change")); });
     const turn = (deg) => inTask(() => { slider.value = String(deg); slider.dispatchEvent(new Event("input")); });
+    // The best detection's outline (magenta) lies in its box (the line is 2.5 px wide).
+    const o = await show("result");
+    let oIn = 0, oOut = 0;
+    for (let i = 0; i < w * h; i++) {
+      if (!(o[4 * i] > 200 && o[4 * i + 1] < 120 && o[4 * i + 2] > 170) || photo[4 * i] > 200 && photo[4 * i + 1] < 120) continue;
+      const x = i % w, y = Math.floor(i / w);
+      if (x >= x0 - 3 && x < x1 + 3 && y >= y0 - 3 && y < y1 + 3) oIn++; else oOut++;
+    }
     // Normals over the photo: pixels that differ from the photo, inside and outside the box.
     const n = await show("normals");
     const normalsMs = window.fineposeViewTimes.normals;
@@ -94,10 +102,11 @@ try {
     let changed = 0;
     for (let i = 0; i < a.length; i += 4) if (a[i] !== b[i] || a[i + 1] !== b[i + 1] || a[i + 2] !== b[i + 2]) changed++;
     slider.focus();
-    return { nIn, nOut, aIn, aOut, aSame, changed, normalsMs, novelMs, view: select.value };
+    return { oIn, oOut, nIn, nOut, aIn, aOut, aSame, changed, normalsMs, novelMs, view: select.value };
   }, { imageUrl: pair.image });
   await page.keyboard.press("ArrowRight");
   const key = await page.evaluate(() => ({ angle: document.getElementById("novel-angle").value, out: document.getElementById("novel-angle-out").value, ms: window.fineposeViewTimes.novel }));
+  t.ok(v.oIn > 100 && v.oOut === 0, "the result view outlines the reported best detection, inside its box", JSON.stringify(v));
   t.ok(v.nIn > 300 && v.nOut === 0, "the normals view colours the model inside the detection's box and nothing outside", JSON.stringify(v));
   t.ok(v.aIn > 300 && v.aOut === 0, "the unturned novel view draws the model inside the detection's box only", JSON.stringify(v));
   t.ok(v.aSame >= 0.99 * v.aIn, "unturned, the novel view's texture is the photo under the model", `${v.aSame} of ${v.aIn}`);
