@@ -122,6 +122,15 @@ try {
   t.ok(bars.every((c) => Math.abs(c.terms.reduce((s, x) => s + x, 0) - d[c.rank].score) < 1e-6 && c.score === d[c.rank].score),
     "each column's terms sum to its reported score (within 1e-6)", JSON.stringify(bars.map((c) => [c.terms.reduce((s, x) => s + x, 0), d[c.rank]?.score])));
   t.ok(bars.every((c) => c.widths.some((x) => x > 5)), "the bars are drawn", JSON.stringify(bars.map((c) => Math.max(...c.widths))));
+  // At a phone's width nothing sticks out: the page, the picture and the score table fit 390 px.
+  await page.setViewportSize({ width: 390, height: 844 });
+  const phone = await page.evaluate(() => {
+    const doc = document.documentElement, sc = document.querySelector(".score-scroll");
+    const cv = document.getElementById("view").getBoundingClientRect();
+    return { page: doc.scrollWidth, client: doc.clientWidth, table: sc.scrollWidth, region: sc.clientWidth, canvasRight: cv.right };
+  });
+  t.ok(phone.page <= phone.client && phone.table <= phone.region && phone.canvasRight <= phone.client, "at 390 × 844 the page, the picture and the score table fit the width", JSON.stringify(phone));
+  await page.setViewportSize({ width: 1280, height: 800 });
   await page.waitForTimeout(200); // long-task entries arrive after their task
   const longAfter = await page.evaluate(() => window.__longTaskSpans
     .filter(([start, ms]) => window.__interactions.some(([a, b]) => start < b && start + ms > a)).map(([, ms]) => ms));
