@@ -1,10 +1,12 @@
-//! Verification-score data: every refined (verified) candidate of the session on each scene of a
-//! folder, one JSON line each: scene, symmetric Eq. 9 error, and the candidate's features
-//! (`verification_features` in src/session.rs). `collect_verify SCENES N known|unknown [FIRST] > out.jsonl`
+//! Verification-score data: the candidates of the session on each scene of a folder, one JSON line
+//! each: scene, kind (`pre`: a scored candidate before refinement, with `err_refined` when it was
+//! refined; `refined`: a refined, verified candidate), symmetric Eq. 9 error, and the candidate's
+//! features (`verification_features` in src/session.rs).
+//! `collect_verify SCENES N known|unknown [FIRST] > out.jsonl`
 mod common;
 
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
-use finepose::session::{Session, SessionOptions};
+use finepose::session::{Session, SessionOptions, Stage, Units};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -17,12 +19,22 @@ fn main() {
         let o = &object;
         let opts = SessionOptions { focal_px: known.then_some(o.focal_px), ..SessionOptions::default() };
         let mut s = Session::new(mesh.clone(), photo, opts).unwrap();
-        s.run(|_| {}).unwrap();
+        while s.stage() != Stage::Refinement && s.stage() != Stage::Done {
+            s.step(&mut Units(1)).unwrap();
+        }
         let sym = detect_symmetry(&mesh);
-        for c in s.scored() {
+        let err = |c: &finepose::session::ScoredCandidate| symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose);
+        let pre: Vec<_> = s.scored().iter().map(|c| (err(c), s.verification_features(c))).collect();
+        s.run(|_| {}).unwrap();
+        let scene = format!("{}/{stem}", dir.display());
+        for (c, (e, x)) in s.scored().iter().zip(&pre) {
+            let Some(x) = x else { continue };
+            let refined = c.coverage.is_some().then(|| err(c));
+            println!("{}", serde_json::json!({"scene": scene, "model": o.model, "kind": "pre", "err": e, "err_refined": refined, "x": x}));
+        }
+        for c in s.scored().iter().filter(|c| c.coverage.is_some()) {
             let Some(x) = s.verification_features(c) else { continue };
-            let err = symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose);
-            println!("{}", serde_json::json!({"scene": format!("{}/{stem}", dir.display()), "model": o.model, "err": err, "x": x}));
+            println!("{}", serde_json::json!({"scene": scene, "model": o.model, "kind": "refined", "err": err(c), "x": x}));
         }
     }
 }

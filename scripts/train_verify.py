@@ -7,7 +7,11 @@ error is below 0.1. The model is a logistic regression on the features (pointwis
 comparable across photos, as AP needs), L2-regularised; the regularisation is chosen on the
 validation lines by the number of scenes whose top candidate is correct.
 
-    scripts/train_verify.py TRAIN.jsonl VAL.jsonl [VAL2.jsonl ...]
+    scripts/train_verify.py [--kind refined|pre] [--threshold T] [--k K] TRAIN.jsonl VAL.jsonl [VAL2.jsonl ...]
+
+`--lambda L` forces the regularisation (one of the grid's values). `--kind refined` (the default) learns VERIFY_WEIGHTS from refined candidates; `--kind pre` learns
+PRESELECT_WEIGHTS from the scored candidates before refinement (positive: error below T, default
+0.1), chosen by the number of scenes with a positive among their top K (default 16).
 """
 import json
 import sys
@@ -15,21 +19,30 @@ import sys
 import numpy as np
 
 
+KIND, THRESHOLD, K = "refined", 0.1, 1
+FORCED_LAMBDA = [None]
+
+
 def load(paths):
     rows = [json.loads(line) for p in paths for line in open(p) if line.strip()]
+    rows = [r for r in rows if r.get("kind", "refined") == KIND]
     x = np.array([r["x"] for r in rows], dtype=float)
-    y = np.array([1.0 if r["err"] < 0.1 else 0.0 for r in rows])
+    y = np.array([1.0 if r["err"] < THRESHOLD else 0.0 for r in rows])
     scenes = [r["scene"] for r in rows]
     return x, y, scenes
 
 
 def top1(x, y, scenes, w):
+    """Scenes with a positive among their top K by x @ w, and the number of scenes."""
     s = x @ w
-    best = {}
+    groups = {}
     for i, sc in enumerate(scenes):
-        if sc not in best or s[i] > s[best[sc]]:
-            best[sc] = i
-    return sum(int(y[i]) for i in best.values()), len(best)
+        groups.setdefault(sc, []).append(i)
+    hits = 0
+    for g in groups.values():
+        g = sorted(g, key=lambda i: -s[i])[:K]
+        hits += int(any(y[i] > 0 for i in g))
+    return hits, len(groups)
 
 
 def fit(x, y, lam, steps=4000, lr=0.5):
@@ -76,24 +89,47 @@ def fit_listwise(x, y, scenes, lam, steps=3000, lr=0.3):
 
 
 def main():
-    xt, yt, st = load([sys.argv[1]])
-    xv, yv, sv = load(sys.argv[2:])
+    global KIND, THRESHOLD, K
+    args = sys.argv[1:]
+    while args and args[0].startswith("--"):
+        flag, value = args[0], args[1]
+        args = args[2:]
+        if flag == "--kind":
+            KIND = value
+        elif flag == "--threshold":
+            THRESHOLD = float(value)
+        elif flag == "--k":
+            K = int(value)
+        elif flag == "--lambda":
+            FORCED_LAMBDA[0] = float(value)
+    if KIND == "pre" and "--k" not in sys.argv:
+        K = 16
+    xt, yt, st = load([args[0]])
+    xv, yv, sv = load(args[1:])
     base = np.zeros(xt.shape[1]); base[1] = 1.0
     print(f"train: {len(yt)} candidates, {int(yt.sum())} positive, {len(set(st))} scenes; val: {len(yv)}, {int(yv.sum())} positive, {len(set(sv))} scenes")
-    print("coverage at 3 px alone: train top-1 %d/%d, val top-1 %d/%d" % (*top1(xt, yt, st, base), *top1(xv, yv, sv, base)))
+    print(f"top-{K} hits below {THRESHOLD} ({KIND})")
+    print("coverage at 3 px alone: train %d/%d, val %d/%d" % (*top1(xt, yt, st, base), *top1(xv, yv, sv, base)))
+    svm = np.zeros(xt.shape[1]); svm[-2] = 1.0
+    print("SVM score alone: train %d/%d, val %d/%d" % (*top1(xt, yt, st, svm), *top1(xv, yv, sv, svm)))
+    oracle = (yt > 0).astype(float)
+    print("oracle: train %d/%d" % (sum(1 for sc in set(st) if any(yt[i] > 0 for i, s2 in enumerate(st) if s2 == sc)), len(set(st))))
     best = None
     for lam in [1e-4, 1e-3, 1e-2, 3e-2, 1e-1, 3e-1]:
         w = fit(xt, yt, lam)
         tr, vl = top1(xt, yt, st, w), top1(xv, yv, sv, w)
         print(f"lambda {lam:g}: train top-1 {tr[0]}/{tr[1]}, val top-1 {vl[0]}/{vl[1]}")
-        if best is None or vl[0] > best[0]:
+        if FORCED_LAMBDA[0] is not None:
+            if abs(lam - FORCED_LAMBDA[0]) < 1e-12:
+                best = (vl[0], lam, w)
+        elif best is None or vl[0] > best[0]:
             best = (vl[0], lam, w)
     for lam in [1e-3, 1e-2, 3e-2, 1e-1]:
         w = fit_listwise(xt, yt, st, lam)
         tr, vl = top1(xt, yt, st, w), top1(xv, yv, sv, w)
         print(f"listwise lambda {lam:g}: train top-1 {tr[0]}/{tr[1]}, val top-1 {vl[0]}/{vl[1]}")
     print("chosen lambda", best[1])
-    print("VERIFY_WEIGHTS = [" + ", ".join(f"{v:.6}" for v in best[2]) + "]")
+    print(("PRESELECT_WEIGHTS" if KIND == "pre" else "VERIFY_WEIGHTS") + " = [" + ", ".join(f"{v:.6}" for v in best[2]) + "]")
 
 
 if __name__ == "__main__":

@@ -45,7 +45,7 @@ use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
-use crate::score::refine::{Refiner, oriented_coverages};
+use crate::score::refine::{Refiner, oriented_coverage_counts};
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -218,9 +218,12 @@ pub struct ScoredCandidate {
     /// The verification score after refinement ([`VERIFY_WEIGHTS`] over
     /// [`Session::verification_features`]), the reported score; `None` until refined.
     pub coverage: Option<f64>,
-    /// Oriented edge coverage after refinement at 1.5, 3 and 5 px ([`oriented_coverages`]).
+    /// Edge evidence of the pose ([`Session::verification_features`]), of the scored pose until
+    /// refinement, of the refined pose after: oriented edge coverage at 1.5, 3 and 5 px
+    /// ([`oriented_coverage_counts`]), the rendered edge pixels it is a fraction of, and the
+    /// projected box diagonal in pixels.
     #[serde(skip)]
-    pub coverages: Option<[f64; 3]>,
+    pub coverages: Option<[f64; 5]>,
 }
 
 /// Photo features computed in separate units (each an indivisible step).
@@ -308,7 +311,7 @@ const MIN_DIAGONAL_PX: f64 = 60.0;
 const COVERAGE_RADII_PX: [f32; 3] = [1.5, 3.0, 5.0];
 
 /// Length of [`Session::verification_features`].
-pub const VERIFY_DIM: usize = 14;
+pub const VERIFY_DIM: usize = 16;
 
 /// Weights of the verification score over [`Session::verification_features`] (a logit: higher is
 /// better). Learnt by `scripts/train_verify.py` (logistic regression, λ = 0.1) on the refined
@@ -316,7 +319,18 @@ pub const VERIFY_DIM: usize = 14;
 /// correct); on the 36 validation scenes the top candidate is correct in 11 against 10 with the
 /// coverage at 3 px alone (docs/RESULTS.md).
 pub const VERIFY_WEIGHTS: [f64; VERIFY_DIM] =
-    [1.30794, 1.33103, 1.4243, 0.540246, 2.61833, 0.566006, -0.222485, 0.404665, 1.17469, 1.26999, 1.48414, 0.132686, 0.107474, -3.99911];
+    [1.18988, 1.36525, 1.5052, -0.0607704, 1.94485, 0.319705, -0.286365, -0.027053, 0.159858, -0.0572056, -0.890152, -0.480389, 0.101754, 1.70736, 0.479575, -1.9162];
+
+/// Weights of the preselection score over [`Session::verification_features`] of unrefined
+/// candidates: it orders the candidates (and their NMS) for refinement.
+pub const PRESELECT_WEIGHTS: [f64; VERIFY_DIM] =
+    [0.864093, 0.976424, 1.06031, 0.674467, 2.00255, 0.761673, -0.000248429, -0.0633779, -0.025191, -0.442442, -3.44822, 0.0583645, 0.119507, 1.55223, 0.276903, -2.01759];
+
+/// Before refinement, NMS suppresses a candidate by box overlap only once this many kept ones overlap
+/// it ([`NmsOptions::max_overlapping`]): two poses per image region reach refinement, so a wrong pose
+/// scored first cannot remove the right one before verification (known-f sym AP@0.1 on the second
+/// validation batch 0.25 → 0.48 with 2, the same with 3).
+const PRE_NMS_OVERLAPPING: usize = 2;
 
 /// Short names of the entries of [`Session::verification_features`], in order (for reports and the
 /// page's score bars).
@@ -334,6 +348,8 @@ pub const VERIFY_NAMES: [&str; VERIFY_DIM] = [
     "texture",
     "inliers / 20",
     "SVM score (Eq. 1)",
+    "covered edge pixels (log)",
+    "projected size (log)",
     "bias",
 ];
 
@@ -549,7 +565,8 @@ impl Session {
             Cursor::Scoring(i) => {
                 if i < self.raw.len() {
                     let (proposal, inliers, d_cost) = self.raw[i];
-                    let s = self.score(proposal, inliers, d_cost, false)?;
+                    let mut s = self.score(proposal, inliers, d_cost, false)?;
+                    s.coverages = Some(self.coverages(&proposal)?);
                     self.scored.push(s);
                     Cursor::Scoring(i + 1)
                 } else {
@@ -784,7 +801,8 @@ impl Session {
     /// from 0.15 to 0.07 on 36 validation scenes; docs/RESULTS.md.)
     fn suppress(&mut self) -> Vec<usize> {
         let all: Vec<usize> = (0..self.scored.len()).collect();
-        let mut kept = self.suppress_by(&all, |s| s.score, &NmsOptions::default());
+        let options = NmsOptions { max_overlapping: PRE_NMS_OVERLAPPING, ..NmsOptions::default() };
+        let mut kept = self.suppress_by(&all, |s| self.preselection_score(s), &options);
         if self.options.initial.is_some() && !self.scored.is_empty() {
             // The given start (scored first) is refined first, whatever its score.
             kept.retain(|&i| i != 0);
@@ -820,14 +838,31 @@ impl Session {
         Ok(true)
     }
 
+    /// The edge evidence of `pose` ([`ScoredCandidate::coverages`]; zeros when nothing renders).
+    fn coverages(&mut self, pose: &Proposal) -> Result<[f64; 5], SessionError> {
+        let (w, h) = self.size();
+        let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
+        let (hits, n) = oriented_coverage_counts(&mut self.renderer, &self.mesh, features, pose, &COVERAGE_RADII_PX).unwrap_or((vec![0; 3], 1));
+        let frac = |i: usize| hits.get(i).copied().unwrap_or(0) as f64 / n as f64;
+        let diagonal = pose.projected_box(&self.mesh, w, h).map_or(0.0, |b| ((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt());
+        Ok([frac(0), frac(1), frac(2), n as f64, diagonal])
+    }
+
     /// Scores candidate `index` at `pose` and sets its coverage (the reported score).
     fn verify(&mut self, index: usize, pose: Proposal) -> Result<(), SessionError> {
         let Some(start) = self.scored.get(index).cloned() else { return Ok(()) };
-        let features = self.features.as_ref().ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
-        let c = oriented_coverages(&mut self.renderer, &self.mesh, features, &pose, &COVERAGE_RADII_PX).unwrap_or_default();
+        let coverages = self.coverages(&pose)?;
         let mut s = self.score(pose, start.inliers, start.d_cost, true)?;
-        s.coverages = Some([c.first().copied().unwrap_or(0.0), c.get(1).copied().unwrap_or(0.0), c.get(2).copied().unwrap_or(0.0)]);
-        s.coverage = self.verification_features(&s).map(|x| x.iter().zip(&VERIFY_WEIGHTS).map(|(a, b)| a * b).sum());
+        s.coverages = Some(coverages);
+        s.coverage = self.verification_score(&s);
+        // Refinement must not lower the verification score: the start (its coverages measured at
+        // scoring) is kept when it verifies better.
+        if let (Some(before), Some(after)) = (self.verification_score(&start), s.coverage)
+            && start.coverage.is_none()
+            && before > after
+        {
+            s = ScoredCandidate { coverage: Some(before), ..start };
+        }
         self.scored[index] = s;
         Ok(())
     }
@@ -897,11 +932,18 @@ impl Session {
             .flat_map(|s| s.candidates().iter().map(|c| (c.pose, c.focal_px, c.inliers.len())))
             .collect()
     }
-    /// The features of the verification score of a refined candidate (`None` before refinement):
+    /// The features of the verification score of a candidate (`None` before its coverages are
+    /// measured, at scoring; after refinement they describe the refined pose):
     /// oriented coverage at 1.5, 3 and 5 px; G(P)'s HOG cosines, region (capped at 2), chamfers
-    /// over their τ (τ = ∞ over 100 px), texture; inliers / 20; the SVM score of Eq. 1; 1 (bias).
+    /// over their τ (τ = ∞ over 100 px), texture; inliers / 20; the SVM score of Eq. 1; the covered
+    /// rendered edge pixels at 3 px, `ln(1 + covered / D)`, and the projected box diagonal,
+    /// `ln(diagonal / D)`, with D the photo's diagonal (how much of the photo's evidence the pose
+    /// explains: a small pose on a part of the object covers its few edges as well as the whole
+    /// object's pose covers its many); 1 (bias).
     pub fn verification_features(&self, c: &ScoredCandidate) -> Option<[f64; VERIFY_DIM]> {
         let cov = c.coverages?;
+        let (w, h) = self.size();
+        let photo_diagonal = ((w as f64).powi(2) + (h as f64).powi(2)).sqrt();
         let g = &c.features;
         let at = |i: usize| g.get(i).copied().unwrap_or(0.0);
         Some([
@@ -918,8 +960,21 @@ impl Session {
             at(7),
             c.inliers as f64 / 20.0,
             c.score,
+            (1.0 + cov[1] * cov[3] / photo_diagonal).ln(),
+            (cov[4].max(1.0) / photo_diagonal).ln(),
             1.0,
         ])
+    }
+
+    /// The verification score ([`VERIFY_WEIGHTS`] over [`Session::verification_features`]).
+    pub fn verification_score(&self, c: &ScoredCandidate) -> Option<f64> {
+        self.verification_features(c).map(|x| x.iter().zip(&VERIFY_WEIGHTS).map(|(a, b)| a * b).sum())
+    }
+
+    /// The score that picks the candidates to refine ([`PRESELECT_WEIGHTS`] over
+    /// [`Session::verification_features`] of the unrefined pose).
+    pub fn preselection_score(&self, c: &ScoredCandidate) -> f64 {
+        self.verification_features(c).map_or(f64::NEG_INFINITY, |x| x.iter().zip(&PRESELECT_WEIGHTS).map(|(a, b)| a * b).sum())
     }
 
     /// The photo's features (edges, distance transform, fine HOG, superpixels, LBP), once computed.

@@ -22,11 +22,15 @@ pub struct NmsOptions {
     pub max_iou: f64,
     /// Keep at most this many. Default: 100.
     pub max_kept: usize,
+    /// A candidate is suppressed by box overlap only once this many kept candidates overlap it
+    /// (1: the first; more keep several poses per image region, so that a wrong pose scored first
+    /// cannot remove the right one before a later, better score sees both). Default: 1.
+    pub max_overlapping: usize,
 }
 
 impl Default for NmsOptions {
     fn default() -> Self {
-        Self { max_pose_error: 0.1, max_iou: 0.5, max_kept: 100 }
+        Self { max_pose_error: 0.1, max_iou: 0.5, max_kept: 100, max_overlapping: 1 }
     }
 }
 
@@ -63,11 +67,9 @@ pub fn non_maximum_suppression(items: &[Scored], vertices: &[Point3], options: &
             break;
         }
         let c = &items[i];
-        let duplicate = kept.iter().any(|&k| {
-            let best = &items[k];
-            box_iou(&best.bbox, &c.bbox) > options.max_iou
-                || pose_error(vertices, &c.candidate.pose, &best.candidate.pose) < options.max_pose_error
-        });
+        let same_pose = kept.iter().any(|&k| pose_error(vertices, &c.candidate.pose, &items[k].candidate.pose) < options.max_pose_error);
+        let overlapping = kept.iter().filter(|&&k| box_iou(&items[k].bbox, &c.bbox) > options.max_iou).count();
+        let duplicate = same_pose || overlapping >= options.max_overlapping.max(1);
         if !duplicate {
             kept.push(i);
         }
@@ -97,6 +99,12 @@ mod tests {
             at(-3.0, 0.1, [200.0, 0.0, 210.0, 10.0]),
         ];
         assert_eq!(non_maximum_suppression(&items, &v, &NmsOptions::default()), vec![1, 2, 4]);
+        // Two per region: 3 still goes (it has 2's pose), 0 by 1's pose; a 3 with its own pose stays.
+        let two = NmsOptions { max_overlapping: 2, ..NmsOptions::default() };
+        assert_eq!(non_maximum_suppression(&items, &v, &two), vec![1, 2, 4]);
+        let shifted = [items[0], items[1], items[2], at(2.0, 0.4, [1.0, 1.0, 11.0, 11.0]), items[4]];
+        assert_eq!(non_maximum_suppression(&shifted, &v, &NmsOptions::default()), vec![1, 2, 4]);
+        assert_eq!(non_maximum_suppression(&shifted, &v, &two), vec![1, 2, 3, 4]);
         assert!((box_iou(&[0.0, 0.0, 2.0, 2.0], &[1.0, 0.0, 3.0, 2.0]) - 1.0 / 3.0).abs() < 1e-12);
     }
 }

@@ -227,6 +227,13 @@ pub fn oriented_coverage(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeat
 
 /// [`oriented_coverage`] for several radii from one render.
 pub fn oriented_coverages(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radii_px: &[f32]) -> Option<Vec<f64>> {
+    let (hits, n) = oriented_coverage_counts(renderer, mesh, photo, c, radii_px)?;
+    Some(hits.iter().map(|&h| h as f64 / n as f64).collect())
+}
+
+/// The counts behind [`oriented_coverages`]: covered rendered edge pixels per radius, and the
+/// rendered edge pixels with a defined normal (at least one). `None` when nothing renders.
+pub fn oriented_coverage_counts(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
     let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
@@ -255,7 +262,7 @@ pub fn oriented_coverages(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFea
             }
         }
     }
-    (n > 0).then(|| hits.iter().map(|&h| h as f64 / n as f64).collect())
+    (n > 0).then_some((hits, n))
 }
 
 /// Refines `start` on the photo's edges (module docs), all iterations at once.
