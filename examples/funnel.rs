@@ -41,8 +41,8 @@ fn main() {
             .iter()
             .enumerate()
             .filter(|(_, c)| c.coverage.is_some())
-            .filter(|(i, c)| before[*i] < 0.2 || err(&c.proposal.pose) < 0.2)
-            .map(|(i, c)| format!("{:.3}->{:.3}", before[i], err(&c.proposal.pose)))
+            .filter(|(i, c)| before.get(*i).is_some_and(|&b| b < 0.2) || err(&c.proposal.pose) < 0.2)
+            .map(|(i, c)| format!("{:.3}->{:.3}", before.get(i).copied().unwrap_or(f64::NAN), err(&c.proposal.pose)))
             .collect();
         let scored_before_best = before.iter().copied().fold(f64::INFINITY, f64::min);
         let scored_best = s.scored().iter().map(|c| err(&c.proposal.pose)).fold(f64::INFINITY, f64::min);

@@ -9,16 +9,18 @@
 //! 3. **detectors**: one LDA template per (interest point, cluster), one cluster per unit;
 //! 4. **correspondences**: every template over the pyramid, top k per template (Eq. 2);
 //! 5. **candidates**: RANSAC from each seed pose (Algorithm 1) with LM on Eq. 4;
-//! 6. **scoring**: the best candidates by L + D get the global features G(P) and the SVM score
-//!    (Eq. 1); non-maximum suppression;
+//! 6. **scoring**: the best candidates by L + D get the global features G(P), the SVM score (Eq. 1)
+//!    and their oriented edge coverage ([`oriented_coverage_counts`]: the fraction of the model's
+//!    rendered edges that lie on a photo edge of the same direction, at 1.5, 3 and 5 px);
+//!    non-maximum suppression by a learnt preselection score ([`ScoreWeights::preselect`]) that
+//!    keeps two poses per image region;
 //! 7. **refinement and verification**: the best [`SessionOptions::refine_top`] after NMS are refined
 //!    on the photo's edges ([`Refiner`], one iteration per unit) and ranked by a verification score
-//!    ([`VERIFY_WEIGHTS`], a logistic regression learnt on refined candidates of training scenes)
-//!    whose main terms are the oriented edge coverage ([`oriented_coverages`]: the fraction of the
-//!    model's rendered edges that lie on a photo edge of the same direction, at 1.5, 3 and 5 px)
-//!    and G(P). That score is the reported one (a logit, comparable across photos). The SVM score
-//!    of Eq. 1 decides which candidates get refined; ranking the refined ones by it picked a
-//!    correct pose far less often than coverage (docs/RESULTS.md).
+//!    ([`ScoreWeights::verify`], a logistic regression learnt on refined candidates of training
+//!    scenes) over the coverages, G(P), the covered edge pixels and the projected size. That score
+//!    is the reported one (a logit, comparable across photos); refinement keeps its start when the
+//!    start verifies better. Ranking by the SVM score of Eq. 1 picked a correct pose far less often
+//!    (docs/RESULTS.md).
 //!
 //! The core never reads a clock: the caller passes a [`Budget`] (the facade checks
 //! `performance.now()`, the CLI runs unbounded) and measures time per stage itself. The longest
@@ -215,7 +217,7 @@ pub struct ScoredCandidate {
     pub score: f64,
     /// Whether the refinement produced it.
     pub refined: bool,
-    /// The verification score after refinement ([`VERIFY_WEIGHTS`] over
+    /// The verification score after refinement ([`ScoreWeights::verify`] over
     /// [`Session::verification_features`]), the reported score; `None` until refined.
     pub coverage: Option<f64>,
     /// Edge evidence of the pose ([`Session::verification_features`]), of the scored pose until
@@ -307,24 +309,34 @@ fn plausible(mesh: &Mesh, p: &Proposal, w: u32, h: u32) -> bool {
 const MIN_DIAGONAL_PX: f64 = 60.0;
 
 /// A rendered edge pixel is covered when a photo edge of its direction lies this close, pixels
-/// (three radii: the verification score weighs them, [`VERIFY_WEIGHTS`]).
+/// (three radii: the verification score weighs them, [`ScoreWeights::verify`]).
 const COVERAGE_RADII_PX: [f32; 3] = [1.5, 3.0, 5.0];
 
 /// Length of [`Session::verification_features`].
 pub const VERIFY_DIM: usize = 16;
 
-/// Weights of the verification score over [`Session::verification_features`] (a logit: higher is
-/// better). Learnt by `scripts/train_verify.py` (logistic regression, λ = 0.1) on the refined
-/// candidates of 168 training scenes (seeds 101 and 102 over the training photos, known f, 90
-/// correct); on the 36 validation scenes the top candidate is correct in 11 against 10 with the
-/// coverage at 3 px alone (docs/RESULTS.md).
-pub const VERIFY_WEIGHTS: [f64; VERIFY_DIM] =
-    [1.18988, 1.36525, 1.5052, -0.0607704, 1.94485, 0.319705, -0.286365, -0.027053, 0.159858, -0.0572056, -0.890152, -0.480389, 0.101754, 1.70736, 0.479575, -1.9162];
+/// The learnt weights over [`Session::verification_features`], one set per focal-length mode (the
+/// candidates' errors differ: with f unknown a pose is only as good as its focal length). Learnt by
+/// `scripts/train_verify.py` (logistic regression, λ = 0.1) from `examples/collect_verify.rs` runs
+/// over 168 training scenes (seeds 101 and 102 over the training photos); docs/RESULTS.md.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScoreWeights {
+    /// The preselection score over unrefined candidates: it orders them (and their NMS) for
+    /// refinement. Positives: Eq. 9 below 0.1 before refinement.
+    pub preselect: [f64; VERIFY_DIM],
+    /// The verification score over refined candidates: the reported score (a logit, higher is
+    /// better). Positives: Eq. 9 below 0.1.
+    pub verify: [f64; VERIFY_DIM],
+}
 
-/// Weights of the preselection score over [`Session::verification_features`] of unrefined
-/// candidates: it orders the candidates (and their NMS) for refinement.
-pub const PRESELECT_WEIGHTS: [f64; VERIFY_DIM] =
-    [0.864093, 0.976424, 1.06031, 0.674467, 2.00255, 0.761673, -0.000248429, -0.0633779, -0.025191, -0.442442, -3.44822, 0.0583645, 0.119507, 1.55223, 0.276903, -2.01759];
+/// [`ScoreWeights`] with the focal length known.
+pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
+    preselect: [0.864093, 0.976424, 1.06031, 0.674467, 2.00255, 0.761673, -0.000248429, -0.0633779, -0.025191, -0.442442, -3.44822, 0.0583645, 0.119507, 1.55223, 0.276903, -2.01759],
+    verify: [1.18988, 1.36525, 1.5052, -0.0607704, 1.94485, 0.319705, -0.286365, -0.027053, 0.159858, -0.0572056, -0.890152, -0.480389, 0.101754, 1.70736, 0.479575, -1.9162],
+};
+
+/// [`ScoreWeights`] with the focal length estimated.
+pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 
 /// Before refinement, NMS suppresses a candidate by box overlap only once this many kept ones overlap
 /// it ([`NmsOptions::max_overlapping`]): two poses per image region reach refinement, so a wrong pose
@@ -966,15 +978,20 @@ impl Session {
         ])
     }
 
-    /// The verification score ([`VERIFY_WEIGHTS`] over [`Session::verification_features`]).
-    pub fn verification_score(&self, c: &ScoredCandidate) -> Option<f64> {
-        self.verification_features(c).map(|x| x.iter().zip(&VERIFY_WEIGHTS).map(|(a, b)| a * b).sum())
+    /// The weights of this session's scores (by whether the focal length is known).
+    pub fn weights(&self) -> &'static ScoreWeights {
+        if self.known_focal().is_some() { &KNOWN_FOCAL_WEIGHTS } else { &UNKNOWN_FOCAL_WEIGHTS }
     }
 
-    /// The score that picks the candidates to refine ([`PRESELECT_WEIGHTS`] over
+    /// The verification score ([`ScoreWeights::verify`] over [`Session::verification_features`]).
+    pub fn verification_score(&self, c: &ScoredCandidate) -> Option<f64> {
+        self.verification_features(c).map(|x| x.iter().zip(&self.weights().verify).map(|(a, b)| a * b).sum())
+    }
+
+    /// The score that picks the candidates to refine ([`ScoreWeights::preselect`] over
     /// [`Session::verification_features`] of the unrefined pose).
     pub fn preselection_score(&self, c: &ScoredCandidate) -> f64 {
-        self.verification_features(c).map_or(f64::NEG_INFINITY, |x| x.iter().zip(&PRESELECT_WEIGHTS).map(|(a, b)| a * b).sum())
+        self.verification_features(c).map_or(f64::NEG_INFINITY, |x| x.iter().zip(&self.weights().preselect).map(|(a, b)| a * b).sum())
     }
 
     /// The photo's features (edges, distance transform, fine HOG, superpixels, LBP), once computed.

@@ -411,7 +411,7 @@ fn reported_camera(session: &crate::session::Session, rank: usize) -> Option<cra
 struct ScoreTermsJs {
     /// `VERIFY_NAMES`, in order.
     names: Vec<&'static str>,
-    /// `VERIFY_WEIGHTS`, in order.
+    /// The session's verification weights (`ScoreWeights::verify`), in order.
     weights: Vec<f64>,
     detections: Vec<DetectionTermsJs>,
 }
@@ -429,17 +429,18 @@ struct DetectionTermsJs {
 
 /// The verification score of the first `n` reported detections broken down by term.
 fn score_terms(session: &crate::session::Session, n: usize) -> ScoreTermsJs {
-    use crate::session::{VERIFY_NAMES, VERIFY_WEIGHTS};
+    use crate::session::VERIFY_NAMES;
+    let weights = session.weights().verify;
     let count = session.result().map_or(0, |r| r.detections.len()).min(n);
     let detections = (0..count)
         .filter_map(|rank| {
             let c = reported_candidate(session, rank)?;
             let x = session.verification_features(c)?;
-            let terms = x.iter().zip(&VERIFY_WEIGHTS).map(|(a, w)| a * w).collect();
+            let terms = x.iter().zip(&weights).map(|(a, w)| a * w).collect();
             Some(DetectionTermsJs { rank, score: c.coverage.unwrap_or(0.0), features: x.to_vec(), terms })
         })
         .collect();
-    ScoreTermsJs { names: VERIFY_NAMES.to_vec(), weights: VERIFY_WEIGHTS.to_vec(), detections }
+    ScoreTermsJs { names: VERIFY_NAMES.to_vec(), weights: weights.to_vec(), detections }
 }
 
 #[wasm_bindgen]

@@ -8,12 +8,14 @@
 //!    (silhouette, creases, depth discontinuities), subsampled to at most
 //!    [`RefineOptions::max_points`];
 //! 2. back-project each through the render's depth to its camera-frame point `X` on the surface;
-//! 3. match it to the nearest photo edge pixel `e` (the photo's distance transform), rejected beyond
-//!    the current search radius, which shrinks from [`RefineOptions::initial_radius_px`] to
-//!    [`RefineOptions::final_radius_px`];
-//!    and the rendered edge's local normal (minor axis of its 5 × 5 edge scatter) must agree
-//!    with the photo gradient within [`MIN_NORMAL_COS`], so silhouettes are not pulled onto
-//!    interior or clutter edges of another orientation;
+//! 3. match it to the nearest photo edge pixel `e` along the rendered edge's normal (minor axis of
+//!    its 5 × 5 edge scatter), both ways within the current search radius (which shrinks from
+//!    [`RefineOptions::initial_radius_px`] to [`RefineOptions::final_radius_px`]), whose gradient
+//!    agrees with that normal within [`MIN_NORMAL_COS`] ([`search_along_normal`]): nearer edges of
+//!    another direction (texture, clutter) are skipped, not matched. (Matching the nearest edge in
+//!    any direction through the distance transform, then rejecting disagreeing directions, left
+//!    nudged true poses of 18 validation scenes at a mean Eq. 9 error of 0.040 from 0.03–0.045;
+//!    the 1-D search brings them to 0.019, `examples/refine_conv.rs`);
 //! 4. residual: the point-to-line distance `r = nᵀ(π(X') − e)` along the photo edge normal `n` (the
 //!    direction of the smoothed photo gradient at `e`), so points may slide along edges;
 //! 5. Levenberg–Marquardt steps on these fixed matches with Huber weights (k = [`HUBER_PX`]); the
@@ -69,7 +71,7 @@ pub struct RefineOptions {
     pub radius_decay: f64,
     /// Most rendered edge points used per iteration. Default: 800.
     pub max_points: usize,
-    /// First iterations matching the silhouette only (coarse to fine). Default: 6.
+    /// First iterations matching the silhouette only (coarse to fine). Default: 2.
     pub silhouette_iterations: u32,
     /// Convergence: rotation (rad) + translation / depth below this ends the search. Default: 2e-5.
     pub min_step: f64,
@@ -77,7 +79,7 @@ pub struct RefineOptions {
 
 impl Default for RefineOptions {
     fn default() -> Self {
-        Self { refine_focal: false, max_iterations: 30, initial_radius_px: 24.0, final_radius_px: 6.0, radius_decay: 0.8, max_points: 800, silhouette_iterations: 6, min_step: 2e-5 }
+        Self { refine_focal: false, max_iterations: 30, initial_radius_px: 24.0, final_radius_px: 6.0, radius_decay: 0.8, max_points: 800, silhouette_iterations: 2, min_step: 2e-5 }
     }
 }
 
@@ -183,6 +185,41 @@ fn edge_normal(edges: &EdgeMap, x: u32, y: u32) -> Option<Vector2> {
     let v = if sxy.abs() > 1e-12 { Vector2::new(sxy, lmin - sxx) } else if sxx <= syy { Vector2::new(1.0, 0.0) } else { Vector2::new(0.0, 1.0) };
     let len = v.norm();
     (len > 0.0).then(|| v / len)
+}
+
+/// The photo edge nearest to `pixel` along the rendered edge's normal `rn` (both ways, within
+/// `radius` pixels) whose gradient direction agrees with `rn` (|cos| ≥ [`MIN_NORMAL_COS`]), and the
+/// unit photo gradient there: the 1-D search of model-based edge tracking (Harris's RAPiD,
+/// Drummond–Cipolla), which skips over nearer edges of another direction (texture, clutter) instead
+/// of matching them.
+fn search_along_normal(photo: &PhotoFeatures, pixel: &Point2, rn: &Vector2, radius: f64) -> Option<(Point2, Vector2)> {
+    let (w, h) = (photo.width as i64, photo.height as i64);
+    let steps = radius.ceil() as i64;
+    let probe = |t: f64| -> Option<(Point2, Vector2)> {
+        let q = pixel + rn * t;
+        let (qx, qy) = (q.x.floor() as i64, q.y.floor() as i64);
+        if qx < 0 || qy < 0 || qx >= w || qy >= h || !photo.edges.is_edge(qx as u32, qy as u32) {
+            return None;
+        }
+        let gi = (qy * w + qx) as usize;
+        let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
+        let gn = (gx * gx + gy * gy).sqrt();
+        if !(gn > 1e-6) {
+            return None;
+        }
+        let g = Vector2::new(gx / gn, gy / gn);
+        (g.dot(rn).abs() >= MIN_NORMAL_COS).then(|| (Intrinsics::pixel_centre(qx as u32, qy as u32), g))
+    };
+    if let Some(hit) = probe(0.0) {
+        return Some(hit);
+    }
+    for i in 1..=steps {
+        let t = i as f64;
+        if let Some(hit) = probe(t).or_else(|| probe(-t)) {
+            return Some(hit);
+        }
+    }
+    None
 }
 
 fn huber(r: f64) -> f64 {
@@ -381,28 +418,9 @@ impl Refiner {
         matches.clear();
         for &[x, y] in pixels.iter().step_by(stride) {
             let Some(z) = render.depth_at(x, y) else { continue };
-            let (ix, iy) = (x + ox, y + oy);
-            if !(photo.distance.dist(ix, iy) as f64 <= radius) {
-                continue;
-            }
-            let Some((ex, ey)) = photo.distance.nearest_edge(ix, iy) else { continue };
-            let gi = (ey * w + ex) as usize;
-            let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
-            let pixel = Intrinsics::pixel_centre(ix, iy);
-            let edge = Intrinsics::pixel_centre(ex, ey);
-            let gn = (gx * gx + gy * gy).sqrt();
-            let normal = if gn > 1e-6 {
-                Vector2::new(gx / gn, gy / gn)
-            } else {
-                let d = pixel - edge;
-                if d.norm() > 0.0 { d / d.norm() } else { continue }
-            };
-            // Orientation test: the rendered edge's local normal must agree with the photo edge's.
-            if let Some(rn) = edge_normal(edges, x, y) {
-                if rn.dot(&normal).abs() < MIN_NORMAL_COS {
-                    continue;
-                }
-            }
+            let Some(rn) = edge_normal(edges, x, y) else { continue };
+            let pixel = Intrinsics::pixel_centre(x + ox, y + oy);
+            let Some((edge, normal)) = search_along_normal(photo, &pixel, &rn, radius) else { continue };
             matches.push(Match { x_cam: k.back_project(&pixel, z as f64), edge, normal });
         }
         if matches.len() < 12 {
