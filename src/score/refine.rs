@@ -193,16 +193,21 @@ fn edge_normal(edges: &EdgeMap, x: u32, y: u32) -> Option<Vector2> {
 /// Drummond–Cipolla), which skips over nearer edges of another direction (texture, clutter) instead
 /// of matching them.
 fn search_along_normal(photo: &PhotoFeatures, pixel: &Point2, rn: &Vector2, radius: f64) -> Option<(Point2, Vector2)> {
-    let (w, h) = (photo.width as i64, photo.height as i64);
+    search_edges_along(&photo.edges, &photo.gradients.gx, &photo.gradients.gy, pixel, rn, radius)
+}
+
+/// [`search_along_normal`] over an edge map and its gradient images.
+fn search_edges_along(edges: &PixelEdges, gxs: &[f32], gys: &[f32], pixel: &Point2, rn: &Vector2, radius: f64) -> Option<(Point2, Vector2)> {
+    let (w, h) = (edges.width as i64, edges.height as i64);
     let steps = radius.ceil() as i64;
     let probe = |t: f64| -> Option<(Point2, Vector2)> {
         let q = pixel + rn * t;
         let (qx, qy) = (q.x.floor() as i64, q.y.floor() as i64);
-        if qx < 0 || qy < 0 || qx >= w || qy >= h || !photo.edges.is_edge(qx as u32, qy as u32) {
+        if qx < 0 || qy < 0 || qx >= w || qy >= h || !edges.is_edge(qx as u32, qy as u32) {
             return None;
         }
         let gi = (qy * w + qx) as usize;
-        let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
+        let (gx, gy) = (gxs.get(gi).copied().unwrap_or(0.0) as f64, gys.get(gi).copied().unwrap_or(0.0) as f64);
         let gn = (gx * gx + gy * gy).sqrt();
         if !(gn > 1e-6) {
             return None;
@@ -234,6 +239,11 @@ fn full_cost(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Ca
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
     let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
+    render_cost(render, photo, tau)
+}
+
+/// [`full_cost`] of a render already made.
+fn render_cost(render: &crate::render::Render, photo: &PhotoFeatures, tau: f32) -> Option<f64> {
     let edges = render.edge_map(&EdgeOptions::default());
     let [ox, oy] = render.origin;
     let px = edges.pixels();
@@ -390,16 +400,17 @@ impl Refiner {
         if !self.local(mesh, &current, w, h) {
             return self.stop(Termination::MaxIterations);
         }
-        if let Some(cost) = full_cost(renderer, mesh, photo, &current, self.tau)
-            && self.best.is_none_or(|(b, _)| cost < b)
-        {
-            self.best = Some((cost, current));
-        }
         let cam = current.camera(w, h)?;
         let Some(roi) = window(mesh, &current, w, h) else {
             return self.stop(Termination::NothingRendered);
         };
         let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
+        // The iterate's cost, from the render the matching uses.
+        if let Some(cost) = render_cost(render, photo, self.tau)
+            && self.best.is_none_or(|(b, _)| cost < b)
+        {
+            self.best = Some((cost, current));
+        }
         // Coarse to fine: the silhouette alone first (unambiguous), then creases and depth edges.
         let silhouette_only = it < options.silhouette_iterations;
         let edge_options = EdgeOptions { creases: !silhouette_only, depth: !silhouette_only, ..EdgeOptions::default() };
@@ -555,6 +566,35 @@ mod tests {
     use super::*;
     use crate::geometry::camera::ModelToCamera;
     use crate::geometry::{Matrix3, Vector3 as V3};
+
+    #[test]
+    fn the_normal_search_skips_nearer_edges_of_another_direction() {
+        // A horizontal edge (gradient along y) on row 20 from x = 27 to 35, and a vertical edge
+        // (gradient along x) on column 40.
+        let (w, h) = (64u32, 48u32);
+        let mut data = vec![0u8; (w * h) as usize];
+        let (mut gx, mut gy) = (vec![0f32; data.len()], vec![0f32; data.len()]);
+        for x in 27..=35 {
+            let i = (20 * w + x) as usize;
+            data[i] = 1;
+            gy[i] = 50.0;
+        }
+        for y in 0..h {
+            let i = (y * w + 40) as usize;
+            data[i] = 1;
+            gx[i] = -50.0;
+        }
+        let edges = PixelEdges::from_raw(w, h, data).unwrap();
+        let from = Point2::new(26.5, 20.5);
+        let (edge, normal) = search_edges_along(&edges, &gx, &gy, &from, &Vector2::new(1.0, 0.0), 24.0).expect("the vertical edge");
+        assert_eq!((edge.x, edge.y), (40.5, 20.5));
+        assert_eq!((normal.x, normal.y), (-1.0, 0.0));
+        // Along the vertical, the horizontal edge is the match (from below: the search goes both ways).
+        let (edge, _) = search_edges_along(&edges, &gx, &gy, &Point2::new(30.5, 26.5), &Vector2::new(0.0, 1.0), 24.0).expect("the horizontal edge");
+        assert_eq!((edge.x, edge.y), (30.5, 20.5));
+        // Nothing within a radius that does not reach the vertical edge.
+        assert!(search_edges_along(&edges, &gx, &gy, &from, &Vector2::new(1.0, 0.0), 12.0).is_none());
+    }
 
     #[test]
     fn jacobian_matches_finite_differences() {
