@@ -84,7 +84,10 @@ pub struct SessionOptions {
     pub candidates_per_seed: usize,
     /// RANSAC samples per seed group. Default: 150.
     pub iterations_per_seed: usize,
-    /// Candidates (best by L + D) that get the global features. Default: 64.
+    /// Candidates (best by inliers, then D) that get the global features. Default: 96 (on the 36
+    /// validation scenes, known f, sym AP@0.1 0.40 / 0.56 with 64, 0.51 / 0.67 with 96, 0.45 / 0.70
+    /// with 112, 0.43 / 0.61 with 160; unknown f unchanged; each candidate costs ~15 ms of G(P) and
+    /// coverage).
     pub score_top: usize,
     /// Candidates refined on the global alignment after NMS; only refined candidates are
     /// reported. Default: 16.
@@ -107,7 +110,7 @@ impl Default for SessionOptions {
             seed: 1,
             candidates_per_seed: 40,
             iterations_per_seed: 150,
-            score_top: 64,
+            score_top: 96,
             refine_top: 16,
             refine_iterations: 10,
             report_top: 5,
