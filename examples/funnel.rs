@@ -2,6 +2,8 @@
 //! `cargo run --release --example funnel -- SCENES N [known|unknown]`
 //! Per scene: the best symmetric Eq. 9 error among all admissible RANSAC candidates (and the rank of
 //! the first correct one by inliers), among the scored top, among the refined, and the reported one.
+//! With `FP_CANDIDATES_ONLY=1`, only the 1-based rank of the first candidate below 0.1 and below 0.05
+//! (the data of the paper's Fig. 7, `scripts/fig7.py`).
 mod common;
 
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
@@ -27,6 +29,13 @@ fn main() {
         let errs: Vec<f64> = all.iter().map(|c| err(&c.0)).collect();
         let all_best = errs.iter().copied().fold(f64::INFINITY, f64::min);
         let first_ok = errs.iter().position(|&e| e < 0.1);
+        let first_fine = errs.iter().position(|&e| e < 0.05);
+        if std::env::var("FP_CANDIDATES_ONLY").is_ok() {
+            // Fig. 7's data: the rank (by inliers, then D) of the first correct candidate.
+            let rank = |r: Option<usize>| r.map_or("-".to_string(), |r| (r + 1).to_string());
+            println!("{stem} {} candidates {} first@0.1 {} first@0.05 {}", o.model, all.len(), rank(first_ok), rank(first_fine));
+            continue;
+        }
         // The real session.
         let opts = SessionOptions { focal_px: known.then_some(o.focal_px), ..SessionOptions::default() };
         let mut s = Session::new(mesh.clone(), photo, opts).unwrap();
