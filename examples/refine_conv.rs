@@ -9,7 +9,7 @@ use finepose::geometry::{Vector3, exp_so3};
 use finepose::render::Renderer;
 use finepose::score::features::Candidate;
 use finepose::score::refine::{RefineOptions, oriented_coverages, refine_pose};
-use finepose::session::{Session, SessionOptions, Stage, Units};
+use finepose::session::SessionOptions;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -30,10 +30,7 @@ fn main() {
     for i in 0..n {
         let Some(common::SceneCase { stem, object: o, mesh, photo }) = common::load_scene(dir, i) else { break };
         let scale = photo.scale;
-        let mut s = Session::new(mesh.clone(), photo, SessionOptions { focal_px: Some(o.focal_px), ..SessionOptions::default() }).unwrap();
-        while s.stage() == Stage::Image {
-            s.step(&mut Units(1)).unwrap();
-        }
+        let s = common::session_with_photo_features(&mesh, photo, o.focal_px);
         let pf = s.photo_features().unwrap();
         let sym = detect_symmetry(&mesh);
         let centre = mesh.bounds().centre();

@@ -47,7 +47,7 @@ use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
-use crate::score::refine::{Refiner, oriented_coverage_counts};
+use crate::score::refine::{Refiner, oriented_coverage_counts, render_coverage_counts};
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -853,11 +853,16 @@ impl Session {
         Ok(true)
     }
 
-    /// The edge evidence of `pose` ([`ScoredCandidate::coverages`]; zeros when nothing renders).
+    /// The edge evidence of `pose` ([`ScoredCandidate::coverages`]; zeros when nothing renders),
+    /// from the render G(P) just made of it when there is one.
     fn coverages(&mut self, pose: &Proposal) -> Result<[f64; 5], SessionError> {
         let (w, h) = self.size();
         let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
-        let (hits, n) = oriented_coverage_counts(&mut self.renderer, &self.mesh, features, pose, &COVERAGE_RADII_PX).unwrap_or((vec![0; 3], 1));
+        let counts = match self.scorer.render_at(pose, w, h) {
+            Some(render) => render_coverage_counts(render, features, &COVERAGE_RADII_PX),
+            None => oriented_coverage_counts(&mut self.renderer, &self.mesh, features, pose, &COVERAGE_RADII_PX),
+        };
+        let (hits, n) = counts.unwrap_or((vec![0; 3], 1));
         let frac = |i: usize| hits.get(i).copied().unwrap_or(0) as f64 / n as f64;
         let diagonal = pose.projected_box(&self.mesh, w, h).map_or(0.0, |b| ((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt());
         Ok([frac(0), frac(1), frac(2), n as f64, diagonal])
@@ -866,9 +871,8 @@ impl Session {
     /// Scores candidate `index` at `pose` and sets its coverage (the reported score).
     fn verify(&mut self, index: usize, pose: Proposal) -> Result<(), SessionError> {
         let Some(start) = self.scored.get(index).cloned() else { return Ok(()) };
-        let coverages = self.coverages(&pose)?;
         let mut s = self.score(pose, start.inliers, start.d_cost, true)?;
-        s.coverages = Some(coverages);
+        s.coverages = Some(self.coverages(&pose)?);
         s.coverage = self.verification_score(&s);
         // Refinement must not lower the verification score: the start (its coverages measured at
         // scoring) is kept when it verifies better.
@@ -988,13 +992,18 @@ impl Session {
 
     /// The verification score ([`ScoreWeights::verify`] over [`Session::verification_features`]).
     pub fn verification_score(&self, c: &ScoredCandidate) -> Option<f64> {
-        self.verification_features(c).map(|x| x.iter().zip(&self.weights().verify).map(|(a, b)| a * b).sum())
+        self.weighted(c, &self.weights().verify)
+    }
+
+    /// `weights` · [`Session::verification_features`] of `c`.
+    fn weighted(&self, c: &ScoredCandidate, weights: &[f64; VERIFY_DIM]) -> Option<f64> {
+        self.verification_features(c).map(|x| x.iter().zip(weights).map(|(a, b)| a * b).sum())
     }
 
     /// The score that picks the candidates to refine ([`ScoreWeights::preselect`] over
     /// [`Session::verification_features`] of the unrefined pose).
     pub fn preselection_score(&self, c: &ScoredCandidate) -> f64 {
-        self.verification_features(c).map_or(f64::NEG_INFINITY, |x| x.iter().zip(&self.weights().preselect).map(|(a, b)| a * b).sum())
+        self.weighted(c, &self.weights().preselect).unwrap_or(f64::NEG_INFINITY)
     }
 
     /// The photo's features (edges, distance transform, fine HOG, superpixels, LBP), once computed.

@@ -29,3 +29,15 @@ pub fn load_scene(dir: &Path, i: usize) -> Option<SceneCase> {
         .unwrap_or_else(|e| panic!("{}: {e}", image_path.display()));
     Some(SceneCase { stem, object, mesh, photo })
 }
+
+/// A session on `photo` with the focal length `focal_px` (original pixels), stepped through the image
+/// stage, so that its `photo_features()` are ready (for experiments on the photo's features).
+#[allow(dead_code)] // not every example uses it
+pub fn session_with_photo_features(mesh: &Mesh, photo: Photo, focal_px: f64) -> finepose::session::Session {
+    use finepose::session::{Session, SessionOptions, Stage, Units};
+    let mut s = Session::new(mesh.clone(), photo, SessionOptions { focal_px: Some(focal_px), ..SessionOptions::default() }).unwrap();
+    while s.stage() == Stage::Image {
+        s.step(&mut Units(1)).unwrap();
+    }
+    s
+}

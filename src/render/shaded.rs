@@ -8,6 +8,17 @@ use super::raster::{NO_FACE, Render};
 /// `0.25 + 0.7·|n_z|` (n the camera-frame unit normal, so faces turned to the camera are brightest),
 /// tinted slightly blue; empty pixels `background`.
 pub fn shaded_rgba(render: &Render, background: [u8; 4]) -> Vec<u8> {
+    per_face_rgba(render, background, |n| {
+        let l = 0.25 + 0.7 * n[2].abs();
+        let g = |c: f64| (255.0 * (l * c).clamp(0.0, 1.0)) as u8;
+        [g(0.93), g(0.96), g(1.0), 255]
+    })
+}
+
+/// RGBA bytes of a render whose covered pixels take the colour `colour` gives their face's
+/// camera-frame normal ([`Render::facing_normal`], computed once per run of a face); empty pixels
+/// `background`.
+fn per_face_rgba(render: &Render, background: [u8; 4], colour: impl Fn([f64; 3]) -> [u8; 4]) -> Vec<u8> {
     let mut out = Vec::with_capacity(render.face.len() * 4);
     let mut last = (NO_FACE, [0u8; 4]);
     for &f in &render.face {
@@ -16,10 +27,7 @@ pub fn shaded_rgba(render: &Render, background: [u8; 4]) -> Vec<u8> {
             continue;
         }
         if f != last.0 {
-            let n = render.facing_normal(f);
-            let l = 0.25 + 0.7 * n[2].abs();
-            let g = |c: f64| (255.0 * (l * c).clamp(0.0, 1.0)) as u8;
-            last = (f, [g(0.93), g(0.96), g(1.0), 255]);
+            last = (f, colour(render.facing_normal(f)));
         }
         out.extend_from_slice(&last.1);
     }
@@ -33,21 +41,8 @@ pub fn shaded_rgba(render: &Render, background: [u8; 4]) -> Vec<u8> {
 /// (128, 128, 255) blue-violet, one facing right is pink-red, one facing up is green. Covered pixels are
 /// opaque, empty ones `background`.
 pub fn normals_rgba(render: &Render, background: [u8; 4]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(render.face.len() * 4);
-    let mut last = (NO_FACE, [0u8; 4]);
     let byte = |c: f64| (255.0 * (0.5 * c).clamp(0.0, 1.0)).round() as u8;
-    for &f in &render.face {
-        if f == NO_FACE {
-            out.extend_from_slice(&background);
-            continue;
-        }
-        if f != last.0 {
-            let n = render.facing_normal(f);
-            last = (f, [byte(1.0 + n[0]), byte(1.0 - n[1]), byte(1.0 - n[2]), 255]);
-        }
-        out.extend_from_slice(&last.1);
-    }
-    out
+    per_face_rgba(render, background, |n| [byte(1.0 + n[0]), byte(1.0 - n[1]), byte(1.0 - n[2]), 255])
 }
 
 #[cfg(test)]

@@ -155,6 +155,14 @@ impl GlobalScorer {
         std::array::from_fn(|i| f64::from(u8::from(good as usize > i)))
     }
 
+    /// The render behind the last [`Self::features`] call if it was made at `candidate`'s camera for
+    /// a `width × height` photo (over the candidate's window), so that other measures of the same
+    /// pose need not render it again; `None` otherwise.
+    pub fn render_at(&self, candidate: &Candidate, width: u32, height: u32) -> Option<&crate::render::Render> {
+        let render = self.renderer.last();
+        (candidate.camera(width, height).ok()? == render.camera).then_some(render)
+    }
+
     /// G(P) of `candidate` against `photo` (layout in the module docs), `good_correspondences`
     /// being the number of good correspondences supporting it (0 when unknown).
     pub fn features(&mut self, mesh: &Mesh, photo: &PhotoFeatures, candidate: &Candidate, good_correspondences: u32) -> Result<[f64; FEATURE_DIM], ScoreError> {

@@ -283,7 +283,11 @@ pub fn oriented_coverages(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFea
 pub fn oriented_coverage_counts(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
-    let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
+    render_coverage_counts(renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi)), photo, radii_px)
+}
+
+/// [`oriented_coverage_counts`] of a render already made (over the candidate's window).
+pub fn render_coverage_counts(render: &crate::render::Render, photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
     let edges = render.edge_map(&EdgeOptions::default());
     let [ox, oy] = render.origin;
     let w = photo.width;
