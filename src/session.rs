@@ -915,7 +915,8 @@ impl Session {
                 })
             })
             .collect();
-        self.result = Some(Detections { detections, timings_ms: Default::default() });
+        let focal_source = Some(if self.options.focal_px.is_some() { "given" } else { "estimated" }.to_owned());
+        self.result = Some(Detections { detections, timings_ms: Default::default(), focal_source });
     }
 
     /// The detections, once finished (timings are the caller's to fill in).

@@ -125,6 +125,16 @@ impl Photo {
     pub fn original_height(&self) -> u32 {
         self.photo.original_height
     }
+    /// The focal length the photo's Exif states, in original pixels (undefined when none).
+    #[wasm_bindgen(getter, js_name = exifFocal)]
+    pub fn exif_focal(&self) -> Option<f64> {
+        self.photo.exif_focal.map(|e| e.focal_px)
+    }
+    /// Where the Exif focal length came from, in words (undefined when none).
+    #[wasm_bindgen(getter, js_name = exifFocalNote)]
+    pub fn exif_focal_note(&self) -> Option<String> {
+        self.photo.exif_focal.map(|e| e.describe())
+    }
     /// The working pixels as RGBA (a copy, made once per photo for the canvas).
     pub fn rgba(&self) -> Vec<u8> {
         self.photo.rgb.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect()

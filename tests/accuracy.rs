@@ -36,7 +36,7 @@ fn top1_errors(known_focal: bool) -> Vec<f64> {
             let scene = generate(&scene_models, &photos, &config, 7001, i).expect("scene");
             let mesh = &models[files.iter().position(|f| *f == scene.object.model).expect("model")].mesh;
             let (w, h) = scene.image.dimensions();
-            let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h };
+            let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
             let options = SessionOptions { focal_px: known_focal.then_some(scene.object.focal_px), ..SessionOptions::default() };
             let mut s = Session::new(mesh.clone(), photo, options).expect("session");
             let det = s.run(|_| {}).expect("run");

@@ -54,7 +54,7 @@ fn a_quarter_turn_of_a_square_table_is_right_only_with_symmetry() {
     let gt = truth("0001.png");
     let turned = model.symmetry.turned(&gt.objects[0].pose, std::f64::consts::FRAC_PI_2);
     let det = Detection { model: "table.glb".into(), score: 1.0, pose: turned, focal_px: 700.0, bbox: bbox() };
-    let images = vec![EvalImage { truth: gt, detections: Detections { detections: vec![det], timings_ms: BTreeMap::new() } }];
+    let images = vec![EvalImage { truth: gt, detections: Detections { detections: vec![det], timings_ms: BTreeMap::new(), focal_source: None } }];
     let models = BTreeMap::from([("table.glb".to_owned(), model)]);
 
     let sym = evaluate(&images, &models, EvalOptions { symmetric: true }).unwrap();
@@ -93,7 +93,7 @@ fn a_missing_detection_file_is_no_detections() {
     }
     let gt = truth("0001.png");
     let perfect = Detection { model: "table.glb".into(), score: 2.0, pose: gt.objects[0].pose, focal_px: 700.0, bbox: bbox() };
-    std::fs::write(d.join("det/0001.json"), write_detections(&Detections { detections: vec![perfect], timings_ms: BTreeMap::new() }).unwrap()).unwrap();
+    std::fs::write(d.join("det/0001.json"), write_detections(&Detections { detections: vec![perfect], timings_ms: BTreeMap::new(), focal_source: None }).unwrap()).unwrap();
     let images = dataset::read_dataset(&d, &d.join("det")).unwrap();
     assert_eq!(images.len(), 2);
     assert_eq!(images[0].detections.detections.len(), 1);

@@ -94,7 +94,7 @@ fn write_set(dir: &Path, rng: &mut Pcg32, names: &[String]) {
             let pose = ModelToCamera::look_at(&Orbit::default());
             detections.push(Detection { model: names[0].clone(), score: 1.0, pose, focal_px: 700.0, bbox: random_box(rng) });
         }
-        let det = Detections { detections, timings_ms: BTreeMap::new() };
+        let det = Detections { detections, timings_ms: BTreeMap::new(), focal_source: None };
         std::fs::write(dir.join("det").join(format!("{i:04}.json")), write_detections(&det).unwrap()).unwrap();
     }
 }

@@ -11,7 +11,7 @@ use finepose::session::{Session, SessionOptions, Stage, Units};
 fn run(known_focal: bool) -> (String, Vec<Stage>) {
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
     let (w, h) = scene.image.dimensions();
-    let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h };
+    let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
     let options = SessionOptions { model_name: "lack.glb".into(), focal_px: known_focal.then_some(scene.object.focal_px), ..SessionOptions::default() };
     let mut s = Session::new(mesh, photo, options).expect("session");
     let mut stages = Vec::new();
@@ -65,7 +65,7 @@ fn a_session_started_from_a_nearby_pose_returns_a_correct_pose() {
     // The labelling tool's "refine with the detector": a start 2° and 3 cm off the truth.
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
     let (w, h) = scene.image.dimensions();
-    let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h };
+    let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
     let truth = scene.object.pose;
     let nudge = finepose::geometry::exp_so3(&finepose::geometry::Vector3::new(0.02, -0.025, 0.01));
     let start = finepose::ModelToCamera { rotation: nudge * truth.rotation, translation: truth.translation + finepose::geometry::Vector3::new(0.03, -0.02, 0.03) };

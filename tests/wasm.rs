@@ -187,7 +187,7 @@ fn the_whole_session_in_wasm_equals_the_native_golden_file() {
     use finepose::session::{Session, SessionOptions, Units};
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
     let (w, h) = scene.image.dimensions();
-    let photo = CorePhoto { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h };
+    let photo = CorePhoto { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
     let options = SessionOptions { model_name: "lack.glb".into(), focal_px: Some(scene.object.focal_px), ..SessionOptions::default() };
     let mut s = Session::new(mesh, photo, options).expect("session");
     while !s.step(&mut Units(3)).expect("step").finished {}

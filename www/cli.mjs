@@ -1,6 +1,7 @@
 #!/usr/bin/env node
 // The wasm session headless in Node, for scripts and teaching notebooks:
-//   node www/cli.mjs --model M.glb --image I.png [--focal F] [--seed S] [--out det.json]
+//   node www/cli.mjs --model M.glb --image I.png [--focal F] [--ignore-exif 1] [--seed S] [--out det.json]
+// Without --focal the focal length comes from the photo's Exif when it states one, else is estimated.
 // Prints (or writes) the same detections JSON as `finepose detect`. Needs pkg/ (scripts/build-wasm.sh).
 import { readFileSync, writeFileSync } from "node:fs";
 import { dirname, join, basename } from "node:path";
@@ -25,14 +26,18 @@ try {
   initSync({ module: readFileSync(join(here, "..", "pkg", "finepose_bg.wasm")) });
   const model = Model.fromBytes(readFileSync(a.model), basename(a.model));
   const photo = Photo.decode(readFileSync(a.image));
-  const detector = new Detector(model, photo, { focal: a.focal ? Number(a.focal) : undefined, seed: a.seed ? Number(a.seed) : 1 });
+  const exif = !a.focal && !a["ignore-exif"] ? photo.exifFocal : undefined;
+  if (exif) process.stderr.write(`focal length ${photo.exifFocalNote}\n`);
+  const focal = a.focal ? Number(a.focal) : exif;
+  const detector = new Detector(model, photo, { focal, seed: a.seed ? Number(a.seed) : 1 });
   let p;
   do {
     p = detector.step(1000);
     process.stderr.write(`\r${p.stage}: ${p.done}/${p.total}          `);
   } while (!p.finished);
   process.stderr.write("\n");
-  const json = detector.result();
+  let json = detector.result();
+  if (exif) json = JSON.stringify({ ...JSON.parse(json), focal_source: "exif" }, null, 2);
   if (a.out) writeFileSync(a.out, json); else process.stdout.write(json + "\n");
 } catch (e) {
   process.stderr.write(`finepose: ${e.message ?? e}\n`);

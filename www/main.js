@@ -146,9 +146,16 @@ function loadPhoto(bytes, name, params = new URLSearchParams()) {
   app.photoName = name;
   app.image = new ImageData(new Uint8ClampedArray(photo.rgba()), photo.width, photo.height);
   fitSlidersToPhoto(photo, params);
+  // A focal length in the photo's Exif is worth more than any estimate: it becomes the known one.
+  const exif = photo.exifFocal;
+  if (!params.has("focal")) {
+    if (exif) $("s-focal").value = Math.round(exif);
+    $("use-focal").checked = Boolean(exif);
+  }
   showInfo($("photo-info"), [
     ["file", name], ["size", `${photo.originalWidth} × ${photo.originalHeight}`],
     ["working size", photo.scale < 1 ? `${photo.width} × ${photo.height} (×${photo.scale.toFixed(3)})` : "same"],
+    ["focal length", exif ? photo.exifFocalNote : "not in the file (estimated unless given)"],
   ]);
   return null;
 }

@@ -159,6 +159,9 @@ pub struct Detections {
     pub detections: Vec<Detection>,
     /// Milliseconds per pipeline stage.
     pub timings_ms: BTreeMap<String, Real>,
+    /// Where the focal length came from: `"given"`, `"exif"` or `"estimated"` (JSON
+    /// `focal_source`, omitted when unknown).
+    pub focal_source: Option<String>,
 }
 
 /// One detection.
@@ -200,6 +203,8 @@ struct RawDetections {
     detections: Vec<RawDetection>,
     #[serde(default)]
     timings_ms: BTreeMap<String, Real>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    focal_source: Option<String>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -266,7 +271,7 @@ pub fn read_detections(bytes: &[u8], file_name: &str) -> Result<Detections, Eval
         let (pose, bbox) = check_pose(d.r, d.t, d.f, d.bbox).map_err(|m| invalid(i, m))?;
         detections.push(Detection { model: d.model, score: d.score, pose, focal_px: d.f, bbox });
     }
-    Ok(Detections { detections, timings_ms: raw.timings_ms })
+    Ok(Detections { detections, timings_ms: raw.timings_ms, focal_source: raw.focal_source })
 }
 
 /// The ground-truth JSON of DESIGN.md (pretty-printed, keys as the contract spells them).
@@ -315,7 +320,7 @@ pub fn write_detections(det: &Detections) -> Result<String, EvalError> {
     if let Some((i, (stage, ms))) = det.timings_ms.iter().enumerate().find(|(_, (_, ms))| !ms.is_finite()) {
         return Err(unwritable("timing", i, format!("(stage \"{stage}\") is {ms} ms, which must be a finite number")));
     }
-    let raw = RawDetections { detections, timings_ms: det.timings_ms.clone() };
+    let raw = RawDetections { detections, timings_ms: det.timings_ms.clone(), focal_source: det.focal_source.clone() };
     serde_json::to_string_pretty(&raw).map_err(|e| unwritable("detection", 0, e.to_string()))
 }
 
@@ -351,6 +356,7 @@ mod tests {
         let d = Detections {
             detections: vec![Detection { model: "a.glb".into(), score: 1.5, pose, focal_px: 800.0, bbox: BBox { x0: 1.0, y0: 2.0, x1: 3.0, y1: 4.0 } }],
             timings_ms: timings,
+            focal_source: Some("exif".into()),
         };
         let back = read_detections(write_detections(&d).unwrap().as_bytes(), "d.json").unwrap();
         assert_eq!(back.timings_ms, d.timings_ms);
@@ -390,6 +396,7 @@ mod tests {
             let mut d = Detections {
                 detections: vec![Detection { model: "a.glb".into(), score: 1.0, pose: gt.objects[0].pose, focal_px: 700.0, bbox: gt.objects[0].bbox }],
                 timings_ms: BTreeMap::new(),
+                focal_source: None,
             };
             f(&mut d);
             write_detections(&d)

@@ -53,6 +53,9 @@ pub struct Photo {
     pub original_width: u32,
     /// Height of the (upright) original, pixels.
     pub original_height: u32,
+    /// The focal length its Exif block states, in original pixels ([`super::exif`]); JPEG and PNG
+    /// (`eXIf`) only, `None` for pixels handed over without their file.
+    pub exif_focal: Option<super::exif::ExifFocal>,
 }
 
 /// Why an image could not be loaded.
@@ -209,10 +212,12 @@ fn decode_with(mut decoder: impl ImageDecoder, format: &'static str, limits: &De
         return Err(ImageLoadError::TooMuchMemory { needed, limit: limits.max_alloc });
     }
     let err = |e: image::ImageError| decode_error(format, e);
+    let exif_focal = decoder.exif_metadata().ok().flatten().and_then(|tiff| super::exif::focal_from_exif(&tiff, w, h));
     let orientation = decoder.orientation().unwrap_or(image::metadata::Orientation::NoTransforms);
     decoder.set_limits(budget).map_err(err)?;
     let img = DynamicImage::from_decoder(decoder).map_err(err)?;
     let mut photo = shrink(w, h, limits.max_long_side, |y, out| rgb_row(&img, y, out));
+    photo.exif_focal = exif_focal;
     if orientation != image::metadata::Orientation::NoTransforms {
         let mut d = DynamicImage::ImageRgb8(photo.rgb);
         d.apply_orientation(orientation);
@@ -329,7 +334,7 @@ fn shrink(width: u32, height: u32, max_long: u32, mut row: impl FnMut(u32, &mut 
         for (y, dst) in rgb.chunks_exact_mut(w * 3).enumerate() {
             row(y as u32, dst);
         }
-        return Photo { rgb, scale: 1.0, original_width: width, original_height: height };
+        return Photo { rgb, scale: 1.0, original_width: width, original_height: height, exif_focal: None };
     }
     let (l, long) = (u64::from(max_long), u64::from(long));
     // Working size: ceil(side · L / long), so the whole source is covered.
@@ -385,7 +390,7 @@ fn shrink(width: u32, height: u32, max_long: u32, mut row: impl FnMut(u32, &mut 
     if cur + 1 < oh {
         finish(cur + 1, &acc1, &mut rgb);
     }
-    Photo { rgb, scale: l as f64 / long as f64, original_width: width, original_height: height }
+    Photo { rgb, scale: l as f64 / long as f64, original_width: width, original_height: height, exif_focal: None }
 }
 
 #[cfg(test)]
@@ -416,6 +421,34 @@ mod tests {
             }
         }
         (ow, oh, out)
+    }
+
+    /// A JPEG of `w × h` with the Exif block `exif` embedded by `image`'s encoder.
+    fn jpeg_with_exif(w: u32, h: u32, exif: Vec<u8>) -> Vec<u8> {
+        use image::ImageEncoder;
+        let mut out = Vec::new();
+        let mut encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 90);
+        encoder.set_exif_metadata(exif).expect("JPEG takes Exif");
+        let pixels: Vec<u8> = (0..w * h * 3).map(|i| (i % 251) as u8).collect();
+        encoder.write_image(&pixels, w, h, image::ExtendedColorType::Rgb8).expect("encodes");
+        out
+    }
+
+    #[test]
+    fn a_jpeg_brings_its_exif_focal_length_through_rotation_and_downscaling() {
+        use exif::{Tag, Value};
+        let block = super::super::exif::tests::exif_block(&[(Tag::FocalLengthIn35mmFilm, Value::Short(vec![28])), (Tag::Orientation, Value::Short(vec![6]))]);
+        let photo = decode_image(&jpeg_with_exif(1200, 900, block), &DecodeLimits::default()).expect("decodes");
+        // Orientation 6 turns the 1200 × 900 frame upright to 900 × 1200; the working copy is
+        // 768 × 1024. The focal length is in original pixels: 28 mm · 1500 / 43.27.
+        assert_eq!((photo.original_width, photo.original_height), (900, 1200));
+        assert_eq!(photo.rgb.dimensions(), (768, 1024));
+        let f = photo.exif_focal.expect("the focal length was read");
+        assert!((f.focal_px - 28.0 * 1500.0 / 36f64.hypot(24.0)).abs() < 1e-6, "{f:?}");
+        // Without Exif there is none.
+        let mut plain = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new(&mut plain).encode(&[128u8; 16 * 16 * 3], 16, 16, image::ExtendedColorType::Rgb8).expect("encodes");
+        assert_eq!(decode_image(&plain, &DecodeLimits::default()).expect("decodes").exif_focal, None);
     }
 
     #[test]

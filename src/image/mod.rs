@@ -7,6 +7,7 @@
 pub mod canny;
 pub mod decode;
 pub mod distance;
+pub mod exif;
 pub mod gaussian;
 pub mod gradient;
 pub mod gray;

@@ -57,3 +57,27 @@ export function checks() {
     },
   };
 }
+
+/**
+ * The JPEG `jpeg` with an Exif block (APP1, little-endian TIFF) stating FocalLengthIn35mmFilm = `mm`,
+ * written here byte by byte (not by the Rust code under test): IFD0 holds only the Exif IFD
+ * pointer (0x8769), the Exif IFD only tag 0xA405 (SHORT).
+ */
+export function withExif35mm(jpeg, mm) {
+  const tiff = Buffer.alloc(8 + 2 + 12 + 4 + 2 + 12 + 4);
+  tiff.write("II", 0, "latin1");
+  tiff.writeUInt16LE(42, 2);
+  tiff.writeUInt32LE(8, 4);
+  tiff.writeUInt16LE(1, 8); // IFD0: one entry
+  tiff.writeUInt16LE(0x8769, 10); tiff.writeUInt16LE(4, 12); tiff.writeUInt32LE(1, 14); tiff.writeUInt32LE(26, 18);
+  tiff.writeUInt32LE(0, 22); // no next IFD
+  tiff.writeUInt16LE(1, 26); // Exif IFD: one entry
+  tiff.writeUInt16LE(0xa405, 28); tiff.writeUInt16LE(3, 30); tiff.writeUInt32LE(1, 32); tiff.writeUInt16LE(mm, 36);
+  tiff.writeUInt32LE(0, 40);
+  const payload = Buffer.concat([Buffer.from("Exif\0\0", "latin1"), tiff]);
+  const app1 = Buffer.alloc(4);
+  app1.writeUInt16BE(0xffe1, 0);
+  app1.writeUInt16BE(payload.length + 2, 2);
+  if (jpeg[0] !== 0xff || jpeg[1] !== 0xd8) throw new Error("not a JPEG");
+  return Buffer.concat([jpeg.subarray(0, 2), app1, payload, jpeg.subarray(2)]);
+}

@@ -1,9 +1,10 @@
 // The Node entry point (www/cli.mjs, the wasm session headless) prints the same detections as the
 // native CLI for the same inputs and seed.
 import { execFileSync } from "node:child_process";
-import { readFileSync } from "node:fs";
+import { readFileSync, writeFileSync, mkdtempSync } from "node:fs";
+import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { ROOT, checks } from "./harness.mjs";
+import { ROOT, checks, withExif35mm } from "./harness.mjs";
 
 const t = checks();
 const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
@@ -21,4 +22,24 @@ try {
   failed = e.status === 1 && /finepose: .{20,}/.test(String(e.stderr));
 }
 t.ok(failed, "a bad model is an error with a message and exit code 1");
+
+// A photo whose Exif states a 35 mm equivalent focal length: both entry points use it, in original
+// pixels (f = 35 mm · diagonal / 43.27 mm), and say so.
+const photoPath = join(ROOT, "tests/data/fetched/photos/val/home.jpg");
+const exifJpeg = join(mkdtempSync(join(tmpdir(), "finepose-exif-")), "home-exif.jpg");
+writeFileSync(exifJpeg, withExif35mm(readFileSync(photoPath), 35));
+const size = (b) => { // the JPEG frame header's size
+  for (let i = 2; i < b.length; ) { const m = b[i + 1], n = b.readUInt16BE(i + 2); if (m >= 0xc0 && m <= 0xc2) return [b.readUInt16BE(i + 7), b.readUInt16BE(i + 5)]; i += 2 + n; }
+  throw new Error("no frame header");
+};
+const [w, h] = size(readFileSync(exifJpeg));
+const expected = (35 * Math.hypot(w, h)) / Math.hypot(36, 24);
+for (const [who, run] of [
+  ["native", () => execFileSync(join(ROOT, "target/release/finepose"), ["detect", "--model", model, "--image", exifJpeg, "--top", "1"], { encoding: "utf8", stdio: ["ignore", "pipe", "ignore"] })],
+  ["Node", () => execFileSync("node", [join(ROOT, "www/cli.mjs"), "--model", model, "--image", exifJpeg], { encoding: "utf8", stdio: ["ignore", "pipe", "ignore"] })],
+]) {
+  const out = JSON.parse(run());
+  const f = out.detections[0]?.f;
+  t.ok(out.focal_source === "exif" && Math.abs(f - expected) < 1e-6 * expected, `${who}: the focal length comes from Exif`, `${out.focal_source}, f ${f} vs ${expected.toFixed(3)} (${w} × ${h})`);
+}
 t.finish();

@@ -20,9 +20,13 @@ pub struct DetectArgs {
     /// A folder of photos: one detections file per photo in --out (a folder), resumable.
     #[arg(long)]
     images: Option<PathBuf>,
-    /// Known focal length in pixels of the photo; estimated when absent.
+    /// Known focal length in pixels of the photo; when absent, taken from the photo's Exif
+    /// (FocalLengthIn35mmFilm, or FocalLength with FocalPlaneXResolution), else estimated.
     #[arg(long)]
     focal: Option<f64>,
+    /// Estimate the focal length even when the photo's Exif states one.
+    #[arg(long)]
+    ignore_exif: bool,
     /// Output: a JSON file (one photo; stdout when absent) or a folder (--images).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -54,7 +58,7 @@ pub struct DetectArgs {
 pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectArgs) -> Result<Detections, String> {
     let bytes = std::fs::read(image).map_err(|e| format!("cannot read the image {}: {e}", image.display()))?;
     let photo = decode_image(&bytes, &DecodeLimits::default()).map_err(|e| format!("{}: {e}", image.display()))?;
-    let mut all = Detections { detections: Vec::new(), timings_ms: BTreeMap::new() };
+    let mut all = Detections { detections: Vec::new(), timings_ms: BTreeMap::new(), focal_source: None };
     let focal = match &a.focal_from_gt {
         Some(dir) => {
             let p = dir.join(json_name(image));
@@ -64,6 +68,11 @@ pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectA
         }
         None => a.focal,
     };
+    let exif = (focal.is_none() && !a.ignore_exif).then_some(photo.exif_focal).flatten();
+    if let Some(e) = &exif {
+        eprintln!("{}: focal length {}", image.display(), e.describe());
+    }
+    let focal = focal.or(exif.map(|e| e.focal_px));
     for (name, mesh) in models {
         let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), score_top: a.score_top.max(1), refine_top: a.refine_top.max(1), ..SessionOptions::default() };
         let mut session = Session::new(mesh.clone(), photo.clone(), options).map_err(|e| e.to_string())?;
@@ -85,6 +94,7 @@ pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectA
         }
     }
     all.detections.sort_by(|x, y| y.score.total_cmp(&x.score));
+    all.focal_source = Some(if exif.is_some() { "exif" } else if focal.is_some() { "given" } else { "estimated" }.to_owned());
     Ok(all)
 }
 
