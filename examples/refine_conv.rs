@@ -22,8 +22,12 @@ fn main() {
         silhouette_iterations: env("FP_SIL", d.silhouette_iterations as f64) as u32,
         initial_radius_px: env("FP_R0", d.initial_radius_px),
         final_radius_px: env("FP_R1", d.final_radius_px),
+        refine_focal: env("FP_FOCAL", 1.0) != 1.0,
         ..d
     };
+    // FP_FOCAL = k: the start's focal length is k·f and its translation k·t (same size in the
+    // image, wrong perspective), refined with the focal length free; prints f/f_gt after.
+    let focal_factor = env("FP_FOCAL", 1.0);
     let nudges = [([0.04, -0.03, 0.02], 1.04), ([-0.03, 0.04, -0.02], 0.96), ([0.02, 0.03, 0.04], 1.03), ([-0.04, -0.02, 0.03], 0.97)];
     let mut renderer = Renderer::new();
     let (mut ok_before, mut ok_after, mut total, mut sum_after) = (0, 0, 0, 0.0);
@@ -43,7 +47,8 @@ fn main() {
             let r = exp_so3(&Vector3::new(w[0], w[1], w[2]));
             pose.rotation = r * pose.rotation;
             pose.translation = r * (pose.translation - c) + c + c * (k - 1.0) + Vector3::new(0.01, -0.01, 0.0) * c.z;
-            let start = Candidate { pose, focal_px: o.focal_px * scale };
+            pose.translation *= focal_factor;
+            let start = Candidate { pose, focal_px: o.focal_px * scale * focal_factor };
             let e0 = symmetric_pose_error(mesh.positions(), &sym, &pose, &o.pose);
             let out = refine_pose(&mut renderer, &mesh, pf, &start, &options).unwrap();
             let e1 = symmetric_pose_error(mesh.positions(), &sym, &out.candidate.pose, &o.pose);
@@ -52,7 +57,8 @@ fn main() {
             ok_after += (e1 < 0.05) as usize;
             sum_after += e1;
             total += 1;
-            line.push(format!("{e0:.3}->{e1:.3} c{:.2} {}it", cov.first().copied().unwrap_or(0.0), out.iterations));
+            let fr = out.candidate.focal_px / (o.focal_px * scale);
+            line.push(format!("{e0:.3}->{e1:.3} c{:.2} {}it f{fr:.2}", cov.first().copied().unwrap_or(0.0), out.iterations));
         }
         println!("{stem} {:14} {}", o.model, line.join(" | "));
     }

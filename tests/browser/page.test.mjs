@@ -1,8 +1,9 @@
 // The Foundation page in headless Chromium: it opens with a model and photo from its URL, and the
 // outline it draws sits exactly where the native renderer puts it.
 import { execFileSync } from "node:child_process";
+import { readFileSync } from "node:fs";
 import { join } from "node:path";
-import { ROOT, serve, browser, checks } from "./harness.mjs";
+import { ROOT, serve, browser, checks, withExif35mm } from "./harness.mjs";
 
 const t = checks();
 const server = await serve();
@@ -67,6 +68,22 @@ try {
     await page.waitForFunction(() => document.body.dataset.state === "idle");
     await page.screenshot({ path: join(ROOT, "docs/screenshot.png") });
   }
+
+  // A photo whose Exif states a 35 mm equivalent focal length fills the focal slider (original
+  // pixels) and ticks "focal length known".
+  const jpeg = withExif35mm(readFileSync(join(ROOT, "tests/data/fetched/photos/val/home.jpg")), 28);
+  await page.route("**/exif-photo.jpg", (route) => route.fulfill({ body: jpeg, contentType: "image/jpeg" }));
+  await page.goto(`${server.url}/www/?${new URLSearchParams({ model: "assets/models/kallax.glb", image: "exif-photo.jpg" })}`);
+  await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state));
+  const exif = await page.evaluate(() => ({
+    state: document.body.dataset.state, focal: Number(document.getElementById("s-focal").value),
+    known: document.getElementById("use-focal").checked, info: document.getElementById("photo-info").textContent,
+    w: window.fineposeOutline?.width, h: window.fineposeOutline?.height,
+  }));
+  const [ow, oh] = await page.evaluate(() => { const s = (id) => Number(document.getElementById(id).max); return [s("s-x"), s("s-y")]; });
+  const expected = Math.round((28 * Math.hypot(ow, oh)) / Math.hypot(36, 24));
+  t.ok(exif.state === "idle" && exif.known && Math.abs(exif.focal - expected) <= 1 && /Exif/.test(exif.info),
+    "a focal length in the photo's Exif becomes the known focal length", `${JSON.stringify(exif)} vs ${expected}`);
   t.ok(consoleErrors.length === 0, "no console errors", consoleErrors.join(" | "));
 } finally {
   await close();
