@@ -445,6 +445,20 @@ impl Search {
         Ok((s.pose, s.focal_px))
     }
 
+    /// [`Self::solve`], except that with an unknown focal length and a `start` (the solution on
+    /// fewer of the chosen points) it continues from there by LM over the pose and ln f instead of a
+    /// new focal sweep: one sweep per iteration instead of three.
+    fn solve_from(&self, chosen: &[usize], start: Option<(ModelToCamera, Real)>) -> Result<(ModelToCamera, Real), PoseError> {
+        let (FocalMode::Unknown(r), Some((pose, f))) = (self.camera.focal, start) else { return self.solve(chosen) };
+        let m: Vec<PointMatch> = chosen.iter().map(|&i| self.point_match(i)).collect();
+        let out = refine(&m, &[], &pose, &self.intrinsics(f), &LmOptions::default().free_focal(true));
+        match out.termination {
+            Termination::Converged | Termination::MaxIterations if out.focal_px >= 0.5 * r.min_px && out.focal_px <= 2.0 * r.max_px => Ok((out.pose, out.focal_px)),
+            Termination::BehindCamera => Err(PoseError::NoSolution),
+            _ => Err(PoseError::DidNotConverge),
+        }
+    }
+
     fn point_match(&self, i: usize) -> PointMatch {
         let c = &self.correspondences[i];
         PointMatch { model_xyz: c.model_xyz, pixel: c.pixel }
@@ -537,7 +551,7 @@ impl Search {
                 break;
             }
             if chosen.len() >= 4 && chosen.len() < 1 + self.config.extra_correspondences {
-                current = self.solve(&chosen).ok();
+                current = self.solve_from(&chosen, current).ok();
                 if current.is_none() {
                     return None;
                 }
@@ -547,7 +561,7 @@ impl Search {
             return None;
         }
         // 3. Solve with all chosen.
-        let (pose, f) = self.solve(&chosen).ok()?;
+        let (pose, f) = self.solve_from(&chosen, current).ok()?;
         // 4. Gather, re-estimate with all (LM on Eq. 4, points and lines), gather again.
         let (mut inliers, mut lines) = self.gather(&pose, f);
         if inliers.len() < self.config.min_inliers.max(4) {
