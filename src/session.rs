@@ -34,13 +34,13 @@ use crate::eval::contract::{BBox, Detection, Detections};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::geometry::pnp::FocalRange;
 use crate::geometry::{Point2, Point3};
-use crate::image::canny::{CannyParams, EdgeMap, canny_auto};
+use crate::image::canny::{CannyParams, EdgeMap, canny_auto_from_gradients};
 use crate::image::decode::Photo;
 use crate::image::distance::{DistanceMap, distance_transform};
 use crate::image::gradient::Gradients;
 use crate::image::gray::{GrayF32, rgb_to_gray};
-use crate::image::hog::{HogMap, HogPyramid, hog, hog_pyramid};
-use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern};
+use crate::image::hog::{HogLevel, HogMap, HogPyramid, hog, hog_pyramid_level};
+use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern_rows};
 use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
@@ -242,6 +242,29 @@ struct ImageParts {
     superpixels: Option<Superpixels>,
     segmenter: Option<Segmenter>,
     lbp: Option<LbpCodes>,
+    /// The LBP codes so far and the next row.
+    lbp_codes: Option<Vec<u16>>,
+    lbp_row: usize,
+    /// The edge map as an image and the pyramid's levels so far.
+    edge_gray: Option<GrayF32>,
+    levels: Vec<HogLevel>,
+}
+
+/// A candidate scored in parts: G(P) through [`GlobalScorer::begin`] and [`GlobalScorer::resume`] (a
+/// part per unit), then the SVM score and the coverages (one unit).
+struct ScoreJob {
+    proposal: Proposal,
+    inliers: usize,
+    d_cost: f64,
+    refined: bool,
+    started: bool,
+    features: Option<[f64; crate::score::FEATURE_DIM]>,
+}
+
+impl ScoreJob {
+    fn new(proposal: Proposal, inliers: usize, d_cost: f64, refined: bool) -> Self {
+        Self { proposal, inliers, d_cost, refined, started: false, features: None }
+    }
 }
 
 enum Cursor {
@@ -378,6 +401,8 @@ pub struct Session {
     features: Option<PhotoFeatures>,
     /// The refinement in progress (resumable, one iteration per unit).
     refiner: Option<Refiner>,
+    /// The candidate being scored or verified, in parts.
+    job: Option<ScoreJob>,
     pyramid: Option<HogPyramid>,
     edges3d: Option<MeshEdges>,
     points: Vec<InterestPoint>,
@@ -399,13 +424,17 @@ pub struct Session {
 }
 
 /// Units of [`Session::step`] in the image stage.
-const IMAGE_UNITS: usize = 8;
+const IMAGE_UNITS: usize = 9;
+/// LBP neighbours (the f_texture codes, P = 8, R = 1).
+const LBP_P: u32 = 8;
+/// Rows of LBP codes per image unit.
+const LBP_ROWS: usize = 96;
 /// Multiply-adds per correspondence unit (about 2–5 ms natively).
 const MATCH_UNIT: u64 = 20_000_000;
 /// Seed groups (cluster × scale) searched by RANSAC.
 const MAX_SEED_GROUPS: usize = 32;
 /// RANSAC samples per candidate unit.
-const SEARCH_UNIT: usize = 25;
+const SEARCH_UNIT: usize = 5;
 
 impl Session {
     /// A session for `mesh` in `photo` (already decoded and capped to its working size).
@@ -428,6 +457,7 @@ impl Session {
             parts: ImageParts::default(),
             features: None,
             refiner: None,
+            job: None,
             pyramid: None,
             edges3d: None,
             points: Vec::new(),
@@ -580,10 +610,17 @@ impl Session {
             Cursor::Scoring(i) => {
                 if i < self.raw.len() {
                     let (proposal, inliers, d_cost) = self.raw[i];
-                    let mut s = self.score(proposal, inliers, d_cost, false)?;
-                    s.coverages = Some(self.coverages(&proposal)?);
-                    self.scored.push(s);
-                    Cursor::Scoring(i + 1)
+                    let mut job = self.job.take().unwrap_or_else(|| ScoreJob::new(proposal, inliers, d_cost, false));
+                    match self.score_unit(&mut job)? {
+                        Some(s) => {
+                            self.scored.push(s);
+                            Cursor::Scoring(i + 1)
+                        }
+                        None => {
+                            self.job = Some(job);
+                            Cursor::Scoring(i)
+                        }
+                    }
                 } else {
                     Cursor::Nms
                 }
@@ -608,23 +645,26 @@ impl Session {
         Ok(())
     }
 
-    /// Image unit `i`; false when it needs more calls (the superpixels run in [`Segmenter`] steps).
+    /// Image unit `i`; false when it needs more calls (the superpixels run in [`Segmenter`] steps,
+    /// the LBP codes [`LBP_ROWS`] rows per call, the HOG pyramid a level per call).
     fn image_unit(&mut self, i: usize) -> Result<bool, SessionError> {
         let e = stage_err("image");
         let p = &mut self.parts;
+        let canny = CannyParams::default();
         match i {
             0 => p.gray = Some(rgb_to_gray(&self.photo.rgb).map_err(|x| e(&x))?),
             1 => {
+                // The Sobel gradients of the smoothed grey image serve both Canny and the refinement.
                 let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
-                p.edges = Some(canny_auto(g, &CannyParams::default()).map_err(|x| e(&x))?.0);
+                p.gradients = Some(PhotoFeatures::smoothed_gradients(g, canny.sigma).map_err(|x| e(&x))?);
             }
-            2 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
-            3 => {
-                let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
-                p.gradients = Some(PhotoFeatures::smoothed_gradients(g, CannyParams::default().sigma).map_err(|x| e(&x))?);
-                p.edge_hog = Some(hog(&p.edges.as_ref().ok_or_else(|| e(&"no edges"))?.to_gray(), FINE_SBIN).map_err(|x| e(&x))?);
+            2 => {
+                let g = p.gradients.as_ref().ok_or_else(|| e(&"no gradients"))?;
+                p.edges = Some(canny_auto_from_gradients(g, &canny).map_err(|x| e(&x))?.0);
             }
-            4 => {
+            3 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
+            4 => p.edge_hog = Some(hog(&p.edges.as_ref().ok_or_else(|| e(&"no edges"))?.to_gray(), FINE_SBIN).map_err(|x| e(&x))?),
+            5 => {
                 let seg = match p.segmenter.as_mut() {
                     Some(seg) => seg,
                     None => p.segmenter.insert(Segmenter::rgb(&self.photo.rgb, &SuperpixelParams::default()).map_err(|x| e(&x))?),
@@ -637,13 +677,32 @@ impl Session {
                     None => return Ok(false),
                 }
             }
-            5 => {
-                let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
-                p.lbp = Some(local_binary_pattern(g, 8, 1.0, LbpMethod::Uniform).map_err(|x| e(&x))?);
-            }
             6 => {
+                let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
+                let (w, h) = (g.w(), g.h());
+                let codes = p.lbp_codes.get_or_insert_with(|| vec![0; w * h]);
+                let row = p.lbp_row;
+                local_binary_pattern_rows(g, LBP_P, 1.0, LbpMethod::Uniform, row..row + LBP_ROWS, codes).map_err(|x| e(&x))?;
+                p.lbp_row += LBP_ROWS;
+                if p.lbp_row < h {
+                    return Ok(false);
+                }
+                let codes = p.lbp_codes.take().unwrap_or_default();
+                p.lbp = Some(LbpCodes { width: g.width, height: g.height, p: LBP_P, method: LbpMethod::Uniform, codes });
+            }
+            7 => {
                 let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
-                self.pyramid = Some(hog_pyramid(&edges.to_gray(), &pyramid_params()).map_err(|x| e(&x))?);
+                let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
+                match hog_pyramid_level(gray, &pyramid_params(), p.levels.len()).map_err(|x| e(&x))? {
+                    Some(level) => {
+                        p.levels.push(level);
+                        return Ok(false);
+                    }
+                    None => {
+                        p.edge_gray = None;
+                        self.pyramid = Some(HogPyramid { levels: std::mem::take(&mut p.levels) });
+                    }
+                }
             }
             _ => {
                 let missing = || e(&"a photo feature is missing");
@@ -787,14 +846,32 @@ impl Session {
         self.searches.clear();
     }
 
-    fn score(&mut self, proposal: Proposal, inliers: usize, d_cost: f64, refined: bool) -> Result<ScoredCandidate, SessionError> {
-        let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
-        let x = self
-            .scorer
-            .features(&self.mesh, features, &proposal, inliers as u32)
-            .map_err(|e| stage_err("scoring")(&e))?;
-        let score = self.svm.score(&x).map_err(|e| stage_err("scoring")(&e))?;
-        Ok(ScoredCandidate { proposal, inliers, d_cost, features: x.to_vec(), score, refined, coverage: None, coverages: None })
+    /// One unit of scoring `job`: the render of G(P), a part of G(P), or (last) the SVM score of
+    /// Eq. 1 and the coverages; the scored candidate after the last.
+    fn score_unit(&mut self, job: &mut ScoreJob) -> Result<Option<ScoredCandidate>, SessionError> {
+        let e = stage_err("scoring");
+        let features = self.features.as_ref().ok_or_else(|| e(&"no photo features"))?;
+        if !job.started {
+            job.started = true;
+            job.features = self.scorer.begin(&self.mesh, features, &job.proposal, job.inliers as u32).map_err(|x| e(&x))?;
+            return Ok(None);
+        }
+        let Some(x) = job.features else {
+            job.features = self.scorer.resume(features).map_err(|x| e(&x))?;
+            return Ok(None);
+        };
+        let score = self.svm.score(&x).map_err(|x| e(&x))?;
+        let coverages = Some(self.coverages(&job.proposal)?);
+        Ok(Some(ScoredCandidate {
+            proposal: job.proposal,
+            inliers: job.inliers,
+            d_cost: job.d_cost,
+            features: x.to_vec(),
+            score,
+            refined: job.refined,
+            coverage: None,
+            coverages,
+        }))
     }
 
     /// Non-maximum suppression over `indices` of the scored candidates by `key` (higher first).
@@ -827,18 +904,31 @@ impl Session {
     }
 
     /// One unit of the refinement of candidate `index`: the start (its cost), one iteration of
-    /// [`Refiner`], or the end (verification by coverage and the score); true when it is done.
+    /// [`Refiner`], the end (the best iterate), then the units of its verification (scoring the
+    /// refined pose, [`Session::score_unit`]); true when it is done.
     fn refine_unit(&mut self, index: usize) -> Result<bool, SessionError> {
         let Some(start) = self.scored.get(index).cloned() else { return Ok(true) };
+        if let Some(mut job) = self.job.take() {
+            return match self.score_unit(&mut job)? {
+                Some(s) => {
+                    self.verified(index, s);
+                    Ok(true)
+                }
+                None => {
+                    self.job = Some(job);
+                    Ok(false)
+                }
+            };
+        }
         let features = self.features.as_ref().ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
         let Some(refiner) = self.refiner.as_mut() else {
             let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
             self.refiner = Refiner::new(&mut self.renderer, &self.mesh, features, &start.proposal, &options).ok();
-            if self.refiner.is_some() {
-                return Ok(false);
+            if self.refiner.is_none() {
+                // The start cannot be refined (no camera): verified as it is.
+                self.job = Some(ScoreJob::new(start.proposal, start.inliers, start.d_cost, true));
             }
-            // The start cannot be refined (no camera): verified as it is.
-            return self.verify(index, start.proposal).map(|_| true);
+            return Ok(false);
         };
         let finished = refiner.step(&mut self.renderer, &self.mesh, features).unwrap_or(true);
         if !finished {
@@ -849,8 +939,8 @@ impl Session {
         // The user's start is theirs to judge: only RANSAC's candidates must look plausible.
         let given = index == 0 && self.options.initial.is_some();
         let refined = if given || self.admissible(&out.candidate) { out.candidate } else { start.proposal };
-        self.verify(index, refined)?;
-        Ok(true)
+        self.job = Some(ScoreJob::new(refined, start.inliers, start.d_cost, true));
+        Ok(false)
     }
 
     /// The edge evidence of `pose` ([`ScoredCandidate::coverages`]; zeros when nothing renders),
@@ -868,11 +958,10 @@ impl Session {
         Ok([frac(0), frac(1), frac(2), n as f64, diagonal])
     }
 
-    /// Scores candidate `index` at `pose` and sets its coverage (the reported score).
-    fn verify(&mut self, index: usize, pose: Proposal) -> Result<(), SessionError> {
-        let Some(start) = self.scored.get(index).cloned() else { return Ok(()) };
-        let mut s = self.score(pose, start.inliers, start.d_cost, true)?;
-        s.coverages = Some(self.coverages(&pose)?);
+    /// Candidate `index` verified as `s` (scored at its refined pose, [`Session::refine_unit`]):
+    /// sets its coverage (the reported score).
+    fn verified(&mut self, index: usize, mut s: ScoredCandidate) {
+        let Some(start) = self.scored.get(index).cloned() else { return };
         s.coverage = self.verification_score(&s);
         // Refinement must not lower the verification score: the start (its coverages measured at
         // scoring) is kept when it verifies better.
@@ -883,7 +972,6 @@ impl Session {
             s = ScoredCandidate { coverage: Some(before), ..start };
         }
         self.scored[index] = s;
-        Ok(())
     }
 
     fn finish(&mut self) {

@@ -118,6 +118,26 @@ pub fn canny(img: &GrayF32, low: f32, high: f32) -> Result<EdgeMap, FeatureError
 /// `low = max(low_ratio · high, noise_factor · median |∇I|)`, `high ≥ low`.
 /// Returns the edge map and the thresholds it chose.
 pub fn canny_auto(img: &GrayF32, params: &CannyParams) -> Result<(EdgeMap, CannyThresholds), FeatureError> {
+    check_auto(params)?;
+    let smooth = gaussian_blur(img, params.sigma)?;
+    canny_auto_from_gradients(&sobel(&smooth), params)
+}
+
+/// The second half of [`canny_auto`]: thresholds, NMS and hysteresis on `g`, the Sobel gradients
+/// of the image smoothed with `params.sigma` (so that a caller who needs those gradients anyway, or
+/// who runs the two halves in separate slices of work, computes them once).
+pub fn canny_auto_from_gradients(g: &Gradients, params: &CannyParams) -> Result<(EdgeMap, CannyThresholds), FeatureError> {
+    check_auto(params)?;
+    let q = params.high_quantile;
+    let mag = g.magnitude();
+    let max = mag.iter().fold(0.0f32, |a, &b| a.max(b));
+    let high = quantile(&mag, max, q).max(params.min_high_fraction * max);
+    let low = (params.low_ratio * high).max(params.noise_factor * quantile(&mag, max, 0.5));
+    let t = CannyThresholds { low, high: high.max(low) };
+    Ok((nms_hysteresis(g, t.low, t.high), t))
+}
+
+fn check_auto(params: &CannyParams) -> Result<(), FeatureError> {
     let q = params.high_quantile;
     if !(0.0..=1.0).contains(&q) || !(0.0..=1.0).contains(&params.low_ratio) || !(0.0..=1.0).contains(&params.min_high_fraction)
         || !(params.noise_factor >= 0.0 && params.noise_factor.is_finite())
@@ -128,14 +148,7 @@ pub fn canny_auto(img: &GrayF32, params: &CannyParams) -> Result<(EdgeMap, Canny
             rule: "high_quantile, low_ratio and min_high_fraction within [0, 1]",
         });
     }
-    let smooth = gaussian_blur(img, params.sigma)?;
-    let g = sobel(&smooth);
-    let mag = g.magnitude();
-    let max = mag.iter().fold(0.0f32, |a, &b| a.max(b));
-    let high = quantile(&mag, max, q).max(params.min_high_fraction * max);
-    let low = (params.low_ratio * high).max(params.noise_factor * quantile(&mag, max, 0.5));
-    let t = CannyThresholds { low, high: high.max(low) };
-    Ok((nms_hysteresis(&g, t.low, t.high), t))
+    Ok(())
 }
 
 /// The `q` quantile of non-negative values whose maximum is `max`, from a 4096-bin histogram

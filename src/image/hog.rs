@@ -310,23 +310,29 @@ pub struct HogPyramid {
 /// The HOG pyramid of `img` (in the pipeline: the edge map as an image, [`super::canny::EdgeMap::to_gray`]).
 /// Levels are area-resampled ([`GrayF32::resize_area`]); scales use `det::pow`, identical on every target.
 pub fn hog_pyramid(img: &GrayF32, params: &PyramidParams) -> Result<HogPyramid, FeatureError> {
+    let mut levels = Vec::new();
+    while let Some(level) = hog_pyramid_level(img, params, levels.len())? {
+        levels.push(level);
+    }
+    Ok(HogPyramid { levels })
+}
+
+/// Level `i` of [`hog_pyramid`], or `None` past the last level (so that a pyramid can be built a
+/// level per slice of work).
+pub fn hog_pyramid_level(img: &GrayF32, params: &PyramidParams, i: usize) -> Result<Option<HogLevel>, FeatureError> {
     check_sbin(params.sbin)?;
     if params.levels_per_octave == 0 {
         return Err(FeatureError::BadParameter { name: "levels_per_octave", value: "0".into(), rule: "at least 1" });
     }
     let min = (params.min_cells.max(1) + 2) as f64 * params.sbin as f64;
-    let mut levels = Vec::new();
-    for i in 0.. {
-        let scale = det::pow(2.0, -(i as f64) / params.levels_per_octave as f64);
-        let (lw, lh) = ((img.width as f64 * scale).round(), (img.height as f64 * scale).round());
-        if lw < min || lh < min {
-            break;
-        }
-        let (lw, lh) = (lw as u32, lh as u32);
-        let map = if i == 0 { hog(img, params.sbin)? } else { hog(&img.resize_area(lw, lh)?, params.sbin)? };
-        levels.push(HogLevel { scale: scale as f32, size: (lw, lh), map });
+    let scale = det::pow(2.0, -(i as f64) / params.levels_per_octave as f64);
+    let (lw, lh) = ((img.width as f64 * scale).round(), (img.height as f64 * scale).round());
+    if lw < min || lh < min {
+        return Ok(None);
     }
-    Ok(HogPyramid { levels })
+    let (lw, lh) = (lw as u32, lh as u32);
+    let map = if i == 0 { hog(img, params.sbin)? } else { hog(&img.resize_area(lw, lh)?, params.sbin)? };
+    Ok(Some(HogLevel { scale: scale as f32, size: (lw, lh), map }))
 }
 
 /// `min(v, 0.2)`, Felzenszwalb's truncation, written as a branch: `f32::min` compiles to an out-of-line

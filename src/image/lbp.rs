@@ -62,11 +62,24 @@ fn pixel(img: &GrayF32, r: i64, c: i64) -> f64 {
 
 /// LBP codes of `img` with `p` neighbours (1..=16) on a circle of radius `r` pixels.
 pub fn local_binary_pattern(img: &GrayF32, p: u32, r: f64, method: LbpMethod) -> Result<LbpCodes, FeatureError> {
+    let mut codes = vec![0u16; img.w() * img.h()];
+    local_binary_pattern_rows(img, p, r, method, 0..img.h(), &mut codes)?;
+    Ok(LbpCodes { width: img.width, height: img.height, p, method, codes })
+}
+
+/// The rows `rows` of [`local_binary_pattern`] written into `codes` (image-sized, row-major), so
+/// that the codes can be computed a band of rows per slice of work; rows outside the image are
+/// skipped.
+pub fn local_binary_pattern_rows(img: &GrayF32, p: u32, r: f64, method: LbpMethod, rows: std::ops::Range<usize>, codes: &mut [u16]) -> Result<(), FeatureError> {
     if !(1..=16).contains(&p) {
         return Err(FeatureError::BadParameter { name: "P", value: p.to_string(), rule: "between 1 and 16" });
     }
     if !(r > 0.0 && r.is_finite()) {
         return Err(FeatureError::BadParameter { name: "R", value: r.to_string(), rule: "finite and > 0" });
+    }
+    let (w, h) = (img.w(), img.h());
+    if codes.len() != w * h {
+        return Err(FeatureError::BadParameter { name: "codes", value: codes.len().to_string(), rule: "one code per pixel" });
     }
     let round5 = |v: f64| (v * 1e5).round_ties_even() / 1e5;
     let offs: Vec<(f64, f64)> = (0..p)
@@ -75,10 +88,8 @@ pub fn local_binary_pattern(img: &GrayF32, p: u32, r: f64, method: LbpMethod) ->
             (round5(-r * det::sin(a)), round5(r * det::cos(a)))
         })
         .collect();
-    let (w, h) = (img.w(), img.h());
-    let mut codes = vec![0u16; w * h];
     let mut bits = vec![0u32; p as usize];
-    for row in 0..h {
+    for row in rows.start.min(h)..rows.end.min(h) {
         for col in 0..w {
             let centre = img.data[row * w + col] as f64;
             for (b, &(dr, dc)) in bits.iter_mut().zip(&offs) {
@@ -115,7 +126,7 @@ pub fn local_binary_pattern(img: &GrayF32, p: u32, r: f64, method: LbpMethod) ->
             codes[row * w + col] = code as u16;
         }
     }
-    Ok(LbpCodes { width: img.width, height: img.height, p, method, codes })
+    Ok(())
 }
 
 impl LbpCodes {

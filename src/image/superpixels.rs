@@ -70,6 +70,7 @@ pub fn felzenszwalb_gray(img: &GrayF32, params: &SuperpixelParams) -> Result<Sup
 }
 
 /// Union–find whose root is the smallest index of its set (as scikit-image's `join_trees`).
+#[derive(Debug, Clone)]
 struct Forest {
     parent: Vec<u32>,
 }
@@ -94,15 +95,19 @@ impl Forest {
 }
 
 /// The segmentation in resumable steps ([`Segmenter::step`]), so that a browser spends one
-/// bounded slice per frame: smoothing; the graph; four passes of a stable radix sort of the edge
-/// weights (one byte each; written here, not a comparison sort, because each pass is a short,
-/// splittable O(n) loop and stability gives the same order as sorting by (weight, position));
-/// the merges and labels.
+/// bounded slice per frame: smoothing (one channel per step); the graph; four passes of a stable
+/// radix sort of the edge weights (one byte each; written here, not a comparison sort, because each
+/// pass is a short, splittable O(n) loop and stability gives the same order as sorting by (weight,
+/// position)), each pass counted and scattered [`EDGE_CHUNK`] edges per step; the merges, then the
+/// small-region merges, [`EDGE_CHUNK`] edges per step; the labels, [`EDGE_CHUNK`] pixels per step.
+/// Every chunk continues exactly where the last stopped, so the result does not depend on the
+/// chunking. The longest step is the graph (about 20 ms in wasm on a loaded machine for 640 × 480).
 #[derive(Debug, Clone)]
 pub struct Segmenter {
     params: SuperpixelParams,
     chans: Vec<GrayF32>,
-    stage: u8,
+    phase: Phase,
+    steps: u32,
     width: usize,
     height: usize,
     /// Edge weights (non-negative f32 bit patterns, which order like the values) and end points.
@@ -110,6 +115,32 @@ pub struct Segmenter {
     ends: Vec<(u32, u32)>,
     order: Vec<u32>,
     scratch: Vec<u32>,
+    /// The radix pass's bucket counts (prefix sums once counted).
+    count: [usize; 257],
+    forest: Forest,
+    size: Vec<u32>,
+    inner: Vec<f32>,
+    label_of_root: Vec<u32>,
+    labels: Vec<u32>,
+    sizes: Vec<u32>,
+}
+
+/// Edges (or pixels) per [`Segmenter::step`] of the chunked phases.
+pub const EDGE_CHUNK: usize = 1 << 17;
+
+/// Where a [`Segmenter`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    Blur(usize),
+    Graph,
+    /// Radix pass `pass` (byte `pass`, lowest first), counting from edge `at`.
+    Count { pass: u32, at: usize },
+    /// Radix pass `pass`, scattering from edge `at`.
+    Scatter { pass: u32, at: usize },
+    Merge(usize),
+    MinSize(usize),
+    Labels(usize),
+    Done,
 }
 
 impl Segmenter {
@@ -128,40 +159,123 @@ impl Segmenter {
         if !(params.scale >= 0.0 && params.scale.is_finite()) {
             return Err(FeatureError::BadParameter { name: "scale", value: params.scale.to_string(), rule: "finite and ≥ 0" });
         }
-        Ok(Self { params: *params, chans, stage: 0, width: 0, height: 0, weights: Vec::new(), ends: Vec::new(), order: Vec::new(), scratch: Vec::new() })
+        Ok(Self {
+            params: *params,
+            chans,
+            phase: Phase::Blur(0),
+            steps: 0,
+            width: 0,
+            height: 0,
+            weights: Vec::new(),
+            ends: Vec::new(),
+            order: Vec::new(),
+            scratch: Vec::new(),
+            count: [0; 257],
+            forest: Forest { parent: Vec::new() },
+            size: Vec::new(),
+            inner: Vec::new(),
+            label_of_root: Vec::new(),
+            labels: Vec::new(),
+            sizes: Vec::new(),
+        })
     }
 
-    /// Steps in all (for progress).
-    pub const STEPS: u8 = 7;
-
     /// Steps done.
-    pub fn done(&self) -> u8 {
-        self.stage
+    pub fn done(&self) -> u32 {
+        self.steps
     }
 
     /// One step; the superpixels after the last.
     pub fn step(&mut self) -> Result<Option<Superpixels>, FeatureError> {
-        let stage = self.stage;
-        self.stage = self.stage.saturating_add(1);
-        match stage {
-            0 => {
-                let sigma = self.params.sigma;
-                self.chans = self.chans.iter().map(|c| gaussian_blur(c, sigma)).collect::<Result<Vec<_>, _>>()?;
-                Ok(None)
+        self.steps += 1;
+        let edges = self.order.len();
+        self.phase = match self.phase {
+            Phase::Blur(c) => {
+                if let Some(ch) = self.chans.get(c) {
+                    let smooth = gaussian_blur(ch, self.params.sigma)?;
+                    self.chans[c] = smooth;
+                }
+                if c + 1 < self.chans.len() { Phase::Blur(c + 1) } else { Phase::Graph }
             }
-            1 => {
+            Phase::Graph => {
                 self.graph();
-                Ok(None)
+                self.count = [0; 257];
+                Phase::Count { pass: 0, at: 0 }
             }
-            2..=5 => {
-                self.radix_pass(u32::from(stage - 2) * 8);
-                Ok(None)
+            Phase::Count { pass, at } => {
+                let shift = pass * 8;
+                let stop = (at + EDGE_CHUNK).min(edges);
+                for &i in &self.order[at..stop] {
+                    self.count[((self.weights[i as usize] >> shift) & 0xff) as usize + 1] += 1;
+                }
+                if stop < edges {
+                    Phase::Count { pass, at: stop }
+                } else {
+                    for k in 0..256 {
+                        self.count[k + 1] += self.count[k];
+                    }
+                    Phase::Scatter { pass, at: 0 }
+                }
             }
-            _ => Ok(Some(self.merge())),
+            Phase::Scatter { pass, at } => {
+                let shift = pass * 8;
+                let stop = (at + EDGE_CHUNK).min(edges);
+                for &i in &self.order[at..stop] {
+                    let byte = ((self.weights[i as usize] >> shift) & 0xff) as usize;
+                    self.scratch[self.count[byte]] = i;
+                    self.count[byte] += 1;
+                }
+                if stop < edges {
+                    Phase::Scatter { pass, at: stop }
+                } else {
+                    std::mem::swap(&mut self.order, &mut self.scratch);
+                    self.count = [0; 257];
+                    if pass < 3 {
+                        Phase::Count { pass: pass + 1, at: 0 }
+                    } else {
+                        let n = self.width * self.height;
+                        self.forest = Forest { parent: (0..n as u32).collect() };
+                        self.size = vec![1u32; n];
+                        self.inner = vec![0.0f32; n];
+                        self.scratch = Vec::new();
+                        Phase::Merge(0)
+                    }
+                }
+            }
+            Phase::Merge(at) => {
+                let stop = (at + EDGE_CHUNK).min(edges);
+                self.merge(at, stop);
+                if stop < edges { Phase::Merge(stop) } else { Phase::MinSize(0) }
+            }
+            Phase::MinSize(at) => {
+                let stop = (at + EDGE_CHUNK).min(edges);
+                self.merge_small(at, stop);
+                if stop < edges {
+                    Phase::MinSize(stop)
+                } else {
+                    let n = self.width * self.height;
+                    self.label_of_root = vec![u32::MAX; n];
+                    self.labels = vec![0u32; n];
+                    Phase::Labels(0)
+                }
+            }
+            Phase::Labels(at) => {
+                let n = self.width * self.height;
+                let stop = (at + EDGE_CHUNK).min(n);
+                self.label(at, stop);
+                if stop < n { Phase::Labels(stop) } else { Phase::Done }
+            }
+            Phase::Done => Phase::Done,
+        };
+        if self.phase != Phase::Done {
+            return Ok(None);
         }
+        let sizes = std::mem::take(&mut self.sizes);
+        Ok(Some(Superpixels { width: self.width as u32, height: self.height as u32, labels: std::mem::take(&mut self.labels), count: sizes.len() as u32, sizes }))
     }
 
-    /// The 8-connected graph: right, down, down-right, up-right edges (scikit-image's order).
+    /// The 8-connected grid graph of the smoothed channels: right, down, down-left and up-left
+    /// neighbours, in scikit-image's order.
     fn graph(&mut self) {
         let Some(first) = self.chans.first() else { return };
         let (w, h) = (first.w(), first.h());
@@ -206,35 +320,17 @@ impl Segmenter {
         self.scratch = vec![0; weights.len()];
         self.weights = weights;
         self.ends = ends;
+        // The smoothed channels are not needed any more.
+        self.chans = Vec::new();
     }
 
-    /// One stable counting-sort pass of `order` by the weight byte at `shift`.
-    fn radix_pass(&mut self, shift: u32) {
-        let mut count = [0usize; 257];
-        for &i in &self.order {
-            count[((self.weights[i as usize] >> shift) & 0xff) as usize + 1] += 1;
-        }
-        for k in 0..256 {
-            count[k + 1] += count[k];
-        }
-        for &i in &self.order {
-            let byte = ((self.weights[i as usize] >> shift) & 0xff) as usize;
-            self.scratch[count[byte]] = i;
-            count[byte] += 1;
-        }
-        std::mem::swap(&mut self.order, &mut self.scratch);
-    }
-
-    /// The merges in increasing weight, the small-region merges, the labels.
-    fn merge(&mut self) -> Superpixels {
-        let (w, h) = (self.width, self.height);
-        let n = w * h;
+    /// The merges of the sorted edges `order[at..stop]`: an edge joins two regions when its weight
+    /// is below both regions' `Int(C) + k / |C|`.
+    fn merge(&mut self, at: usize, stop: usize) {
         // scikit-image divides `scale` by 255 inside its Cython kernel (checked against it).
         let k = self.params.scale / 255.0;
-        let mut f = Forest { parent: (0..n as u32).collect() };
-        let mut size = vec![1u32; n];
-        let mut inner = vec![0.0f32; n];
-        for &e in &self.order {
+        let (f, size, inner) = (&mut self.forest, &mut self.size, &mut self.inner);
+        for &e in &self.order[at..stop] {
             let c = f32::from_bits(self.weights[e as usize]);
             let (a, b) = self.ends[e as usize];
             let (ra, rb) = (f.find(a), f.find(b));
@@ -249,7 +345,12 @@ impl Segmenter {
                 inner[r as usize] = c;
             }
         }
-        for &e in &self.order {
+    }
+
+    /// Regions smaller than `min_size` merged along the sorted edges `order[at..stop]`.
+    fn merge_small(&mut self, at: usize, stop: usize) {
+        let (f, size) = (&mut self.forest, &mut self.size);
+        for &e in &self.order[at..stop] {
             let (a, b) = self.ends[e as usize];
             let (ra, rb) = (f.find(a), f.find(b));
             if ra != rb && (size[ra as usize] < self.params.min_size || size[rb as usize] < self.params.min_size) {
@@ -257,20 +358,20 @@ impl Segmenter {
                 size[r as usize] = size[ra as usize] + size[rb as usize];
             }
         }
-        let mut label_of_root = vec![u32::MAX; n];
-        let mut labels = vec![0u32; n];
-        let mut sizes = Vec::new();
-        for i in 0..n {
-            let r = f.find(i as u32) as usize;
-            if label_of_root[r] == u32::MAX {
-                label_of_root[r] = sizes.len() as u32;
-                sizes.push(0);
+    }
+
+    /// Labels of pixels `at..stop`, in raster order of each region's first pixel.
+    fn label(&mut self, at: usize, stop: usize) {
+        for i in at..stop {
+            let r = self.forest.find(i as u32) as usize;
+            if self.label_of_root[r] == u32::MAX {
+                self.label_of_root[r] = self.sizes.len() as u32;
+                self.sizes.push(0);
             }
-            let l = label_of_root[r];
-            labels[i] = l;
-            sizes[l as usize] += 1;
+            let l = self.label_of_root[r];
+            self.labels[i] = l;
+            self.sizes[l as usize] += 1;
         }
-        Superpixels { width: w as u32, height: h as u32, labels, count: sizes.len() as u32, sizes }
     }
 }
 

@@ -119,6 +119,19 @@ pub struct GlobalScorer {
     render_edges: EdgeMap,
     mask: Mask,
     region_counts: Vec<u32>,
+    /// A G(P) in progress ([`Self::begin`], [`Self::resume`]).
+    pending: Option<Pending>,
+}
+
+/// The state of a G(P) between its parts: the render, its mask and edge map are the scorer's.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    out: [f64; FEATURE_DIM],
+    /// The next part: 0 the chamfer (Eq. 8), 1 the HOG cosines (Eq. 6), 2 region and texture.
+    part: u8,
+    origin: [u32; 2],
+    size: (u32, u32),
+    area: usize,
 }
 
 impl Default for GlobalScorer {
@@ -129,6 +142,7 @@ impl Default for GlobalScorer {
             render_edges: EdgeMap { width: 0, height: 0, data: Vec::new() },
             mask: Mask { width: 0, height: 0, data: Vec::new() },
             region_counts: Vec::new(),
+            pending: None,
         }
     }
 }
@@ -164,124 +178,165 @@ impl GlobalScorer {
     }
 
     /// G(P) of `candidate` against `photo` (layout in the module docs), `good_correspondences`
-    /// being the number of good correspondences supporting it (0 when unknown).
+    /// being the number of good correspondences supporting it (0 when unknown). The same as
+    /// [`Self::begin`] then [`Self::resume`] until it gives the vector.
     pub fn features(&mut self, mesh: &Mesh, photo: &PhotoFeatures, candidate: &Candidate, good_correspondences: u32) -> Result<[f64; FEATURE_DIM], ScoreError> {
+        if let Some(out) = self.begin(mesh, photo, candidate, good_correspondences)? {
+            return Ok(out);
+        }
+        loop {
+            if let Some(out) = self.resume(photo)? {
+                return Ok(out);
+            }
+        }
+    }
+
+    /// Starts G(P) of `candidate` in parts, so that a caller with a frame budget can spread it over
+    /// several slices: renders the candidate over its window (its mask and edge map); the vector
+    /// when nothing more is needed (nothing renders), else `None` and [`Self::resume`] does the rest,
+    /// a part per call: the chamfer (Eq. 8), the HOG cosines (Eq. 6), region and texture (Eq. 7,
+    /// f_texture). Between the calls the scorer must not be used for another candidate.
+    pub fn begin(&mut self, mesh: &Mesh, photo: &PhotoFeatures, candidate: &Candidate, good_correspondences: u32) -> Result<Option<[f64; FEATURE_DIM]>, ScoreError> {
+        self.pending = None;
         let (w, h) = (photo.width, photo.height);
         let mut out = Self::empty_features(w, h);
         out[CORR_INDEX..].copy_from_slice(&Self::corr_bits(good_correspondences));
         let cam = candidate.camera(w, h)?;
-        let Some(roi) = window(mesh, candidate, w, h) else { return Ok(out) };
+        let Some(roi) = window(mesh, candidate, w, h) else { return Ok(Some(out)) };
         let render = self.renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
         render.mask_into(&mut self.mask);
         let area = self.mask.area();
         if area == 0 {
-            return Ok(out);
+            return Ok(Some(out));
         }
         render.edge_map_into(&self.edge_options, &mut self.render_edges);
-        let [ox, oy] = render.origin;
-        let (rw, rh) = (render.width, render.height);
-        let full_w = w as usize;
+        self.pending = Some(Pending { out, part: 0, origin: render.origin, size: (render.width, render.height), area });
+        Ok(None)
+    }
 
-        // Eq. 8: the truncated symmetric chamfer.
-        let a: Vec<(u32, u32)> = self.render_edges.pixels().into_iter().map(|[x, y]| (x, y)).collect();
-        let render_px = PixelEdges::from_raw(rw, rh, self.render_edges.data.clone())?;
-        let dt_render = distance_transform(&render_px);
-        let b: Vec<(u32, u32)> = (0..rh)
-            .flat_map(|y| (0..rw).map(move |x| (x, y)))
-            .filter(|&(x, y)| photo.edges.is_edge(x + ox, y + oy))
-            .collect();
-        for (k, &tau) in CHAMFER_TAUS.iter().enumerate() {
-            let cap = out[CHAMFER_INDEX + k] * 0.5;
-            let ab = if a.is_empty() {
-                cap
-            } else {
-                a.iter().map(|&(x, y)| (photo.distance.dist(x + ox, y + oy).min(tau) as f64).min(cap)).sum::<f64>() / a.len() as f64
-            };
-            let ba = if b.is_empty() { 0.0 } else { b.iter().map(|&(x, y)| (dt_render.dist(x, y).min(tau) as f64).min(cap)).sum::<f64>() / b.len() as f64 };
-            out[CHAMFER_INDEX + k] = ab + ba;
-        }
-
-        // Eq. 6: fine HOG of both edge maps over the window.
-        let render_hog = hog(&render_px.to_gray(), FINE_SBIN)?;
-        let (cx0, cy0) = (ox / FINE_SBIN, oy / FINE_SBIN);
-        let mut photo_window = vec![0.0f32; render_hog.data.len()];
-        for cy in 0..render_hog.cells_y {
-            for cx in 0..render_hog.cells_x {
-                if let Some(src) = photo.edge_hog.cell(cx + cx0, cy + cy0) {
-                    let i = (cy * render_hog.cells_x + cx) as usize * HOG_DIMS;
-                    if let Some(dst) = photo_window.get_mut(i..i + HOG_DIMS) {
-                        dst.copy_from_slice(src);
-                    }
-                }
-            }
-        }
-        out[0] = cosine(&photo_window, &render_hog.data) as f64;
-        let mut crop = Vec::with_capacity(rw as usize * rh as usize);
-        for y in oy..oy + rh {
-            let row = y as usize * full_w;
-            crop.extend(photo.edges.data[row + ox as usize..row + (ox + rw) as usize].iter().map(|&v| v as f32 * 255.0));
-        }
-        let crop = GrayF32::from_raw(rw, rh, crop)?;
-        let cell_mask = HogCellMask::from_pixels(&self.mask.data, rw, rh, FINE_SBIN, HOG_MASK_FRACTION)?;
-        let masked = hog_masked(&crop, FINE_SBIN, &cell_mask)?;
-        out[1] = cosine(&masked.data, &render_hog.data) as f64;
-
-        // Eq. 7: superpixels substantially touched by the proposal.
-        let sp = &photo.superpixels;
-        self.region_counts.clear();
-        self.region_counts.resize(sp.count as usize, 0);
-        let mut touched = Vec::new();
-        for y in 0..rh {
-            for x in 0..rw {
-                if self.mask.data[(y * rw + x) as usize] == 0 {
-                    continue;
-                }
-                let l = sp.labels[(y + oy) as usize * full_w + (x + ox) as usize] as usize;
-                if let Some(c) = self.region_counts.get_mut(l) {
-                    if *c == 0 {
-                        touched.push(l);
-                    }
-                    *c += 1;
-                }
-            }
-        }
-        let total: f64 = touched
-            .iter()
-            .filter_map(|&l| {
-                let size = *sp.sizes.get(l)? as f64;
-                (self.region_counts[l] as f64 > REGION_OVERLAP * size).then_some(size)
-            })
-            .sum();
-        out[2] = if total > 0.0 { area as f64 / total } else { 0.0 };
-
-        // f_texture: LBP histograms in thin bands inside and outside the outline.
-        let (band_in, band_out) = silhouette_bands(&self.mask.data, rw, rh, BAND_PX)?;
-        let bins = photo.lbp.method.bins(photo.lbp.p);
-        let (mut hin, mut hout) = (vec![0.0f32; bins], vec![0.0f32; bins]);
-        for y in 0..rh {
-            for x in 0..rw {
-                let i = (y * rw + x) as usize;
-                let code = photo.lbp.codes[(y + oy) as usize * full_w + (x + ox) as usize] as usize;
-                if band_in[i] != 0 {
-                    if let Some(v) = hin.get_mut(code) {
-                        *v += 1.0;
-                    }
-                } else if band_out[i] != 0 {
-                    if let Some(v) = hout.get_mut(code) {
-                        *v += 1.0;
-                    }
-                }
-            }
-        }
-        let normalise = |hist: &mut Vec<f32>| {
-            let s: f32 = hist.iter().sum();
-            if s > 0.0 {
-                hist.iter_mut().for_each(|v| *v /= s);
-            }
+    /// The next part of the G(P) that [`Self::begin`] started; the vector after the last part.
+    /// Without one in progress, an error.
+    pub fn resume(&mut self, photo: &PhotoFeatures) -> Result<Option<[f64; FEATURE_DIM]>, ScoreError> {
+        let Some(mut pending) = self.pending.take() else {
+            return Err(ScoreError::Inconsistent("G(P) resumed without a candidate in progress".into()));
         };
-        normalise(&mut hin);
-        normalise(&mut hout);
-        out[7] = chi2(&hin, &hout) as f64;
-        Ok(out)
+        let [ox, oy] = pending.origin;
+        let (rw, rh) = pending.size;
+        let full_w = photo.width as usize;
+        let out = &mut pending.out;
+        match pending.part {
+            0 => {
+                // Eq. 8: the truncated symmetric chamfer.
+                let a: Vec<(u32, u32)> = self.render_edges.pixels().into_iter().map(|[x, y]| (x, y)).collect();
+                let render_px = PixelEdges::from_raw(rw, rh, self.render_edges.data.clone())?;
+                let dt_render = distance_transform(&render_px);
+                let b: Vec<(u32, u32)> = (0..rh)
+                    .flat_map(|y| (0..rw).map(move |x| (x, y)))
+                    .filter(|&(x, y)| photo.edges.is_edge(x + ox, y + oy))
+                    .collect();
+                for (k, &tau) in CHAMFER_TAUS.iter().enumerate() {
+                    let cap = out[CHAMFER_INDEX + k] * 0.5;
+                    let ab = if a.is_empty() {
+                        cap
+                    } else {
+                        a.iter().map(|&(x, y)| (photo.distance.dist(x + ox, y + oy).min(tau) as f64).min(cap)).sum::<f64>() / a.len() as f64
+                    };
+                    let ba = if b.is_empty() { 0.0 } else { b.iter().map(|&(x, y)| (dt_render.dist(x, y).min(tau) as f64).min(cap)).sum::<f64>() / b.len() as f64 };
+                    out[CHAMFER_INDEX + k] = ab + ba;
+                }
+
+            }
+            1 => {
+                let render_px = PixelEdges::from_raw(rw, rh, self.render_edges.data.clone())?;
+                // Eq. 6: fine HOG of both edge maps over the window.
+                let render_hog = hog(&render_px.to_gray(), FINE_SBIN)?;
+                let (cx0, cy0) = (ox / FINE_SBIN, oy / FINE_SBIN);
+                let mut photo_window = vec![0.0f32; render_hog.data.len()];
+                for cy in 0..render_hog.cells_y {
+                    for cx in 0..render_hog.cells_x {
+                        if let Some(src) = photo.edge_hog.cell(cx + cx0, cy + cy0) {
+                            let i = (cy * render_hog.cells_x + cx) as usize * HOG_DIMS;
+                            if let Some(dst) = photo_window.get_mut(i..i + HOG_DIMS) {
+                                dst.copy_from_slice(src);
+                            }
+                        }
+                    }
+                }
+                out[0] = cosine(&photo_window, &render_hog.data) as f64;
+                let mut crop = Vec::with_capacity(rw as usize * rh as usize);
+                for y in oy..oy + rh {
+                    let row = y as usize * full_w;
+                    crop.extend(photo.edges.data[row + ox as usize..row + (ox + rw) as usize].iter().map(|&v| v as f32 * 255.0));
+                }
+                let crop = GrayF32::from_raw(rw, rh, crop)?;
+                let cell_mask = HogCellMask::from_pixels(&self.mask.data, rw, rh, FINE_SBIN, HOG_MASK_FRACTION)?;
+                let masked = hog_masked(&crop, FINE_SBIN, &cell_mask)?;
+                out[1] = cosine(&masked.data, &render_hog.data) as f64;
+
+            }
+            _ => {
+                let area = pending.area;
+                // Eq. 7: superpixels substantially touched by the proposal.
+                let sp = &photo.superpixels;
+                self.region_counts.clear();
+                self.region_counts.resize(sp.count as usize, 0);
+                let mut touched = Vec::new();
+                for y in 0..rh {
+                    for x in 0..rw {
+                        if self.mask.data[(y * rw + x) as usize] == 0 {
+                            continue;
+                        }
+                        let l = sp.labels[(y + oy) as usize * full_w + (x + ox) as usize] as usize;
+                        if let Some(c) = self.region_counts.get_mut(l) {
+                            if *c == 0 {
+                                touched.push(l);
+                            }
+                            *c += 1;
+                        }
+                    }
+                }
+                let total: f64 = touched
+                    .iter()
+                    .filter_map(|&l| {
+                        let size = *sp.sizes.get(l)? as f64;
+                        (self.region_counts[l] as f64 > REGION_OVERLAP * size).then_some(size)
+                    })
+                    .sum();
+                out[2] = if total > 0.0 { area as f64 / total } else { 0.0 };
+
+                // f_texture: LBP histograms in thin bands inside and outside the outline.
+                let (band_in, band_out) = silhouette_bands(&self.mask.data, rw, rh, BAND_PX)?;
+                let bins = photo.lbp.method.bins(photo.lbp.p);
+                let (mut hin, mut hout) = (vec![0.0f32; bins], vec![0.0f32; bins]);
+                for y in 0..rh {
+                    for x in 0..rw {
+                        let i = (y * rw + x) as usize;
+                        let code = photo.lbp.codes[(y + oy) as usize * full_w + (x + ox) as usize] as usize;
+                        if band_in[i] != 0 {
+                            if let Some(v) = hin.get_mut(code) {
+                                *v += 1.0;
+                            }
+                        } else if band_out[i] != 0 {
+                            if let Some(v) = hout.get_mut(code) {
+                                *v += 1.0;
+                            }
+                        }
+                    }
+                }
+                let normalise = |hist: &mut Vec<f32>| {
+                    let s: f32 = hist.iter().sum();
+                    if s > 0.0 {
+                        hist.iter_mut().for_each(|v| *v /= s);
+                    }
+                };
+                normalise(&mut hin);
+                normalise(&mut hout);
+                out[7] = chi2(&hin, &hout) as f64;
+                return Ok(Some(*out));
+            }
+        }
+        pending.part += 1;
+        self.pending = Some(pending);
+        Ok(None)
     }
 }
