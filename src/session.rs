@@ -24,8 +24,15 @@
 //!
 //! The core never reads a clock: the caller passes a [`Budget`] (the facade checks
 //! `performance.now()`, the CLI runs unbounded) and measures time per stage itself. The longest
-//! indivisible units are one cluster's templates, one G(P) and the last superpixel step (the
-//! merges; the segmentation runs in [`Segmenter`] steps).
+//! indivisible units are short: measured in wasm (Node, `node scripts/bench/units.mjs`, the bundled
+//! LACK photo, 640 × 480, on a loaded 2-core machine), 1371 units, median 2–5 ms per stage, and the
+//! longest about 30–45 ms: the first image units (grey, the smoothed gradients, whose first call
+//! also pays wasm's baseline-compiled code and memory growth), the seed grouping of RANSAC and one
+//! superpixel step (direction of the graph, a radix or merge chunk of [`EDGE_CHUNK`] edges). G(P)
+//! runs in parts ([`GlobalScorer::begin`]: render, chamfer, the two HOG cosines, region and
+//! texture, then the SVM score and coverages), the fine HOG [`HOG_ROWS`] rows per unit, LBP
+//! [`LBP_ROWS`] rows per unit, the HOG pyramid a level per unit, RANSAC [`SEARCH_UNIT`] samples per
+//! unit and the refinement one iteration per unit (then its verification in G(P)'s parts).
 
 use crate::detect::lda::{LdaOptions, LdaSolver, Template, TemplateBank};
 use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
@@ -39,9 +46,11 @@ use crate::image::decode::Photo;
 use crate::image::distance::{DistanceMap, distance_transform};
 use crate::image::gradient::Gradients;
 use crate::image::gray::{GrayF32, rgb_to_gray};
-use crate::image::hog::{HogLevel, HogMap, HogPyramid, hog, hog_pyramid_level};
+use crate::image::hog::{HogBuilder, HogLevel, HogMap, HogPyramid, hog_pyramid_level};
 use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern_rows};
 use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
+#[cfg(doc)]
+use crate::image::superpixels::EDGE_CHUNK;
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
@@ -248,6 +257,8 @@ struct ImageParts {
     /// The edge map as an image and the pyramid's levels so far.
     edge_gray: Option<GrayF32>,
     levels: Vec<HogLevel>,
+    /// The fine HOG of the edge map, a band of rows per unit.
+    edge_hog_builder: Option<HogBuilder>,
 }
 
 /// A candidate scored in parts: G(P) through [`GlobalScorer::begin`] and [`GlobalScorer::resume`] (a
@@ -429,6 +440,8 @@ const IMAGE_UNITS: usize = 9;
 const LBP_P: u32 = 8;
 /// Rows of LBP codes per image unit.
 const LBP_ROWS: usize = 96;
+/// Pixel rows of the fine edge HOG per image unit.
+const HOG_ROWS: usize = 120;
 /// Multiply-adds per correspondence unit (about 2–5 ms natively).
 const MATCH_UNIT: u64 = 20_000_000;
 /// Seed groups (cluster × scale) searched by RANSAC.
@@ -646,7 +659,8 @@ impl Session {
     }
 
     /// Image unit `i`; false when it needs more calls (the superpixels run in [`Segmenter`] steps,
-    /// the LBP codes [`LBP_ROWS`] rows per call, the HOG pyramid a level per call).
+    /// the fine HOG [`HOG_ROWS`] rows per call, the LBP codes [`LBP_ROWS`] rows per call, the HOG
+    /// pyramid a level per call).
     fn image_unit(&mut self, i: usize) -> Result<bool, SessionError> {
         let e = stage_err("image");
         let p = &mut self.parts;
@@ -663,7 +677,19 @@ impl Session {
                 p.edges = Some(canny_auto_from_gradients(g, &canny).map_err(|x| e(&x))?.0);
             }
             3 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
-            4 => p.edge_hog = Some(hog(&p.edges.as_ref().ok_or_else(|| e(&"no edges"))?.to_gray(), FINE_SBIN).map_err(|x| e(&x))?),
+            4 => {
+                let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
+                let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
+                let builder = match p.edge_hog_builder.as_mut() {
+                    Some(b) => b,
+                    None => p.edge_hog_builder.insert(HogBuilder::new(gray, FINE_SBIN).map_err(|x| e(&x))?),
+                };
+                if !builder.is_done() {
+                    builder.rows(gray, HOG_ROWS).map_err(|x| e(&x))?;
+                    return Ok(false);
+                }
+                p.edge_hog = p.edge_hog_builder.take().map(|b| b.finish(None));
+            }
             5 => {
                 let seg = match p.segmenter.as_mut() {
                     Some(seg) => seg,
@@ -768,7 +794,7 @@ impl Session {
             ..SearchConfig::default()
         };
         let step = crate::geometry::det::pow(2.0, 1.5 / pyramid_params().levels_per_octave as f64) as f32;
-        let mut groups: Vec<(f64, usize, f32, Vec<Correspondence>)> = Vec::new();
+        let mut groups: Vec<(f64, usize, f32)> = Vec::new();
         for cluster in &self.clusters {
             let mine: Vec<&Detection2d> = self.detections2d.iter().filter(|d| d.cluster == cluster.id).collect();
             let mut scales: Vec<f32> = mine.iter().map(|d| d.scale).collect();
@@ -788,22 +814,22 @@ impl Session {
                     continue;
                 }
                 let weight: f64 = best.iter().map(|b| b.1 as f64).sum();
-                // Every template's detections at this scale may join (the seed's predicted layout
-                // decides agreement), not only this cluster's: neighbouring clusters' templates fire
-                // on the same corners.
-                let corr = self
-                    .detections2d
-                    .iter()
-                    .filter(|d| d.scale >= sc / step && d.scale <= sc * step)
-                    .map(|d| Correspondence { point: d.point, model_xyz: d.model_xyz, pixel: Point2::new(d.pixel.x, d.pixel.y), score: d.score as f64 })
-                    .collect();
-                groups.push((weight, cluster.id, sc, corr));
+                groups.push((weight, cluster.id, sc));
             }
         }
         groups.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.total_cmp(&b.2)));
         groups.truncate(MAX_SEED_GROUPS);
         self.searches.clear();
-        for (_, cluster_id, sc, corr) in groups {
+        for (_, cluster_id, sc) in groups {
+            // Every template's detections at this scale may join (the seed's predicted layout
+            // decides agreement), not only this cluster's: neighbouring clusters' templates fire
+            // on the same corners.
+            let corr = self
+                .detections2d
+                .iter()
+                .filter(|d| d.scale >= sc / step && d.scale <= sc * step)
+                .map(|d| Correspondence { point: d.point, model_xyz: d.model_xyz, pixel: Point2::new(d.pixel.x, d.pixel.y), score: d.score as f64 })
+                .collect();
             let Some(cluster) = self.clusters.iter().find(|c| c.id == cluster_id) else { continue };
             let target = self.mesh.bounds().centre();
             let z = cluster.pose.apply(&target).z;

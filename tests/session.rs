@@ -14,9 +14,10 @@ fn run(known_focal: bool) -> (String, Vec<Stage>) {
     let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h };
     let options = SessionOptions { model_name: "lack.glb".into(), focal_px: known_focal.then_some(scene.object.focal_px), ..SessionOptions::default() };
     let mut s = Session::new(mesh, photo, options).expect("session");
+    // One unit per step (`Units(0)`), so that every stage, even a one-unit one, is seen.
     let mut stages = Vec::new();
     loop {
-        let p = s.step(&mut Units(1)).expect("step");
+        let p = s.step(&mut Units(0)).expect("step");
         if stages.last() != Some(&p.stage) {
             stages.push(p.stage);
         }

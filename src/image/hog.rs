@@ -135,125 +135,182 @@ pub fn hog_masked(img: &GrayF32, sbin: u32, mask: &HogCellMask) -> Result<HogMap
 }
 
 fn hog_impl(img: &GrayF32, sbin: u32, mask: Option<&HogCellMask>) -> Result<HogMap, FeatureError> {
-    check_sbin(sbin)?;
-    let (w, h) = (img.w(), img.h());
-    let (bx, by) = blocks(img.width, img.height, sbin);
-    let (ox, oy) = (bx.saturating_sub(2), by.saturating_sub(2));
-    let mut out = HogMap { cells_x: ox as u32, cells_y: oy as u32, sbin, data: vec![0.0; ox * oy * HOG_DIMS] };
-    if ox == 0 || oy == 0 || w < 3 || h < 3 {
-        return Ok(out);
+    let mut b = HogBuilder::new(img, sbin)?;
+    b.rows(img, usize::MAX)?;
+    Ok(b.finish(mask))
+}
+
+/// [`hog`] in parts, so that a large image's HOG can be spread over several slices of work: the
+/// orientation histograms a band of rows at a time ([`HogBuilder::rows`], rows in the same order
+/// as one pass, so the sums are the same to the bit), then the normalisation and the features
+/// ([`HogBuilder::finish`]).
+#[derive(Debug, Clone)]
+pub struct HogBuilder {
+    sbin: u32,
+    w: usize,
+    h: usize,
+    bx: usize,
+    by: usize,
+    ox: usize,
+    oy: usize,
+    vis_x: usize,
+    vis_y: usize,
+    /// The next histogram row.
+    y: usize,
+    /// hist[(cy * bx + cx) * 18 + o]
+    hist: Vec<f32>,
+    mag: Vec<f32>,
+    bin: Vec<u8>,
+    /// Bilinear spatial weights along x, the same for every row.
+    wx: Vec<(isize, f32)>,
+}
+
+impl HogBuilder {
+    /// A HOG of `img` (its size; the pixels are read by [`Self::rows`]) with `sbin`-pixel cells.
+    pub fn new(img: &GrayF32, sbin: u32) -> Result<Self, FeatureError> {
+        check_sbin(sbin)?;
+        let (w, h) = (img.w(), img.h());
+        let (bx, by) = blocks(img.width, img.height, sbin);
+        let (ox, oy) = (bx.saturating_sub(2), by.saturating_sub(2));
+        let s = sbin as usize;
+        let empty = ox == 0 || oy == 0 || w < 3 || h < 3;
+        let (vis_x, vis_y) = if empty { (0, 0) } else { (bx * s, by * s) };
+        let wx = (0..vis_x)
+            .map(|x| {
+                let xp = (x as f64 + 0.5) / s as f64 - 0.5;
+                let ix = xp.floor();
+                (ix as isize, (xp - ix) as f32)
+            })
+            .collect();
+        let hist = if empty { Vec::new() } else { vec![0.0f32; bx * by * 18] };
+        Ok(Self { sbin, w, h, bx, by, ox, oy, vis_x, vis_y, y: 1, hist, mag: vec![0.0; vis_x], bin: vec![0; vis_x], wx })
     }
-    let s = sbin as usize;
-    let (vis_x, vis_y) = (bx * s, by * s);
-    // hist[(cy * bx + cx) * 18 + o]
-    let mut hist = vec![0.0f32; bx * by * 18];
-    let mut mag = vec![0.0f32; vis_x];
-    let mut bin = vec![0u8; vis_x];
-    // Bilinear spatial weights along x are the same for every row: precompute.
-    let wx: Vec<(isize, f32)> = (0..vis_x)
-        .map(|x| {
-            let xp = (x as f64 + 0.5) / s as f64 - 0.5;
-            let ix = xp.floor();
-            (ix as isize, (xp - ix) as f32)
-        })
-        .collect();
-    for y in 1..vis_y - 1 {
-        // features.cc clamps the sample position into [1, dim − 2].
-        let sy = y.min(h - 2);
-        let (up, mid, down) = (img.row(sy - 1), img.row(sy), img.row(sy + 1));
-        for x in 1..vis_x - 1 {
-            let sx = x.min(w - 2);
-            let dx = mid[sx + 1] - mid[sx - 1];
-            let dy = down[sx] - up[sx];
-            let mut best = 0.0f32;
-            let mut best_o = 0u8;
-            for (o, &(u, v)) in UNIT_20DEG.iter().enumerate() {
-                let dot = u * dx + v * dy;
-                if dot > best {
-                    best = dot;
-                    best_o = o as u8;
-                } else if -dot > best {
-                    best = -dot;
-                    best_o = o as u8 + 9;
+
+    /// The histograms of the next `n` rows of `img` (the image [`Self::new`] was given); true when
+    /// every row is done.
+    pub fn rows(&mut self, img: &GrayF32, n: usize) -> Result<bool, FeatureError> {
+        if (img.w(), img.h()) != (self.w, self.h) {
+            return Err(FeatureError::BadParameter { name: "image", value: format!("{} × {}", img.width, img.height), rule: "the size the HOG was started with" });
+        }
+        let (s, w, h, bx, by, vis_x) = (self.sbin as usize, self.w, self.h, self.bx, self.by, self.vis_x);
+        let (hist, mag, bin, wx) = (&mut self.hist, &mut self.mag, &mut self.bin, &self.wx);
+        let stop = self.y.saturating_add(n).min(self.vis_y.saturating_sub(1));
+        for y in self.y..stop {
+            // features.cc clamps the sample position into [1, dim − 2].
+            let sy = y.min(h - 2);
+            let (up, mid, down) = (img.row(sy - 1), img.row(sy), img.row(sy + 1));
+            for x in 1..vis_x - 1 {
+                let sx = x.min(w - 2);
+                let dx = mid[sx + 1] - mid[sx - 1];
+                let dy = down[sx] - up[sx];
+                let mut best = 0.0f32;
+                let mut best_o = 0u8;
+                for (o, &(u, v)) in UNIT_20DEG.iter().enumerate() {
+                    let dot = u * dx + v * dy;
+                    if dot > best {
+                        best = dot;
+                        best_o = o as u8;
+                    } else if -dot > best {
+                        best = -dot;
+                        best_o = o as u8 + 9;
+                    }
+                }
+                mag[x] = (dx * dx + dy * dy).sqrt();
+                bin[x] = best_o;
+            }
+            let yp = (y as f64 + 0.5) / s as f64 - 0.5;
+            let iy = yp.floor() as isize;
+            let vy0 = (yp - yp.floor()) as f32;
+            let vy1 = 1.0 - vy0;
+            for x in 1..vis_x - 1 {
+                let (ix, vx0) = wx[x];
+                let vx1 = 1.0 - vx0;
+                let (v, o) = (mag[x], bin[x] as usize);
+                let mut add = |cx: isize, cy: isize, wgt: f32| {
+                    if cx >= 0 && cy >= 0 && (cx as usize) < bx && (cy as usize) < by {
+                        hist[(cy as usize * bx + cx as usize) * 18 + o] += wgt * v;
+                    }
+                };
+                add(ix, iy, vx1 * vy1);
+                add(ix + 1, iy, vx0 * vy1);
+                add(ix, iy + 1, vx1 * vy0);
+                add(ix + 1, iy + 1, vx0 * vy0);
+            }
+        }
+        self.y = stop.max(self.y);
+        Ok(self.is_done())
+    }
+
+    /// Whether every row has been read.
+    pub fn is_done(&self) -> bool {
+        self.y + 1 >= self.vis_y
+    }
+
+    /// The HOG map (of the rows read; call when [`Self::rows`] returned true), normalised within
+    /// `mask` when given ([`hog_masked`]).
+    pub fn finish(self, mask: Option<&HogCellMask>) -> HogMap {
+        let (bx, ox, oy, sbin) = (self.bx, self.ox, self.oy, self.sbin);
+        let mut out = HogMap { cells_x: ox as u32, cells_y: oy as u32, sbin, data: vec![0.0; ox * oy * HOG_DIMS] };
+        if self.hist.is_empty() {
+            return out;
+        }
+        let mut hist = self.hist;
+        if let Some(m) = mask {
+            for (c, &k) in m.keep.iter().enumerate() {
+                if !k {
+                    hist[c * 18..(c + 1) * 18].fill(0.0);
                 }
             }
-            mag[x] = (dx * dx + dy * dy).sqrt();
-            bin[x] = best_o;
         }
-        let yp = (y as f64 + 0.5) / s as f64 - 0.5;
-        let iy = yp.floor() as isize;
-        let vy0 = (yp - yp.floor()) as f32;
-        let vy1 = 1.0 - vy0;
-        for x in 1..vis_x - 1 {
-            let (ix, vx0) = wx[x];
-            let vx1 = 1.0 - vx0;
-            let (v, o) = (mag[x], bin[x] as usize);
-            let mut add = |cx: isize, cy: isize, wgt: f32| {
-                if cx >= 0 && cy >= 0 && (cx as usize) < bx && (cy as usize) < by {
-                    hist[(cy as usize * bx + cx as usize) * 18 + o] += wgt * v;
+        // Energy per cell: contrast-insensitive orientations squared.
+        let norm: Vec<f32> = hist
+            .chunks_exact(18)
+            .map(|c| (0..9).map(|o| (c[o] + c[o + 9]) * (c[o] + c[o + 9])).sum())
+            .collect();
+        let block = |cx: usize, cy: usize| -> f32 {
+            let i = cy * bx + cx;
+            1.0 / (norm[i] + norm[i + 1] + norm[i + bx] + norm[i + bx + 1] + EPS).sqrt()
+        };
+        for cy in 0..oy {
+            for cx in 0..ox {
+                let c = (cy + 1) * bx + cx + 1;
+                let dst = &mut out.data[(cy * ox + cx) * HOG_DIMS..(cy * ox + cx + 1) * HOG_DIMS];
+                if mask.is_some_and(|m| !m.keep[c]) {
+                    continue;
                 }
-            };
-            add(ix, iy, vx1 * vy1);
-            add(ix + 1, iy, vx0 * vy1);
-            add(ix, iy + 1, vx1 * vy0);
-            add(ix + 1, iy + 1, vx0 * vy0);
-        }
-    }
-    if let Some(m) = mask {
-        for (c, &k) in m.keep.iter().enumerate() {
-            if !k {
-                hist[c * 18..(c + 1) * 18].fill(0.0);
+                let n1 = block(cx + 1, cy + 1);
+                let n2 = block(cx + 1, cy);
+                let n3 = block(cx, cy + 1);
+                let n4 = block(cx, cy);
+                let src = &hist[c * 18..(c + 1) * 18];
+                let (mut t1, mut t2, mut t3, mut t4) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+                for o in 0..18 {
+                    let h1 = truncate_02(src[o] * n1);
+                    let h2 = truncate_02(src[o] * n2);
+                    let h3 = truncate_02(src[o] * n3);
+                    let h4 = truncate_02(src[o] * n4);
+                    dst[o] = 0.5 * (h1 + h2 + h3 + h4);
+                    t1 += h1;
+                    t2 += h2;
+                    t3 += h3;
+                    t4 += h4;
+                }
+                for o in 0..9 {
+                    let sum = src[o] + src[o + 9];
+                    let h1 = truncate_02(sum * n1);
+                    let h2 = truncate_02(sum * n2);
+                    let h3 = truncate_02(sum * n3);
+                    let h4 = truncate_02(sum * n4);
+                    dst[18 + o] = 0.5 * (h1 + h2 + h3 + h4);
+                }
+                dst[27] = 0.2357 * t1;
+                dst[28] = 0.2357 * t2;
+                dst[29] = 0.2357 * t3;
+                dst[30] = 0.2357 * t4;
             }
         }
+        out
     }
-    // Energy per cell: contrast-insensitive orientations squared.
-    let norm: Vec<f32> = hist
-        .chunks_exact(18)
-        .map(|c| (0..9).map(|o| (c[o] + c[o + 9]) * (c[o] + c[o + 9])).sum())
-        .collect();
-    let block = |cx: usize, cy: usize| -> f32 {
-        let i = cy * bx + cx;
-        1.0 / (norm[i] + norm[i + 1] + norm[i + bx] + norm[i + bx + 1] + EPS).sqrt()
-    };
-    for cy in 0..oy {
-        for cx in 0..ox {
-            let c = (cy + 1) * bx + cx + 1;
-            let dst = &mut out.data[(cy * ox + cx) * HOG_DIMS..(cy * ox + cx + 1) * HOG_DIMS];
-            if mask.is_some_and(|m| !m.keep[c]) {
-                continue;
-            }
-            let n1 = block(cx + 1, cy + 1);
-            let n2 = block(cx + 1, cy);
-            let n3 = block(cx, cy + 1);
-            let n4 = block(cx, cy);
-            let src = &hist[c * 18..(c + 1) * 18];
-            let (mut t1, mut t2, mut t3, mut t4) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
-            for o in 0..18 {
-                let h1 = truncate_02(src[o] * n1);
-                let h2 = truncate_02(src[o] * n2);
-                let h3 = truncate_02(src[o] * n3);
-                let h4 = truncate_02(src[o] * n4);
-                dst[o] = 0.5 * (h1 + h2 + h3 + h4);
-                t1 += h1;
-                t2 += h2;
-                t3 += h3;
-                t4 += h4;
-            }
-            for o in 0..9 {
-                let sum = src[o] + src[o + 9];
-                let h1 = truncate_02(sum * n1);
-                let h2 = truncate_02(sum * n2);
-                let h3 = truncate_02(sum * n3);
-                let h4 = truncate_02(sum * n4);
-                dst[18 + o] = 0.5 * (h1 + h2 + h3 + h4);
-            }
-            dst[27] = 0.2357 * t1;
-            dst[28] = 0.2357 * t2;
-            dst[29] = 0.2357 * t3;
-            dst[30] = 0.2357 * t4;
-        }
-    }
-    Ok(out)
 }
 
 /// Cosine similarity `aᵀb / (‖a‖‖b‖)` of two feature vectors of the same length (Eq. 6, first

@@ -95,13 +95,13 @@ impl Forest {
 }
 
 /// The segmentation in resumable steps ([`Segmenter::step`]), so that a browser spends one
-/// bounded slice per frame: smoothing (one channel per step); the graph; four passes of a stable
+/// bounded slice per frame: smoothing (one channel per step); the graph (one direction per step); four passes of a stable
 /// radix sort of the edge weights (one byte each; written here, not a comparison sort, because each
 /// pass is a short, splittable O(n) loop and stability gives the same order as sorting by (weight,
 /// position)), each pass counted and scattered [`EDGE_CHUNK`] edges per step; the merges, then the
 /// small-region merges, [`EDGE_CHUNK`] edges per step; the labels, [`EDGE_CHUNK`] pixels per step.
 /// Every chunk continues exactly where the last stopped, so the result does not depend on the
-/// chunking. The longest step is the graph (about 20 ms in wasm on a loaded machine for 640 × 480).
+/// chunking. For a 640 × 480 photo each step takes under about 15 ms in wasm on a loaded machine.
 #[derive(Debug, Clone)]
 pub struct Segmenter {
     params: SuperpixelParams,
@@ -132,7 +132,8 @@ pub const EDGE_CHUNK: usize = 1 << 17;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
     Blur(usize),
-    Graph,
+    /// Direction k of the graph.
+    Graph(usize),
     /// Radix pass `pass` (byte `pass`, lowest first), counting from edge `at`.
     Count { pass: u32, at: usize },
     /// Radix pass `pass`, scattering from edge `at`.
@@ -195,12 +196,16 @@ impl Segmenter {
                     let smooth = gaussian_blur(ch, self.params.sigma)?;
                     self.chans[c] = smooth;
                 }
-                if c + 1 < self.chans.len() { Phase::Blur(c + 1) } else { Phase::Graph }
+                if c + 1 < self.chans.len() { Phase::Blur(c + 1) } else { Phase::Graph(0) }
             }
-            Phase::Graph => {
-                self.graph();
-                self.count = [0; 257];
-                Phase::Count { pass: 0, at: 0 }
+            Phase::Graph(k) => {
+                self.graph(k);
+                if k < 3 {
+                    Phase::Graph(k + 1)
+                } else {
+                    self.count = [0; 257];
+                    Phase::Count { pass: 0, at: 0 }
+                }
             }
             Phase::Count { pass, at } => {
                 let shift = pass * 8;
@@ -274,13 +279,17 @@ impl Segmenter {
         Ok(Some(Superpixels { width: self.width as u32, height: self.height as u32, labels: std::mem::take(&mut self.labels), count: sizes.len() as u32, sizes }))
     }
 
-    /// The 8-connected grid graph of the smoothed channels: right, down, down-left and up-left
-    /// neighbours, in scikit-image's order.
-    fn graph(&mut self) {
+    /// Direction `k` (0 right, 1 down, 2 up-left, 3 down-left; scikit-image's order) of the
+    /// 8-connected grid graph of the smoothed channels.
+    fn graph(&mut self, k: usize) {
         let Some(first) = self.chans.first() else { return };
         let (w, h) = (first.w(), first.h());
         (self.width, self.height) = (w, h);
         let n = w * h;
+        if k == 0 {
+            self.weights = Vec::with_capacity(4 * n);
+            self.ends = Vec::with_capacity(4 * n);
+        }
         let smooth = &self.chans;
         let cost = |a: usize, b: usize| -> f32 {
             let mut s = 0.0f32;
@@ -290,38 +299,45 @@ impl Segmenter {
             }
             s.sqrt()
         };
-        let mut weights = Vec::with_capacity(4 * n);
-        let mut ends = Vec::with_capacity(4 * n);
+        let (weights, ends) = (&mut self.weights, &mut self.ends);
         let mut push = |a: usize, b: usize| {
             weights.push(cost(a, b).to_bits());
             ends.push((a as u32, b as u32));
         };
-        for y in 0..h {
-            for x in 0..w.saturating_sub(1) {
-                push(y * w + x + 1, y * w + x);
+        match k {
+            0 => {
+                for y in 0..h {
+                    for x in 0..w.saturating_sub(1) {
+                        push(y * w + x + 1, y * w + x);
+                    }
+                }
+            }
+            1 => {
+                for y in 1..h {
+                    for x in 0..w {
+                        push(y * w + x, (y - 1) * w + x);
+                    }
+                }
+            }
+            2 => {
+                for y in 1..h {
+                    for x in 1..w {
+                        push(y * w + x, (y - 1) * w + x - 1);
+                    }
+                }
+            }
+            _ => {
+                for y in 0..h.saturating_sub(1) {
+                    for x in 1..w {
+                        push(y * w + x, (y + 1) * w + x - 1);
+                    }
+                }
+                self.order = (0..self.weights.len() as u32).collect();
+                self.scratch = vec![0; self.weights.len()];
+                // The smoothed channels are not needed any more.
+                self.chans = Vec::new();
             }
         }
-        for y in 1..h {
-            for x in 0..w {
-                push(y * w + x, (y - 1) * w + x);
-            }
-        }
-        for y in 1..h {
-            for x in 1..w {
-                push(y * w + x, (y - 1) * w + x - 1);
-            }
-        }
-        for y in 0..h.saturating_sub(1) {
-            for x in 1..w {
-                push(y * w + x, (y + 1) * w + x - 1);
-            }
-        }
-        self.order = (0..weights.len() as u32).collect();
-        self.scratch = vec![0; weights.len()];
-        self.weights = weights;
-        self.ends = ends;
-        // The smoothed channels are not needed any more.
-        self.chans = Vec::new();
     }
 
     /// The merges of the sorted edges `order[at..stop]`: an edge joins two regions when its weight

@@ -29,7 +29,7 @@ use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::image::canny::EdgeMap as PixelEdges;
 use crate::image::distance::{CHAMFER_TAUS, distance_transform};
 use crate::image::gray::GrayF32;
-use crate::image::hog::{HOG_DIMS, HogCellMask, cosine, hog, hog_masked};
+use crate::image::hog::{HOG_DIMS, HogCellMask, HogMap, cosine, hog, hog_masked};
 use crate::image::lbp::{chi2, silhouette_bands};
 use crate::model::mesh::Mesh;
 use crate::render::{EdgeMap, EdgeOptions, Mask, RenderOptions, Renderer};
@@ -119,15 +119,16 @@ pub struct GlobalScorer {
     render_edges: EdgeMap,
     mask: Mask,
     region_counts: Vec<u32>,
-    /// A G(P) in progress ([`Self::begin`], [`Self::resume`]).
+    /// A G(P) in progress ([`Self::begin`], [`Self::resume`]) and its render's HOG.
     pending: Option<Pending>,
+    render_hog: Option<HogMap>,
 }
 
 /// The state of a G(P) between its parts: the render, its mask and edge map are the scorer's.
 #[derive(Debug, Clone, Copy)]
 struct Pending {
     out: [f64; FEATURE_DIM],
-    /// The next part: 0 the chamfer (Eq. 8), 1 the HOG cosines (Eq. 6), 2 region and texture.
+    /// The next part: 0 the chamfer (Eq. 8), 1 and 2 the HOG cosines (Eq. 6), 3 region and texture.
     part: u8,
     origin: [u32; 2],
     size: (u32, u32),
@@ -143,6 +144,7 @@ impl Default for GlobalScorer {
             mask: Mask { width: 0, height: 0, data: Vec::new() },
             region_counts: Vec::new(),
             pending: None,
+            render_hog: None,
         }
     }
 }
@@ -194,7 +196,8 @@ impl GlobalScorer {
     /// Starts G(P) of `candidate` in parts, so that a caller with a frame budget can spread it over
     /// several slices: renders the candidate over its window (its mask and edge map); the vector
     /// when nothing more is needed (nothing renders), else `None` and [`Self::resume`] does the rest,
-    /// a part per call: the chamfer (Eq. 8), the HOG cosines (Eq. 6), region and texture (Eq. 7,
+    /// a part per call: the chamfer (Eq. 8), the render's HOG and its cosine with the photo's, the
+    /// masked HOG and its cosine (Eq. 6), region and texture (Eq. 7,
     /// f_texture). Between the calls the scorer must not be used for another candidate.
     pub fn begin(&mut self, mesh: &Mesh, photo: &PhotoFeatures, candidate: &Candidate, good_correspondences: u32) -> Result<Option<[f64; FEATURE_DIM]>, ScoreError> {
         self.pending = None;
@@ -263,6 +266,10 @@ impl GlobalScorer {
                     }
                 }
                 out[0] = cosine(&photo_window, &render_hog.data) as f64;
+                self.render_hog = Some(render_hog);
+            }
+            2 => {
+                let render_hog = self.render_hog.take().ok_or_else(|| ScoreError::Inconsistent("G(P): the render's HOG is missing".into()))?;
                 let mut crop = Vec::with_capacity(rw as usize * rh as usize);
                 for y in oy..oy + rh {
                     let row = y as usize * full_w;
