@@ -1043,6 +1043,10 @@ impl Session {
     pub fn edge_map(&self) -> Option<&EdgeMap> {
         self.features.as_ref().map(|f| &f.edges).or(self.parts.edges.as_ref())
     }
+    /// The HOG pyramid of the edge map (8-px cells, level 0 at the working size), once computed.
+    pub fn hog_pyramid(&self) -> Option<&HogPyramid> {
+        self.pyramid.as_ref()
+    }
     /// The 3D interest points, once chosen.
     pub fn interest_points(&self) -> &[InterestPoint] {
         &self.points

@@ -390,6 +390,8 @@ pub struct Detector {
     /// The novel view of one reported detection (its rank and the render at its pose), kept while
     /// the slider turns it.
     novel: Option<(usize, crate::render::NovelView)>,
+    /// The photo's Hough segments, once asked for (computed once).
+    hough: Option<Vec<f32>>,
 }
 
 /// The scored candidate behind reported detection `rank` (0 = best): the one with the same pose and
@@ -467,7 +469,7 @@ impl Detector {
             ..defaults
         };
         let session = crate::session::Session::new(model.mesh.clone(), photo.photo.clone(), options).map_err(js_error)?;
-        Ok(Detector { session, timings: Default::default(), novel: None })
+        Ok(Detector { session, timings: Default::default(), novel: None, hough: None })
     }
 
     /// Works for about `budget_ms` milliseconds (at least one indivisible unit); returns
@@ -532,6 +534,42 @@ impl Detector {
     #[wasm_bindgen(js_name = edgeMap)]
     pub fn edge_map(&self) -> Option<Vec<u8>> {
         self.session.edge_map().map(|e| e.data.clone())
+    }
+
+    /// The orientation glyphs of the edge map's HOG (8-px cells, [`crate::image::views::hog_glyphs_rgba`])
+    /// as RGBA bytes at the working size, once the pyramid is computed; else `null`.
+    #[wasm_bindgen(js_name = hogGlyphs)]
+    pub fn hog_glyphs(&self) -> Option<Vec<u8>> {
+        let level = self.session.hog_pyramid()?.levels.first()?;
+        let photo = self.session.photo();
+        Some(crate::image::views::hog_glyphs_rgba(&level.map, photo.rgb.width(), photo.rgb.height()))
+    }
+
+    /// The distance transform of the edge map as a heat map ([`crate::image::views::distance_rgba`],
+    /// pale at `cap_px` and beyond), RGBA bytes at the working size, once computed; else `null`.
+    #[wasm_bindgen(js_name = distanceMap)]
+    pub fn distance_map(&self, cap_px: f32) -> Option<Vec<u8>> {
+        Some(crate::image::views::distance_rgba(&self.session.photo_features()?.distance, cap_px))
+    }
+
+    /// The superpixel boundaries in `[r, g, b, a]`, transparent elsewhere
+    /// ([`crate::image::views::superpixel_boundaries_rgba`]), RGBA bytes at the working size, once
+    /// computed; else `null`.
+    #[wasm_bindgen(js_name = superpixelBoundaries)]
+    pub fn superpixel_boundaries(&self, r: u8, g: u8, b: u8, a: u8) -> Option<Vec<u8>> {
+        Some(crate::image::views::superpixel_boundaries_rgba(&self.session.photo_features()?.superpixels, [r, g, b, a]))
+    }
+
+    /// The Hough lines of the photo's edge map cut into their runs of edge pixels
+    /// ([`crate::image::views::hough_segments`]) as `[x0, y0, x1, y1, ...]` (working pixels), once
+    /// the edge map is computed; else `null`. Computed on the first call, then kept.
+    #[wasm_bindgen(js_name = houghSegments)]
+    pub fn hough_segments(&mut self) -> Result<Option<Vec<f32>>, JsError> {
+        if self.hough.is_none() {
+            let Some(edges) = self.session.edge_map() else { return Ok(None) };
+            self.hough = Some(crate::image::views::hough_segments(edges).map_err(js_error)?);
+        }
+        Ok(self.hough.clone())
     }
 
     /// The LDA detections as `[x, y, point, score, ...]` (working pixels).

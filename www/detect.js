@@ -1,5 +1,6 @@
 // The detection session on the page: Run / Cancel, a slice of work per animation frame, progress
-// per stage, the stage views (edges, detector hits, candidate outlines, the result), the result views
+// per stage, the stage views (edges, HOG glyphs, distance transform, Hough lines, superpixels, detector
+// hits, candidate outlines, the result), the result views
 // of the paper's Fig. 9 (normals at the pose, a novel view textured from the photo) and the score by
 // term. All the vision happens in wasm; this module schedules and draws.
 
@@ -7,6 +8,10 @@ const STAGES = ["image", "model", "detectors", "correspondences", "candidates", 
 const FRAME_BUDGET_MS = 8;
 // How many detections the score table shows side by side.
 const SCORE_COLUMNS = 3;
+// The views of the photo's features, drawn by the core (drawFeatureView).
+const FEATURE_VIEWS = ["hog", "distance", "hough", "superpixels"];
+// The distance (pixels) at which the heat map is palest.
+const DISTANCE_CAP_PX = 40;
 // The novel view's background (no photo behind it, as in Fig. 9).
 const NOVEL_BACKGROUND = "#1b1f24";
 
@@ -62,6 +67,8 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
         }
         ctx.putImageData(img, 0, 0);
       }
+    } else if (FEATURE_VIEWS.includes(view)) {
+      drawFeatureView(d, view, width, height);
     } else if (view === "normals" || view === "novel") {
       drawResultView(d, view, width, height);
     } else if (view === "hits") {
@@ -86,6 +93,30 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
         rank++;
       }
     }
+  }
+
+  /**
+   * The photo's features as the core draws them: HOG glyphs and the distance heat map replace the
+   * photo, superpixel boundaries and Hough segments go over it. Each is drawn once its stage is done
+   * (the photo alone before); its time is kept in window.fineposeViewTimes.
+   */
+  function drawFeatureView(d, view, width, height) {
+    const t0 = performance.now();
+    if (view === "hough") {
+      const seg = d.houghSegments();
+      if (!seg) return;
+      ctx.strokeStyle = "#19e3ff";
+      ctx.lineWidth = 1.5;
+      ctx.beginPath();
+      for (let i = 0; i + 3 < seg.length; i += 4) { ctx.moveTo(seg[i], seg[i + 1]); ctx.lineTo(seg[i + 2], seg[i + 3]); }
+      ctx.stroke();
+    } else {
+      const rgba = view === "hog" ? d.hogGlyphs() : view === "distance" ? d.distanceMap(DISTANCE_CAP_PX) : d.superpixelBoundaries(255, 230, 0, 255);
+      if (!rgba) return;
+      if (view === "superpixels") drawLayer(rgba, width, height, 1);
+      else ctx.putImageData(new ImageData(new Uint8ClampedArray(rgba), width, height), 0, 0);
+    }
+    window.fineposeViewTimes[view] = performance.now() - t0;
   }
 
   /** The RGBA layer `rgba` (working size) drawn over what is on the canvas. */
@@ -203,7 +234,12 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   function frame() {
     if (!job || job.cancelled) return;
     try {
+      const t0 = performance.now();
       const p = job.detector.step(FRAME_BUDGET_MS);
+      const ms = performance.now() - t0;
+      const steps = window.fineposeSteps;
+      steps.count++;
+      if (ms > steps.longestMs) { steps.longestMs = ms; steps.longestStage = p.stage; }
       showProgress(p, job.stageTimes(p));
       status(`${p.stage}: ${p.done} / ${p.total} — ${job.detector.candidateCount()} candidates`);
       if (ui.view.value !== "pose") drawView();
@@ -236,6 +272,8 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       return;
     }
     const started = performance.now();
+    // Each frame's step: how many, and the longest (ms, and the stage it ended in), for tests.
+    window.fineposeSteps = { budgetMs: FRAME_BUDGET_MS, count: 0, longestMs: 0, longestStage: "" };
     const marks = {};
     let last = started, lastStage = "image";
     job = {
@@ -265,6 +303,17 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   ui.run.addEventListener("click", start);
   ui.cancel.addEventListener("click", () => { if (job) { job.cancelled = true; finish("cancelled"); } });
   ui.view.addEventListener("change", drawView);
+  // "[" and "]" step through the stage views (not while typing in a field; in label mode they
+  // select pairs, label.js).
+  document.addEventListener("keydown", (e) => {
+    if (e.key !== "[" && e.key !== "]" || e.ctrlKey || e.metaKey || e.altKey || document.body.dataset.mode === "label") return;
+    if (e.target instanceof HTMLElement && e.target.matches("input:not([type=range]):not([type=checkbox]), textarea")) return;
+    const options = [...ui.view.options];
+    const k = options.findIndex((o) => o.value === ui.view.value);
+    ui.view.value = options[(k + (e.key === "]" ? 1 : options.length - 1)) % options.length].value;
+    e.preventDefault();
+    drawView();
+  });
   ui.angle.addEventListener("input", () => {
     ui.angleOut.value = ui.angle.value;
     if (ui.view.value !== "novel") ui.view.value = "novel";

@@ -14,3 +14,4 @@ pub mod hog;
 pub mod hough;
 pub mod lbp;
 pub mod superpixels;
+pub mod views;

@@ -8,6 +8,9 @@ import { readFileSync } from "node:fs";
 import { execFileSync } from "node:child_process";
 import { join } from "node:path";
 
+// The longest task or frame step the run may have, ms (see the check).
+const LONGEST_TASK_MS = 80;
+
 const t = checks();
 const server = await serve();
 const { context, close } = await browser();
@@ -44,7 +47,91 @@ try {
   t.ok(JSON.stringify(d) === JSON.stringify(native.detections), "Chromium's detections equal the native CLI's, number for number",
     `${JSON.stringify(d[0] ?? null).slice(0, 160)} vs ${JSON.stringify(native.detections[0] ?? null).slice(0, 160)}`);
   const longest = Math.max(0, ...r.long);
-  console.log(`  info long tasks: ${r.long.length}, longest ${Math.round(longest)} ms`);
+  const steps = await page.evaluate(() => window.fineposeSteps);
+  console.log(`  info long tasks: ${r.long.length}, longest ${Math.round(longest)} ms; ${steps.count} frame steps of ${steps.budgetMs} ms budget, longest ${steps.longestMs.toFixed(1)} ms (${steps.longestStage})`);
+  // The session's longest indivisible unit is about 30-45 ms in wasm on a loaded 2-core machine
+  // (src/session.rs), so a frame's step stays under 50 ms typically; 80 ms leaves room for a busy
+  // machine while still catching a unit that does a whole stage at once (those were 90-260 ms).
+  t.ok(longest <= LONGEST_TASK_MS, `no long task over ${LONGEST_TASK_MS} ms during the run`, `${r.long.map(Math.round)}`);
+  t.ok(steps.count > 50 && steps.longestMs <= LONGEST_TASK_MS, `every frame's step within ${LONGEST_TASK_MS} ms`, JSON.stringify(steps));
+
+  // ---- The views of the photo's features: HOG glyphs, distance transform, Hough lines, superpixels ----
+  const f = await page.evaluate(async ({ imageUrl }) => {
+    const canvas = document.getElementById("view");
+    const ctx = canvas.getContext("2d", { willReadFrequently: true });
+    const { width: w, height: h } = canvas;
+    const select = document.getElementById("stage-view");
+    const show = (view) => new Promise((resolve) => setTimeout(() => {
+      select.value = view; select.dispatchEvent(new Event("change")); resolve(ctx.getImageData(0, 0, w, h).data);
+    }, 20));
+    const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
+    const c2 = new OffscreenCanvas(w, h).getContext("2d");
+    c2.drawImage(bmp, 0, 0);
+    const photo = c2.getImageData(0, 0, w, h).data;
+    const e = await show("edges");
+    const edge = new Uint8Array(w * h).map((_, i) => e[4 * i] > 128 ? 1 : 0);
+    // Chessboard distance to the nearest edge pixel (two passes).
+    const dist = new Float32Array(w * h).map((_, i) => edge[i] ? 0 : 1e9);
+    for (let y = 0; y < h; y++) for (let x = 0; x < w; x++) {
+      const i = y * w + x;
+      for (const [dx, dy] of [[-1, 0], [-1, -1], [0, -1], [1, -1]]) { const X = x + dx, Y = y + dy; if (X >= 0 && X < w && Y >= 0) dist[i] = Math.min(dist[i], dist[Y * w + X] + 1); }
+    }
+    for (let y = h - 1; y >= 0; y--) for (let x = w - 1; x >= 0; x--) {
+      const i = y * w + x;
+      for (const [dx, dy] of [[1, 0], [1, 1], [0, 1], [-1, 1]]) { const X = x + dx, Y = y + dy; if (X >= 0 && X < w && Y < h) dist[i] = Math.min(dist[i], dist[Y * w + X] + 1); }
+    }
+    const lum = (d, i) => d[4 * i] + d[4 * i + 1] + d[4 * i + 2];
+    const out = { edges: edge.reduce((a, b) => a + b, 0) };
+    // HOG glyphs: a glyph pixel's cell histogram only sees gradients within about 13 px of it.
+    const g = await show("hog");
+    let glyph = 0, glyphNear = 0;
+    for (let i = 0; i < w * h; i++) if (lum(g, i) > 0) { glyph++; if (dist[i] <= 16) glyphNear++; }
+    Object.assign(out, { glyph, glyphNear });
+    // Distance transform: dark on edges, bright far away, brighter with the distance.
+    const dt = await show("distance");
+    const mean = (pred) => { let s = 0, n = 0; for (let i = 0; i < w * h; i++) if (pred(dist[i])) { s += lum(dt, i); n++; } return n ? s / n : NaN; };
+    Object.assign(out, { dtOnEdge: mean((d) => d === 0), dtNear: mean((d) => d >= 3 && d < 8), dtMid: mean((d) => d >= 12 && d < 20), dtFar: mean((d) => d >= 40) });
+    // Hough segments (cyan) over the photo: on the edge map.
+    const hl = await show("hough");
+    let line = 0, lineOnEdge = 0;
+    for (let i = 0; i < w * h; i++) {
+      const cyan = hl[4 * i] < 90 && hl[4 * i + 1] > 170 && hl[4 * i + 2] > 200;
+      const photoCyan = photo[4 * i] < 90 && photo[4 * i + 1] > 170 && photo[4 * i + 2] > 200;
+      if (cyan && !photoCyan) { line++; if (dist[i] <= 2) lineOnEdge++; }
+    }
+    Object.assign(out, { line, lineOnEdge });
+    // Superpixel boundaries (pixels changed from the photo) where the photo's colour changes.
+    const sp = await show("superpixels");
+    const step = (i) => { // colour change to the right and below, in the photo
+      let d = 0;
+      for (const j of [i + 1, i + w]) if (j < w * h) d = Math.max(d, Math.abs(photo[4 * i] - photo[4 * j]) + Math.abs(photo[4 * i + 1] - photo[4 * j + 1]) + Math.abs(photo[4 * i + 2] - photo[4 * j + 2]));
+      return d;
+    };
+    let bN = 0, bS = 0, iN = 0, iS = 0;
+    for (let y = 0; y < h - 1; y++) for (let x = 0; x < w - 1; x++) {
+      const i = y * w + x;
+      const changed = Math.abs(sp[4 * i] - photo[4 * i]) + Math.abs(sp[4 * i + 1] - photo[4 * i + 1]) + Math.abs(sp[4 * i + 2] - photo[4 * i + 2]) > 30;
+      if (changed) { bN++; bS += step(i); } else { iN++; iS += step(i); }
+    }
+    Object.assign(out, { boundary: bN, boundaryStep: bS / bN, innerStep: iS / iN });
+    out.times = { ...window.fineposeViewTimes };
+    // Keyboard: "]" from the edge map steps to the next view, "[" back.
+    await show("edges");
+    document.activeElement?.blur?.();
+    return out;
+  }, { imageUrl: pair.image });
+  await page.keyboard.press("]");
+  const next = await page.evaluate(() => document.getElementById("stage-view").value);
+  await page.keyboard.press("[");
+  const back = await page.evaluate(() => document.getElementById("stage-view").value);
+  const times = ["hog", "distance", "hough", "superpixels"].map((k) => `${k} ${f.times[k]?.toFixed(1)} ms`).join(", ");
+  console.log(`  info feature views: ${times}; ${JSON.stringify({ ...f, times: undefined })}`);
+  t.ok(f.glyph > 2000 && f.glyphNear >= 0.995 * f.glyph, "the HOG glyphs are drawn, and only near the edge map's edges", JSON.stringify(f));
+  t.ok(f.dtOnEdge < 30 && f.dtFar > 600 && f.dtNear < f.dtMid && f.dtMid < f.dtFar, "the distance view is dark on edges, brighter with the distance, pale far from them", JSON.stringify(f));
+  t.ok(f.line > 500 && f.lineOnEdge >= 0.9 * f.line, "the Hough lines are drawn and lie on the edge map", JSON.stringify(f));
+  t.ok(f.boundary > 2000 && f.boundaryStep > 2 * f.innerStep, "the superpixel boundaries lie where the photo's colour changes", JSON.stringify(f));
+  t.ok(["hog", "distance", "hough", "superpixels"].every((k) => f.times[k] < 50), "each feature view draws within 50 ms", times);
+  t.ok(next === "hog" && back === "edges", "] and [ step through the stage views", `${next}, ${back}`);
 
   // ---- The result views (Fig. 9) and the score by term ----
   const verifyDim = Number(/pub const VERIFY_DIM: usize = (\d+);/.exec(readFileSync(join(ROOT, "src/session.rs"), "utf8"))?.[1]);
