@@ -5,6 +5,8 @@
 //   docs/fig9-normals.png  the photo and the surface normals at the best detection's pose, side by side
 //   docs/fig9-novel.png    the novel view turned by −45°, 30° and 70° (the photo's pixels as texture)
 //   docs/score-bars.png    the score of the top three detections by term
+//   docs/stage-features.png the photo's features as the stage views show them: HOG glyphs of the
+//                          edge map, the distance transform, Hough lines, superpixel boundaries
 // Usage: node scripts/screenshots.mjs (after scripts/build-wasm.sh --release and cargo build --release;
 // the validation photos come from scripts/fetch_photos.sh).
 import { ROOT, serve, browser } from "../tests/browser/harness.mjs";
@@ -67,6 +69,8 @@ try {
   };
   save("fig9-normals.png", await strip([["result", undefined, "best detection"], ["normals", undefined, "surface normals"]], 680));
   save("fig9-novel.png", await strip([["novel", -45, "turned −45°"], ["novel", 30, "turned 30°"], ["novel", 70, "turned 70°"]], 960));
+  save("stage-features.png", await strip([["hog", undefined, "HOG glyphs"], ["distance", undefined, "distance transform"],
+    ["hough", undefined, "Hough lines"], ["superpixels", undefined, "superpixels"]], 960));
   const table = page.locator("#score-breakdown");
   await table.scrollIntoViewIfNeeded();
   await table.screenshot({ path: join(ROOT, "docs/score-bars.png") });
