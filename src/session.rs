@@ -24,8 +24,15 @@
 //!
 //! The core never reads a clock: the caller passes a [`Budget`] (the facade checks
 //! `performance.now()`, the CLI runs unbounded) and measures time per stage itself. The longest
-//! indivisible units are one cluster's templates, one G(P) and the last superpixel step (the
-//! merges; the segmentation runs in [`Segmenter`] steps).
+//! indivisible units are short: measured in wasm (Node, `node scripts/bench/units.mjs`, the bundled
+//! LACK photo, 640 × 480, on a loaded 2-core machine), 1371 units, median 2–5 ms per stage, and the
+//! longest about 30–45 ms: the first image units (grey, the smoothed gradients, whose first call
+//! also pays wasm's baseline-compiled code and memory growth), the seed grouping of RANSAC and one
+//! superpixel step (direction of the graph, a radix or merge chunk of [`EDGE_CHUNK`] edges). G(P)
+//! runs in parts ([`GlobalScorer::begin`]: render, chamfer, the two HOG cosines, region and
+//! texture, then the SVM score and coverages), the fine HOG [`HOG_ROWS`] rows per unit, LBP
+//! [`LBP_ROWS`] rows per unit, the HOG pyramid a level per unit, RANSAC [`SEARCH_UNIT`] samples per
+//! unit and the refinement one iteration per unit (then its verification in G(P)'s parts).
 
 use crate::detect::lda::{LdaOptions, LdaSolver, Template, TemplateBank};
 use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
@@ -34,14 +41,16 @@ use crate::eval::contract::{BBox, Detection, Detections};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::geometry::pnp::FocalRange;
 use crate::geometry::{Point2, Point3};
-use crate::image::canny::{CannyParams, EdgeMap, canny_auto};
+use crate::image::canny::{CannyParams, EdgeMap, canny_auto_from_gradients};
 use crate::image::decode::Photo;
 use crate::image::distance::{DistanceMap, distance_transform};
 use crate::image::gradient::Gradients;
 use crate::image::gray::{GrayF32, rgb_to_gray};
-use crate::image::hog::{HogMap, HogPyramid, hog, hog_pyramid};
-use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern};
+use crate::image::hog::{HogBuilder, HogLevel, HogMap, HogPyramid, hog_pyramid_level};
+use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern_rows};
 use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
+#[cfg(doc)]
+use crate::image::superpixels::EDGE_CHUNK;
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
@@ -242,6 +251,31 @@ struct ImageParts {
     superpixels: Option<Superpixels>,
     segmenter: Option<Segmenter>,
     lbp: Option<LbpCodes>,
+    /// The LBP codes so far and the next row.
+    lbp_codes: Option<Vec<u16>>,
+    lbp_row: usize,
+    /// The edge map as an image and the pyramid's levels so far.
+    edge_gray: Option<GrayF32>,
+    levels: Vec<HogLevel>,
+    /// The fine HOG of the edge map, a band of rows per unit.
+    edge_hog_builder: Option<HogBuilder>,
+}
+
+/// A candidate scored in parts: G(P) through [`GlobalScorer::begin`] and [`GlobalScorer::resume`] (a
+/// part per unit), then the SVM score and the coverages (one unit).
+struct ScoreJob {
+    proposal: Proposal,
+    inliers: usize,
+    d_cost: f64,
+    refined: bool,
+    started: bool,
+    features: Option<[f64; crate::score::FEATURE_DIM]>,
+}
+
+impl ScoreJob {
+    fn new(proposal: Proposal, inliers: usize, d_cost: f64, refined: bool) -> Self {
+        Self { proposal, inliers, d_cost, refined, started: false, features: None }
+    }
 }
 
 enum Cursor {
@@ -378,6 +412,8 @@ pub struct Session {
     features: Option<PhotoFeatures>,
     /// The refinement in progress (resumable, one iteration per unit).
     refiner: Option<Refiner>,
+    /// The candidate being scored or verified, in parts.
+    job: Option<ScoreJob>,
     pyramid: Option<HogPyramid>,
     edges3d: Option<MeshEdges>,
     points: Vec<InterestPoint>,
@@ -399,13 +435,19 @@ pub struct Session {
 }
 
 /// Units of [`Session::step`] in the image stage.
-const IMAGE_UNITS: usize = 8;
+const IMAGE_UNITS: usize = 9;
+/// LBP neighbours (the f_texture codes, P = 8, R = 1).
+const LBP_P: u32 = 8;
+/// Rows of LBP codes per image unit.
+const LBP_ROWS: usize = 96;
+/// Pixel rows of the fine edge HOG per image unit.
+const HOG_ROWS: usize = 120;
 /// Multiply-adds per correspondence unit (about 2–5 ms natively).
 const MATCH_UNIT: u64 = 20_000_000;
 /// Seed groups (cluster × scale) searched by RANSAC.
 const MAX_SEED_GROUPS: usize = 32;
 /// RANSAC samples per candidate unit.
-const SEARCH_UNIT: usize = 25;
+const SEARCH_UNIT: usize = 5;
 
 impl Session {
     /// A session for `mesh` in `photo` (already decoded and capped to its working size).
@@ -428,6 +470,7 @@ impl Session {
             parts: ImageParts::default(),
             features: None,
             refiner: None,
+            job: None,
             pyramid: None,
             edges3d: None,
             points: Vec::new(),
@@ -580,10 +623,17 @@ impl Session {
             Cursor::Scoring(i) => {
                 if i < self.raw.len() {
                     let (proposal, inliers, d_cost) = self.raw[i];
-                    let mut s = self.score(proposal, inliers, d_cost, false)?;
-                    s.coverages = Some(self.coverages(&proposal)?);
-                    self.scored.push(s);
-                    Cursor::Scoring(i + 1)
+                    let mut job = self.job.take().unwrap_or_else(|| ScoreJob::new(proposal, inliers, d_cost, false));
+                    match self.score_unit(&mut job)? {
+                        Some(s) => {
+                            self.scored.push(s);
+                            Cursor::Scoring(i + 1)
+                        }
+                        None => {
+                            self.job = Some(job);
+                            Cursor::Scoring(i)
+                        }
+                    }
                 } else {
                     Cursor::Nms
                 }
@@ -608,23 +658,39 @@ impl Session {
         Ok(())
     }
 
-    /// Image unit `i`; false when it needs more calls (the superpixels run in [`Segmenter`] steps).
+    /// Image unit `i`; false when it needs more calls (the superpixels run in [`Segmenter`] steps,
+    /// the fine HOG [`HOG_ROWS`] rows per call, the LBP codes [`LBP_ROWS`] rows per call, the HOG
+    /// pyramid a level per call).
     fn image_unit(&mut self, i: usize) -> Result<bool, SessionError> {
         let e = stage_err("image");
         let p = &mut self.parts;
+        let canny = CannyParams::default();
         match i {
             0 => p.gray = Some(rgb_to_gray(&self.photo.rgb).map_err(|x| e(&x))?),
             1 => {
+                // The Sobel gradients of the smoothed grey image serve both Canny and the refinement.
                 let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
-                p.edges = Some(canny_auto(g, &CannyParams::default()).map_err(|x| e(&x))?.0);
+                p.gradients = Some(PhotoFeatures::smoothed_gradients(g, canny.sigma).map_err(|x| e(&x))?);
             }
-            2 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
-            3 => {
-                let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
-                p.gradients = Some(PhotoFeatures::smoothed_gradients(g, CannyParams::default().sigma).map_err(|x| e(&x))?);
-                p.edge_hog = Some(hog(&p.edges.as_ref().ok_or_else(|| e(&"no edges"))?.to_gray(), FINE_SBIN).map_err(|x| e(&x))?);
+            2 => {
+                let g = p.gradients.as_ref().ok_or_else(|| e(&"no gradients"))?;
+                p.edges = Some(canny_auto_from_gradients(g, &canny).map_err(|x| e(&x))?.0);
             }
+            3 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
             4 => {
+                let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
+                let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
+                let builder = match p.edge_hog_builder.as_mut() {
+                    Some(b) => b,
+                    None => p.edge_hog_builder.insert(HogBuilder::new(gray, FINE_SBIN).map_err(|x| e(&x))?),
+                };
+                if !builder.is_done() {
+                    builder.rows(gray, HOG_ROWS).map_err(|x| e(&x))?;
+                    return Ok(false);
+                }
+                p.edge_hog = p.edge_hog_builder.take().map(|b| b.finish(None));
+            }
+            5 => {
                 let seg = match p.segmenter.as_mut() {
                     Some(seg) => seg,
                     None => p.segmenter.insert(Segmenter::rgb(&self.photo.rgb, &SuperpixelParams::default()).map_err(|x| e(&x))?),
@@ -637,13 +703,32 @@ impl Session {
                     None => return Ok(false),
                 }
             }
-            5 => {
-                let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
-                p.lbp = Some(local_binary_pattern(g, 8, 1.0, LbpMethod::Uniform).map_err(|x| e(&x))?);
-            }
             6 => {
+                let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
+                let (w, h) = (g.w(), g.h());
+                let codes = p.lbp_codes.get_or_insert_with(|| vec![0; w * h]);
+                let row = p.lbp_row;
+                local_binary_pattern_rows(g, LBP_P, 1.0, LbpMethod::Uniform, row..row + LBP_ROWS, codes).map_err(|x| e(&x))?;
+                p.lbp_row += LBP_ROWS;
+                if p.lbp_row < h {
+                    return Ok(false);
+                }
+                let codes = p.lbp_codes.take().unwrap_or_default();
+                p.lbp = Some(LbpCodes { width: g.width, height: g.height, p: LBP_P, method: LbpMethod::Uniform, codes });
+            }
+            7 => {
                 let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
-                self.pyramid = Some(hog_pyramid(&edges.to_gray(), &pyramid_params()).map_err(|x| e(&x))?);
+                let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
+                match hog_pyramid_level(gray, &pyramid_params(), p.levels.len()).map_err(|x| e(&x))? {
+                    Some(level) => {
+                        p.levels.push(level);
+                        return Ok(false);
+                    }
+                    None => {
+                        p.edge_gray = None;
+                        self.pyramid = Some(HogPyramid { levels: std::mem::take(&mut p.levels) });
+                    }
+                }
             }
             _ => {
                 let missing = || e(&"a photo feature is missing");
@@ -709,7 +794,7 @@ impl Session {
             ..SearchConfig::default()
         };
         let step = crate::geometry::det::pow(2.0, 1.5 / pyramid_params().levels_per_octave as f64) as f32;
-        let mut groups: Vec<(f64, usize, f32, Vec<Correspondence>)> = Vec::new();
+        let mut groups: Vec<(f64, usize, f32)> = Vec::new();
         for cluster in &self.clusters {
             let mine: Vec<&Detection2d> = self.detections2d.iter().filter(|d| d.cluster == cluster.id).collect();
             let mut scales: Vec<f32> = mine.iter().map(|d| d.scale).collect();
@@ -729,22 +814,22 @@ impl Session {
                     continue;
                 }
                 let weight: f64 = best.iter().map(|b| b.1 as f64).sum();
-                // Every template's detections at this scale may join (the seed's predicted layout
-                // decides agreement), not only this cluster's: neighbouring clusters' templates fire
-                // on the same corners.
-                let corr = self
-                    .detections2d
-                    .iter()
-                    .filter(|d| d.scale >= sc / step && d.scale <= sc * step)
-                    .map(|d| Correspondence { point: d.point, model_xyz: d.model_xyz, pixel: Point2::new(d.pixel.x, d.pixel.y), score: d.score as f64 })
-                    .collect();
-                groups.push((weight, cluster.id, sc, corr));
+                groups.push((weight, cluster.id, sc));
             }
         }
         groups.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.total_cmp(&b.2)));
         groups.truncate(MAX_SEED_GROUPS);
         self.searches.clear();
-        for (_, cluster_id, sc, corr) in groups {
+        for (_, cluster_id, sc) in groups {
+            // Every template's detections at this scale may join (the seed's predicted layout
+            // decides agreement), not only this cluster's: neighbouring clusters' templates fire
+            // on the same corners.
+            let corr = self
+                .detections2d
+                .iter()
+                .filter(|d| d.scale >= sc / step && d.scale <= sc * step)
+                .map(|d| Correspondence { point: d.point, model_xyz: d.model_xyz, pixel: Point2::new(d.pixel.x, d.pixel.y), score: d.score as f64 })
+                .collect();
             let Some(cluster) = self.clusters.iter().find(|c| c.id == cluster_id) else { continue };
             let target = self.mesh.bounds().centre();
             let z = cluster.pose.apply(&target).z;
@@ -787,14 +872,32 @@ impl Session {
         self.searches.clear();
     }
 
-    fn score(&mut self, proposal: Proposal, inliers: usize, d_cost: f64, refined: bool) -> Result<ScoredCandidate, SessionError> {
-        let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
-        let x = self
-            .scorer
-            .features(&self.mesh, features, &proposal, inliers as u32)
-            .map_err(|e| stage_err("scoring")(&e))?;
-        let score = self.svm.score(&x).map_err(|e| stage_err("scoring")(&e))?;
-        Ok(ScoredCandidate { proposal, inliers, d_cost, features: x.to_vec(), score, refined, coverage: None, coverages: None })
+    /// One unit of scoring `job`: the render of G(P), a part of G(P), or (last) the SVM score of
+    /// Eq. 1 and the coverages; the scored candidate after the last.
+    fn score_unit(&mut self, job: &mut ScoreJob) -> Result<Option<ScoredCandidate>, SessionError> {
+        let e = stage_err("scoring");
+        let features = self.features.as_ref().ok_or_else(|| e(&"no photo features"))?;
+        if !job.started {
+            job.started = true;
+            job.features = self.scorer.begin(&self.mesh, features, &job.proposal, job.inliers as u32).map_err(|x| e(&x))?;
+            return Ok(None);
+        }
+        let Some(x) = job.features else {
+            job.features = self.scorer.resume(features).map_err(|x| e(&x))?;
+            return Ok(None);
+        };
+        let score = self.svm.score(&x).map_err(|x| e(&x))?;
+        let coverages = Some(self.coverages(&job.proposal)?);
+        Ok(Some(ScoredCandidate {
+            proposal: job.proposal,
+            inliers: job.inliers,
+            d_cost: job.d_cost,
+            features: x.to_vec(),
+            score,
+            refined: job.refined,
+            coverage: None,
+            coverages,
+        }))
     }
 
     /// Non-maximum suppression over `indices` of the scored candidates by `key` (higher first).
@@ -827,18 +930,31 @@ impl Session {
     }
 
     /// One unit of the refinement of candidate `index`: the start (its cost), one iteration of
-    /// [`Refiner`], or the end (verification by coverage and the score); true when it is done.
+    /// [`Refiner`], the end (the best iterate), then the units of its verification (scoring the
+    /// refined pose, [`Session::score_unit`]); true when it is done.
     fn refine_unit(&mut self, index: usize) -> Result<bool, SessionError> {
         let Some(start) = self.scored.get(index).cloned() else { return Ok(true) };
+        if let Some(mut job) = self.job.take() {
+            return match self.score_unit(&mut job)? {
+                Some(s) => {
+                    self.verified(index, s);
+                    Ok(true)
+                }
+                None => {
+                    self.job = Some(job);
+                    Ok(false)
+                }
+            };
+        }
         let features = self.features.as_ref().ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
         let Some(refiner) = self.refiner.as_mut() else {
             let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
             self.refiner = Refiner::new(&mut self.renderer, &self.mesh, features, &start.proposal, &options).ok();
-            if self.refiner.is_some() {
-                return Ok(false);
+            if self.refiner.is_none() {
+                // The start cannot be refined (no camera): verified as it is.
+                self.job = Some(ScoreJob::new(start.proposal, start.inliers, start.d_cost, true));
             }
-            // The start cannot be refined (no camera): verified as it is.
-            return self.verify(index, start.proposal).map(|_| true);
+            return Ok(false);
         };
         let finished = refiner.step(&mut self.renderer, &self.mesh, features).unwrap_or(true);
         if !finished {
@@ -849,8 +965,8 @@ impl Session {
         // The user's start is theirs to judge: only RANSAC's candidates must look plausible.
         let given = index == 0 && self.options.initial.is_some();
         let refined = if given || self.admissible(&out.candidate) { out.candidate } else { start.proposal };
-        self.verify(index, refined)?;
-        Ok(true)
+        self.job = Some(ScoreJob::new(refined, start.inliers, start.d_cost, true));
+        Ok(false)
     }
 
     /// The edge evidence of `pose` ([`ScoredCandidate::coverages`]; zeros when nothing renders),
@@ -868,11 +984,10 @@ impl Session {
         Ok([frac(0), frac(1), frac(2), n as f64, diagonal])
     }
 
-    /// Scores candidate `index` at `pose` and sets its coverage (the reported score).
-    fn verify(&mut self, index: usize, pose: Proposal) -> Result<(), SessionError> {
-        let Some(start) = self.scored.get(index).cloned() else { return Ok(()) };
-        let mut s = self.score(pose, start.inliers, start.d_cost, true)?;
-        s.coverages = Some(self.coverages(&pose)?);
+    /// Candidate `index` verified as `s` (scored at its refined pose, [`Session::refine_unit`]):
+    /// sets its coverage (the reported score).
+    fn verified(&mut self, index: usize, mut s: ScoredCandidate) {
+        let Some(start) = self.scored.get(index).cloned() else { return };
         s.coverage = self.verification_score(&s);
         // Refinement must not lower the verification score: the start (its coverages measured at
         // scoring) is kept when it verifies better.
@@ -883,7 +998,6 @@ impl Session {
             s = ScoredCandidate { coverage: Some(before), ..start };
         }
         self.scored[index] = s;
-        Ok(())
     }
 
     fn finish(&mut self) {
@@ -929,6 +1043,10 @@ impl Session {
     /// The photo's edge map, once computed.
     pub fn edge_map(&self) -> Option<&EdgeMap> {
         self.features.as_ref().map(|f| &f.edges).or(self.parts.edges.as_ref())
+    }
+    /// The HOG pyramid of the edge map (8-px cells, level 0 at the working size), once computed.
+    pub fn hog_pyramid(&self) -> Option<&HogPyramid> {
+        self.pyramid.as_ref()
     }
     /// The 3D interest points, once chosen.
     pub fn interest_points(&self) -> &[InterestPoint] {
