@@ -201,26 +201,7 @@ pub fn solve_pnp(matches: &[PointMatch], k: &Intrinsics, robust: Robust) -> Resu
 /// The pose and focal length from ≥ 4 point matches in an image of `width` × `height` (principal
 /// point at the centre), f searched in `range` by a sweep, then LM over pose and ln f.
 pub fn solve_pnp_unknown_focal(matches: &[PointMatch], width: u32, height: u32, range: &FocalRange, robust: Robust) -> Result<PnpSolution, PoseError> {
-    check(matches)?;
-    FocalRange::new(range.min_px, range.max_px)?;
-    let triplet = spread_triplet(matches);
-    // Sweep: best hypothesis at each focal length.
-    let mut sweep: Vec<(Real, Real, ModelToCamera)> = Vec::new();
-    for f in range.samples() {
-        let k = Intrinsics { focal_px: f, width: width.max(1), height: height.max(1) };
-        if let Some(&(e, p)) = hypotheses(matches, &k, triplet).first() {
-            sweep.push((e, f, p));
-        }
-    }
-    if sweep.is_empty() {
-        return Err(PoseError::NoSolution);
-    }
-    // Local minima of the error along the sweep, best two.
-    let mut minima: Vec<usize> = (0..sweep.len())
-        .filter(|&i| (i == 0 || sweep[i].0 <= sweep[i - 1].0) && (i + 1 == sweep.len() || sweep[i].0 <= sweep[i + 1].0))
-        .collect();
-    minima.sort_by(|&a, &b| sweep[a].0.total_cmp(&sweep[b].0));
-    minima.truncate(2);
+    let (sweep, minima) = focal_sweep(matches, width, height, range)?;
     let options = LmOptions::default().free_focal(true).robust(robust);
     let mut best: Option<PnpSolution> = None;
     let mut first_err = PoseError::NoSolution;
@@ -238,6 +219,39 @@ pub fn solve_pnp_unknown_focal(matches: &[PointMatch], width: u32, height: u32, 
         }
     }
     best.ok_or(first_err)
+}
+
+/// The sweep of [`solve_pnp_unknown_focal`] without its final LM: the best P3P hypothesis at the
+/// best sampled focal length (within one [`FocalRange::step_ratio`] of the least-squares focal
+/// length). A start for callers that polish anyway (RANSAC's first solve).
+pub fn focal_sweep_start(matches: &[PointMatch], width: u32, height: u32, range: &FocalRange) -> Result<(ModelToCamera, Real), PoseError> {
+    let (sweep, minima) = focal_sweep(matches, width, height, range)?;
+    let best = minima.first().map(|&i| sweep[i]).ok_or(PoseError::NoSolution)?;
+    Ok((best.2, best.1))
+}
+
+/// The focal sweep: (error, f, pose) of the best P3P hypothesis at each sampled focal length, and
+/// the indices of the best two local minima of the error along the sweep.
+fn focal_sweep(matches: &[PointMatch], width: u32, height: u32, range: &FocalRange) -> Result<(Vec<(Real, Real, ModelToCamera)>, Vec<usize>), PoseError> {
+    check(matches)?;
+    FocalRange::new(range.min_px, range.max_px)?;
+    let triplet = spread_triplet(matches);
+    let mut sweep: Vec<(Real, Real, ModelToCamera)> = Vec::new();
+    for f in range.samples() {
+        let k = Intrinsics { focal_px: f, width: width.max(1), height: height.max(1) };
+        if let Some(&(e, p)) = hypotheses(matches, &k, triplet).first() {
+            sweep.push((e, f, p));
+        }
+    }
+    if sweep.is_empty() {
+        return Err(PoseError::NoSolution);
+    }
+    let mut minima: Vec<usize> = (0..sweep.len())
+        .filter(|&i| (i == 0 || sweep[i].0 <= sweep[i - 1].0) && (i + 1 == sweep.len() || sweep[i].0 <= sweep[i + 1].0))
+        .collect();
+    minima.sort_by(|&a, &b| sweep[a].0.total_cmp(&sweep[b].0));
+    minima.truncate(2);
+    Ok((sweep, minima))
 }
 
 /// A pixel's bearing for a focal length (helper for callers holding a bare focal length).

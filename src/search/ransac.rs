@@ -25,7 +25,7 @@
 
 use crate::geometry::camera::{Intrinsics, ModelToCamera};
 use crate::geometry::lm::{LineMatch, LmOptions, PointMatch, Robust, Termination, d_cost, refine};
-use crate::geometry::pnp::{FocalRange, PoseError, solve_pnp, solve_pnp_unknown_focal};
+use crate::geometry::pnp::{FocalRange, PoseError, focal_sweep_start, solve_pnp, solve_pnp_unknown_focal};
 use crate::geometry::{Point2, Point3, Real};
 use crate::rng::Pcg32;
 
@@ -449,8 +449,14 @@ impl Search {
     /// fewer of the chosen points) it continues from there by LM over the pose and ln f instead of a
     /// new focal sweep: one sweep per iteration instead of three.
     fn solve_from(&self, chosen: &[usize], start: Option<(ModelToCamera, Real)>) -> Result<(ModelToCamera, Real), PoseError> {
-        let (FocalMode::Unknown(r), Some((pose, f))) = (self.camera.focal, start) else { return self.solve(chosen) };
         let m: Vec<PointMatch> = chosen.iter().map(|&i| self.point_match(i)).collect();
+        let (pose, f, r) = match (self.camera.focal, start) {
+            (FocalMode::Unknown(r), Some((pose, f))) => (pose, f, r),
+            (FocalMode::Unknown(r), None) if std::env::var("FP_SWEEPONLY").is_ok() => {
+                return focal_sweep_start(&m, self.camera.width, self.camera.height, &r);
+            }
+            _ => return self.solve(chosen),
+        };
         let out = refine(&m, &[], &pose, &self.intrinsics(f), &LmOptions::default().free_focal(true));
         match out.termination {
             Termination::Converged | Termination::MaxIterations if out.focal_px >= 0.5 * r.min_px && out.focal_px <= 2.0 * r.max_px => Ok((out.pose, out.focal_px)),
