@@ -445,16 +445,18 @@ impl Search {
         Ok((s.pose, s.focal_px))
     }
 
-    /// [`Self::solve`], except that with an unknown focal length and a `start` (the solution on
-    /// fewer of the chosen points) it continues from there by LM over the pose and ln f instead of a
-    /// new focal sweep: one sweep per iteration instead of three.
+    /// [`Self::solve`], except with an unknown focal length: the first solve of an iteration is the
+    /// focal sweep alone ([`focal_sweep_start`], no LM: the agreement test of the next additions is
+    /// coarse, and an LM follows), and each later one (a `start`, the solution on fewer of the
+    /// chosen points) continues from there by LM over the pose and ln f instead of sweeping again:
+    /// one sweep and no wasted LM per iteration instead of three sweeps with two LMs each. On the
+    /// validation scenes (36, f unknown) sym AP@0.1 0.167/0.029 → 0.204/0.333, candidate search
+    /// 9.4 → 4.1 s per image (median, loaded machine).
     fn solve_from(&self, chosen: &[usize], start: Option<(ModelToCamera, Real)>) -> Result<(ModelToCamera, Real), PoseError> {
         let m: Vec<PointMatch> = chosen.iter().map(|&i| self.point_match(i)).collect();
         let (pose, f, r) = match (self.camera.focal, start) {
             (FocalMode::Unknown(r), Some((pose, f))) => (pose, f, r),
-            (FocalMode::Unknown(r), None) if std::env::var("FP_SWEEPONLY").is_ok() => {
-                return focal_sweep_start(&m, self.camera.width, self.camera.height, &r);
-            }
+            (FocalMode::Unknown(r), None) => return focal_sweep_start(&m, self.camera.width, self.camera.height, &r),
             _ => return self.solve(chosen),
         };
         let out = refine(&m, &[], &pose, &self.intrinsics(f), &LmOptions::default().free_focal(true));
