@@ -9,8 +9,6 @@
 //! and in wasm. Written here because `imageproc::local_binary_patterns` only has the 8-neighbour,
 //! radius-1 code without interpolation.
 
-use super::canny::EdgeMap;
-use super::distance::distance_transform;
 use super::gray::{FeatureError, GrayF32};
 use crate::geometry::det;
 
@@ -154,22 +152,98 @@ pub fn chi2(a: &[f32], b: &[f32]) -> f32 {
     0.5 * a.iter().zip(b).map(|(&x, &y)| if x + y > 0.0 { (x - y) * (x - y) / (x + y) } else { 0.0 }).sum::<f32>()
 }
 
-/// The bands along a silhouette: `(inside, outside)`, the mask pixels within `width_px` of a
-/// non-mask pixel (mask minus its erosion) and the non-mask pixels within `width_px` of the mask
-/// (its dilation minus the mask), with Euclidean distances ([`distance_transform`]).
+/// The bands along a silhouette: `(inside, outside)`, the mask pixels within `width_px` (Euclidean)
+/// of a non-mask pixel (mask minus its erosion) and the non-mask pixels within `width_px` of the
+/// mask (its dilation minus the mask), inside the `width × height` window.
+///
+/// Written as disk stamps around the boundary, not two distance transforms (which it replaced:
+/// the transforms were two thirds of all distance-transform time in scoring, ~12 % of a known-f
+/// detection): the nearest non-mask pixel to a mask pixel always has a mask pixel among its 8
+/// neighbours (else one of its neighbours would be nearer), so stamping a disk of radius
+/// `width_px` around every such pixel reaches exactly the pixels the transform would; the same
+/// the other way round. Identical output (tested against the transforms).
 pub fn silhouette_bands(mask: &[u8], width: u32, height: u32, width_px: f32) -> Result<(Vec<u8>, Vec<u8>), FeatureError> {
-    let inside = EdgeMap::from_raw(width, height, mask.to_vec())?;
-    let outside = EdgeMap::from_raw(width, height, mask.iter().map(|&m| (m == 0) as u8).collect())?;
-    let (d_in, d_out) = (distance_transform(&inside), distance_transform(&outside));
-    let w2 = width_px * width_px;
-    let band_in = inside.data.iter().zip(&d_out.sq_dist).map(|(&m, &d)| (m != 0 && d <= w2) as u8).collect();
-    let band_out = outside.data.iter().zip(&d_in.sq_dist).map(|(&m, &d)| (m != 0 && d <= w2) as u8).collect();
+    let (w, h) = (width as usize, height as usize);
+    if width == 0 || height == 0 {
+        return Err(FeatureError::Empty { width, height });
+    }
+    if mask.len() != w * h {
+        return Err(FeatureError::BadLength { width, height, len: mask.len() });
+    }
+    let r = width_px.max(0.0).floor() as i64;
+    let r2 = width_px * width_px;
+    let disk: Vec<(i64, i64)> = (-r..=r).flat_map(|dy| (-r..=r).map(move |dx| (dx, dy))).filter(|&(dx, dy)| ((dx * dx + dy * dy) as f32) <= r2).collect();
+    let inside = |x: i64, y: i64| x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && mask[y as usize * w + x as usize] != 0;
+    let (mut band_in, mut band_out) = (vec![0u8; w * h], vec![0u8; w * h]);
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            let m = inside(x, y);
+            // A pixel with an 8-neighbour of the other kind (inside the window) is on the boundary.
+            let boundary = (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (qx, qy) = (x + dx, y + dy);
+                    qx >= 0 && qy >= 0 && (qx as usize) < w && (qy as usize) < h && inside(qx, qy) != m
+                })
+            });
+            if !boundary {
+                continue;
+            }
+            // A non-mask boundary pixel stamps the inside band, a mask one the outside band.
+            let target = if m { &mut band_out } else { &mut band_in };
+            for &(dx, dy) in &disk {
+                let (qx, qy) = (x + dx, y + dy);
+                if qx >= 0 && qy >= 0 && (qx as usize) < w && (qy as usize) < h && inside(qx, qy) != m {
+                    target[qy as usize * w + qx as usize] = 1;
+                }
+            }
+        }
+    }
     Ok((band_in, band_out))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::image::canny::EdgeMap;
+    use crate::image::distance::distance_transform;
+
+    /// The bands through two exact distance transforms (the definition).
+    fn bands_by_distance_transforms(mask: &[u8], width: u32, height: u32, width_px: f32) -> (Vec<u8>, Vec<u8>) {
+        let inside = EdgeMap::from_raw(width, height, mask.to_vec()).unwrap();
+        let outside = EdgeMap::from_raw(width, height, mask.iter().map(|&m| (m == 0) as u8).collect()).unwrap();
+        let (d_in, d_out) = (distance_transform(&inside), distance_transform(&outside));
+        let w2 = width_px * width_px;
+        let band_in = inside.data.iter().zip(&d_out.sq_dist).map(|(&m, &d)| (m != 0 && d <= w2) as u8).collect();
+        let band_out = outside.data.iter().zip(&d_in.sq_dist).map(|(&m, &d)| (m != 0 && d <= w2) as u8).collect();
+        (band_in, band_out)
+    }
+
+    #[test]
+    fn silhouette_bands_equal_the_distance_transform_definition() {
+        let mut rng = crate::rng::Pcg32::new(11, 3);
+        for case in 0..60 {
+            let (w, h) = (5 + rng.below(40), 5 + rng.below(30));
+            // Blobs: a few random discs and boxes, some touching the window's border; also empty and full.
+            let mut mask = vec![0u8; (w * h) as usize];
+            if case == 1 {
+                mask.fill(1);
+            }
+            for _ in 0..(case % 5) {
+                let (cx, cy, r) = (rng.below(w) as i64, rng.below(h) as i64, 1 + rng.below(8) as i64);
+                for y in 0..h as i64 {
+                    for x in 0..w as i64 {
+                        if (x - cx).pow(2) + (y - cy).pow(2) <= r * r || (rng.below(50) == 0 && (x - cx).abs() < r) {
+                            mask[(y * w as i64 + x) as usize] = 1;
+                        }
+                    }
+                }
+            }
+            for width_px in [1.0f32, 2.5, 3.0, 4.0] {
+                assert_eq!(silhouette_bands(&mask, w, h, width_px).unwrap(), bands_by_distance_transforms(&mask, w, h, width_px), "case {case}, {w}×{h}, width {width_px}");
+            }
+        }
+        assert!(silhouette_bands(&[1, 0], 3, 1, 3.0).is_err());
+    }
 
     #[test]
     fn hand_computed_codes_on_a_3x3_patch() {
