@@ -78,23 +78,42 @@ pub fn distance_transform(edges: &EdgeMap) -> DistanceMap {
     let mut v = vec![0usize; n];
     let mut z = vec![0.0f64; n + 1];
 
-    // Pass 1: down each column; col_sq[y*w+x] = (y - y*)², col_arg = y*.
+    // Pass 1: down each column, col_sq[y*w+x] = (y − y*)² and col_arg = y* for the nearest edge y*
+    // in the column (the nearer one above on a tie, as the lower envelope picks). For a binary
+    // input this 1-D transform is two linear sweeps over rows (Meijster et al. 2000, phase 1), not
+    // an envelope: row-major, no division, a third of the transform's time.
     let mut col_sq = vec![f32::INFINITY; w * h];
     let mut col_arg = vec![u32::MAX; w * h];
-    for x in 0..w {
-        let mut any = false;
-        for y in 0..h {
-            let e = edges.data[y * w + x] != 0;
-            any |= e;
-            f[y] = if e { 0.0 } else { f32::INFINITY };
+    // Downward sweep: the last edge row at or above y in each column.
+    let mut last = vec![u32::MAX; w];
+    for y in 0..h {
+        let row = &edges.data[y * w..(y + 1) * w];
+        for x in 0..w {
+            if row[x] != 0 {
+                last[x] = y as u32;
+            }
+            if last[x] != u32::MAX {
+                let d = (y - last[x] as usize) as f32;
+                col_sq[y * w + x] = d * d;
+                col_arg[y * w + x] = last[x];
+            }
         }
-        if !any {
-            continue;
-        }
-        lower_envelope(&f[..h], &mut d[..h], &mut arg[..h], &mut v, &mut z);
-        for y in 0..h {
-            col_sq[y * w + x] = d[y];
-            col_arg[y * w + x] = arg[y] as u32;
+    }
+    // Upward sweep: the first edge row below y, taken only when strictly nearer.
+    last.fill(u32::MAX);
+    for y in (0..h).rev() {
+        let row = &edges.data[y * w..(y + 1) * w];
+        for x in 0..w {
+            if row[x] != 0 {
+                last[x] = y as u32;
+            }
+            if last[x] != u32::MAX {
+                let d = (last[x] as usize - y) as f32;
+                if d * d < col_sq[y * w + x] {
+                    col_sq[y * w + x] = d * d;
+                    col_arg[y * w + x] = last[x];
+                }
+            }
         }
     }
     // Pass 2: along each row over the column results.
