@@ -308,6 +308,7 @@ mod tests {
             }
             let _ = trial;
         }
+        eprintln!("pnp unknown f: exact recovery {ok} / 100");
         assert!(ok >= 97, "exact unknown-f recovery in {ok} of 100");
     }
 
