@@ -12,15 +12,24 @@
 //! is free, `δ = ln(f / f₀)`. The Jacobian is analytic (the left Jacobian of SO(3) makes it exact for
 //! any ω, not only at 0) and is checked against central differences in the tests.
 //!
-//! The optimiser is the `levenberg-marquardt` crate (rust-cv, a MINPACK port on nalgebra 0.34);
-//! a robust option replaces each residual block e by `√(2ρ(‖e‖))·e/‖e‖`, so the minimised sum of
+//! A robust option replaces each residual block e by `√(2ρ(‖e‖))·e/‖e‖`, so the minimised sum of
 //! squares is exactly `Σ 2ρ(‖e‖)` (Huber or Cauchy with a scale in pixels).
+//!
+//! The optimiser is a hand-written Levenberg–Marquardt on the normal equations (fixed-size 6×6 or
+//! 7×7 `JᵀJ`, Cholesky, Marquardt's diagonal scaling; `minimise` below). It replaces the
+//! `levenberg-marquardt` crate (rust-cv's MINPACK port) for speed: these problems are tiny (6–7
+//! parameters, 8–60 residuals) and solved thousands of times per image, and the crate's pivoted QR
+//! on heap-allocated m × n matrices was about 27 % of an unknown-focal-length detection (`perf`,
+//! issue #10). `cargo run --release --bin bench_search`, crate then this, in one run on the same
+//! machine: LM known f (30 points, Huber) 47.8 → 10.4 µs, LM free f 67.9 → 13.9 µs, PnP known f
+//! (6 points) 20.7 → 4.8 µs, PnP unknown f 93.7 → 41.9 µs, RANSAC per iteration known f 61.5 →
+//! 18.0 µs, unknown f 576 → 154 µs. The synthetic 1000-trial recovery rates of `search::ransac`
+//! did not change (962 known f; 397 / 952 / 897 unknown f).
 //!
 //! Points at or behind the camera do not make the residual blow up: their depth is clamped at
 //! [`MIN_DEPTH_M`] and the outcome counts them ([`LmOutcome::behind_camera`]).
 
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
-use nalgebra::{DMatrix, DVector, Dyn, Owned};
+use nalgebra::{SMatrix, SVector};
 
 use super::camera::{Intrinsics, ModelToCamera};
 use super::{Matrix3, Point2, Point3, Real, Vector3, det, exp_so3};
@@ -170,7 +179,7 @@ impl LmOutcome {
 /// `k` gives the image size (principal point at its centre) and the start focal length.
 pub fn refine(points: &[PointMatch], lines: &[LineMatch], start: &ModelToCamera, k: &Intrinsics, options: &LmOptions) -> LmOutcome {
     let problem = PoseProblem::new(points, lines, start, k, options);
-    let n_params = problem.params.len();
+    let n_params = problem.n_params();
     let n_res = 2 * (points.len() + lines.len());
     let fallback = |termination| {
         let (cost, behind) = d_cost(points, lines, start, k.focal_px, &k.principal());
@@ -179,26 +188,133 @@ pub fn refine(points: &[PointMatch], lines: &[LineMatch], start: &ModelToCamera,
     if n_res < n_params {
         return fallback(Termination::Underdetermined);
     }
-    let lm = LevenbergMarquardt::new().with_patience(options.patience.max(1));
-    let (solved, report) = lm.minimize(problem);
-    let termination = match report.termination {
-        TerminationReason::Converged { .. }
-        | TerminationReason::Orthogonal
-        | TerminationReason::ResidualsZero
-        // MINPACK's info 6–8: the tolerances are below machine precision, i.e. no further
-        // reduction is possible: the minimum has been reached to working precision.
-        | TerminationReason::NoImprovementPossible(_) => Termination::Converged,
-        TerminationReason::LostPatience => Termination::MaxIterations,
-        TerminationReason::NoParameters | TerminationReason::NoResiduals | TerminationReason::WrongDimensions(_) => Termination::Underdetermined,
-        TerminationReason::User(_) | TerminationReason::Numerical(_) => Termination::Numerical,
-    };
-    let (pose, focal_px) = solved.current();
+    // The budget of the MINPACK convention: `patience · (n + 1)` residual evaluations.
+    let budget = options.patience.max(1) * (n_params + 1);
+    let (x, evaluations, termination) = if options.free_focal { minimise::<7>(&problem, budget) } else { minimise::<6>(&problem, budget) };
+    let (pose, focal_px) = problem.pose_at(&x);
     if termination == Termination::Numerical || !focal_px.is_finite() || !pose.translation.iter().all(|x| x.is_finite()) {
         return fallback(Termination::Numerical);
     }
     let (cost, behind) = d_cost(points, lines, &pose, focal_px, &k.principal());
     let termination = if behind > 0 { Termination::BehindCamera } else { termination };
-    LmOutcome { pose, focal_px, cost, iterations: report.number_of_evaluations, termination, behind_camera: behind }
+    LmOutcome { pose, focal_px, cost, iterations: evaluations, termination, behind_camera: behind }
+}
+
+/// Relative decrease of the cost `F = ½‖r‖²` below which an accepted step ends the minimisation.
+const COST_TOL: Real = 1e-10;
+/// Relative step length (against `‖x‖`) below which the minimisation ends.
+const STEP_TOL: Real = 1e-12;
+/// Largest cosine between the residual vector and a Jacobian column at a minimum (MINPACK's gtol).
+const GRADIENT_TOL: Real = 1e-12;
+/// Cost (½ Σ r², pixels²) below which the residuals count as zero.
+const ZERO_COST: Real = 1e-26;
+/// Damping above which no step can reduce the cost any more: the minimum to working precision.
+const MAX_DAMPING: Real = 1e32;
+
+/// The normal equations `JᵀJ`, `Jᵀr` and the cost `½‖r‖²` at `x` (only the cost if not `want_jacobian`).
+fn normal_equations<const N: usize>(problem: &PoseProblem<'_>, x: &Params, want_jacobian: bool) -> (SMatrix<Real, N, N>, SVector<Real, N>, Real) {
+    let mut jtj = SMatrix::<Real, N, N>::zeros();
+    let mut jtr = SVector::<Real, N>::zeros();
+    let mut cost = 0.0;
+    problem.rows(x, want_jacobian, |r, j| {
+        cost += 0.5 * r * r;
+        if want_jacobian {
+            for a in 0..N {
+                jtr[a] += j[a] * r;
+                for b in a..N {
+                    jtj[(a, b)] += j[a] * j[b];
+                }
+            }
+        }
+    });
+    for a in 0..N {
+        for b in 0..a {
+            jtj[(a, b)] = jtj[(b, a)];
+        }
+    }
+    (jtj, jtr, cost)
+}
+
+/// Levenberg–Marquardt on the normal equations over the first `N` parameters of `problem`
+/// (6: ω, t; 7: ω, t, δ), with Marquardt's scaling: the step h solves `(JᵀJ + λ·D)·h = −Jᵀr`,
+/// D the running maximum of diag(JᵀJ) (MINPACK's choice, so that the damping is invariant to the
+/// parameters' units). Steps are accepted when the cost decreases; λ then shrinks by the gain ratio
+/// ρ (actual / predicted decrease) as `max(1/3, 1 − (2ρ − 1)³)`, and grows by ν = 2, 4, 8, … on
+/// rejection (Madsen, Nielsen & Tingleff, *Methods for non-linear least squares problems*, 2004,
+/// §3.2). Returns the parameters, the residual evaluations used and why it stopped.
+fn minimise<const N: usize>(problem: &PoseProblem<'_>, budget: usize) -> (Params, usize, Termination) {
+    let mut x = problem.start_params();
+    let (mut jtj, mut jtr, mut cost) = normal_equations::<N>(problem, &x, true);
+    let mut evaluations = 1;
+    if !cost.is_finite() || !jtj.iter().chain(jtr.iter()).all(|v| v.is_finite()) {
+        return (x, evaluations, Termination::Numerical);
+    }
+    let mut scale = SVector::<Real, N>::from_fn(|i, _| if jtj[(i, i)] > 0.0 { jtj[(i, i)] } else { 1.0 });
+    let mut lambda: Real = 1e-3;
+    let mut nu: Real = 2.0;
+    loop {
+        if cost <= ZERO_COST {
+            return (x, evaluations, Termination::Converged);
+        }
+        // The gradient criterion: every Jacobian column (nearly) orthogonal to the residuals.
+        let gradient_cosine = (0..N).map(|i| if jtj[(i, i)] > 0.0 { jtr[i].abs() / (jtj[(i, i)] * 2.0 * cost).sqrt() } else { 0.0 }).fold(0.0, Real::max);
+        if gradient_cosine <= GRADIENT_TOL {
+            return (x, evaluations, Termination::Converged);
+        }
+        // Find an accepted step, raising λ on each rejection.
+        loop {
+            if evaluations >= budget {
+                return (x, evaluations, Termination::MaxIterations);
+            }
+            if lambda > MAX_DAMPING {
+                return (x, evaluations, Termination::Converged);
+            }
+            let mut damped = jtj;
+            for i in 0..N {
+                damped[(i, i)] += lambda * scale[i];
+            }
+            let Some(h) = damped.cholesky().map(|c| c.solve(&(-jtr))) else {
+                lambda *= nu;
+                nu *= 2.0;
+                continue;
+            };
+            let x_norm = (0..N).map(|i| x[i] * x[i]).sum::<Real>().sqrt();
+            let small_step = h.norm() <= STEP_TOL * (x_norm + STEP_TOL);
+            let mut trial = x;
+            for i in 0..N {
+                trial[i] += h[i];
+            }
+            let (t_jtj, t_jtr, t_cost) = normal_equations::<N>(problem, &trial, true);
+            evaluations += 1;
+            // The decrease the damped linear model predicts: ½·hᵀ(λ·D·h − Jᵀr).
+            let predicted = 0.5 * (0..N).map(|i| h[i] * (lambda * scale[i] * h[i] - jtr[i])).sum::<Real>();
+            let finite = t_cost.is_finite() && t_jtj.iter().chain(t_jtr.iter()).all(|v| v.is_finite());
+            let actual = cost - t_cost;
+            if finite && actual > 0.0 && predicted > 0.0 {
+                let rho = actual / predicted;
+                lambda *= Real::max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0).powi(3));
+                nu = 2.0;
+                let relative = actual / cost;
+                x = trial;
+                jtj = t_jtj;
+                jtr = t_jtr;
+                cost = t_cost;
+                for i in 0..N {
+                    scale[i] = scale[i].max(jtj[(i, i)]);
+                }
+                if relative <= COST_TOL || small_step {
+                    return (x, evaluations, Termination::Converged);
+                }
+                break;
+            }
+            if small_step {
+                // Not even a negligible step lowers the cost: the minimum to working precision.
+                return (x, evaluations, Termination::Converged);
+            }
+            lambda *= nu;
+            nu *= 2.0;
+        }
+    }
 }
 
 /// D of Eq. 4 (pixels) at a pose, and how many matched points / line end points are behind the
@@ -274,57 +390,61 @@ fn robust_weight(robust: Robust, s: Real) -> (Real, Real) {
     }
 }
 
-/// Eq. 4 as a least-squares problem for the `levenberg-marquardt` crate.
+/// The parameters (ω, t, δ) as one array; δ (entry 6) is ignored when the focal length is fixed.
+pub(crate) type Params = [Real; 7];
+
+/// Eq. 4 as a least-squares problem: residuals and their analytic Jacobian at parameters x.
 pub(crate) struct PoseProblem<'a> {
     points: &'a [PointMatch],
     lines: &'a [LineMatch],
     r0: Matrix3,
+    t0: Vector3,
     f0: Real,
     principal: Point2,
     robust: Robust,
     free_focal: bool,
-    params: DVector<Real>,
 }
 
 impl<'a> PoseProblem<'a> {
     pub(crate) fn new(points: &'a [PointMatch], lines: &'a [LineMatch], start: &ModelToCamera, k: &Intrinsics, options: &LmOptions) -> Self {
-        let n = if options.free_focal { 7 } else { 6 };
-        let mut params = DVector::zeros(n);
-        params[3] = start.translation.x;
-        params[4] = start.translation.y;
-        params[5] = start.translation.z;
         Self {
             points,
             lines,
             r0: start.rotation,
+            t0: start.translation,
             f0: k.focal_px,
             principal: k.principal(),
             robust: options.robust,
             free_focal: options.free_focal,
-            params,
         }
     }
 
-    fn omega(&self) -> Vector3 {
-        Vector3::new(self.params[0], self.params[1], self.params[2])
+    /// 7 with a free focal length, else 6.
+    pub(crate) fn n_params(&self) -> usize {
+        if self.free_focal { 7 } else { 6 }
     }
 
-    /// The pose and focal length the current parameters stand for.
-    pub(crate) fn current(&self) -> (ModelToCamera, Real) {
-        let rotation = exp_so3(&self.omega()) * self.r0;
-        let translation = Vector3::new(self.params[3], self.params[4], self.params[5]);
-        let f = if self.free_focal { self.f0 * det::exp(self.params[6]) } else { self.f0 };
+    /// The parameters of the start: ω = 0, t = t₀, δ = 0.
+    pub(crate) fn start_params(&self) -> Params {
+        [0.0, 0.0, 0.0, self.t0.x, self.t0.y, self.t0.z, 0.0]
+    }
+
+    /// The pose and focal length that parameters x stand for.
+    pub(crate) fn pose_at(&self, x: &Params) -> (ModelToCamera, Real) {
+        let rotation = exp_so3(&Vector3::new(x[0], x[1], x[2])) * self.r0;
+        let translation = Vector3::new(x[3], x[4], x[5]);
+        let f = if self.free_focal { self.f0 * det::exp(x[6]) } else { self.f0 };
         (ModelToCamera { rotation, translation }, f)
     }
 
-    /// Residuals and (optionally) the Jacobian, robustified block by block.
-    pub(crate) fn evaluate(&self, want_jacobian: bool) -> (DVector<Real>, Option<DMatrix<Real>>) {
-        let (pose, f) = self.current();
-        let jl = left_jacobian(&self.omega());
-        let n = self.params.len();
-        let m = 2 * (self.points.len() + self.lines.len());
-        let mut r = DVector::zeros(m);
-        let mut jac = if want_jacobian { Some(DMatrix::zeros(m, n)) } else { None };
+    /// Visit each residual at x, robustified block by block, with its Jacobian row (∂/∂ω, ∂/∂t,
+    /// ∂/∂δ; all zero unless `want_jacobian`; entry 6 is meaningful only with a free focal length):
+    /// two rows per point, then two per line.
+    #[inline]
+    pub(crate) fn rows(&self, x: &Params, want_jacobian: bool, mut visit: impl FnMut(Real, &[Real; 7])) {
+        let (pose, f) = self.pose_at(x);
+        let jl = left_jacobian(&Vector3::new(x[0], x[1], x[2]));
+        let n = self.n_params();
         let c = self.principal;
         // Projection of a model point and its 2×n Jacobian.
         let project = |x: &Point3| -> (Point2, [[Real; 7]; 2]) {
@@ -351,23 +471,22 @@ impl<'a> PoseProblem<'a> {
             }
             (p, j)
         };
-        let mut row = 0;
         for pm in self.points {
             // Eq. 4, first term.
             let (p, j) = project(&pm.model_xyz);
             let e = [p.x - pm.pixel.x, p.y - pm.pixel.y];
             let s = (e[0] * e[0] + e[1] * e[1]).sqrt();
             let (w, dw) = robust_weight(self.robust, s);
-            r[row] = w * e[0];
-            r[row + 1] = w * e[1];
-            if let Some(jm) = jac.as_mut() {
+            let mut jr = [[0.0; 7]; 2];
+            if want_jacobian {
                 for col in 0..n {
                     let ds = if s > 0.0 { (e[0] * j[0][col] + e[1] * j[1][col]) / s } else { 0.0 };
-                    jm[(row, col)] = w * j[0][col] + e[0] * dw * ds;
-                    jm[(row + 1, col)] = w * j[1][col] + e[1] * dw * ds;
+                    jr[0][col] = w * j[0][col] + e[0] * dw * ds;
+                    jr[1][col] = w * j[1][col] + e[1] * dw * ds;
                 }
             }
-            row += 2;
+            visit(w * e[0], &jr[0]);
+            visit(w * e[1], &jr[1]);
         }
         for lm in self.lines {
             // Eq. 4, second term: both end points.
@@ -377,41 +496,34 @@ impl<'a> PoseProblem<'a> {
                 let e = ct * p.x + st * p.y - lm.rho;
                 let s = e.abs();
                 let (w, dw) = robust_weight(self.robust, s);
-                r[row] = w * e;
-                if let Some(jm) = jac.as_mut() {
+                let mut jr = [0.0; 7];
+                if want_jacobian {
                     for col in 0..n {
                         let de = ct * j[0][col] + st * j[1][col];
-                        jm[(row, col)] = w * de + e * dw * e.signum() * de;
+                        jr[col] = w * de + e * dw * e.signum() * de;
                     }
                 }
-                row += 1;
+                visit(w * e, &jr);
             }
         }
-        (r, jac)
-    }
-}
-
-impl LeastSquaresProblem<Real, Dyn, Dyn> for PoseProblem<'_> {
-    type ResidualStorage = Owned<Real, Dyn>;
-    type JacobianStorage = Owned<Real, Dyn, Dyn>;
-    type ParameterStorage = Owned<Real, Dyn>;
-
-    fn set_params(&mut self, x: &DVector<Real>) {
-        self.params.copy_from(x);
     }
 
-    fn params(&self) -> DVector<Real> {
-        self.params.clone()
-    }
-
-    fn residuals(&self) -> Option<DVector<Real>> {
-        let (r, _) = self.evaluate(false);
-        r.iter().all(|x| x.is_finite()).then_some(r)
-    }
-
-    fn jacobian(&self) -> Option<DMatrix<Real>> {
-        let (_, j) = self.evaluate(true);
-        j.filter(|j| j.iter().all(|x| x.is_finite()))
+    /// The residual vector and (optionally) the m × n Jacobian at x, for the tests.
+    #[cfg(test)]
+    fn evaluate(&self, x: &Params, want_jacobian: bool) -> (nalgebra::DVector<Real>, Option<nalgebra::DMatrix<Real>>) {
+        let n = self.n_params();
+        let m = 2 * (self.points.len() + self.lines.len());
+        let mut r = nalgebra::DVector::zeros(m);
+        let mut jac = nalgebra::DMatrix::zeros(m, n);
+        let mut row = 0;
+        self.rows(x, want_jacobian, |ri, j| {
+            r[row] = ri;
+            for col in 0..n {
+                jac[(row, col)] = j[col];
+            }
+            row += 1;
+        });
+        (r, want_jacobian.then_some(jac))
     }
 }
 
@@ -473,29 +585,25 @@ mod tests {
         for robust in [Robust::None, Robust::Huber { scale_px: 2.0 }, Robust::Cauchy { scale_px: 3.0 }] {
             for free_focal in [false, true] {
                 let opts = LmOptions::default().free_focal(free_focal).robust(robust);
-                let mut prob = PoseProblem::new(&pts, &lines, &start, &k(), &opts);
+                let prob = PoseProblem::new(&pts, &lines, &start, &k(), &opts);
                 // A non-zero ω and δ, so the left Jacobian and the focal chain rule are exercised.
-                let mut x = prob.params.clone();
+                let mut x = prob.start_params();
                 x[0] = 0.2;
                 x[1] = -0.1;
                 x[2] = 0.3;
                 if free_focal {
                     x[6] = 0.1;
                 }
-                prob.set_params(&x);
-                let (_, j) = prob.evaluate(true);
+                let (_, j) = prob.evaluate(&x, true);
                 let j = j.unwrap();
-                for col in 0..x.len() {
+                for col in 0..prob.n_params() {
                     let h = 1e-6;
-                    let mut xp = x.clone();
+                    let mut xp = x;
                     xp[col] += h;
-                    prob.set_params(&xp);
-                    let rp = prob.evaluate(false).0;
-                    let mut xm = x.clone();
+                    let rp = prob.evaluate(&xp, false).0;
+                    let mut xm = x;
                     xm[col] -= h;
-                    prob.set_params(&xm);
-                    let rm = prob.evaluate(false).0;
-                    prob.set_params(&x);
+                    let rm = prob.evaluate(&xm, false).0;
                     let num = (rp - rm) / (2.0 * h);
                     let ana = j.column(col);
                     let err = (&num - &ana).norm() / ana.norm().max(1e-3);
@@ -597,3 +705,4 @@ mod tests {
         assert_eq!(out.termination, Termination::Underdetermined);
     }
 }
+
