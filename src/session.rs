@@ -1098,8 +1098,8 @@ impl Session {
             at(7),
             c.inliers as f64 / 20.0,
             c.score,
-            (1.0 + cov[1] * cov[3] / photo_diagonal).ln(),
-            (cov[4].max(1.0) / photo_diagonal).ln(),
+            crate::geometry::det::ln(1.0 + cov[1] * cov[3] / photo_diagonal),
+            crate::geometry::det::ln(cov[4].max(1.0) / photo_diagonal),
             1.0,
         ])
     }

@@ -292,7 +292,8 @@ fn minimise<const N: usize>(problem: &PoseProblem<'_>, budget: usize) -> (Params
             let actual = cost - t_cost;
             if finite && actual > 0.0 && predicted > 0.0 {
                 let rho = actual / predicted;
-                lambda *= Real::max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0).powi(3));
+                let d = 2.0 * rho - 1.0; // cubed by hand: `powi` is not specified bit-exactly across targets
+                lambda *= Real::max(1.0 / 3.0, 1.0 - d * d * d);
                 nu = 2.0;
                 let relative = actual / cost;
                 x = trial;
