@@ -22,9 +22,11 @@
 //! on heap-allocated m × n matrices was about 27 % of an unknown-focal-length detection (`perf`,
 //! issue #10). `cargo run --release --bin bench_search`, crate then this, in one run on the same
 //! machine: LM known f (30 points, Huber) 47.8 → 10.4 µs, LM free f 67.9 → 13.9 µs, PnP known f
-//! (6 points) 20.7 → 4.8 µs, PnP unknown f 93.7 → 41.9 µs, RANSAC per iteration known f 61.5 →
-//! 18.0 µs, unknown f 576 → 154 µs. The synthetic 1000-trial recovery rates of `search::ransac`
-//! did not change (962 known f; 397 / 952 / 897 unknown f).
+//! (6 points) 20.7 → 4.8 µs, PnP unknown f 93.7 → 41.9 µs; RANSAC (300 detections, 3000
+//! iterations) known f 61.5 → 18.0 µs per iteration, 46.2 → 13.5 ms per candidate (4 candidates),
+//! unknown f 576 → 154 µs per iteration, 64.0 → 18.5 ms per candidate (27 → 25 candidates). The
+//! synthetic 1000-trial recovery rates of `search::ransac` did not change (962 known f; 397 / 952 /
+//! 897 unknown f).
 //!
 //! Points at or behind the camera do not make the residual blow up: their depth is clamped at
 //! [`MIN_DEPTH_M`] and the outcome counts them ([`LmOutcome::behind_camera`]).
