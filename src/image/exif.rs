@@ -74,7 +74,8 @@ pub fn focal_from_exif(tiff: &[u8], stored_width: u32, stored_height: u32) -> Op
         }
     };
     if let Some(mm) = number(Tag::FocalLengthIn35mmFilm).filter(|&mm| mm > 0.0) {
-        let f = mm * w.hypot(h) / 36f64.hypot(24.0);
+        // √ is correctly rounded everywhere (hypot is the platform's: native and wasm could differ).
+        let f = mm * (w * w + h * h).sqrt() / (36.0f64 * 36.0 + 24.0 * 24.0).sqrt();
         if sane(f) {
             return Some(ExifFocal { focal_px: f, source: ExifFocalSource::Equivalent35mm { mm } });
         }
