@@ -202,10 +202,15 @@ pub fn refine(points: &[PointMatch], lines: &[LineMatch], start: &ModelToCamera,
     LmOutcome { pose, focal_px, cost, iterations: evaluations, termination, behind_camera: behind }
 }
 
-/// Relative decrease of the cost `F = ½‖r‖²` below which an accepted step ends the minimisation.
-const COST_TOL: Real = 1e-10;
-/// Relative step length (against `‖x‖`) below which the minimisation ends.
-const STEP_TOL: Real = 1e-12;
+/// Relative decrease of the cost `F = ½‖r‖²` below which an accepted step ends the minimisation:
+/// MINPACK's default ftol (√ε), as the crate used. Tighter (1e-10, with a step tolerance of 1e-12)
+/// lost pose AP with the focal length free (validation batch 2, f unknown: sym AP@0.1 0.333 → 0.153;
+/// with these 0.335): where f is barely observable (examples/focal_observability.rs) the cost is
+/// nearly flat along the focal length and a long minimisation drifts along it, away from the sweep's
+/// start, on noise.
+const COST_TOL: Real = 1.49012e-8;
+/// Relative step length (against `‖x‖`) below which the minimisation ends (MINPACK's default xtol).
+const STEP_TOL: Real = 1.49012e-8;
 /// Largest cosine between the residual vector and a Jacobian column at a minimum (MINPACK's gtol).
 const GRADIENT_TOL: Real = 1e-12;
 /// Cost (½ Σ r², pixels²) below which the residuals count as zero.
