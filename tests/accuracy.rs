@@ -58,3 +58,17 @@ fn known_focal_top_detection_is_correct_in_a_quarter_of_the_scenes() {
 
 /// Measured 2 of 8 (2026-12-13, scenes 7001/0..8).
 const KNOWN_FLOOR: usize = 2;
+
+#[test]
+fn unknown_focal_top_detection_is_near_at_the_measured_rate() {
+    let errs = top1_errors(false);
+    let correct = errs.iter().filter(|&&e| e < 0.1).count();
+    let near = errs.iter().filter(|&&e| e < 0.3).count();
+    eprintln!("unknown f: {correct} of {SCENES} correct at 0.1, {near} below 0.3");
+    assert!(near >= UNKNOWN_NEAR_FLOOR, "unknown f: only {near} of {SCENES} top detections within Eq. 9 < 0.3: {errs:?}");
+}
+
+/// Measured 1 of 8 below 0.3 and 0 below 0.1 (2026-12-14, scenes 7001/0..8, f unknown). Eq. 9 at
+/// 0.1 needs the focal length within about 10 %, which these scenes rarely let the image decide
+/// (examples/focal_observability.rs), so the floor is on the looser 0.3.
+const UNKNOWN_NEAR_FLOOR: usize = 1;
