@@ -26,14 +26,18 @@ fn val_photos() -> Vec<image::RgbImage> {
 
 /// Top-1 symmetric Eq. 9 errors over the scenes.
 fn top1_errors(known_focal: bool) -> Vec<f64> {
+    top1_errors_with(known_focal, &SceneConfig::default(), 7001)
+}
+
+/// [`top1_errors`] over scenes made with `config` and batch seed `seed`.
+fn top1_errors_with(known_focal: bool, config: &SceneConfig, seed: u64) -> Vec<f64> {
     let photos = val_photos();
     let models = catalog();
     let files: Vec<String> = models.iter().map(|m| format!("{}.glb", m.name)).collect();
     let scene_models: Vec<SceneModel> = models.iter().zip(&files).map(|(m, f)| SceneModel { name: f, mesh: &m.mesh }).collect();
-    let config = SceneConfig::default();
     (0..SCENES)
         .map(|i| {
-            let scene = generate(&scene_models, &photos, &config, 7001, i).expect("scene");
+            let scene = generate(&scene_models, &photos, config, seed, i).expect("scene");
             let mesh = &models[files.iter().position(|f| *f == scene.object.model).expect("model")].mesh;
             let (w, h) = scene.image.dimensions();
             let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
@@ -72,3 +76,23 @@ fn unknown_focal_top_detection_is_near_at_the_measured_rate() {
 /// 0.1 needs the focal length within about 10 %, which these scenes rarely let the image decide
 /// (examples/focal_observability.rs), so the floor is on the looser 0.3.
 const UNKNOWN_NEAR_FLOOR: usize = 1;
+
+/// Close-ups through a wide lens (f 0.55–0.7 of the width, the object 300–420 px tall, no occluder):
+/// perspective strong enough for the image to tell the focal length (examples/focal_observability.rs).
+fn close_up() -> SceneConfig {
+    SceneConfig { focal_px: (350.0, 450.0), height_px: (300.0, 420.0), occluded_share: 0.0, ..SceneConfig::default() }
+}
+
+#[test]
+fn unknown_focal_close_ups_are_found_finely() {
+    let errs = top1_errors_with(false, &close_up(), 7101);
+    let fine = errs.iter().filter(|&&e| e < 0.05).count();
+    let correct = errs.iter().filter(|&&e| e < 0.1).count();
+    eprintln!("unknown f, close-ups: {fine} of {SCENES} below 0.05, {correct} below 0.1");
+    assert!(fine >= CLOSE_UP_FINE_FLOOR, "unknown f, close-ups: only {fine} of {SCENES} within Eq. 9 < 0.05: {errs:?}");
+}
+
+/// Measured 1 of 8 (2026-12-14, scenes 7101/0..8, close_up(); with f given, 2 of 8: the close-ups
+/// are hard for the detectors too, whose templates are trained at a canonical, weaker perspective).
+const CLOSE_UP_FINE_FLOOR: usize = 1;
+
