@@ -96,3 +96,51 @@ fn unknown_focal_close_ups_are_found_finely() {
 /// are hard for the detectors too, whose templates are trained at a canonical, weaker perspective).
 const CLOSE_UP_FINE_FLOOR: usize = 1;
 
+
+fn iou(a: [f64; 4], b: [f64; 4]) -> f64 {
+    let iw = (a[2].min(b[2]) - a[0].max(b[0])).max(0.0);
+    let ih = (a[3].min(b[3]) - a[1].max(b[1])).max(0.0);
+    let inter = iw * ih;
+    inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
+}
+
+/// Two models in one photo: two generated scenes through the same camera (fixed focal length),
+/// objects small and apart; the second scene's visible object pixels are pasted into the first
+/// (same intrinsics, so the pasted pixels are exactly the second object seen by the first camera).
+/// Each model's session (as `finepose detect --model A --model B` runs them) must box its own object.
+#[test]
+fn an_image_with_two_models_finds_both() {
+    let photos = val_photos();
+    let models = catalog();
+    let files: Vec<String> = models.iter().map(|m| format!("{}.glb", m.name)).collect();
+    let scene_models: Vec<SceneModel> = models.iter().zip(&files).map(|(m, f)| SceneModel { name: f, mesh: &m.mesh }).collect();
+    let config = SceneConfig { focal_px: (800.0, 800.0), height_px: (130.0, 200.0), occluded_share: 0.0, ..SceneConfig::default() };
+    let scenes: Vec<_> = (0..12).map(|i| generate(&scene_models, &photos, &config, 7201, i).expect("scene")).collect();
+    // The first pair of different models whose boxes are 16 px apart or more.
+    let apart = |a: [f64; 4], b: [f64; 4]| a[2] + 16.0 < b[0] || b[2] + 16.0 < a[0] || a[3] + 16.0 < b[1] || b[3] + 16.0 < a[1];
+    let (i, j) = (0..scenes.len())
+        .flat_map(|i| (i + 1..scenes.len()).map(move |j| (i, j)))
+        .find(|&(i, j)| scenes[i].object.model != scenes[j].object.model && apart(scenes[i].object.bbox, scenes[j].object.bbox))
+        .expect("a pair of scenes with separate objects");
+    let (a, b) = (&scenes[i], &scenes[j]);
+    let mut image = a.image.clone();
+    let w = image.width() as usize;
+    for (k, &m) in b.visible_mask.iter().enumerate() {
+        if m != 0 {
+            let (x, y) = ((k % w) as u32, (k / w) as u32);
+            image.put_pixel(x, y, *b.image.get_pixel(x, y));
+        }
+    }
+    let (iw, ih) = image.dimensions();
+    for object in [&a.object, &b.object] {
+        let mesh = &models[files.iter().position(|f| *f == object.model).expect("model")].mesh;
+        let photo = Photo { rgb: image.clone(), scale: 1.0, original_width: iw, original_height: ih, exif_focal: None };
+        let options = SessionOptions { focal_px: Some(800.0), model_name: object.model.clone(), ..SessionOptions::default() };
+        let mut session = Session::new(mesh.clone(), photo, options).expect("session");
+        let det = session.run(|_| {}).expect("run");
+        let best = det.detections.first().expect("a detection");
+        let overlap = iou(best.bbox.to_array(), object.bbox);
+        eprintln!("scenes {i}+{j}: {} boxed with IoU {overlap:.2}", object.model);
+        assert!(overlap >= 0.5, "{} in the two-model image: the top detection's box IoU is {overlap:.2}", object.model);
+    }
+}
