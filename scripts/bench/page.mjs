@@ -1,0 +1,107 @@
+// The page in headless Chromium against the native CLI (issue 10): for N generated scenes (640 × 480,
+// the project's default scene setting, f known from the ground truth, rounded to the focal slider's
+// whole pixels), opens www/?model=…&image=…&focal=F&run=1 in a fresh page, waits for
+// body[data-state] = done, and reports per run
+//   - page: the detection's wall time (data-state running → done, one slice per animation frame) and
+//     the whole visit (navigation → done: wasm init, fetching and decoding the inputs, the detection);
+//   - the longest frame step (window.fineposeSteps) against its budget;
+//   - the wasm linear memory at the end (memory.buffer.byteLength; it only grows, so this is its peak),
+//     read from the instance the page creates (WebAssembly.instantiate* wrapped by an init script, so
+//     the page carries no bench hook);
+//   - native: `finepose detect` on the same files, its wall time and the sum of its timings_ms;
+//   - the ratio page / native (detection against the sum of stages) and whether the detections agree.
+// Native and page runs alternate per scene, in one process, on the same inputs.
+//
+//   node scripts/bench/page.mjs [N] [SEED]    # default 4 scenes of seed 2026; needs pkg/ and target/release/finepose
+import { ROOT, serve, browser } from "../../tests/browser/harness.mjs";
+import { execFileSync } from "node:child_process";
+import { mkdirSync, readFileSync, readdirSync, rmSync } from "node:fs";
+import { cpus, loadavg } from "node:os";
+import { join } from "node:path";
+import { performance } from "node:perf_hooks";
+
+const n = Number(process.argv[2] ?? 4);
+const seed = process.argv[3] ?? "2026";
+const bin = join(ROOT, "target/release/finepose");
+const dir = join(ROOT, "target/bench-page"); // inside the served root, ignored by git
+const load = () => loadavg().map((x) => x.toFixed(2)).join(", ");
+const median = (xs) => { const s = [...xs].sort((a, b) => a - b); const m = s.length >> 1; return s.length % 2 ? s[m] : (s[m - 1] + s[m]) / 2; };
+
+rmSync(dir, { recursive: true, force: true });
+mkdirSync(dir, { recursive: true });
+execFileSync(bin, ["scenes", "--out", join(dir, "scenes"), "--seed", seed, "--count", String(n),
+  "--backgrounds", join(ROOT, "tests/data/fetched/photos/val")], { stdio: "ignore" });
+const stems = readdirSync(join(dir, "scenes/images")).map((f) => f.replace(/\.png$/, "")).sort();
+
+console.log(`load average before: ${load()} (${cpus().length} cores); ${n} scenes of seed ${seed}, f known`);
+const server = await serve();
+const { context, close } = await browser();
+const rows = [];
+try {
+  for (const stem of stems) {
+    const gt = JSON.parse(readFileSync(join(dir, "scenes/gt", `${stem}.json`), "utf8")).objects[0];
+    const focal = String(Math.round(gt.f));
+    const model = `scenes/models/${gt.model}`, image = `scenes/images/${stem}.png`;
+
+    // Native, the same files and focal length.
+    const t0 = performance.now();
+    const native = JSON.parse(execFileSync(bin, ["detect", "--model", join(dir, model), "--image", join(dir, image),
+      "--focal", focal, "--seed", "1"], { encoding: "utf8", stdio: ["ignore", "pipe", "ignore"] }));
+    const nativeWall = performance.now() - t0;
+
+    // The page, in a fresh tab (a fresh wasm instance, so its memory is this run's alone).
+    const page = await context.newPage();
+    await page.addInitScript(() => {
+      window.__states = [];
+      const mark = () => window.__states.push([document.body.dataset.state, performance.now()]);
+      new MutationObserver(mark).observe(document, { subtree: true, attributes: true, attributeFilter: ["data-state"] });
+      const keep = (p) => p.then((r) => { const i = r.instance ?? r; if (i.exports?.memory) window.__wasmMemory = i.exports.memory; return r; });
+      const { instantiate, instantiateStreaming } = WebAssembly;
+      WebAssembly.instantiate = (...a) => keep(instantiate.apply(WebAssembly, a));
+      if (instantiateStreaming) WebAssembly.instantiateStreaming = (...a) => keep(instantiateStreaming.apply(WebAssembly, a));
+    });
+    const q = new URLSearchParams({ model: `../target/bench-page/${model}`, image: `../target/bench-page/${image}`, focal, run: "1" });
+    await page.goto(`${server.url}/www/?${q}`);
+    await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000, polling: 50 });
+    const r = await page.evaluate(() => ({
+      state: document.body.dataset.state, error: document.body.dataset.error, states: window.__states,
+      steps: window.fineposeSteps, memory: window.__wasmMemory?.buffer.byteLength, result: window.fineposeResult,
+      nav: performance.timeOrigin,
+    }));
+    await page.close();
+    if (r.state !== "done") throw new Error(`${stem}: the page ended in ${r.state}: ${r.error}`);
+    const at = (s) => r.states.find(([x]) => x === s)?.[1];
+    const nativeSum = Object.values(native.timings_ms).reduce((a, b) => a + b, 0);
+    const row = {
+      stem, model: gt.model, nativeWall, nativeSum, pageRun: at("done") - at("running"), pageVisit: at("done"),
+      steps: r.steps, memory: r.memory, same: JSON.stringify(r.result.detections) === JSON.stringify(native.detections),
+      pageStages: r.result.timings_ms, nativeStages: native.timings_ms,
+    };
+    rows.push(row);
+    console.log(`  ${stem} ${gt.model}: native ${(nativeSum / 1000).toFixed(2)} s, page ${(row.pageRun / 1000).toFixed(2)} s`);
+  }
+} finally {
+  await close();
+  server.stop();
+}
+
+const s = (ms) => (ms / 1000).toFixed(2);
+console.log("\n| scene | model | native wall s | native stages s | page run s | page visit s | page / native | frame steps | longest step ms (budget) | wasm memory MB | same detections |");
+console.log("|---|---|---|---|---|---|---|---|---|---|---|");
+for (const r of rows) {
+  console.log(`| ${r.stem} | ${r.model} | ${s(r.nativeWall)} | ${s(r.nativeSum)} | ${s(r.pageRun)} | ${s(r.pageVisit)} | ${(r.pageRun / r.nativeSum).toFixed(2)}× | ${r.steps.count} | ${r.steps.longestMs.toFixed(1)} (${r.steps.budgetMs}, ${r.steps.longestStage}) | ${r.memory === undefined ? "?" : (r.memory / 2 ** 20).toFixed(1)} | ${r.same ? "yes" : "NO"} |`);
+}
+const ratios = rows.map((r) => r.pageRun / r.nativeSum);
+console.log(`\nmedian: native stages ${s(median(rows.map((r) => r.nativeSum)))} s, page run ${s(median(rows.map((r) => r.pageRun)))} s, ` +
+  `page / native ${median(ratios).toFixed(2)}× (range ${Math.min(...ratios).toFixed(2)}–${Math.max(...ratios).toFixed(2)}×), ` +
+  `longest frame step ${Math.max(...rows.map((r) => r.steps.longestMs)).toFixed(1)} ms, peak wasm memory ${(Math.max(...rows.map((r) => r.memory ?? 0)) / 2 ** 20).toFixed(1)} MB`);
+
+// Per stage, medians over the scenes: the page's own timings_ms (wall time per stage, frames included) against native.
+const stages = Object.keys(rows[0].nativeStages);
+console.log("\n| stage | native ms | page ms | page / native |");
+console.log("|---|---|---|---|");
+for (const k of stages) {
+  const a = median(rows.map((r) => r.nativeStages[k])), b = median(rows.map((r) => r.pageStages[k] ?? NaN));
+  console.log(`| ${k} | ${a.toFixed(0)} | ${b.toFixed(0)} | ${(b / a).toFixed(2)}× |`);
+}
+console.log(`\nload average after: ${load()} (${cpus().length} cores)`);
