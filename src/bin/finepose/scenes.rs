@@ -30,6 +30,13 @@ pub struct ScenesArgs {
     /// No blur, noise or JPEG artefacts.
     #[arg(long)]
     clean: bool,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 640)]
+    width: u32,
+    /// Image height in pixels; the focal-length and object-height ranges scale by height / 480, so a
+    /// larger scene keeps the framing of the default one (for timing against image size).
+    #[arg(long, default_value_t = 480)]
+    height: u32,
     /// Also write a contact sheet of the first 16 scenes with their ground-truth outlines.
     #[arg(long)]
     sheet: Option<PathBuf>,
@@ -51,7 +58,17 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
         std::fs::write(&path, finepose::model::gltf::write_glb(mesh, name)).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     let scene_models: Vec<SceneModel<'_>> = models.iter().map(|(name, mesh)| SceneModel { name, mesh }).collect();
-    let config = SceneConfig { occluded_share: a.occluded, degrade: !a.clean, ..SceneConfig::default() };
+    let base = SceneConfig::default();
+    let k = f64::from(a.height) / f64::from(base.height);
+    let config = SceneConfig {
+        width: a.width,
+        height: a.height,
+        focal_px: (base.focal_px.0 * k, base.focal_px.1 * k),
+        height_px: (base.height_px.0 * k, base.height_px.1 * k),
+        occluded_share: a.occluded,
+        degrade: !a.clean,
+        ..base
+    };
     let mut summary = Vec::new();
     let mut sheet_tiles = Vec::new();
     for i in a.first..a.first + a.count {
