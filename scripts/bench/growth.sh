@@ -29,7 +29,7 @@ scene = f"{tmp}/scene"
 gt = json.load(open(f"{scene}/gt/0007.json"))["objects"][0]
 big = Image.open(f"{scene}/images/0007.png").convert("RGB")
 f1280 = gt["f"]
-stages = ["image", "detectors", "correspondences", "candidates", "scoring", "refinement"]
+stages = ["image", "model", "detectors", "correspondences", "candidates", "scoring", "refinement"]
 
 def image_at(long_side):
     path = f"{tmp}/img{long_side}.png"

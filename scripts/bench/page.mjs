@@ -4,12 +4,15 @@
 // body[data-state] = done, and reports per run
 //   - page: the detection's wall time (data-state running → done, one slice per animation frame) and
 //     the whole visit (navigation → done: wasm init, fetching and decoding the inputs, the detection);
+//   - the page's compute: the sum of its timings_ms (time inside Detector.step, per stage), so the
+//     rest of the run is the frame schedule (8 ms of work per animation frame) and the drawing;
 //   - the longest frame step (window.fineposeSteps) against its budget;
 //   - the wasm linear memory at the end (memory.buffer.byteLength; it only grows, so this is its peak),
 //     read from the instance the page creates (WebAssembly.instantiate* wrapped by an init script, so
 //     the page carries no bench hook);
 //   - native: `finepose detect` on the same files, its wall time and the sum of its timings_ms;
-//   - the ratio page / native (detection against the sum of stages) and whether the detections agree.
+//   - the ratios page / native (run wall time, and compute, each against native's sum of stages) and
+//     whether the detections agree.
 // Native and page runs alternate per scene, in one process, on the same inputs.
 //
 //   node scripts/bench/page.mjs [N] [SEED]    # default 4 scenes of seed 2026; needs pkg/ and target/release/finepose
@@ -74,6 +77,7 @@ try {
     const nativeSum = Object.values(native.timings_ms).reduce((a, b) => a + b, 0);
     const row = {
       stem, model: gt.model, nativeWall, nativeSum, pageRun: at("done") - at("running"), pageVisit: at("done"),
+      pageCompute: Object.values(r.result.timings_ms).reduce((a, b) => a + b, 0),
       steps: r.steps, memory: r.memory, same: JSON.stringify(r.result.detections) === JSON.stringify(native.detections),
       pageStages: r.result.timings_ms, nativeStages: native.timings_ms,
     };
@@ -86,14 +90,15 @@ try {
 }
 
 const s = (ms) => (ms / 1000).toFixed(2);
-console.log("\n| scene | model | native wall s | native stages s | page run s | page visit s | page / native | frame steps | longest step ms (budget) | wasm memory MB | same detections |");
-console.log("|---|---|---|---|---|---|---|---|---|---|---|");
+console.log("\n| scene | model | native wall s | native stages s | page run s | page visit s | page compute s | run / native | compute / native | frame steps | ms per frame | longest step ms (budget) | wasm memory MB | same detections |");
+console.log("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
 for (const r of rows) {
-  console.log(`| ${r.stem} | ${r.model} | ${s(r.nativeWall)} | ${s(r.nativeSum)} | ${s(r.pageRun)} | ${s(r.pageVisit)} | ${(r.pageRun / r.nativeSum).toFixed(2)}× | ${r.steps.count} | ${r.steps.longestMs.toFixed(1)} (${r.steps.budgetMs}, ${r.steps.longestStage}) | ${r.memory === undefined ? "?" : (r.memory / 2 ** 20).toFixed(1)} | ${r.same ? "yes" : "NO"} |`);
+  console.log(`| ${r.stem} | ${r.model} | ${s(r.nativeWall)} | ${s(r.nativeSum)} | ${s(r.pageRun)} | ${s(r.pageVisit)} | ${s(r.pageCompute)} | ${(r.pageRun / r.nativeSum).toFixed(2)}× | ${(r.pageCompute / r.nativeSum).toFixed(2)}× | ${r.steps.count} | ${(r.pageRun / r.steps.count).toFixed(1)} | ${r.steps.longestMs.toFixed(1)} (${r.steps.budgetMs}, ${r.steps.longestStage}) | ${r.memory === undefined ? "?" : (r.memory / 2 ** 20).toFixed(1)} | ${r.same ? "yes" : "NO"} |`);
 }
-const ratios = rows.map((r) => r.pageRun / r.nativeSum);
+const ratios = rows.map((r) => r.pageRun / r.nativeSum), cratios = rows.map((r) => r.pageCompute / r.nativeSum);
 console.log(`\nmedian: native stages ${s(median(rows.map((r) => r.nativeSum)))} s, page run ${s(median(rows.map((r) => r.pageRun)))} s, ` +
-  `page / native ${median(ratios).toFixed(2)}× (range ${Math.min(...ratios).toFixed(2)}–${Math.max(...ratios).toFixed(2)}×), ` +
+  `page compute ${s(median(rows.map((r) => r.pageCompute)))} s; run / native ${median(ratios).toFixed(2)}× (range ${Math.min(...ratios).toFixed(2)}–${Math.max(...ratios).toFixed(2)}×), ` +
+  `compute / native ${median(cratios).toFixed(2)}× (range ${Math.min(...cratios).toFixed(2)}–${Math.max(...cratios).toFixed(2)}×), ` +
   `longest frame step ${Math.max(...rows.map((r) => r.steps.longestMs)).toFixed(1)} ms, peak wasm memory ${(Math.max(...rows.map((r) => r.memory ?? 0)) / 2 ** 20).toFixed(1)} MB`);
 
 // Per stage, medians over the scenes: the page's own timings_ms (wall time per stage, frames included) against native.
@@ -101,7 +106,10 @@ const stages = Object.keys(rows[0].nativeStages);
 console.log("\n| stage | native ms | page ms | page / native |");
 console.log("|---|---|---|---|");
 for (const k of stages) {
-  const a = median(rows.map((r) => r.nativeStages[k])), b = median(rows.map((r) => r.pageStages[k] ?? NaN));
+  const a = median(rows.map((r) => r.nativeStages[k]));
+  // The page loads the model before the run, so its session has no "model" stage.
+  if (rows.some((r) => r.pageStages[k] === undefined)) { console.log(`| ${k} | ${a.toFixed(0)} | – (at page load) | – |`); continue; }
+  const b = median(rows.map((r) => r.pageStages[k]));
   console.log(`| ${k} | ${a.toFixed(0)} | ${b.toFixed(0)} | ${(b / a).toFixed(2)}× |`);
 }
 console.log(`\nload average after: ${load()} (${cpus().length} cores)`);
