@@ -6,8 +6,8 @@
 #   (b) against model complexity: at 640 × 480, its model with every triangle split into k × k
 #       coplanar ones (scripts/bench/subdivide.py; same shape, outline and creases) for ~1k, 10k, 100k;
 #   (c) against the number of candidates scored: at 640 × 480, --score-top 32, 64, 96 (default), 192.
-# Prints one table per axis: the median over REPS runs of the wall time and of each stage's
-# timings_ms from the detections JSON, and the number of detections of the best score.
+# Prints one table per axis: the median over REPS runs of the wall time (and its minimum, the steadier
+# figure on a shared machine) and of each stage's timings_ms from the detections JSON.
 #
 #   scripts/bench/growth.sh [REPS]        # default 3; needs target/release/finepose, .venv (PIL)
 set -euo pipefail
@@ -48,11 +48,12 @@ def run(model, image, focal, extra=()):
         d = json.load(open(f"{tmp}/det.json"))
         t = d["timings_ms"]
         rows.append([wall, sum(t.values())] + [t.get(s, 0.0) for s in stages])
-    return [statistics.median(c) for c in zip(*rows)]
+    cols = list(zip(*rows))
+    return [statistics.median(c) for c in cols[:1]] + [min(cols[0])] + [statistics.median(c) for c in cols[1:]]
 
 def table(title, label, cases):
     print(f"\n{title}\n")
-    head = [label, "wall ms", "sum ms"] + [f"{s} ms" for s in stages]
+    head = [label, "wall ms", "min wall ms", "sum ms"] + [f"{s} ms" for s in stages]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for name, args in cases:
