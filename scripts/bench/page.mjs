@@ -15,7 +15,9 @@
 //     whether the detections agree.
 // Native and page runs alternate per scene, in one process, on the same inputs.
 //
-//   node scripts/bench/page.mjs [N] [SEED]    # default 4 scenes of seed 2026; needs pkg/ and target/release/finepose
+//   node scripts/bench/page.mjs [N] [SEED] [known|unknown]
+//     default 4 scenes of seed 2026, f known; "unknown" passes no focal length to either (both estimate it).
+//     Needs pkg/ (scripts/build-wasm.sh --release) and target/release/finepose.
 import { ROOT, serve, browser } from "../../tests/browser/harness.mjs";
 import { execFileSync } from "node:child_process";
 import { mkdirSync, readFileSync, readdirSync, rmSync } from "node:fs";
@@ -25,6 +27,7 @@ import { performance } from "node:perf_hooks";
 
 const n = Number(process.argv[2] ?? 4);
 const seed = process.argv[3] ?? "2026";
+const known = (process.argv[4] ?? "known") === "known";
 const bin = join(ROOT, "target/release/finepose");
 const dir = join(ROOT, "target/bench-page"); // inside the served root, ignored by git
 const load = () => loadavg().map((x) => x.toFixed(2)).join(", ");
@@ -36,7 +39,7 @@ execFileSync(bin, ["scenes", "--out", join(dir, "scenes"), "--seed", seed, "--co
   "--backgrounds", join(ROOT, "tests/data/fetched/photos/val")], { stdio: "ignore" });
 const stems = readdirSync(join(dir, "scenes/images")).map((f) => f.replace(/\.png$/, "")).sort();
 
-console.log(`load average before: ${load()} (${cpus().length} cores); ${n} scenes of seed ${seed}, f known`);
+console.log(`load average before: ${load()} (${cpus().length} cores); ${n} scenes of seed ${seed}, f ${known ? "known" : "unknown"}`);
 const server = await serve();
 const { context, close } = await browser();
 const rows = [];
@@ -49,7 +52,7 @@ try {
     // Native, the same files and focal length.
     const t0 = performance.now();
     const native = JSON.parse(execFileSync(bin, ["detect", "--model", join(dir, model), "--image", join(dir, image),
-      "--focal", focal, "--seed", "1"], { encoding: "utf8", stdio: ["ignore", "pipe", "ignore"] }));
+      ...(known ? ["--focal", focal] : []), "--seed", "1"], { encoding: "utf8", stdio: ["ignore", "pipe", "ignore"] }));
     const nativeWall = performance.now() - t0;
 
     // The page, in a fresh tab (a fresh wasm instance, so its memory is this run's alone).
@@ -63,7 +66,7 @@ try {
       WebAssembly.instantiate = (...a) => keep(instantiate.apply(WebAssembly, a));
       if (instantiateStreaming) WebAssembly.instantiateStreaming = (...a) => keep(instantiateStreaming.apply(WebAssembly, a));
     });
-    const q = new URLSearchParams({ model: `../target/bench-page/${model}`, image: `../target/bench-page/${image}`, focal, run: "1" });
+    const q = new URLSearchParams({ model: `../target/bench-page/${model}`, image: `../target/bench-page/${image}`, ...(known ? { focal } : {}), run: "1" });
     await page.goto(`${server.url}/www/?${q}`);
     await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000, polling: 50 });
     const r = await page.evaluate(() => ({
