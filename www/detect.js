@@ -5,7 +5,12 @@
 // term. All the vision happens in wasm; this module schedules and draws.
 
 const STAGES = ["image", "model", "detectors", "correspondences", "candidates", "scoring", "refinement"];
-const FRAME_BUDGET_MS = 8;
+// Work per animation frame: 12 ms leaves ~4 ms of a 60 Hz frame for drawing (at 8 ms the page spent
+// 2.1-2.4x its compute time waiting for frames: scripts/bench/page.mjs).
+const FRAME_BUDGET_MS = 12;
+// The stage view is redrawn at most this often during a run (drawing hundreds of candidate outlines
+// every frame took frame time from the work).
+const VIEW_REDRAW_MS = 100;
 // How many detections the score table shows side by side.
 const SCORE_COLUMNS = 3;
 // The views of the photo's features, drawn by the core (drawFeatureView).
@@ -242,7 +247,12 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       if (ms > steps.longestMs) { steps.longestMs = ms; steps.longestStage = p.stage; }
       showProgress(p, job.stageTimes(p));
       status(`${p.stage}: ${p.done} / ${p.total} — ${job.detector.candidateCount()} candidates`);
-      if (ui.view.value !== "pose") drawView();
+      const now = performance.now();
+      if (ui.view.value !== "pose" && (p.finished || p.stage !== job.lastDrawnStage || now - (job.lastDraw ?? 0) >= VIEW_REDRAW_MS)) {
+        drawView();
+        job.lastDraw = now;
+        job.lastDrawnStage = p.stage;
+      }
       if (p.finished) { finish("done"); return; }
       job.frame = requestAnimationFrame(frame);
     } catch (e) {
