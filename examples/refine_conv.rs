@@ -16,18 +16,18 @@ fn main() {
     let dir = std::path::Path::new(&args[1]);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
     let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+    // FP_FOCAL = k: the start's focal length is k·f and its translation k·t (same size in the
+    // image, wrong perspective), refined with the focal length free; prints f/f_gt after.
+    let focal_factor = env("FP_FOCAL", 1.0);
     let d = RefineOptions { max_iterations: SessionOptions::default().refine_iterations, ..RefineOptions::default() };
     let options = RefineOptions {
         max_iterations: env("FP_RI", d.max_iterations as f64) as u32,
         silhouette_iterations: env("FP_SIL", d.silhouette_iterations as f64) as u32,
         initial_radius_px: env("FP_R0", d.initial_radius_px),
         final_radius_px: env("FP_R1", d.final_radius_px),
-        refine_focal: env("FP_FOCAL", 1.0) != 1.0,
+        refine_focal: focal_factor != 1.0,
         ..d
     };
-    // FP_FOCAL = k: the start's focal length is k·f and its translation k·t (same size in the
-    // image, wrong perspective), refined with the focal length free; prints f/f_gt after.
-    let focal_factor = env("FP_FOCAL", 1.0);
     let nudges = [([0.04, -0.03, 0.02], 1.04), ([-0.03, 0.04, -0.02], 0.96), ([0.02, 0.03, 0.04], 1.03), ([-0.04, -0.02, 0.03], 0.97)];
     let mut renderer = Renderer::new();
     let (mut ok_before, mut ok_after, mut total, mut sum_after) = (0, 0, 0, 0.0);

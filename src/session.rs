@@ -852,7 +852,7 @@ impl Session {
     fn admissible(&self, p: &Proposal) -> bool {
         let (w, h) = self.size();
         let range = FocalRange::for_image(w, h);
-        plausible(&self.mesh, p, w, h) && (self.known_focal().is_some() || (p.focal_px >= range.min_px * 0.5 && p.focal_px <= range.max_px * 2.0))
+        plausible(&self.mesh, p, w, h) && (self.known_focal().is_some() || range.admits(p.focal_px))
     }
 
     /// All RANSAC candidates, best by (inliers, D) first, the top `score_top` kept.

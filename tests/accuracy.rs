@@ -97,13 +97,6 @@ fn unknown_focal_close_ups_are_found_finely() {
 const CLOSE_UP_FINE_FLOOR: usize = 1;
 
 
-fn iou(a: [f64; 4], b: [f64; 4]) -> f64 {
-    let iw = (a[2].min(b[2]) - a[0].max(b[0])).max(0.0);
-    let ih = (a[3].min(b[3]) - a[1].max(b[1])).max(0.0);
-    let inter = iw * ih;
-    inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
-}
-
 /// Two models in one photo: two generated scenes through the same camera (fixed focal length),
 /// objects small and apart; the second scene's visible object pixels are pasted into the first
 /// (same intrinsics, so the pasted pixels are exactly the second object seen by the first camera).
@@ -139,7 +132,7 @@ fn an_image_with_two_models_finds_both() {
         let mut session = Session::new(mesh.clone(), photo, options).expect("session");
         let det = session.run(|_| {}).expect("run");
         let best = det.detections.first().expect("a detection");
-        let overlap = iou(best.bbox.to_array(), object.bbox);
+        let overlap = finepose::score::nms::box_iou(&best.bbox.to_array(), &object.bbox);
         eprintln!("scenes {i}+{j}: {} boxed with IoU {overlap:.2}", object.model);
         assert!(overlap >= 0.5, "{} in the two-model image: the top detection's box IoU is {overlap:.2}", object.model);
     }

@@ -89,6 +89,12 @@ impl FocalRange {
         Self { min_px: 0.42 * w, max_px: 2.8 * w, step_ratio: 1.08 }
     }
 
+    /// Whether a solved focal length is plausible: within half the minimum to twice the maximum
+    /// (LM may leave the swept range a little; further out is a degenerate solution).
+    pub fn admits(&self, focal_px: Real) -> bool {
+        focal_px >= 0.5 * self.min_px && focal_px <= 2.0 * self.max_px
+    }
+
     /// The sweep's focal lengths, log-spaced from min to max inclusive.
     pub fn samples(&self) -> Vec<Real> {
         let ratio = if self.step_ratio > 1.0 { self.step_ratio } else { 1.08 };
@@ -209,7 +215,7 @@ pub fn solve_pnp_unknown_focal(matches: &[PointMatch], width: u32, height: u32, 
         let (_, f, pose) = sweep[i];
         let k = Intrinsics { focal_px: f, width: width.max(1), height: height.max(1) };
         match finish(matches, &pose, &k, &options) {
-            Ok(s) if s.focal_px >= range.min_px * 0.5 && s.focal_px <= range.max_px * 2.0 => {
+            Ok(s) if range.admits(s.focal_px) => {
                 if best.as_ref().is_none_or(|b| s.rms_px < b.rms_px) {
                     best = Some(s);
                 }

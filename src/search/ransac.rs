@@ -25,7 +25,7 @@
 
 use crate::geometry::camera::{Intrinsics, ModelToCamera};
 use crate::geometry::lm::{LineMatch, LmOptions, PointMatch, Robust, Termination, d_cost, refine};
-use crate::geometry::pnp::{FocalRange, PoseError, focal_sweep_start, solve_pnp, solve_pnp_unknown_focal};
+use crate::geometry::pnp::{FocalRange, PoseError, focal_sweep_start, solve_pnp};
 use crate::geometry::{Point2, Point3, Real};
 use crate::rng::Pcg32;
 
@@ -436,34 +436,27 @@ impl Search {
         }
     }
 
-    fn solve(&self, chosen: &[usize]) -> Result<(ModelToCamera, Real), PoseError> {
+    /// The pose of the `chosen` correspondences. With a known focal length: P3P and LM
+    /// ([`solve_pnp`]). With an unknown one, the first solve of an iteration is the focal sweep
+    /// alone ([`focal_sweep_start`], no LM: the agreement test of the next additions is coarse, and
+    /// an LM follows), and each later one (a `start`, the solution on fewer of the chosen points)
+    /// continues from there by LM over the pose and ln f instead of sweeping again: one sweep and
+    /// no wasted LM per iteration instead of three sweeps with two LMs each. On the validation
+    /// scenes (36, f unknown) sym AP@0.1 0.167/0.029 → 0.204/0.333, candidate search 9.4 → 4.1 s
+    /// per image (median, loaded machine).
+    fn solve(&self, chosen: &[usize], start: Option<(ModelToCamera, Real)>) -> Result<(ModelToCamera, Real), PoseError> {
         let m: Vec<PointMatch> = chosen.iter().map(|&i| self.point_match(i)).collect();
-        let s = match self.camera.focal {
-            FocalMode::Known(f) => solve_pnp(&m, &self.intrinsics(f), Robust::None)?,
-            FocalMode::Unknown(r) => solve_pnp_unknown_focal(&m, self.camera.width, self.camera.height, &r, Robust::None)?,
-        };
-        Ok((s.pose, s.focal_px))
-    }
-
-    /// [`Self::solve`], except with an unknown focal length: the first solve of an iteration is the
-    /// focal sweep alone ([`focal_sweep_start`], no LM: the agreement test of the next additions is
-    /// coarse, and an LM follows), and each later one (a `start`, the solution on fewer of the
-    /// chosen points) continues from there by LM over the pose and ln f instead of sweeping again:
-    /// one sweep and no wasted LM per iteration instead of three sweeps with two LMs each. On the
-    /// validation scenes (36, f unknown) sym AP@0.1 0.167/0.029 → 0.204/0.333, candidate search
-    /// 9.4 → 4.1 s per image (median, loaded machine).
-    fn solve_from(&self, chosen: &[usize], start: Option<(ModelToCamera, Real)>) -> Result<(ModelToCamera, Real), PoseError> {
-        let m: Vec<PointMatch> = chosen.iter().map(|&i| self.point_match(i)).collect();
-        let (pose, f, r) = match (self.camera.focal, start) {
-            (FocalMode::Unknown(r), Some((pose, f))) => (pose, f, r),
-            (FocalMode::Unknown(r), None) => return focal_sweep_start(&m, self.camera.width, self.camera.height, &r),
-            _ => return self.solve(chosen),
-        };
-        let out = refine(&m, &[], &pose, &self.intrinsics(f), &LmOptions::default().free_focal(true));
-        match out.termination {
-            Termination::Converged | Termination::MaxIterations if out.focal_px >= 0.5 * r.min_px && out.focal_px <= 2.0 * r.max_px => Ok((out.pose, out.focal_px)),
-            Termination::BehindCamera => Err(PoseError::NoSolution),
-            _ => Err(PoseError::DidNotConverge),
+        match (self.camera.focal, start) {
+            (FocalMode::Known(f), _) => solve_pnp(&m, &self.intrinsics(f), Robust::None).map(|s| (s.pose, s.focal_px)),
+            (FocalMode::Unknown(r), None) => focal_sweep_start(&m, self.camera.width, self.camera.height, &r),
+            (FocalMode::Unknown(r), Some((pose, f))) => {
+                let out = refine(&m, &[], &pose, &self.intrinsics(f), &LmOptions::default().free_focal(true));
+                match out.termination {
+                    Termination::Converged | Termination::MaxIterations if r.admits(out.focal_px) => Ok((out.pose, out.focal_px)),
+                    Termination::BehindCamera => Err(PoseError::NoSolution),
+                    _ => Err(PoseError::DidNotConverge),
+                }
+            }
         }
     }
 
@@ -559,7 +552,7 @@ impl Search {
                 break;
             }
             if chosen.len() >= 4 && chosen.len() < 1 + self.config.extra_correspondences {
-                current = self.solve_from(&chosen, current).ok();
+                current = self.solve(&chosen, current).ok();
                 if current.is_none() {
                     return None;
                 }
@@ -569,7 +562,7 @@ impl Search {
             return None;
         }
         // 3. Solve with all chosen.
-        let (pose, f) = self.solve_from(&chosen, current).ok()?;
+        let (pose, f) = self.solve(&chosen, current).ok()?;
         // 4. Gather, re-estimate with all (LM on Eq. 4, points and lines), gather again.
         let (mut inliers, mut lines) = self.gather(&pose, f);
         if inliers.len() < self.config.min_inliers.max(4) {
