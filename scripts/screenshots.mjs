@@ -6,7 +6,10 @@
 //   docs/fig9-novel.png    the novel view turned by −45°, 30° and 70° (the photo's pixels as texture)
 //   docs/score-bars.png    the score of the top three detections by term
 //   docs/stage-features.png the photo's features as the stage views show them: HOG glyphs of the
-//                          edge map, the distance transform, Hough lines, superpixel boundaries
+//                          edge map, the distance transform, Hough lines, superpixel boundaries, LBP codes
+//   docs/stage-hits.png    the detectors' hits: each 3D point's best hit (k = 1) and best ten (k = 10)
+//   docs/hits-panel.png    the hits view's panel: the top-k slider, the interest points on the model,
+//                          each point's template
 // Usage: node scripts/screenshots.mjs (after scripts/build-wasm.sh --release and cargo build --release;
 // the validation photos come from scripts/fetch_photos.sh).
 import { ROOT, serve, browser } from "../tests/browser/harness.mjs";
@@ -35,6 +38,7 @@ try {
     const canvas = document.getElementById("view");
     const select = document.getElementById("stage-view");
     const slider = document.getElementById("novel-angle");
+    const hitsK = document.getElementById("hits-k");
     const scale = canvas.width / Number(document.getElementById("s-x").max);
     const [x0, y0, x1, y1] = window.fineposeResult.detections[0].bbox.map((b) => b * scale);
     const m = 0.3 * Math.max(x1 - x0, y1 - y0);
@@ -48,10 +52,11 @@ try {
     const o = out.getContext("2d");
     o.fillStyle = "#fff";
     o.fillRect(0, 0, out.width, out.height);
-    views.forEach(([view, angle, caption], k) => {
+    views.forEach(([view, angle, caption, topK], k) => {
       select.value = view;
       select.dispatchEvent(new Event("change"));
       if (angle !== undefined) { slider.value = String(angle); slider.dispatchEvent(new Event("input")); }
+      if (topK !== undefined) { hitsK.value = String(topK); hitsK.dispatchEvent(new Event("input")); }
       o.imageSmoothingQuality = "high";
       o.drawImage(canvas, cx, cy, cw, ch, k * (pw + 4), 0, pw, ph);
       o.font = "600 13px system-ui, sans-serif";
@@ -70,7 +75,18 @@ try {
   save("fig9-normals.png", await strip([["result", undefined, "best detection"], ["normals", undefined, "surface normals"]], 680));
   save("fig9-novel.png", await strip([["novel", -45, "turned −45°"], ["novel", 30, "turned 30°"], ["novel", 70, "turned 70°"]], 960));
   save("stage-features.png", await strip([["hog", undefined, "HOG glyphs"], ["distance", undefined, "distance transform"],
-    ["hough", undefined, "Hough lines"], ["superpixels", undefined, "superpixels"]], 960));
+    ["hough", undefined, "Hough lines"], ["superpixels", undefined, "superpixels"], ["lbp", undefined, "LBP codes"]], 1200));
+  save("stage-hits.png", await strip([["hits", undefined, "best hit per point (k = 1)", 1], ["hits", undefined, "best 10 per point", 10]], 680));
+  // The panel as the page shows it with the hits view (k = 10).
+  await page.evaluate(() => {
+    const select = document.getElementById("stage-view");
+    select.value = "hits";
+    select.dispatchEvent(new Event("change"));
+  });
+  const panel = page.locator("#hits-panel");
+  await panel.scrollIntoViewIfNeeded();
+  await panel.screenshot({ path: join(ROOT, "docs/hits-panel.png") });
+  console.log(`docs/hits-panel.png: ${readFileSync(join(ROOT, "docs/hits-panel.png")).length} bytes`);
   const table = page.locator("#score-breakdown");
   await table.scrollIntoViewIfNeeded();
   await table.screenshot({ path: join(ROOT, "docs/score-bars.png") });

@@ -1056,6 +1056,11 @@ impl Session {
     pub fn correspondences(&self) -> &[Detection2d] {
         &self.detections2d
     }
+    /// The LDA templates with their points and clusters, once all are trained (from the
+    /// correspondences stage on).
+    pub fn template_bank(&self) -> Option<&TemplateBank> {
+        self.bank.as_ref()
+    }
     /// Scored candidates so far, in scoring order.
     pub fn scored(&self) -> &[ScoredCandidate] {
         &self.scored

@@ -284,6 +284,14 @@ impl Labeller {
     }
 }
 
+/// The colours of the LBP view ([`crate::image::views::lbp_colour`]) as `[r, g, b, ...]` for the
+/// uniform codes `0..=p` of `p` neighbours, then the non-uniform code `p + 1` (for a legend).
+#[wasm_bindgen(js_name = lbpPalette)]
+pub fn lbp_palette(p: u32) -> Vec<u8> {
+    let p = p.min(16);
+    (0..=p as u16 + 1).flat_map(|c| crate::image::views::lbp_colour(c, p)).collect()
+}
+
 /// Model points `[x, y, z, ...]` projected at `pose` (`{R, t, f}`) in an image `width × height`:
 /// `[u, v, ...]` in pixels, NaN for a point behind the camera.
 #[wasm_bindgen(js_name = projectPoints)]
@@ -455,6 +463,37 @@ fn score_terms(session: &crate::session::Session, n: usize) -> ScoreTermsJs {
     ScoreTermsJs { names: VERIFY_NAMES.to_vec(), weights: weights.to_vec(), detections }
 }
 
+#[derive(Serialize)]
+struct TemplateInfoJs {
+    template: usize,
+    cluster: usize,
+    cells: u32,
+    #[serde(rename = "selfScore")]
+    self_score: f32,
+    hits: usize,
+}
+
+/// Detections as `[x, y, point, score, ...]` (working pixels).
+fn flat_hits(found: &[crate::detect::Correspondence]) -> Vec<f32> {
+    found.iter().flat_map(|c| [c.pixel.x as f32, c.pixel.y as f32, c.point as f32, c.score]).collect()
+}
+
+impl Detector {
+    /// The model rendered at the overview pose in an image `width × height`.
+    fn overview_render(&self, width: u32, height: u32) -> Result<crate::render::Render, JsError> {
+        check_view_size(width, height)?;
+        let cam = crate::detect::views::overview_camera(self.session.mesh(), width, height).map_err(js_error)?;
+        Ok(crate::render::render(self.session.mesh(), &cam))
+    }
+
+    /// Point `point`'s template and its index, once the detectors are trained.
+    fn point_template(&self, point: usize) -> Option<(usize, &crate::detect::Template)> {
+        let bank = self.session.template_bank()?;
+        let i = crate::detect::views::point_template(bank, self.session.correspondences(), point)?;
+        Some((i, bank.templates.get(i)?))
+    }
+}
+
 #[wasm_bindgen]
 impl Detector {
     /// A detector for `model` in `photo`; `options` is `{focal?, seed?, top?}` (focal in the photo's
@@ -582,9 +621,72 @@ impl Detector {
         Ok(self.hough.clone())
     }
 
+    /// The photo's LBP codes (uniform, P = 8, R = 1: the codes of the texture term) as a colour map
+    /// ([`crate::image::views::lbp_rgba`]: red through green to violet by how many neighbours are
+    /// at least as bright as the centre, grey where the pattern is not uniform), RGBA bytes at the
+    /// working size, once computed; else `null`.
+    #[wasm_bindgen(js_name = lbpMap)]
+    pub fn lbp_map(&self) -> Option<Vec<u8>> {
+        Some(crate::image::views::lbp_rgba(&self.session.photo_features()?.lbp))
+    }
+
     /// The LDA detections as `[x, y, point, score, ...]` (working pixels).
     pub fn correspondences(&self) -> Vec<f32> {
-        self.session.correspondences().iter().flat_map(|c| [c.pixel.x as f32, c.pixel.y as f32, c.point as f32, c.score]).collect()
+        flat_hits(self.session.correspondences())
+    }
+
+    /// Each 3D point's best `k` detections over all its templates
+    /// ([`crate::detect::views::hits_per_point`], the per-point ranking of Fig. 6) as
+    /// `[x, y, point, score, ...]` (working pixels), point by point, best first; empty before the
+    /// detectors are trained.
+    #[wasm_bindgen(js_name = hitsPerPoint)]
+    pub fn hits_per_point(&self, k: usize) -> Vec<f32> {
+        let Some(bank) = self.session.template_bank() else { return Vec::new() };
+        flat_hits(&crate::detect::views::hits_per_point(bank, self.session.correspondences(), k))
+    }
+
+    /// The number of 3D interest points (0 before the model stage).
+    #[wasm_bindgen(js_name = pointCount)]
+    pub fn point_count(&self) -> usize {
+        self.session.interest_points().len()
+    }
+
+    /// The model shaded ([`crate::render::shaded_rgba`]) at the overview pose
+    /// ([`crate::detect::views::overview_camera`]) in an image `width × height`, RGBA bytes on dark grey.
+    #[wasm_bindgen(js_name = overviewShade)]
+    pub fn overview_shade(&self, width: u32, height: u32) -> Result<Vec<u8>, JsError> {
+        let render = self.overview_render(width, height)?;
+        Ok(crate::render::shaded_rgba(&render, [34, 34, 34, 255]))
+    }
+
+    /// The 3D interest points at the overview pose of [`Detector::overview_shade`]:
+    /// `[u, v, visible, ...]` (pixels, 1 when the model does not hide the point;
+    /// [`crate::detect::views::points_in_view`]), point by point.
+    #[wasm_bindgen(js_name = overviewPoints)]
+    pub fn overview_points(&self, width: u32, height: u32) -> Result<Vec<f64>, JsError> {
+        let render = self.overview_render(width, height)?;
+        Ok(crate::detect::views::points_in_view(self.session.interest_points(), &render))
+    }
+
+    /// The template that stands for 3D point `point` ([`crate::detect::views::point_template`]:
+    /// the one behind its best detection, else its best on its own patch) once the detectors are
+    /// trained: `{template, cluster, cells, selfScore, hits}` (`hits`: the point's detections), or
+    /// `null` when the point has no template.
+    #[wasm_bindgen(js_name = templateInfo)]
+    pub fn template_info(&self, point: usize) -> Result<JsValue, JsError> {
+        let Some((i, t)) = self.point_template(point) else { return Ok(JsValue::NULL) };
+        let hits = self.session.correspondences().iter().filter(|c| c.point == point).count();
+        to_js(&TemplateInfoJs { template: i, cluster: t.cluster, cells: t.cells, self_score: t.self_score, hits })
+    }
+
+    /// The picture of point `point`'s template ([`crate::detect::views::template_picture_rgba`]:
+    /// its training edge patch above the glyphs of its positive weights), RGBA bytes
+    /// `cells·cell_px` wide and `2·cells·cell_px + 2` high (`cell_px` 1..=32), or `null` when the
+    /// point has no template.
+    #[wasm_bindgen(js_name = templatePicture)]
+    pub fn template_picture(&self, point: usize, cell_px: u32) -> Option<Vec<u8>> {
+        let (_, t) = self.point_template(point)?;
+        Some(crate::detect::views::template_picture_rgba(t, cell_px.clamp(1, 32)).2)
     }
 
     /// Number of candidates found so far (RANSAC, then scored).

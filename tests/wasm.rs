@@ -315,4 +315,36 @@ fn the_result_views_and_the_score_terms_of_a_finished_detector() {
     let turned = d.novel_view(0, 40.0).expect("novel view");
     assert_ne!(turned, same);
     assert_eq!(d.novel_view(0, 0.0).expect("novel view again"), same, "the cached render is the detection's");
+
+    // The LBP view: a colour per pixel from the palette of its legend.
+    let lbp = d.lbp_map().expect("LBP map");
+    assert_eq!(lbp.len(), rgba.len());
+    let palette = finepose::wasm::lbp_palette(8);
+    assert_eq!(palette.len(), 3 * 10);
+    assert!(lbp.chunks_exact(4).all(|p| palette.chunks_exact(3).any(|c| c == &p[..3]) && p[3] == 255));
+
+    // The hits view: each point's best k, the points on the model, each point's template as a picture.
+    let points = d.point_count();
+    let (one, ten) = (d.hits_per_point(1), d.hits_per_point(10));
+    assert!(points >= 8 && !one.is_empty() && one.len() % 4 == 0 && one.len() / 4 <= points, "{points} points, {} numbers", one.len());
+    assert!(ten.len() > one.len() && ten.len() / 4 <= 10 * points);
+    let all = d.correspondences();
+    for hit in one.chunks_exact(4) {
+        let best = all.chunks_exact(4).filter(|c| c[2] == hit[2]).map(|c| c[3]).fold(f32::MIN, f32::max);
+        assert_eq!(hit[3], best, "point {}'s one hit is its best", hit[2]);
+    }
+    let uv = d.overview_points(240, 180).expect("overview points");
+    assert_eq!(uv.len(), 3 * points);
+    assert!(uv.chunks_exact(3).all(|p| (0.0..240.0).contains(&p[0]) && (0.0..180.0).contains(&p[1])), "the whole model in the inset");
+    let shade = d.overview_shade(240, 180).expect("overview");
+    assert!(shade.chunks_exact(4).filter(|p| p[..3] != [34, 34, 34]).count() > 2000, "the model fills part of the inset");
+    let point = one[2] as usize;
+    let info = from_js(d.template_info(point).expect("info"));
+    assert_eq!(info["cells"], 3);
+    assert!(info["hits"].as_u64().expect("hits") >= 1);
+    let picture = d.template_picture(point, 12).expect("picture");
+    assert_eq!(picture.len(), 4 * 36 * (2 * 36 + 2));
+    let lit = |rows: std::ops::Range<usize>| rows.flat_map(|y| (0..36).map(move |x| y * 36 + x)).filter(|&i| picture[4 * i] > 40).count();
+    assert!(lit(0..36) >= 6 && lit(38..74) >= 12, "patch {}, glyphs {}", lit(0..36), lit(38..74));
+    assert!(d.template_picture(points + 5, 12).is_none() && d.template_info(points + 5).expect("null").is_null());
 }

@@ -1,6 +1,7 @@
 // The detection session on the page: Run / Cancel, a slice of work per animation frame, progress
-// per stage, the stage views (edges, HOG glyphs, distance transform, Hough lines, superpixels, detector
-// hits, candidate outlines, the result), the result views
+// per stage, the stage views (edges, HOG glyphs, distance transform, Hough lines, superpixels, LBP
+// codes, detector hits with their panel — top-k slider, interest points on the model, each point's
+// template —, candidate outlines, the result), the result views
 // of the paper's Fig. 9 (normals at the pose, a novel view textured from the photo) and the score by
 // term. All the vision happens in wasm; this module schedules and draws.
 
@@ -14,7 +15,14 @@ const VIEW_REDRAW_MS = 100;
 // How many detections the score table shows side by side.
 const SCORE_COLUMNS = 3;
 // The views of the photo's features, drawn by the core (drawFeatureView).
-const FEATURE_VIEWS = ["hog", "distance", "hough", "superpixels"];
+const FEATURE_VIEWS = ["hog", "distance", "hough", "superpixels", "lbp"];
+// Pixels per HOG cell in the template pictures of the hits panel.
+const TEMPLATE_CELL_PX = 16;
+
+/** The colour of 3D interest point `p`: its hits on the photo, its dot on the model, its template's frame. */
+export function pointColour(p) {
+  return `hsl(${(p * 47) % 360} 90% 55%)`;
+}
 // The distance (pixels) at which the heat map is palest.
 const DISTANCE_CAP_PX = 40;
 // The novel view's background (no photo behind it, as in Fig. 9).
@@ -25,7 +33,11 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     run: $("run"), cancel: $("cancel"), view: $("stage-view"), bars: $("stage-bars"),
     results: $("results"), exportJson: $("export-json"), exportPng: $("export-png"), useFocal: $("use-focal"),
     angle: $("novel-angle"), angleOut: $("novel-angle-out"), scores: $("score-breakdown"), scoreTable: $("score-table"),
+    lbpLegend: $("lbp-legend"), lbpSwatches: $("lbp-swatches"),
+    hitsPanel: $("hits-panel"), hitsK: $("hits-k"), hitsKOut: $("hits-k-out"), hitsModel: $("hits-model"), hitsTemplates: $("hits-templates"),
   };
+  // What the hits panel shows, so that it is drawn once per detector and stage (not every redraw).
+  let panel = { detector: null, overview: false, templatesKey: "" };
   // An off-screen canvas for the RGBA layers the core draws (normals, novel view), composited over the photo.
   const layer = document.createElement("canvas");
   const layerCtx = layer.getContext("2d");
@@ -34,6 +46,15 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   let job = null; // {detector, started, stageTimes, frame, cancelled}
   let lastResult = null;
 
+  // The LBP view's legend: the core's colour per code (8 neighbours), the non-uniform code last.
+  const palette = fp.lbpPalette(8);
+  ui.lbpSwatches.replaceChildren(...Array.from({ length: palette.length / 3 }, (_, c) => {
+    const span = document.createElement("span");
+    const swatch = document.createElement("i");
+    swatch.style.background = `rgb(${palette[3 * c]} ${palette[3 * c + 1]} ${palette[3 * c + 2]})`;
+    span.append(swatch, c < palette.length / 3 - 1 ? String(c) : "other");
+    return span;
+  }));
   ui.bars.replaceChildren(...STAGES.map((s) => {
     const row = document.createElement("div");
     row.className = "stage-row";
@@ -55,11 +76,13 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   }
 
   function drawView() {
-    if (!app.photo || !app.image) return;
     const view = ui.view.value;
+    const d = job?.detector ?? lastResult?.detector;
+    ui.hitsPanel.hidden = view !== "hits" || !d || !app.photo;
+    ui.lbpLegend.hidden = view !== "lbp" || !d || !app.photo;
+    if (!app.photo || !app.image) return;
     if (view === "pose" || !job && !lastResult) { redraw(); return; }
     ctx.putImageData(app.image, 0, 0);
-    const d = job?.detector ?? lastResult?.detector;
     if (!d) return;
     const { width, height } = app.photo;
     if (view === "edges") {
@@ -77,11 +100,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     } else if (view === "normals" || view === "novel") {
       drawResultView(d, view, width, height);
     } else if (view === "hits") {
-      const c = d.correspondences();
-      for (let i = 0; i + 3 < c.length; i += 4) {
-        ctx.fillStyle = `hsl(${(c[i + 2] * 47) % 360} 90% 55%)`;
-        ctx.fillRect(c[i] - 2, c[i + 1] - 2, 5, 5);
-      }
+      drawHits(d);
     } else {
       // Candidates (the best brighter) or the result: the reported best detection once finished, the
       // best-scored candidate so far while running.
@@ -116,12 +135,87 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       for (let i = 0; i + 3 < seg.length; i += 4) { ctx.moveTo(seg[i], seg[i + 1]); ctx.lineTo(seg[i + 2], seg[i + 3]); }
       ctx.stroke();
     } else {
-      const rgba = view === "hog" ? d.hogGlyphs() : view === "distance" ? d.distanceMap(DISTANCE_CAP_PX) : d.superpixelBoundaries(255, 230, 0, 255);
+      const rgba = view === "hog" ? d.hogGlyphs() : view === "distance" ? d.distanceMap(DISTANCE_CAP_PX)
+        : view === "lbp" ? d.lbpMap() : d.superpixelBoundaries(255, 230, 0, 255);
       if (!rgba) return;
       if (view === "superpixels") drawLayer(rgba, width, height, 1);
       else ctx.putImageData(new ImageData(new Uint8ClampedArray(rgba), width, height), 0, 0);
     }
     window.fineposeViewTimes[view] = performance.now() - t0;
+  }
+
+  /**
+   * The detectors' hits: each point's best k (the slider) as squares in the point's colour over the
+   * photo, and the panel below the picture: the interest points on the model at an overview pose,
+   * and each point's template as a picture. Times and counts go to window.fineposeViewTimes.hits
+   * and window.fineposeHits.
+   */
+  function drawHits(d) {
+    const t0 = performance.now();
+    const k = Number(ui.hitsK.value);
+    const c = d.hitsPerPoint(k);
+    for (let i = 0; i + 3 < c.length; i += 4) {
+      ctx.fillStyle = pointColour(c[i + 2]);
+      ctx.fillRect(c[i] - 2, c[i + 1] - 2, 5, 5);
+    }
+    drawHitsPanel(d);
+    window.fineposeHits = { k, hits: c.length / 4, points: d.pointCount(), templates: ui.hitsTemplates.children.length };
+    window.fineposeViewTimes.hits = performance.now() - t0;
+  }
+
+  function drawHitsPanel(d) {
+    if (panel.detector !== d) {
+      panel = { detector: d, overview: false, templatesKey: "" };
+      ui.hitsTemplates.replaceChildren();
+      const m = ui.hitsModel.getContext("2d");
+      m.fillStyle = "#222";
+      m.fillRect(0, 0, ui.hitsModel.width, ui.hitsModel.height);
+    }
+    const n = d.pointCount();
+    if (!panel.overview && n > 0) {
+      const { width: w, height: h } = ui.hitsModel;
+      const m = ui.hitsModel.getContext("2d");
+      m.putImageData(new ImageData(new Uint8ClampedArray(d.overviewShade(w, h)), w, h), 0, 0);
+      const uv = d.overviewPoints(w, h);
+      for (let i = 0; i + 2 < uv.length; i += 3) {
+        if (!Number.isFinite(uv[i])) continue;
+        m.beginPath();
+        m.arc(uv[i], uv[i + 1], 4, 0, 2 * Math.PI);
+        m.lineWidth = 2;
+        if (uv[i + 2]) { m.fillStyle = pointColour(i / 3); m.fill(); m.strokeStyle = "#111"; m.lineWidth = 1; }
+        else m.strokeStyle = pointColour(i / 3);
+        m.stroke();
+      }
+      panel.overview = true;
+    }
+    // Each point's template: there once the detectors are trained, its cluster final once the
+    // correspondences are (the number of hits says which).
+    const hits = d.correspondences().length;
+    const key = `${n}:${hits}:${d.templateInfo(0) ? 1 : 0}`;
+    if (n > 0 && key !== panel.templatesKey) {
+      panel.templatesKey = key;
+      const figures = [];
+      for (let p = 0; p < n; p++) {
+        const info = d.templateInfo(p);
+        const rgba = info && d.templatePicture(p, TEMPLATE_CELL_PX);
+        if (!rgba) continue;
+        const side = info.cells * TEMPLATE_CELL_PX;
+        const canvas = document.createElement("canvas");
+        canvas.width = side;
+        canvas.height = rgba.length / 4 / side;
+        canvas.getContext("2d").putImageData(new ImageData(new Uint8ClampedArray(rgba), canvas.width, canvas.height), 0, 0);
+        canvas.style.borderColor = pointColour(p);
+        const fig = document.createElement("figure");
+        fig.dataset.point = String(p);
+        fig.title = `point ${p}: template ${info.template} (viewpoint cluster ${info.cluster}), ${info.hits} hits; `
+          + `it scores ${info.selfScore.toFixed(1)} background standard deviations on its own patch`;
+        const cap = document.createElement("figcaption");
+        cap.textContent = String(p);
+        fig.append(canvas, cap);
+        figures.push(fig);
+      }
+      ui.hitsTemplates.replaceChildren(...figures);
+    }
   }
 
   /** The RGBA layer `rgba` (working size) drawn over what is on the canvas. */
@@ -324,6 +418,11 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     e.preventDefault();
     drawView();
   });
+  ui.hitsK.addEventListener("input", () => {
+    ui.hitsKOut.value = ui.hitsK.value;
+    if (ui.view.value !== "hits") ui.view.value = "hits";
+    drawView();
+  });
   ui.angle.addEventListener("input", () => {
     ui.angleOut.value = ui.angle.value;
     if (ui.view.value !== "novel") ui.view.value = "novel";
@@ -344,6 +443,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     ui.angle.disabled = true;
     ui.exportJson.disabled = ui.exportPng.disabled = true;
     ui.view.value = "pose";
+    ui.hitsPanel.hidden = ui.lbpLegend.hidden = true;
   }
 
   return { start, reset, cancel: () => job && finish("cancelled"), isRunning: () => !!job };

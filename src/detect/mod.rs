@@ -10,6 +10,7 @@
 //! - [`correspond`]: every template over the pyramid, non-maximum suppression, the top k per
 //!   template → scored 2D↔3D [`Correspondence`]s; resumable ([`correspond::Matcher::step`]).
 //! - [`harris`]: the Harris-corner baseline of Fig. 6.
+//! - [`views`]: what the page shows of them (each point's top k, its template as a picture).
 //!
 //! Both the photograph and the rendered model go through one operator each, stated here so that
 //! training ([`background`]), templates ([`lda`]) and detection ([`correspond`]) agree: the photo's
@@ -23,6 +24,7 @@ pub mod correspond;
 pub mod harris;
 pub mod lda;
 pub mod viewpoints;
+pub mod views;
 
 pub use background::{BackgroundStats, BackgroundError};
 pub use correspond::{Correspondence, DetectOptions, Matcher};

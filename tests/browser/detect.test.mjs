@@ -1,5 +1,8 @@
 // The detection session in the page: ?run=1 runs the whole pipeline a slice per animation frame,
-// the state goes running → done, the result is the CLI's JSON shape, the result views of Fig. 9
+// the state goes running → done, the result is the CLI's JSON shape, the feature views draw the
+// photo's features (the LBP view its uniform codes, computed here independently), the hits view keeps
+// each point's best k with the slider and shows the points on the model and each point's template,
+// the result views of Fig. 9
 // (normals, a novel view turned by a slider) draw the model inside the detection's box, the score
 // table breaks the top scores into VERIFY_DIM terms that sum to them, and Cancel stops a run that
 // can then be started again.
@@ -114,6 +117,40 @@ try {
       if (changed) { bN++; bS += step(i); } else { iN++; iS += step(i); }
     }
     Object.assign(out, { boundary: bN, boundaryStep: bS / bN, innerStep: iS / iN });
+    // LBP codes (uniform, P = 8, R = 1, as skimage.feature.local_binary_pattern) of the photo's grey
+    // (0.299 R + 0.587 G + 0.114 B in f32, as the core), computed here: every pixel of one code must
+    // be drawn in one colour, different codes in different colours, the non-uniform code in grey.
+    const lb = await show("lbp");
+    const legend = { shown: !document.getElementById("lbp-legend").hidden, swatches: document.querySelectorAll("#lbp-swatches i").length };
+    const f32 = Math.fround;
+    const grey = new Float64Array(w * h).map((_, i) => f32(f32(f32(f32(0.299) * photo[4 * i]) + f32(f32(0.587) * photo[4 * i + 1])) + f32(f32(0.114) * photo[4 * i + 2])));
+    const px = (r, c) => (r < 0 || c < 0 || r >= h || c >= w ? 0 : grey[r * w + c]);
+    const offs = [...Array(8).keys()].map((p) => [-Math.sin(2 * Math.PI * p / 8), Math.cos(2 * Math.PI * p / 8)].map((v) => Math.round(v * 1e5) / 1e5));
+    const colourOf = new Map(); // code -> Map(colour -> count)
+    for (let row = 0; row < h; row++) for (let col = 0; col < w; col++) {
+      const centre = grey[row * w + col];
+      const bits = offs.map(([dr, dc]) => {
+        const rr = row + dr, cc = col + dc, r0 = Math.floor(rr), c0 = Math.floor(cc), r1 = Math.ceil(rr), c1 = Math.ceil(cc), fr = rr - r0, fc = cc - c0;
+        const v = (1 - fr) * ((1 - fc) * px(r0, c0) + fc * px(r0, c1)) + fr * ((1 - fc) * px(r1, c0) + fc * px(r1, c1));
+        return v - centre >= 0 ? 1 : 0;
+      });
+      let changes = 0;
+      for (let p = 1; p < 8; p++) changes += bits[p] !== bits[p - 1] ? 1 : 0;
+      const code = changes <= 2 ? bits.reduce((a, b) => a + b, 0) : 9;
+      const i = row * w + col, colour = `${lb[4 * i]},${lb[4 * i + 1]},${lb[4 * i + 2]}`;
+      const m = colourOf.get(code) ?? new Map();
+      m.set(colour, (m.get(colour) ?? 0) + 1);
+      colourOf.set(code, m);
+    }
+    let agree = 0;
+    const lbpColours = {}, lbpShare = {};
+    for (const [code, m] of colourOf) {
+      const [colour, n] = [...m].sort((a, b) => b[1] - a[1])[0];
+      agree += n;
+      lbpColours[code] = colour;
+      lbpShare[code] = [...m.values()].reduce((a, b) => a + b, 0) / (w * h);
+    }
+    Object.assign(out, { lbpAgree: agree / (w * h), lbpColours, lbpShare, legend });
     out.times = { ...window.fineposeViewTimes };
     // Keyboard: "]" from the edge map steps to the next view, "[" back.
     await show("edges");
@@ -124,14 +161,68 @@ try {
   const next = await page.evaluate(() => document.getElementById("stage-view").value);
   await page.keyboard.press("[");
   const back = await page.evaluate(() => document.getElementById("stage-view").value);
-  const times = ["hog", "distance", "hough", "superpixels"].map((k) => `${k} ${f.times[k]?.toFixed(1)} ms`).join(", ");
+  const times = ["hog", "distance", "hough", "superpixels", "lbp"].map((k) => `${k} ${f.times[k]?.toFixed(1)} ms`).join(", ");
   console.log(`  info feature views: ${times}; ${JSON.stringify({ ...f, times: undefined })}`);
   t.ok(f.glyph > 2000 && f.glyphNear >= 0.995 * f.glyph, "the HOG glyphs are drawn, and only near the edge map's edges", JSON.stringify(f));
   t.ok(f.dtOnEdge < 30 && f.dtFar > 600 && f.dtNear < f.dtMid && f.dtMid < f.dtFar, "the distance view is dark on edges, brighter with the distance, pale far from them", JSON.stringify(f));
   t.ok(f.line > 500 && f.lineOnEdge >= 0.9 * f.line, "the Hough lines are drawn and lie on the edge map", JSON.stringify(f));
   t.ok(f.boundary > 2000 && f.boundaryStep > 2 * f.innerStep, "the superpixel boundaries lie where the photo's colour changes", JSON.stringify(f));
-  t.ok(["hog", "distance", "hough", "superpixels"].every((k) => f.times[k] < 50), "each feature view draws within 50 ms", times);
+  const lbpCodes = Object.keys(f.lbpColours);
+  const [gr, gg, gb] = (f.lbpColours[9] ?? "").split(",").map(Number);
+  t.ok(f.lbpAgree >= 0.999 && new Set(Object.values(f.lbpColours)).size === lbpCodes.length
+    && lbpCodes.filter((c) => f.lbpShare[c] >= 0.005).length >= 6 && gr === gg && gg === gb,
+  "the LBP view draws the photo's uniform LBP codes, one colour per code (grey: non-uniform)", JSON.stringify({ agree: f.lbpAgree, colours: f.lbpColours, share: f.lbpShare }));
+  t.ok(f.legend.shown && f.legend.swatches === 10, "the LBP view shows its legend, a swatch per code", JSON.stringify(f.legend));
+  t.ok(["hog", "distance", "hough", "superpixels", "lbp"].every((k) => f.times[k] < 50), "each feature view draws within 50 ms", times);
   t.ok(next === "hog" && back === "edges", "] and [ step through the stage views", `${next}, ${back}`);
+
+  // ---- The hits view: each point's best k (slider), the points on the model, each point's template ----
+  const hv = await page.evaluate(async ({ imageUrl }) => {
+    const canvas = document.getElementById("view");
+    const ctx = canvas.getContext("2d", { willReadFrequently: true });
+    const { width: w, height: h } = canvas;
+    const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
+    const c2 = new OffscreenCanvas(w, h).getContext("2d");
+    c2.drawImage(bmp, 0, 0);
+    const photo = c2.getImageData(0, 0, w, h).data;
+    const select = document.getElementById("stage-view"), slider = document.getElementById("hits-k");
+    const tick = () => new Promise((r) => setTimeout(r, 20));
+    const changed = () => { const d = ctx.getImageData(0, 0, w, h).data; let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] !== photo[i] || d[i + 1] !== photo[i + 1] || d[i + 2] !== photo[i + 2]) n++; return n; };
+    const setK = async (k) => { slider.value = String(k); slider.dispatchEvent(new Event("input")); await tick(); return { ...window.fineposeHits, pixels: changed() }; };
+    select.value = "hits"; select.dispatchEvent(new Event("change")); await tick();
+    const panelShown = !document.getElementById("hits-panel").hidden;
+    const k10 = await setK(10), k1 = await setK(1);
+    // The overview: saturated (point-coloured) pixels over the grey model.
+    const m = document.getElementById("hits-model").getContext("2d").getImageData(0, 0, 240, 180).data;
+    let dots = 0, model = 0;
+    for (let i = 0; i < m.length; i += 4) {
+      const hi = Math.max(m[i], m[i + 1], m[i + 2]), lo = Math.min(m[i], m[i + 1], m[i + 2]);
+      if (hi - lo > 90) dots++; else if (hi > 60) model++;
+    }
+    // Each template picture: lit pixels in the patch (top) and in the glyphs (bottom).
+    const pics = [...document.querySelectorAll("#hits-templates canvas")].map((c) => {
+      const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+      const half = c.width * c.width; // pixels of one square panel
+      let top = 0, bottom = 0;
+      for (let i = 0; i < c.width * c.height; i++) if (d[4 * i] > 40) { if (i < half) top++; else if (i >= c.width * (c.width + 2)) bottom++; }
+      return { top, bottom, w: c.width, h: c.height };
+    });
+    select.value = "edges"; select.dispatchEvent(new Event("change")); await tick();
+    const hiddenElsewhere = document.getElementById("hits-panel").hidden;
+    select.value = "hits"; select.dispatchEvent(new Event("change")); await tick();
+    slider.focus();
+    return { panelShown, k10, k1, dots, model, pics, hiddenElsewhere, time: window.fineposeViewTimes.hits };
+  }, { imageUrl: pair.image });
+  await page.keyboard.press("ArrowRight");
+  const hk = await page.evaluate(() => ({ value: document.getElementById("hits-k").value, out: document.getElementById("hits-k-out").value, hits: window.fineposeHits }));
+  console.log(`  info hits view: ${hv.k10.hits} hits at k = 10, ${hv.k1.hits} at k = 1 (${hv.k10.points} points), ${hv.pics.length} template pictures, ${hv.dots} dot pixels on the model, ${hv.time.toFixed(1)} ms`);
+  t.ok(hv.panelShown && hv.hiddenElsewhere, "the hits panel shows with the hits view only", JSON.stringify(hv));
+  t.ok(hv.k1.hits >= 1 && hv.k1.hits <= hv.k1.points && hv.k1.hits < hv.k10.hits && hv.k10.hits <= 10 * hv.k10.points && hv.k1.pixels < hv.k10.pixels,
+    "the top-k slider keeps each point's best k hits: at most one per point at k = 1, fewer drawn than at k = 10", JSON.stringify({ k1: hv.k1, k10: hv.k10 }));
+  t.ok(hv.dots >= 8 * 12 && hv.model > 2000, "the inset shows the model with its interest points as coloured dots", JSON.stringify({ dots: hv.dots, model: hv.model }));
+  t.ok(hv.pics.length >= Math.min(8, hv.k10.points) && hv.pics.every((p) => p.top >= 6 && p.bottom >= 20 && p.h === 2 * p.w + 2),
+    "each point's template is drawn: its edge patch and the glyphs of its positive weights", JSON.stringify(hv.pics.slice(0, 6)));
+  t.ok(hk.value === "2" && hk.out === "2" && hk.hits.k === 2 && hk.hits.hits > hv.k1.hits, "the top-k slider answers the keyboard", JSON.stringify(hk));
 
   // ---- The result views (Fig. 9) and the score by term ----
   const verifyDim = Number(/pub const VERIFY_DIM: usize = (\d+);/.exec(readFileSync(join(ROOT, "src/session.rs"), "utf8"))?.[1]);
