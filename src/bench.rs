@@ -1,5 +1,6 @@
-//! The fixed inputs and the units of work of the benchmarks (issues 2, 4 and 10), shared by the
-//! native bench programs (`src/bin/bench_render.rs`, `src/bin/bench_features.rs`, `--json`) and the
+//! The fixed inputs and the units of work of the benchmarks (issues 2, 4, 5 and 10), shared by the
+//! native bench programs (`src/bin/bench_render.rs`, `src/bin/bench_features.rs`,
+//! `src/bin/bench_train.rs`, `--json`) and the
 //! wasm bench exports (the end of `src/wasm.rs`, driven by `scripts/bench/*.mjs`), so that both
 //! sides time exactly the same work on exactly the same inputs.
 //!
@@ -18,6 +19,10 @@ use crate::image::hog::{PyramidParams, hog, hog_pyramid};
 use crate::image::hough::{HoughParams, PolarLine, hough_lines, line_segments};
 use crate::image::lbp::{LbpMethod, local_binary_pattern};
 use crate::image::superpixels::{SuperpixelParams, felzenszwalb_rgb};
+use crate::detect::background::BackgroundStats;
+use crate::detect::lda::{LdaOptions, LdaSolver, train_cluster};
+use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
+use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
 use crate::preview::{OUTLINE_CREASE_DEG, PreviewView, preview_camera};
 use crate::render::{EdgeOptions, MeshEdges, Renderer, outline_segments};
@@ -228,9 +233,85 @@ fn pyramid_sizes(width: u32, height: u32, params: &PyramidParams) -> Vec<(u32, u
     sizes
 }
 
+/// Detector training at model load (issue 5), as the session's model and detectors stages do it
+/// for one catalog model: the setup (mesh edges, 3D interest points, viewpoint clusters), Σ + λI
+/// assembled from the embedded background statistics and factored once ([`LdaSolver`]), then
+/// every cluster's templates ([`train_cluster`]: a render, its edge map, a HOG per visible point
+/// and two triangular solves each). Default [`InterestOptions`], [`ViewpointOptions`] and
+/// [`LdaOptions`], the session's.
+#[derive(Debug, Clone)]
+pub struct TrainBench {
+    mesh: Mesh,
+    stats: BackgroundStats,
+    points: Vec<InterestPoint>,
+    clusters: Vec<ViewpointCluster>,
+    solver: Option<LdaSolver>,
+    renderer: Renderer,
+}
+
+impl TrainBench {
+    /// A bench for `mesh` with the embedded background statistics; nothing trained yet.
+    pub fn new(mesh: Mesh) -> Result<Self, Error> {
+        let stats = BackgroundStats::embedded()?;
+        Ok(Self { mesh, stats, points: Vec::new(), clusters: Vec::new(), solver: None, renderer: Renderer::new() })
+    }
+
+    /// The model's triangle count.
+    pub fn triangles(&self) -> usize {
+        self.mesh.triangles().len()
+    }
+
+    /// Mesh edges, interest points and viewpoint clusters (the session's model stage without the
+    /// factor); returns the number of interest points.
+    pub fn setup(&mut self) -> usize {
+        let edges = MeshEdges::new(&self.mesh);
+        self.points = interest_points(&self.mesh, &edges, &InterestOptions::default());
+        self.clusters = viewpoint_clusters(&self.mesh, &ViewpointOptions::default());
+        self.points.len()
+    }
+
+    /// The number of viewpoint clusters (after [`Self::setup`]).
+    pub fn clusters(&self) -> usize {
+        self.clusters.len()
+    }
+
+    /// Assembles and factors `Σ + λI` ([`LdaSolver::new`]); returns its side (`cells² · 31`).
+    pub fn factor(&mut self) -> Result<usize, Error> {
+        let o = LdaOptions::default();
+        self.solver = Some(LdaSolver::new(&self.stats, o.cells, o.lambda)?);
+        Ok((o.cells * o.cells) as usize * crate::image::hog::HOG_DIMS)
+    }
+
+    /// Every cluster's templates with the factor of [`Self::factor`] (made first if missing);
+    /// returns the number of templates.
+    pub fn templates(&mut self) -> Result<usize, Error> {
+        if self.solver.is_none() {
+            self.factor()?;
+        }
+        let Some(solver) = self.solver.as_ref() else { return Ok(0) };
+        let o = LdaOptions::default();
+        let mut templates = Vec::new();
+        for c in &self.clusters {
+            train_cluster(&self.mesh, &self.points, c, solver, &o, &mut self.renderer, &mut templates);
+        }
+        Ok(templates.len())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn training_bench_trains_what_the_library_trains() {
+        let mesh = crate::model::catalog::by_name("lack").unwrap().mesh;
+        let bank = crate::detect::lda::train_for_mesh(&mesh, &BackgroundStats::embedded().unwrap(), &ViewpointOptions::default(), &LdaOptions::default()).unwrap();
+        let mut b = TrainBench::new(mesh).unwrap();
+        assert_eq!(b.setup(), bank.points.len());
+        assert_eq!(b.clusters(), bank.clusters.len());
+        assert_eq!(b.factor().unwrap(), 279);
+        assert_eq!(b.templates().unwrap(), bank.templates.len());
+    }
 
     #[test]
     fn pyramid_sizes_match_the_hog_pyramid() {

@@ -773,6 +773,42 @@ mod bench_exports {
         }
     }
 
+    /// Detector training at load for a catalog model ([`crate::bench::TrainBench`]).
+    #[wasm_bindgen]
+    pub struct BenchTrain {
+        inner: crate::bench::TrainBench,
+    }
+
+    #[wasm_bindgen]
+    impl BenchTrain {
+        /// The catalog model `name` (e.g. `"lack"`), nothing trained yet.
+        #[wasm_bindgen(constructor)]
+        pub fn new(name: &str) -> Result<BenchTrain, JsError> {
+            let model = crate::model::catalog::by_name(name).ok_or_else(|| JsError::new(&format!("There is no catalog model named {name:?}.")))?;
+            crate::bench::TrainBench::new(model.mesh).map(|inner| BenchTrain { inner }).map_err(js_error)
+        }
+        /// The model's triangle count.
+        pub fn triangles(&self) -> usize {
+            self.inner.triangles()
+        }
+        /// Mesh edges, interest points, viewpoint clusters; returns the point count.
+        pub fn setup(&mut self) -> usize {
+            self.inner.setup()
+        }
+        /// The number of viewpoint clusters.
+        pub fn clusters(&self) -> usize {
+            self.inner.clusters()
+        }
+        /// Factors Σ + λI; returns its side.
+        pub fn factor(&mut self) -> Result<usize, JsError> {
+            self.inner.factor().map_err(js_error)
+        }
+        /// Trains every template; returns their count.
+        pub fn templates(&mut self) -> Result<usize, JsError> {
+            self.inner.templates().map_err(js_error)
+        }
+    }
+
     /// One photo prepared for the image-feature stages ([`crate::bench::FeatureBench`]).
     #[wasm_bindgen]
     pub struct BenchFeatures {
