@@ -1,7 +1,7 @@
 //! Experiment data: the refined candidates of photos that do not contain the model (every one a
 //! negative), as JSON lines in `collect_verify`'s format (`err` = 1e9), for learning a verification
 //! score that also knows what clutter looks like.
-//! `cargo run --release --example collect_empty -- PHOTOS_DIR MODELS_DIR [known]`
+//! `cargo run --release --example collect_empty -- PHOTOS_DIR MODELS_DIR [all]`
 use finepose::image::decode::{DecodeLimits, decode_image};
 use finepose::session::{Session, SessionOptions, Stage, Units};
 
@@ -15,8 +15,14 @@ fn main() {
     model_paths.sort();
     for (k, p) in photo_paths.iter().enumerate() {
         let Ok(photo) = decode_image(&std::fs::read(p).unwrap(), &DecodeLimits::default()) else { continue };
-        // Two models per photo, in turn over the catalog; a typical focal length (1.2 × the long side).
-        for m in [&model_paths[(2 * k) % model_paths.len()], &model_paths[(2 * k + 1) % model_paths.len()]] {
+        // Two models per photo, in turn over the catalog (every model with a third argument `all`);
+        // a typical focal length (1.2 × the long side).
+        let chosen: Vec<&std::path::PathBuf> = if args.get(3).is_some_and(|a| a == "all") {
+            model_paths.iter().collect()
+        } else {
+            vec![&model_paths[(2 * k) % model_paths.len()], &model_paths[(2 * k + 1) % model_paths.len()]]
+        };
+        for m in chosen {
             let mesh = finepose::model::gltf::load_model(&std::fs::read(m).unwrap(), &|_| None).unwrap().mesh;
             let f = 1.2 * photo.original_width.max(photo.original_height) as f64;
             let mut s = Session::new(mesh, photo.clone(), SessionOptions { focal_px: Some(f), ..SessionOptions::default() }).unwrap();

@@ -375,6 +375,13 @@ pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
 /// [`ScoreWeights`] with the focal length estimated.
 pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 
+/// The detection score from which finepose calls an object found: no top detection of the 198
+/// sessions on the 22 training photographs without any object (every catalog model, f = 1.2 × the
+/// long side) reached it (their maximum 3.76, 99th percentile 2.72). On the 36 validation scenes
+/// (known f) 7 top detections score above it, all correct; below it lie 6 correct and 23 wrong
+/// tops, so a lower score means "unsure", not "absent" (docs/RESULTS.md, session 5).
+pub const CONFIDENT_SCORE: f64 = 3.8;
+
 /// Before refinement, NMS suppresses a candidate by box overlap only once this many kept ones overlap
 /// it ([`NmsOptions::max_overlapping`]): two poses per image region reach refinement, so a wrong pose
 /// scored first cannot remove the right one before verification (known-f sym AP@0.1 on the second

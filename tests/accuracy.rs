@@ -9,7 +9,7 @@ use finepose::eval::scenes::{SceneConfig, SceneModel, generate};
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::image::decode::{DecodeLimits, Photo, decode_image};
 use finepose::model::catalog::catalog;
-use finepose::session::{Session, SessionOptions};
+use finepose::session::{CONFIDENT_SCORE, Session, SessionOptions};
 
 const SCENES: u64 = 8;
 
@@ -136,4 +136,33 @@ fn an_image_with_two_models_finds_both() {
         eprintln!("scenes {i}+{j}: {} boxed with IoU {overlap:.2}", object.model);
         assert!(overlap >= 0.5, "{} in the two-model image: the top detection's box IoU is {overlap:.2}", object.model);
     }
+}
+
+/// Photos without any object (the five validation photographs), every catalog model, a typical
+/// focal length (1.2 × the long side, as a phone's main camera): no top detection may reach
+/// [`CONFIDENT_SCORE`], the score from which the tool calls an object found. The threshold was set
+/// from the 22 training photographs only (docs/RESULTS.md), so this is a held-out check.
+#[test]
+fn photos_without_the_object_give_no_confident_detection() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fetched/photos/val");
+    let mut paths: Vec<_> = std::fs::read_dir(&dir).expect("validation photos").filter_map(|e| e.ok().map(|e| e.path())).collect();
+    paths.retain(|p| p.extension().is_some_and(|x| x == "jpg" || x == "png"));
+    paths.sort();
+    let models = catalog();
+    let mut worst = (f64::NEG_INFINITY, String::new());
+    for p in &paths {
+        let photo = decode_image(&std::fs::read(p).expect("photo"), &DecodeLimits::default()).expect("decode");
+        let focal = 1.2 * f64::from(photo.original_width.max(photo.original_height));
+        for m in &models {
+            let options = SessionOptions { focal_px: Some(focal), ..SessionOptions::default() };
+            let mut s = Session::new(m.mesh.clone(), photo.clone(), options).expect("session");
+            let score = s.run(|_| {}).expect("run").detections.first().map_or(f64::NEG_INFINITY, |d| d.score);
+            let name = format!("{} in {}", m.name, p.file_name().unwrap_or_default().to_string_lossy());
+            eprintln!("{name}: top score {score:.2}");
+            if score > worst.0 {
+                worst = (score, name);
+            }
+        }
+    }
+    assert!(worst.0 < CONFIDENT_SCORE, "{}: a photo without the object scored {:.2}, at or above {CONFIDENT_SCORE}", worst.1, worst.0);
 }

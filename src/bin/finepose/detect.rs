@@ -49,6 +49,9 @@ pub struct DetectArgs {
     /// Candidates refined and verified after NMS (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().refine_top)]
     refine_top: usize,
+    /// Refinement iterations per refined candidate (speed/accuracy).
+    #[arg(long, default_value_t = SessionOptions::default().refine_iterations)]
+    refine_iterations: u32,
     /// Process only the i-th of n deterministic slices of --images (e.g. 2/8), for fanning out.
     #[arg(long)]
     shard: Option<String>,
@@ -74,7 +77,7 @@ pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectA
     }
     let focal = focal.or(exif.map(|e| e.focal_px));
     for (name, mesh) in models {
-        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), score_top: a.score_top.max(1), refine_top: a.refine_top.max(1), ..SessionOptions::default() };
+        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), score_top: a.score_top.max(1), refine_top: a.refine_top.max(1), refine_iterations: a.refine_iterations.max(1), ..SessionOptions::default() };
         let mut session = Session::new(mesh.clone(), photo.clone(), options).map_err(|e| e.to_string())?;
         let mut timings: BTreeMap<Stage, f64> = BTreeMap::new();
         let mut t = Instant::now();

@@ -1,0 +1,78 @@
+// Accuracy in the page, one generated scene per catalog model (issue 8): each scene is made at test
+// time by `finepose scenes` (unoccluded, no blur or noise, over the validation photographs, which
+// neither the background statistics nor the learnt scores saw), loaded by the URL API with its true
+// focal length, run to `done`, and the top detection is scored against the ground truth by the
+// native evaluator (symmetric Eq. 9). The floor is the rate measured when the test was written,
+// rounded down: a change that loses correct poses in the page fails here. The issue's goal is 80 %;
+// docs/RESULTS.md has the rate on 36 such scenes.
+import { ROOT, serve, browser, checks } from "./harness.mjs";
+import { execFileSync } from "node:child_process";
+import { mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join, relative } from "node:path";
+
+const FINEPOSE = join(ROOT, "target/release/finepose");
+const SEED = process.env.CATALOG_SEED ?? "8101";
+// Scenes (of 9) whose top detection must be within Eq. 9 < 0.1: measured 6 of 9 (seed 8101, 2026-12-16;
+// natively, 15 of 36 clean unoccluded scenes of seed 2001 have a correct top, docs/RESULTS.md).
+const FLOOR = 5;
+// The longest task the runs may have, ms (as in detect.test.mjs).
+const LONGEST_TASK_MS = 80;
+
+const models = JSON.parse(readFileSync(join(ROOT, "www/assets/models/catalog.json"), "utf8"));
+const names = (Array.isArray(models) ? models : models.models).map((m) => (typeof m === "string" ? m : m.file ?? `${m.name}.glb`));
+const sceneRoot = join(ROOT, "target", `catalog-test-${process.pid}`);
+const work = mkdtempSync(join(tmpdir(), "finepose-catalog-"));
+const backgrounds = join(ROOT, "tests/data/fetched/photos/val");
+
+/** Symmetric Eq. 9 of the page's top detection against the scene's truth, by the native evaluator. */
+function topError(dir, detections) {
+  const det = join(work, "det");
+  rmSync(det, { recursive: true, force: true });
+  mkdirSync(det);
+  writeFileSync(join(det, "0000.json"), JSON.stringify({ detections: detections.slice(0, 1) }));
+  execFileSync(FINEPOSE, ["eval", "--gt", join(dir, "gt"), "--det", det, "--models", join(dir, "models"), "--symmetric", "--json", join(work, "eval.json")], { stdio: "ignore" });
+  const e = JSON.parse(readFileSync(join(work, "eval.json"), "utf8"));
+  return e.per_model?.[Object.keys(e.per_model)[0]]?.median_err ?? e.mean.median_err;
+}
+
+const t = checks();
+const server = await serve();
+const { context, close } = await browser();
+try {
+  const page = await context.newPage();
+  await page.addInitScript(() => {
+    window.__longTasks = [];
+    new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__longTasks.push(e.duration); }).observe({ type: "longtask", buffered: true });
+  });
+  const rows = [];
+  for (const name of names) {
+    const dir = join(sceneRoot, name.replace(/\.glb$/, ""));
+    execFileSync(FINEPOSE, ["scenes", "--out", dir, "--seed", SEED, "--count", "1", "--models", join(ROOT, "www/assets/models", name),
+      "--backgrounds", backgrounds, "--occluded", "0", "--clean"], { stdio: "ignore" });
+    const gt = JSON.parse(readFileSync(join(dir, "gt/0000.json"), "utf8")).objects[0];
+    const rel = relative(join(ROOT, "www"), dir);
+    const image = readdirSync(join(dir, "images"))[0];
+    const q = new URLSearchParams({ model: `${rel}/models/${name}`, image: `${rel}/images/${image}`, focal: String(gt.f), run: "1" });
+    const t0 = Date.now();
+    await page.goto(`${server.url}/www/?${q}`);
+    await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 180000 });
+    const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__longTasks }));
+    const d = r.result?.detections ?? [];
+    const err = r.state === "done" && d.length ? topError(dir, d) : Infinity;
+    rows.push({ name, err, seconds: (Date.now() - t0) / 1000, longest: Math.max(0, ...r.long), state: r.state, error: r.error });
+    console.log(`  info ${name}: top-1 Eq. 9 ${err.toFixed(3)}, ${((Date.now() - t0) / 1000).toFixed(1)} s, longest task ${Math.round(Math.max(0, ...r.long))} ms`);
+  }
+  t.ok(rows.every((r) => r.state === "done"), "every catalog scene runs to done in the page", JSON.stringify(rows.filter((r) => r.state !== "done")));
+  const correct = rows.filter((r) => r.err < 0.1).length;
+  console.log(`  info ${correct} of ${rows.length} top detections within Eq. 9 < 0.1 (goal 80 %)`);
+  t.ok(correct >= FLOOR, `at least ${FLOOR} of ${rows.length} catalog scenes have a correct top detection`, `${correct}`);
+  const longest = Math.max(...rows.map((r) => r.longest));
+  t.ok(longest <= LONGEST_TASK_MS, `no long task over ${LONGEST_TASK_MS} ms in ${rows.length} runs`, `${Math.round(longest)} ms`);
+} finally {
+  await close();
+  server.stop();
+  rmSync(sceneRoot, { recursive: true, force: true });
+  rmSync(work, { recursive: true, force: true });
+}
+t.finish();
