@@ -7,9 +7,10 @@ error is below 0.1. The model is a logistic regression on the features (pointwis
 comparable across photos, as AP needs), L2-regularised; the regularisation is chosen on the
 validation lines by the number of scenes whose top candidate is correct.
 
-    scripts/train_verify.py [--kind refined|pre] [--threshold T] [--k K] TRAIN.jsonl VAL.jsonl [VAL2.jsonl ...]
+    scripts/train_verify.py [--kind refined|pre] [--threshold T] [--k K] [--columns 0,1,2] TRAIN.jsonl[,TRAIN2.jsonl] VAL.jsonl [VAL2.jsonl ...]
 
-`--lambda L` forces the regularisation (one of the grid's values). `--kind refined` (the default) learns VERIFY_WEIGHTS from refined candidates; `--kind pre` learns
+`--lambda L` forces the regularisation (one of the grid's values); `--columns` learns on a subset of the
+features (SCREEN_WEIGHTS: `--kind pre --k 24 --columns 0,1,2,11,13,14`, the features known before G(P)). `--kind refined` (the default) learns VERIFY_WEIGHTS from refined candidates; `--kind pre` learns
 PRESELECT_WEIGHTS from the scored candidates before refinement (positive: error below T, default
 0.1), chosen by the number of scenes with a positive among their top K (default 16).
 """
@@ -21,6 +22,7 @@ import numpy as np
 
 KIND, THRESHOLD, K = "refined", 0.1, 1
 FORCED_LAMBDA = [None]
+COLUMNS = [None]  # --columns: learn on these feature columns (and the bias) only, the rest weigh 0
 
 
 def load(paths):
@@ -102,10 +104,17 @@ def main():
             K = int(value)
         elif flag == "--lambda":
             FORCED_LAMBDA[0] = float(value)
+        elif flag == "--columns":
+            COLUMNS[0] = [int(c) for c in value.split(",")]
     if KIND == "pre" and "--k" not in sys.argv:
         K = 16
-    xt, yt, st = load([args[0]])
+    xt, yt, st = load(args[0].split(","))
     xv, yv, sv = load(args[1:])
+    if COLUMNS[0] is not None:
+        # Zero the unused columns: their weights come out 0 (standardisation leaves them 0).
+        keep = np.zeros(xt.shape[1], dtype=bool)
+        keep[COLUMNS[0] + [xt.shape[1] - 1]] = True
+        xt, xv = xt * keep, xv * keep
     base = np.zeros(xt.shape[1]); base[1] = 1.0
     print(f"train: {len(yt)} candidates, {int(yt.sum())} positive, {len(set(st))} scenes; val: {len(yv)}, {int(yv.sum())} positive, {len(set(sv))} scenes")
     print(f"top-{K} hits below {THRESHOLD} ({KIND})")
@@ -129,7 +138,8 @@ def main():
         tr, vl = top1(xt, yt, st, w), top1(xv, yv, sv, w)
         print(f"listwise lambda {lam:g}: train top-1 {tr[0]}/{tr[1]}, val top-1 {vl[0]}/{vl[1]}")
     print("chosen lambda", best[1])
-    print(("PRESELECT_WEIGHTS" if KIND == "pre" else "VERIFY_WEIGHTS") + " = [" + ", ".join(f"{v:.6}" for v in best[2]) + "]")
+    name = "SCREEN_WEIGHTS" if COLUMNS[0] is not None else "PRESELECT_WEIGHTS" if KIND == "pre" else "VERIFY_WEIGHTS"
+    print(name + " = [" + ", ".join(f"{v:.6}" for v in best[2]) + "]")
 
 
 if __name__ == "__main__":

@@ -98,6 +98,11 @@ pub struct SessionOptions {
     /// with 112, 0.43 / 0.61 with 160; unknown f unchanged; each candidate costs ~15 ms of G(P) and
     /// coverage).
     pub score_top: usize,
+    /// Of those, the candidates (best by the screening score, [`SCREEN_WEIGHTS`]: edge coverage,
+    /// inliers, size, one render each) that get G(P) and the SVM score. Default: 32 (on the 36
+    /// validation scenes a correct candidate among the 16 chosen for refinement in 21 scenes, 19
+    /// with all 96; docs/RESULTS.md, session 5).
+    pub full_top: usize,
     /// Candidates refined on the global alignment after NMS; only refined candidates are
     /// reported. Default: 16.
     pub refine_top: usize,
@@ -120,6 +125,7 @@ impl Default for SessionOptions {
             candidates_per_seed: 40,
             iterations_per_seed: 150,
             score_top: 96,
+            full_top: 32,
             refine_top: 16,
             refine_iterations: 10,
             report_top: 5,
@@ -270,11 +276,13 @@ struct ScoreJob {
     refined: bool,
     started: bool,
     features: Option<[f64; crate::score::FEATURE_DIM]>,
+    /// The pose's coverages when the screening measured them already.
+    coverages: Option<[f64; 5]>,
 }
 
 impl ScoreJob {
     fn new(proposal: Proposal, inliers: usize, d_cost: f64, refined: bool) -> Self {
-        Self { proposal, inliers, d_cost, refined, started: false, features: None }
+        Self { proposal, inliers, d_cost, refined, started: false, features: None, coverages: None }
     }
 }
 
@@ -285,6 +293,7 @@ enum Cursor {
     Correspondences,
     Group,
     Candidates(usize),
+    Screening(usize),
     Scoring(usize),
     Nms,
     Refinement(usize),
@@ -372,6 +381,14 @@ pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
     verify: [1.18988, 1.36525, 1.5052, -0.0607704, 1.94485, 0.319705, -0.286365, -0.027053, 0.159858, -0.0572056, -0.890152, -0.480389, 0.101754, 1.70736, 0.479575, -1.9162],
 };
 
+/// The screening score over the entries of [`Session::verification_features`] known before G(P)
+/// (oriented coverage at 1.5/3/5 px, inliers, covered edge pixels, projected size; the others weigh
+/// 0): which of the [`SessionOptions::score_top`] candidates get G(P). Learnt by
+/// `scripts/train_verify.py --kind pre --k 24 --columns 0,1,2,11,13,14` over the unrefined candidates
+/// of the 168 training scenes (positive: Eq. 9 below 0.1), chosen by the validation scenes with a
+/// positive among their top 24 (23 of 36; 27 have one among all 96).
+pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [0.406685, 0.560273, 3.14099, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.13658, 0.0, 2.61484, -0.116567, -2.64299];
+
 /// [`ScoreWeights`] with the focal length estimated.
 pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 
@@ -432,6 +449,10 @@ pub struct Session {
     detections2d: Vec<Detection2d>,
     searches: Vec<Search>,
     raw: Vec<(Proposal, usize, f64)>,
+    /// The coverages of `raw[i]` ([`ScoredCandidate::coverages`]), measured by the screening.
+    screen: Vec<[f64; 5]>,
+    /// How many candidates the screening measured.
+    screened: usize,
     scored: Vec<ScoredCandidate>,
     kept: Vec<usize>,
     renderer: Renderer,
@@ -489,6 +510,8 @@ impl Session {
             detections2d: Vec::new(),
             searches: Vec::new(),
             raw: Vec::new(),
+            screen: Vec::new(),
+            screened: 0,
             scored: Vec::new(),
             kept: Vec::new(),
             renderer: Renderer::new(),
@@ -542,7 +565,7 @@ impl Session {
             Cursor::Detectors(_) => Stage::Detectors,
             Cursor::Correspondences => Stage::Correspondences,
             Cursor::Group | Cursor::Candidates(_) => Stage::Candidates,
-            Cursor::Scoring(_) | Cursor::Nms => Stage::Scoring,
+            Cursor::Screening(_) | Cursor::Scoring(_) | Cursor::Nms => Stage::Scoring,
             Cursor::Refinement(_) | Cursor::Finish => Stage::Refinement,
             Cursor::Done => Stage::Done,
         }
@@ -563,8 +586,10 @@ impl Session {
             },
             Cursor::Group => (0, 1),
             Cursor::Candidates(g) => (g, self.searches.len()),
-            Cursor::Scoring(i) => (i, self.raw.len()),
-            Cursor::Nms => (self.raw.len(), self.raw.len()),
+            // A screening unit (one render) counts a third of a scoring unit (G(P)).
+            Cursor::Screening(i) => (i, self.raw.len() + 3 * self.raw.len().min(self.options.full_top)),
+            Cursor::Scoring(i) => (self.screened + 3 * i, self.screened + 3 * self.raw.len()),
+            Cursor::Nms => (1, 1),
             Cursor::Refinement(i) => (i, self.kept.len().min(self.options.refine_top)),
             Cursor::Finish => (1, 1),
             Cursor::Done => (1, 1),
@@ -624,13 +649,25 @@ impl Session {
                     if self.searches[g].step(SEARCH_UNIT) { Cursor::Candidates(g + 1) } else { Cursor::Candidates(g) }
                 } else {
                     self.rank_candidates();
+                    Cursor::Screening(0)
+                }
+            }
+            Cursor::Screening(i) => {
+                if i < self.raw.len() {
+                    let pose = self.raw[i].0;
+                    let cov = self.coverages(&pose, false)?;
+                    self.screen.push(cov);
+                    Cursor::Screening(i + 1)
+                } else {
+                    self.screen_candidates();
                     Cursor::Scoring(0)
                 }
             }
             Cursor::Scoring(i) => {
                 if i < self.raw.len() {
                     let (proposal, inliers, d_cost) = self.raw[i];
-                    let mut job = self.job.take().unwrap_or_else(|| ScoreJob::new(proposal, inliers, d_cost, false));
+                    let coverages = self.screen.get(i).copied();
+                    let mut job = self.job.take().unwrap_or_else(|| ScoreJob { coverages, ..ScoreJob::new(proposal, inliers, d_cost, false) });
                     match self.score_unit(&mut job)? {
                         Some(s) => {
                             self.scored.push(s);
@@ -879,6 +916,36 @@ impl Session {
         self.searches.clear();
     }
 
+    /// The screening score of `raw[i]`: [`SCREEN_WEIGHTS`] over the features known before G(P).
+    fn screening_score(&self, i: usize) -> f64 {
+        let (_, inliers, _) = self.raw[i];
+        let probe = ScoredCandidate {
+            proposal: self.raw[i].0,
+            inliers,
+            d_cost: 0.0,
+            features: Vec::new(),
+            score: 0.0,
+            refined: false,
+            coverage: None,
+            coverages: self.screen.get(i).copied(),
+        };
+        self.verification_features(&probe).map_or(f64::NEG_INFINITY, |x| x.iter().zip(&SCREEN_WEIGHTS).map(|(a, b)| a * b).sum())
+    }
+
+    /// Keeps the [`SessionOptions::full_top`] candidates best by the screening score (a given start
+    /// always), in their (inliers, D) order.
+    fn screen_candidates(&mut self) {
+        self.screened = self.raw.len();
+        let given = usize::from(self.options.initial.is_some());
+        let mut order: Vec<(usize, f64)> = (given..self.raw.len()).map(|i| (i, self.screening_score(i))).collect();
+        order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        order.truncate(self.options.full_top.saturating_sub(given));
+        let mut keep: Vec<usize> = (0..given).chain(order.into_iter().map(|(i, _)| i)).collect();
+        keep.sort_unstable();
+        self.raw = keep.iter().map(|&i| self.raw[i]).collect();
+        self.screen = keep.iter().map(|&i| self.screen[i]).collect();
+    }
+
     /// One unit of scoring `job`: the render of G(P), a part of G(P), or (last) the SVM score of
     /// Eq. 1 and the coverages; the scored candidate after the last.
     fn score_unit(&mut self, job: &mut ScoreJob) -> Result<Option<ScoredCandidate>, SessionError> {
@@ -894,7 +961,10 @@ impl Session {
             return Ok(None);
         };
         let score = self.svm.score(&x).map_err(|x| e(&x))?;
-        let coverages = Some(self.coverages(&job.proposal)?);
+        let coverages = Some(match job.coverages {
+            Some(c) => c,
+            None => self.coverages(&job.proposal, true)?,
+        });
         Ok(Some(ScoredCandidate {
             proposal: job.proposal,
             inliers: job.inliers,
@@ -977,11 +1047,11 @@ impl Session {
     }
 
     /// The edge evidence of `pose` ([`ScoredCandidate::coverages`]; zeros when nothing renders),
-    /// from the render G(P) just made of it when there is one.
-    fn coverages(&mut self, pose: &Proposal) -> Result<[f64; 5], SessionError> {
+    /// from the render G(P) just made of it when `after_g` and there is one, else from its own render.
+    fn coverages(&mut self, pose: &Proposal, after_g: bool) -> Result<[f64; 5], SessionError> {
         let (w, h) = self.size();
         let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
-        let counts = match self.scorer.render_at(pose, w, h) {
+        let counts = match self.scorer.render_at(pose, w, h).filter(|_| after_g) {
             Some(render) => render_coverage_counts(render, features, &COVERAGE_RADII_PX),
             None => oriented_coverage_counts(&mut self.renderer, &self.mesh, features, pose, &COVERAGE_RADII_PX),
         };
