@@ -52,11 +52,13 @@ try {
     const o = out.getContext("2d");
     o.fillStyle = "#fff";
     o.fillRect(0, 0, out.width, out.height);
-    views.forEach(([view, angle, caption, topK], k) => {
+    for (const [k, [view, angle, caption, topK]] of views.entries()) {
+      // Each view is drawn once the session's worker answers (window.fineposeDrawing).
       select.value = view;
       select.dispatchEvent(new Event("change"));
       if (angle !== undefined) { slider.value = String(angle); slider.dispatchEvent(new Event("input")); }
       if (topK !== undefined) { hitsK.value = String(topK); hitsK.dispatchEvent(new Event("input")); }
+      await window.fineposeDrawing;
       o.imageSmoothingQuality = "high";
       o.drawImage(canvas, cx, cy, cw, ch, k * (pw + 4), 0, pw, ph);
       o.font = "600 13px system-ui, sans-serif";
@@ -64,7 +66,7 @@ try {
       o.fillRect(k * (pw + 4), ph - 20, o.measureText(caption).width + 12, 20);
       o.fillStyle = "#fff";
       o.fillText(caption, k * (pw + 4) + 6, ph - 6);
-    });
+    }
     return out.toDataURL("image/png");
   }, [views, width]);
   const save = (name, dataUrl) => {
@@ -82,6 +84,7 @@ try {
     const select = document.getElementById("stage-view");
     select.value = "hits";
     select.dispatchEvent(new Event("change"));
+    return window.fineposeDrawing;
   });
   const panel = page.locator("#hits-panel");
   await panel.scrollIntoViewIfNeeded();

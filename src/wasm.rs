@@ -399,8 +399,9 @@ struct DetectorOptions {
     initial: Option<PoseIn>,
 }
 
-/// The whole detection pipeline, run a slice per animation frame: `step(budgetMs)` does work until
-/// the budget is spent (at least one indivisible unit) and returns `{stage, done, total, finished}`.
+/// The whole detection pipeline, run in slices (the page's worker, www/session-worker.js, or a slice per
+/// animation frame on the main thread): `step(budgetMs)` does work until the budget is spent (at
+/// least one indivisible unit) and returns `{stage, done, total, finished}`.
 #[wasm_bindgen]
 pub struct Detector {
     session: crate::session::Session,

@@ -1,34 +1,114 @@
-// The detection session on the page: Run / Cancel, a slice of work per animation frame, progress
-// per stage, the stage views (edges, HOG glyphs, distance transform, Hough lines, superpixels, LBP
-// codes, detector hits with their panel — top-k slider, interest points on the model, each point's
-// template —, candidate outlines, the result), the result views
-// of the paper's Fig. 9 (normals at the pose, a novel view textured from the photo) and the score by
-// term. All the vision happens in wasm; this module schedules and draws.
+// The detection session on the page: Run / Cancel, progress per stage, the stage views (edges, HOG
+// glyphs, distance transform, Hough lines, superpixels, LBP codes, detector hits with their panel —
+// top-k slider, interest points on the model, each point's template —, candidate outlines, the
+// result), the result views of the paper's Fig. 9 (normals at the pose, a novel view textured from
+// the photo) and the score by term. All the vision happens in wasm; this module schedules and draws.
+//
+// The session runs in a module Web Worker (session-worker.js): the worker steps it continuously and
+// posts its progress; the main thread draws the progress once per animation frame and asks the worker
+// for the arrays of the view it shows (session-views.js), so no session work runs on the main thread.
+// Without module workers (or with ?worker=0) the session runs here, a slice per animation frame.
+import { viewData } from "./session-views.js";
 
 const STAGES = ["image", "model", "detectors", "correspondences", "candidates", "scoring", "refinement"];
-// Work per animation frame: 12 ms leaves ~4 ms of a 60 Hz frame for drawing (at 8 ms the page spent
-// 2.1-2.4x its compute time waiting for frames: scripts/bench/page.mjs).
+// The worker's script, beside this module.
+const WORKER_URL = new URL("./session-worker.js", import.meta.url);
+// Work per animation frame when the session runs on the main thread (the fallback): 12 ms leaves ~4 ms
+// of a 60 Hz frame for drawing (at 8 ms the page spent 2.1-2.4x its compute time waiting for frames:
+// scripts/bench/page.mjs).
 const FRAME_BUDGET_MS = 12;
-// The stage view is redrawn at most this often during a run (drawing hundreds of candidate outlines
-// every frame took frame time from the work).
-const VIEW_REDRAW_MS = 100;
+// During a run the stage view is redrawn when the stage changes and, for the views that change within
+// a stage (LIVE_VIEWS), at most every VIEW_REDRAW_MS, and in the worker less often if its answers
+// would take more than VIEW_SHARE of its time: each answer is work taken from the session (12
+// candidate outlines are rendered, 9-18 ms a request in the worker; at 100 ms the views took 7-8 %).
+const VIEW_REDRAW_MS = 200;
+const VIEW_SHARE = 0.05;
+const LIVE_VIEWS = ["candidates"];
 // How many detections the score table shows side by side.
 const SCORE_COLUMNS = 3;
-// The views of the photo's features, drawn by the core (drawFeatureView).
+// How many candidate outlines the candidates view draws (the best brighter).
+const CANDIDATE_OUTLINES = 12;
+// The views of the photo's features, drawn by the core.
 const FEATURE_VIEWS = ["hog", "distance", "hough", "superpixels", "lbp"];
 // Pixels per HOG cell in the template pictures of the hits panel.
 const TEMPLATE_CELL_PX = 16;
+// The novel view's background (no photo behind it, as in Fig. 9).
+const NOVEL_BACKGROUND = "#1b1f24";
 
 /** The colour of 3D interest point `p`: its hits on the photo, its dot on the model, its template's frame. */
 export function pointColour(p) {
   return `hsl(${(p * 47) % 360} 90% 55%)`;
 }
-// The distance (pixels) at which the heat map is palest.
-const DISTANCE_CAP_PX = 40;
-// The novel view's background (no photo behind it, as in Fig. 9).
-const NOVEL_BACKGROUND = "#1b1f24";
 
-export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw }) {
+/** What a view request is refused with once its session is stopped (not an error: nothing to draw). */
+const STOPPED = Symbol("stopped");
+
+/**
+ * The session in a module worker: `ready` resolves true once its wasm is up (false if it cannot
+ * load: the caller falls back to the main thread), and `sliceMs` is then its slice of work (ms);
+ * `start(inputs)` begins the run; `view(req)` resolves with a view's data; `stop()` terminates the
+ * worker (its memory is released). `on` gets the worker's progress, done and error messages, and
+ * `on.failure(message)` an uncaught error in it. Throws if the browser cannot make a module worker.
+ */
+function workerSession(on) {
+  const worker = new Worker(WORKER_URL, { type: "module" });
+  const pending = new Map(); // id -> {resolve, reject}
+  let nextId = 0, stopped = false, isReady = false, settle;
+  const ready = new Promise((resolve) => { settle = resolve; });
+  worker.onmessage = ({ data: m }) => {
+    if (m.type === "ready") {
+      isReady = true;
+      session.sliceMs = m.sliceMs;
+      settle(true);
+    } else if (m.type === "fatal") settle(false);
+    else if (m.type === "reply") {
+      const p = pending.get(m.id);
+      pending.delete(m.id);
+      if (m.error !== undefined) p?.reject(new Error(m.error)); else p?.resolve(m.data);
+    } else on[m.type]?.(m);
+  };
+  worker.onerror = (e) => {
+    e.preventDefault();
+    if (isReady) on.failure(e.message || "the worker stopped"); else settle(false);
+  };
+  worker.onmessageerror = () => on.failure("a message from the worker could not be read");
+  const session = {
+    mode: "worker", ready, sliceMs: undefined,
+    start(inputs) { worker.postMessage({ type: "start", ...inputs }); },
+    view(req) {
+      if (stopped) return Promise.reject(STOPPED);
+      const id = ++nextId;
+      worker.postMessage({ type: "view", id, req });
+      return new Promise((resolve, reject) => pending.set(id, { resolve, reject }));
+    },
+    stop() {
+      stopped = true;
+      worker.terminate();
+      for (const p of pending.values()) p.reject(STOPPED);
+      pending.clear();
+    },
+  };
+  return session;
+}
+
+/**
+ * The session on the main thread (the fallback): a Detector of the page's own wasm instance, stepped
+ * by the caller; `view(req)` returns a view's data at once. Throws what the Detector's constructor throws.
+ */
+function mainSession(fp, model, photo, options) {
+  const detector = new fp.Detector(model, photo, options);
+  return {
+    mode: "main",
+    step: (budgetMs) => detector.step(budgetMs),
+    candidates: () => detector.candidateCount(),
+    result: () => ({ result: detector.result(), scores: detector.scoreTerms(SCORE_COLUMNS) }),
+    view: (req) => viewData(detector, model, req).data,
+    // After a panic inside wasm the handle may stay borrowed and refuse: it is dropped with the page's reference.
+    stop() { try { detector.free(); } catch { /* already unusable */ } },
+  };
+}
+
+export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw, useWorker = true }) {
   const ui = {
     run: $("run"), cancel: $("cancel"), view: $("stage-view"), bars: $("stage-bars"),
     results: $("results"), exportJson: $("export-json"), exportPng: $("export-png"), useFocal: $("use-focal"),
@@ -36,15 +116,20 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     lbpLegend: $("lbp-legend"), lbpSwatches: $("lbp-swatches"),
     hitsPanel: $("hits-panel"), hitsK: $("hits-k"), hitsKOut: $("hits-k-out"), hitsModel: $("hits-model"), hitsTemplates: $("hits-templates"),
   };
-  // What the hits panel shows, so that it is drawn once per detector and stage (not every redraw).
-  let panel = { detector: null, overview: false, templatesKey: "" };
+  // What the hits panel shows, so that it is drawn once per session and stage (not every redraw).
+  let panel = { session: null, overview: false, templatesKey: "" };
   // An off-screen canvas for the RGBA layers the core draws (normals, novel view), composited over the photo.
   const layer = document.createElement("canvas");
   const layerCtx = layer.getContext("2d");
-  // The last time (ms) each result view took to compute and draw, for tests and curious users.
+  // The last time (ms) each view took from its request to its pixels, for tests and curious users.
   window.fineposeViewTimes = {};
-  let job = null; // {detector, started, stageTimes, frame, cancelled}
-  let lastResult = null;
+  // Settles when the view last asked for is drawn (tests and scripts wait on it).
+  window.fineposeDrawing = Promise.resolve();
+  // The running detection: {session, started, latest (progress message), frame, steps, ...}.
+  let job = null;
+  let lastResult = null; // {session, json}: the finished run, whose session answers the views
+  let viewSeq = 0; // the number of the view last asked for; older answers are not drawn
+  let workersFailed = false; // a module worker could not start once: the main thread from then on
 
   // The LBP view's legend: the core's colour per code (8 neighbours), the non-uniform code last.
   const palette = fp.lbpPalette(8);
@@ -75,37 +160,82 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     });
   }
 
-  function drawView() {
-    const view = ui.view.value;
-    const d = job?.detector ?? lastResult?.detector;
-    ui.hitsPanel.hidden = view !== "hits" || !d || !app.photo;
-    ui.lbpLegend.hidden = view !== "lbp" || !d || !app.photo;
-    if (!app.photo || !app.image) return;
-    if (view === "pose" || !job && !lastResult) { redraw(); return; }
-    ctx.putImageData(app.image, 0, 0);
-    if (!d) return;
+  // ---- The views: a request to the session, its answer drawn ----
+
+  /** The request for the view the page shows, or null when it draws no session data. */
+  function viewRequest(session) {
     const { width, height } = app.photo;
-    if (view === "edges") {
-      const e = d.edgeMap();
-      if (e) {
-        const img = ctx.createImageData(width, height);
-        for (let i = 0; i < e.length; i++) {
-          const v = e[i] ? 255 : 0;
-          img.data[4 * i] = v; img.data[4 * i + 1] = v; img.data[4 * i + 2] = v; img.data[4 * i + 3] = 255;
-        }
-        ctx.putImageData(img, 0, 0);
+    const view = ui.view.value;
+    const req = { view, width, height };
+    if (view === "hits") {
+      const same = panel.session === session;
+      Object.assign(req, {
+        k: Number(ui.hitsK.value), cell: TEMPLATE_CELL_PX, templatesKey: same ? panel.templatesKey : "",
+        overview: same && panel.overview ? null : { width: ui.hitsModel.width, height: ui.hitsModel.height },
+      });
+    } else if (view === "novel") req.angle = Number(ui.angle.value);
+    else if (view === "candidates") req.candidates = CANDIDATE_OUTLINES;
+    return req;
+  }
+
+  /**
+   * Draws the view the page shows: the pose view (main.js) or the photo before any run, else the
+   * photo and what the session has for the view, once it answers. Returns (and keeps in
+   * window.fineposeDrawing) a promise that settles when it is drawn.
+   */
+  function drawView() {
+    const seq = ++viewSeq;
+    const view = ui.view.value;
+    const session = job?.session ?? lastResult?.session;
+    ui.hitsPanel.hidden = view !== "hits" || !session || !app.photo;
+    ui.lbpLegend.hidden = view !== "lbp" || !session || !app.photo;
+    let drawn = Promise.resolve();
+    if (app.photo && app.image) {
+      if (view === "pose" || !job && !lastResult) redraw();
+      else if (!session?.view) ctx.putImageData(app.image, 0, 0); // the worker is still starting
+      else {
+        const req = viewRequest(session);
+        const t0 = performance.now();
+        const paint = (data) => {
+          if (seq !== viewSeq) return; // a newer view was asked for meanwhile
+          const p0 = performance.now();
+          paintView(req, data, session);
+          const now = performance.now();
+          window.fineposeViewTimes[view] = now - t0;
+          if (job?.session === session && session.mode === "worker") job.steps.draw(now - p0);
+        };
+        const failed = (e) => { if (e !== STOPPED && seq === viewSeq) showViewError(view, e); };
+        if (session.mode === "main") {
+          try { paint(session.view(req)); } catch (e) { failed(e); }
+        } else drawn = session.view(req).then(paint, failed);
       }
-    } else if (FEATURE_VIEWS.includes(view)) {
-      drawFeatureView(d, view, width, height);
-    } else if (view === "normals" || view === "novel") {
-      drawResultView(d, view, width, height);
-    } else if (view === "hits") {
-      drawHits(d);
-    } else {
-      // Candidates (the best brighter) or the result: the reported best detection once finished, the
-      // best-scored candidate so far while running.
-      const best = view === "result" ? d.detectionOutline(app.model, 0) : null;
-      const flat = best ? [best.length / 4, ...best] : d.candidateOutlines(app.model, view === "result" ? 1 : 12);
+    }
+    window.fineposeDrawing = drawn;
+    return drawn;
+  }
+
+  /** A view that cannot be drawn is reported; a running detection goes on. */
+  function showViewError(view, e) {
+    const message = `The ${view} view could not be drawn: ${e.message ?? e}`;
+    if (job) { document.body.dataset.error = message; $("error").textContent = message; $("error").hidden = false; } else setState("error", message);
+  }
+
+  /** The photo, and over it (or instead) view `req.view` from its data; the photo alone without data. */
+  function paintView(req, data, session) {
+    const { view, width, height } = req;
+    ctx.putImageData(app.image, 0, 0);
+    if (view === "hits") { paintHits(req, data, session); return; }
+    if (!data) return; // its stage is not reached yet, or no result yet: the photo alone
+    if (view === "hough") {
+      const seg = data.segments;
+      ctx.strokeStyle = "#19e3ff";
+      ctx.lineWidth = 1.5;
+      ctx.beginPath();
+      for (let i = 0; i + 3 < seg.length; i += 4) { ctx.moveTo(seg[i], seg[i + 1]); ctx.lineTo(seg[i + 2], seg[i + 3]); }
+      ctx.stroke();
+    } else if (view === "candidates" || view === "result") {
+      // The reported best detection once finished, the best-scored candidates so far while running.
+      const flat = data.outlines;
       let i = 0, rank = 0;
       while (i < flat.length) {
         const k = flat[i++];
@@ -116,67 +246,47 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
         ctx.stroke();
         rank++;
       }
+    } else if (view === "superpixels" || view === "normals") {
+      drawLayer(data.rgba, width, height, view === "normals" ? 0.85 : 1);
+    } else if (view === "novel") {
+      // Fig. 9: the model turned by the slider, textured from the photo, on a plain background.
+      ctx.fillStyle = NOVEL_BACKGROUND;
+      ctx.fillRect(0, 0, width, height);
+      drawLayer(data.rgba, width, height, 1);
+    } else {
+      // The edge map, HOG glyphs, distance heat map and LBP codes replace the photo.
+      ctx.putImageData(imageData(data.rgba, width, height), 0, 0);
     }
   }
 
-  /**
-   * The photo's features as the core draws them: HOG glyphs and the distance heat map replace the
-   * photo, superpixel boundaries and Hough segments go over it. Each is drawn once its stage is done
-   * (the photo alone before); its time is kept in window.fineposeViewTimes.
-   */
-  function drawFeatureView(d, view, width, height) {
-    const t0 = performance.now();
-    if (view === "hough") {
-      const seg = d.houghSegments();
-      if (!seg) return;
-      ctx.strokeStyle = "#19e3ff";
-      ctx.lineWidth = 1.5;
-      ctx.beginPath();
-      for (let i = 0; i + 3 < seg.length; i += 4) { ctx.moveTo(seg[i], seg[i + 1]); ctx.lineTo(seg[i + 2], seg[i + 3]); }
-      ctx.stroke();
-    } else {
-      const rgba = view === "hog" ? d.hogGlyphs() : view === "distance" ? d.distanceMap(DISTANCE_CAP_PX)
-        : view === "lbp" ? d.lbpMap() : d.superpixelBoundaries(255, 230, 0, 255);
-      if (!rgba) return;
-      if (view === "superpixels") drawLayer(rgba, width, height, 1);
-      else ctx.putImageData(new ImageData(new Uint8ClampedArray(rgba), width, height), 0, 0);
-    }
-    window.fineposeViewTimes[view] = performance.now() - t0;
+  /** RGBA bytes as ImageData, without a copy. */
+  function imageData(rgba, width, height) {
+    return new ImageData(new Uint8ClampedArray(rgba.buffer, rgba.byteOffset, rgba.length), width, height);
   }
 
   /**
    * The detectors' hits: each point's best k (the slider) as squares in the point's colour over the
    * photo, and the panel below the picture: the interest points on the model at an overview pose,
-   * and each point's template as a picture. Times and counts go to window.fineposeViewTimes.hits
-   * and window.fineposeHits.
+   * and each point's template as a picture. Counts go to window.fineposeHits.
    */
-  function drawHits(d) {
-    const t0 = performance.now();
-    const k = Number(ui.hitsK.value);
-    const c = d.hitsPerPoint(k);
-    for (let i = 0; i + 3 < c.length; i += 4) {
-      ctx.fillStyle = pointColour(c[i + 2]);
-      ctx.fillRect(c[i] - 2, c[i + 1] - 2, 5, 5);
-    }
-    drawHitsPanel(d);
-    window.fineposeHits = { k, hits: c.length / 4, points: d.pointCount(), templates: ui.hitsTemplates.children.length };
-    window.fineposeViewTimes.hits = performance.now() - t0;
-  }
-
-  function drawHitsPanel(d) {
-    if (panel.detector !== d) {
-      panel = { detector: d, overview: false, templatesKey: "" };
+  function paintHits(req, data, session) {
+    if (panel.session !== session) {
+      panel = { session, overview: false, templatesKey: "" };
       ui.hitsTemplates.replaceChildren();
       const m = ui.hitsModel.getContext("2d");
       m.fillStyle = "#222";
       m.fillRect(0, 0, ui.hitsModel.width, ui.hitsModel.height);
     }
-    const n = d.pointCount();
-    if (!panel.overview && n > 0) {
-      const { width: w, height: h } = ui.hitsModel;
+    if (!data) return;
+    const c = data.hits;
+    for (let i = 0; i + 3 < c.length; i += 4) {
+      ctx.fillStyle = pointColour(c[i + 2]);
+      ctx.fillRect(c[i] - 2, c[i + 1] - 2, 5, 5);
+    }
+    if (data.overview) {
+      const { shade, uv, width: w, height: h } = data.overview;
       const m = ui.hitsModel.getContext("2d");
-      m.putImageData(new ImageData(new Uint8ClampedArray(d.overviewShade(w, h)), w, h), 0, 0);
-      const uv = d.overviewPoints(w, h);
+      m.putImageData(imageData(shade, w, h), 0, 0);
       for (let i = 0; i + 2 < uv.length; i += 3) {
         if (!Number.isFinite(uv[i])) continue;
         m.beginPath();
@@ -188,22 +298,14 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       }
       panel.overview = true;
     }
-    // Each point's template: there once the detectors are trained, its cluster final once the
-    // correspondences are (the number of hits says which).
-    const hits = d.correspondences().length;
-    const key = `${n}:${hits}:${d.templateInfo(0) ? 1 : 0}`;
-    if (n > 0 && key !== panel.templatesKey) {
-      panel.templatesKey = key;
-      const figures = [];
-      for (let p = 0; p < n; p++) {
-        const info = d.templateInfo(p);
-        const rgba = info && d.templatePicture(p, TEMPLATE_CELL_PX);
-        if (!rgba) continue;
-        const side = info.cells * TEMPLATE_CELL_PX;
+    if (data.templates) {
+      panel.templatesKey = data.templatesKey;
+      ui.hitsTemplates.replaceChildren(...data.templates.map(({ point: p, info, picture }) => {
+        const side = info.cells * req.cell;
         const canvas = document.createElement("canvas");
         canvas.width = side;
-        canvas.height = rgba.length / 4 / side;
-        canvas.getContext("2d").putImageData(new ImageData(new Uint8ClampedArray(rgba), canvas.width, canvas.height), 0, 0);
+        canvas.height = picture.length / 4 / side;
+        canvas.getContext("2d").putImageData(imageData(picture, canvas.width, canvas.height), 0, 0);
         canvas.style.borderColor = pointColour(p);
         const fig = document.createElement("figure");
         fig.dataset.point = String(p);
@@ -212,35 +314,24 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
         const cap = document.createElement("figcaption");
         cap.textContent = String(p);
         fig.append(canvas, cap);
-        figures.push(fig);
-      }
-      ui.hitsTemplates.replaceChildren(...figures);
+        return fig;
+      }));
     }
+    window.fineposeHits = { k: req.k, hits: c.length / 4, points: data.points, templates: ui.hitsTemplates.children.length };
   }
 
   /** The RGBA layer `rgba` (working size) drawn over what is on the canvas. */
   function drawLayer(rgba, width, height, alpha) {
     if (layer.width !== width || layer.height !== height) { layer.width = width; layer.height = height; }
-    layerCtx.putImageData(new ImageData(new Uint8ClampedArray(rgba), width, height), 0, 0);
+    layerCtx.putImageData(imageData(rgba, width, height), 0, 0);
     ctx.save();
     ctx.globalAlpha = alpha;
     ctx.drawImage(layer, 0, 0);
     ctx.restore();
   }
 
-  /** Fig. 9: the normals of the best detection over the photo, or its novel view on a plain background. */
-  function drawResultView(d, view, width, height) {
-    const t0 = performance.now();
-    const rgba = view === "normals" ? d.normalMap(0) : d.novelView(0, Number(ui.angle.value));
-    if (!rgba) return; // no result yet: the photo alone
-    if (view === "novel") { ctx.fillStyle = NOVEL_BACKGROUND; ctx.fillRect(0, 0, width, height); }
-    drawLayer(rgba, width, height, view === "normals" ? 0.85 : 1);
-    window.fineposeViewTimes[view] = performance.now() - t0;
-  }
-
-  /** The score table: a row per term, a diverging bar per detection (the top SCORE_COLUMNS). */
-  function showScores(d) {
-    const s = d.scoreTerms(SCORE_COLUMNS);
+  /** The score table from the session's `scoreTerms` `s`: a row per term, a diverging bar per detection. */
+  function showScores(s) {
     const cols = s.detections;
     if (!cols.length) { ui.scores.hidden = true; return; }
     // One scale for all bars; a single term far larger than the rest (the bias, typically) is clipped
@@ -301,99 +392,177 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     return det;
   }
 
-  /** Frees a detector; after a panic inside wasm its handle may stay borrowed and refuse. */
-  function release(detector) {
-    try { detector?.free(); } catch { /* already unusable: dropped with the page's reference */ }
+  // ---- A run: started, stepped (in the worker or here), finished ----
+
+  /**
+   * The figures of a run, for tests and the bench (window.fineposeSteps): where the session runs
+   * (`mode`), its slices of work (count, budget, the longest and the stage it started in) and the
+   * main thread's draw steps — each animation frame's progress drawing and each view drawn from the
+   * worker's answer; on the main thread, each frame's slice and drawing together (count, longest,
+   * total ms) —, the worker's wasm memory (bytes), how long it took to start (ms), and where its time
+   * went (`worker`: setupMs, sliceMs, viewMs, views, wallMs; session-worker.js).
+   */
+  function runFigures(mode) {
+    const s = {
+      mode, sliceBudgetMs: mode === "main" ? FRAME_BUDGET_MS : undefined, slices: 0, sliceLongestMs: 0,
+      sliceLongestStage: "", draws: 0, drawLongestMs: 0, drawTotalMs: 0, memoryBytes: undefined, workerStartMs: undefined, worker: undefined,
+    };
+    window.fineposeSteps = s;
+    return {
+      figures: s,
+      slice(ms, stage) { s.slices++; if (ms > s.sliceLongestMs) { s.sliceLongestMs = ms; s.sliceLongestStage = stage; } },
+      draw(ms) { s.draws++; s.drawTotalMs += ms; s.drawLongestMs = Math.max(s.drawLongestMs, ms); },
+    };
   }
 
-  function finish(state, message) {
-    if (job) cancelAnimationFrame(job.frame);
+  /** Draws the latest progress and, when due, asks for the stage view again. */
+  function drawProgress(j) {
+    const { progress: p, stageTimes, candidates, work } = j.latest;
+    showProgress(p, stageTimes);
+    status(`${p.stage}: ${p.done} / ${p.total} — ${candidates} candidates`);
+    const now = performance.now();
+    const view = ui.view.value;
+    const every = Math.max(VIEW_REDRAW_MS, work?.views ? work.viewMs / work.views / VIEW_SHARE : 0);
+    const due = p.finished || p.stage !== j.lastDrawnStage || LIVE_VIEWS.includes(view) && now - j.lastDraw >= every;
+    if (view !== "pose" && !j.viewPending && due) {
+      j.lastDraw = now;
+      j.lastDrawnStage = p.stage;
+      j.viewPending = true;
+      drawView().finally(() => { j.viewPending = false; });
+    }
+  }
+
+  function finish(state, detail) {
+    const j = job;
+    if (!j) return;
+    job = null;
+    cancelAnimationFrame(j.frame);
     ui.run.disabled = false;
     ui.cancel.disabled = true;
     if (state === "done") {
-      lastResult = { detector: job.detector, json: job.detector.result() };
-      window.fineposeResult = showResults(lastResult.json);
+      lastResult = { session: j.session, json: detail.result };
+      window.fineposeResult = showResults(detail.result);
+      if (j.latest) showProgress(j.latest.progress, j.latest.stageTimes);
       ui.view.value = "result";
       ui.angle.disabled = false;
-      showScores(job.detector);
+      showScores(detail.scores);
       setState("done");
-      status(`Done in ${Math.round(performance.now() - job.started)} ms: ${window.fineposeResult.detections.length} detections.`);
-    } else if (state === "cancelled") {
-      release(job.detector);
-      setState("idle");
-      status("Cancelled.");
+      status(`Done in ${Math.round(performance.now() - j.started)} ms: ${window.fineposeResult.detections.length} detections.`);
     } else {
-      release(job.detector);
-      setState("error", message);
+      j.session?.stop();
+      if (state === "cancelled") { setState("idle"); status("Cancelled."); } else setState("error", detail);
     }
-    job = null;
     drawView();
   }
 
-  function frame() {
-    if (!job || job.cancelled) return;
+  /** The main-thread fallback: a slice of work and the drawing, once per animation frame. */
+  function mainFrame(j) {
+    if (job !== j) return;
+    const t0 = performance.now();
     try {
-      const t0 = performance.now();
-      const p = job.detector.step(FRAME_BUDGET_MS);
-      const ms = performance.now() - t0;
-      const steps = window.fineposeSteps;
-      steps.count++;
-      if (ms > steps.longestMs) { steps.longestMs = ms; steps.longestStage = p.stage; }
-      showProgress(p, job.stageTimes(p));
-      status(`${p.stage}: ${p.done} / ${p.total} — ${job.detector.candidateCount()} candidates`);
-      const now = performance.now();
-      if (ui.view.value !== "pose" && (p.finished || p.stage !== job.lastDrawnStage || now - (job.lastDraw ?? 0) >= VIEW_REDRAW_MS)) {
-        drawView();
-        job.lastDraw = now;
-        job.lastDrawnStage = p.stage;
-      }
-      if (p.finished) { finish("done"); return; }
-      job.frame = requestAnimationFrame(frame);
+      const stage = j.latest?.progress.stage ?? "image";
+      const p = j.session.step(FRAME_BUDGET_MS);
+      j.steps.slice(performance.now() - t0, stage);
+      j.latest = { progress: p, stageTimes: j.stageTimes(p), candidates: j.session.candidates() };
+      drawProgress(j);
+      j.steps.draw(performance.now() - t0);
+      if (p.finished) { finish("done", j.session.result()); return; }
+      j.frame = requestAnimationFrame(() => mainFrame(j));
     } catch (e) {
       finish("error", `Detection failed: ${e.message ?? e}`);
     }
+  }
+
+  function startOnMain(j, options) {
+    j.steps = runFigures("main");
+    try {
+      j.session = mainSession(fp, app.model, app.photo, options);
+    } catch (e) {
+      finish("error", `Cannot start: ${e.message ?? e}`);
+      return;
+    }
+    // Wall time per stage for the progress bars: each frame's time to the stage it ended in.
+    const marks = {};
+    let last = performance.now(), lastStage = "image";
+    j.stageTimes = (p) => {
+      const now = performance.now();
+      marks[lastStage] = (marks[lastStage] ?? 0) + (now - last);
+      last = now; lastStage = p.stage;
+      return marks;
+    };
+    j.frame = requestAnimationFrame(() => mainFrame(j));
+  }
+
+  function startInWorker(j, options, inputs) {
+    j.steps = runFigures("worker");
+    const mine = (f) => (m) => { if (job === j) f(m); };
+    try {
+      j.session = workerSession({
+        progress: mine((m) => {
+          j.latest = m;
+          j.steps.slice(m.sliceMs, m.sliceStage);
+          Object.assign(j.steps.figures, { memoryBytes: m.memoryBytes, worker: m.work });
+          // The drawing waits for the next animation frame; progress that arrives before it is drawn
+          // replaces the older.
+          if (!j.frame) j.frame = requestAnimationFrame(() => {
+            j.frame = 0;
+            if (job !== j) return;
+            const t0 = performance.now();
+            drawProgress(j);
+            j.steps.draw(performance.now() - t0);
+          });
+        }),
+        done: mine((m) => finish("done", m)),
+        error: mine((m) => finish("error", `${m.during === "start" ? "Cannot start" : "Detection failed"}: ${m.message}`)),
+        failure: mine((message) => finish("error", `Detection failed: ${message}`)),
+      });
+    } catch {
+      workersFailed = true; // no module workers here
+      startOnMain(j, options);
+      return;
+    }
+    j.session.ready.then((ok) => {
+      if (job !== j) return; // ended before the worker was up (it was stopped)
+      if (!ok) {
+        j.session.stop();
+        workersFailed = true;
+        startOnMain(j, options);
+        return;
+      }
+      Object.assign(j.steps.figures, { workerStartMs: performance.now() - j.started, sliceBudgetMs: j.session.sliceMs });
+      j.session.start({ ...inputs, options, scoreColumns: SCORE_COLUMNS });
+    });
+  }
+
+  /** Drops the last result (its session and its worker with it) and the views of it. */
+  function dropResult() {
+    lastResult?.session.stop();
+    lastResult = null;
+    window.fineposeResult = undefined;
+    ui.results.replaceChildren();
+    ui.scores.hidden = true;
+    ui.scoreTable.replaceChildren();
+    ui.angle.disabled = true;
+    ui.exportJson.disabled = ui.exportPng.disabled = true;
   }
 
   /** Starts a detection; `initial` ({R, t, f}, working pixels) seeds it with a pose (the labelling tool). */
   function start({ initial } = {}) {
     if (!app.model || !app.photo) return;
     if (job) finish("cancelled");
-    release(lastResult?.detector);
-    lastResult = null;
-    window.fineposeResult = undefined;
+    dropResult();
     resetBars();
-    ui.results.replaceChildren();
-    ui.scores.hidden = true;
-    ui.scoreTable.replaceChildren();
-    ui.angle.disabled = true;
-    ui.exportJson.disabled = ui.exportPng.disabled = true;
     const focal = ui.useFocal.checked ? Number($("s-focal").value) : undefined;
-    let detector;
-    try {
-      detector = new fp.Detector(app.model, app.photo, { focal, seed: 1, initial });
-    } catch (e) {
-      setState("error", `Cannot start: ${e.message ?? e}`);
-      return;
-    }
-    const started = performance.now();
-    // Each frame's step: how many, and the longest (ms, and the stage it ended in), for tests.
-    window.fineposeSteps = { budgetMs: FRAME_BUDGET_MS, count: 0, longestMs: 0, longestStage: "" };
-    const marks = {};
-    let last = started, lastStage = "image";
-    job = {
-      detector, started, frame: 0, cancelled: false,
-      stageTimes(p) {
-        const now = performance.now();
-        marks[lastStage] = (marks[lastStage] ?? 0) + (now - last);
-        last = now; lastStage = p.stage;
-        return marks;
-      },
-    };
+    const options = { focal, seed: 1, initial };
+    job = { session: null, started: performance.now(), latest: null, frame: 0, lastDraw: 0, lastDrawnStage: "", viewPending: false };
     ui.run.disabled = true;
     ui.cancel.disabled = false;
     if (ui.view.value === "pose") ui.view.value = "candidates";
     setState("running");
-    job.frame = requestAnimationFrame(frame);
+    if (useWorker && !workersFailed && typeof Worker === "function") {
+      startInWorker(job, options, { model: app.modelBytes, modelName: app.modelName, photo: app.photoBytes });
+    } else startOnMain(job, options);
+    drawView();
   }
 
   function download(name, blob) {
@@ -404,8 +573,8 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     setTimeout(() => URL.revokeObjectURL(a.href), 1000);
   }
 
-  ui.run.addEventListener("click", start);
-  ui.cancel.addEventListener("click", () => { if (job) { job.cancelled = true; finish("cancelled"); } });
+  ui.run.addEventListener("click", () => start());
+  ui.cancel.addEventListener("click", () => finish("cancelled"));
   ui.view.addEventListener("change", drawView);
   // "[" and "]" step through the stage views (not while typing in a field; in label mode they
   // select pairs, label.js).
@@ -432,19 +601,12 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   ui.exportPng.addEventListener("click", () => canvas.toBlob((b) => b && download("overlay.png", b)));
   /** New inputs: a running detection stops and the last result (its views and scores) is dropped. */
   function reset() {
-    if (job) finish("cancelled");
+    finish("cancelled");
     if (!lastResult) return;
-    release(lastResult.detector);
-    lastResult = null;
-    window.fineposeResult = undefined;
-    ui.results.replaceChildren();
-    ui.scores.hidden = true;
-    ui.scoreTable.replaceChildren();
-    ui.angle.disabled = true;
-    ui.exportJson.disabled = ui.exportPng.disabled = true;
+    dropResult();
     ui.view.value = "pose";
     ui.hitsPanel.hidden = ui.lbpLegend.hidden = true;
   }
 
-  return { start, reset, cancel: () => job && finish("cancelled"), isRunning: () => !!job };
+  return { start, reset, cancel: () => finish("cancelled"), isRunning: () => !!job };
 }

@@ -21,7 +21,9 @@ const DEFAULT_PAIR = "assets/default.json";
 const $ = (id) => document.getElementById(id);
 const canvas = $("view");
 const ctx = canvas.getContext("2d");
-const app = { model: null, modelName: "", photo: null, photoName: "", image: null, viewer: null };
+// modelBytes and photoBytes are the loaded files, for the detection session's worker (which makes
+// its own model and photo from them).
+const app = { model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, image: null, viewer: null };
 
 function showError(message) {
   document.body.dataset.error = message;
@@ -124,6 +126,7 @@ function loadModel(bytes, name) {
   app.model?.free();
   app.model = model;
   app.modelName = name;
+  app.modelBytes = bytes;
   const info = model.info();
   const size = info.size.map((v) => v.toFixed(3)).join(" × ");
   showInfo($("model-info"), [
@@ -144,6 +147,7 @@ function loadPhoto(bytes, name, params = new URLSearchParams()) {
   app.photo?.free();
   app.photo = photo;
   app.photoName = name;
+  app.photoBytes = bytes;
   app.image = new ImageData(new Uint8ClampedArray(photo.rgba()), photo.width, photo.height);
   fitSlidersToPhoto(photo, params);
   // A focal length in the photo's Exif is worth more than any estimate: it becomes the known one.
@@ -275,7 +279,8 @@ async function main() {
     }
     await fillCatalog(baseName(modelUrl));
     wireInputs();
-    detection = setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw });
+    // ?worker=0 runs the session on the main thread (the fallback for browsers without module workers).
+    detection = setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw, useWorker: params.get("worker") !== "0" });
     label = setupLabel({ fp, app, $, onRefine: (initial) => { setMode("pose"); detection?.start({ initial }); } });
     const [modelBytes, imageBytes] = await Promise.all([fetchBytes(modelUrl), fetchBytes(imageUrl)]);
     const error = loadModel(modelBytes, baseName(modelUrl)) ?? loadPhoto(imageBytes, baseName(imageUrl), params);

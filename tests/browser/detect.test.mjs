@@ -1,18 +1,26 @@
-// The detection session in the page: ?run=1 runs the whole pipeline a slice per animation frame,
-// the state goes running → done, the result is the CLI's JSON shape, the feature views draw the
+// The detection session in the page: ?run=1 runs the whole pipeline in a module worker while the
+// main thread only draws (no long task over 50 ms on it during the run), the state goes running →
+// done, the result is the CLI's JSON shape and equals the native CLI's, the feature views draw the
 // photo's features (the LBP view its uniform codes, computed here independently), the hits view keeps
 // each point's best k with the slider and shows the points on the model and each point's template,
 // the result views of Fig. 9
 // (normals, a novel view turned by a slider) draw the model inside the detection's box, the score
 // table breaks the top scores into VERIFY_DIM terms that sum to them, and Cancel stops a run that
-// can then be started again.
+// can then be started again. Without Workers the page runs the session on its main thread (the
+// fallback) and gets the same detections.
 import { ROOT, serve, browser, checks } from "./harness.mjs";
 import { readFileSync } from "node:fs";
 import { execFileSync } from "node:child_process";
 import { join } from "node:path";
 
-// The longest task or frame step the run may have, ms (see the check).
-const LONGEST_TASK_MS = 80;
+// The longest main-thread task during a run, ms: the figure of issue 8 ("none over 50 ms"), which is
+// also the Long Tasks API's threshold, so no long task may be reported at all.
+const LONGEST_TASK_MS = 50;
+// The longest task the main-thread fallback may have: a 12 ms slice ends after the session's longest
+// indivisible unit (30-45 ms in wasm: src/session.rs), but on this 2-core machine under load its
+// tasks reached 110 ms (scripts/bench/page.mjs with "main"); a unit that did a whole stage at once
+// took 90-260 ms, so this catches the worst of those only; the slice count is the sharper check.
+const FALLBACK_TASK_MS = 150;
 
 const t = checks();
 const server = await serve();
@@ -22,21 +30,32 @@ try {
   const errors = [];
   page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
   page.on("pageerror", (e) => errors.push(String(e)));
-  // Long tasks: recorded from the start of the page.
-  await page.addInitScript(() => {
-    window.__longTasks = [];
+  // Long tasks on the main thread, recorded from the start of the page, and when the state changes.
+  const observe = () => {
     window.__longTaskSpans = [];
     new PerformanceObserver((l) => {
-      for (const e of l.getEntries()) { window.__longTasks.push(e.duration); window.__longTaskSpans.push([e.startTime, e.duration]); }
+      for (const e of l.getEntries()) window.__longTaskSpans.push([e.startTime, e.duration]);
     }).observe({ type: "longtask", buffered: true });
-  });
+    window.__states = [];
+    new MutationObserver(() => window.__states.push([document.body.dataset.state, performance.now()]))
+      .observe(document, { subtree: true, attributes: true, attributeFilter: ["data-state"] });
+    // The main thread's long tasks that start between the first "running" and the "done" (or "error")
+    // after it (the task that starts the run, here the page's start-up that decodes the inputs, is not the run's).
+    window.__runLongTasks = () => {
+      const a = window.__states.find(([s]) => s === "running")?.[1] ?? Infinity;
+      const b = window.__states.find(([s, t]) => t > a && (s === "done" || s === "error"))?.[1] ?? performance.now();
+      return window.__longTaskSpans.filter(([t]) => t > a && t < b).map(([, d]) => d);
+    };
+  };
+  await page.addInitScript(observe);
   const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
   const q = new URLSearchParams({ model: pair.model, image: pair.image, focal: String(pair.view.focal), run: "1" });
   await page.goto(`${server.url}/www/?${q}`);
   await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 30000 });
   t.ok(true, "?run=1 starts a detection");
   await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
-  const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__longTasks, focal: document.getElementById("s-focal").value }));
+  await page.waitForTimeout(200); // long-task entries arrive after their task
+  const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), focal: document.getElementById("s-focal").value }));
   t.ok(r.state === "done", "the run finishes", JSON.stringify({ state: r.state, error: r.error }));
   const d = r.result?.detections ?? [];
   t.ok(d.length > 0 && d.every((x) => x.model === "lack.glb" && x.R.length === 3 && x.t.length === 3 && x.bbox.length === 4),
@@ -51,12 +70,14 @@ try {
     `${JSON.stringify(d[0] ?? null).slice(0, 160)} vs ${JSON.stringify(native.detections[0] ?? null).slice(0, 160)}`);
   const longest = Math.max(0, ...r.long);
   const steps = await page.evaluate(() => window.fineposeSteps);
-  console.log(`  info long tasks: ${r.long.length}, longest ${Math.round(longest)} ms; ${steps.count} frame steps of ${steps.budgetMs} ms budget, longest ${steps.longestMs.toFixed(1)} ms (${steps.longestStage})`);
-  // The session's longest indivisible unit is about 30-45 ms in wasm on a loaded 2-core machine
-  // (src/session.rs), so a frame's step stays under 50 ms typically; 80 ms leaves room for a busy
-  // machine while still catching a unit that does a whole stage at once (those were 90-260 ms).
-  t.ok(longest <= LONGEST_TASK_MS, `no long task over ${LONGEST_TASK_MS} ms during the run`, `${r.long.map(Math.round)}`);
-  t.ok(steps.count > 50 && steps.longestMs <= LONGEST_TASK_MS, `every frame's step within ${LONGEST_TASK_MS} ms`, JSON.stringify(steps));
+  console.log(`  info main thread during the run: ${r.long.length} long tasks${r.long.length ? `, longest ${Math.round(longest)} ms` : ""}; `
+    + `${steps.draws} draw steps, longest ${steps.drawLongestMs.toFixed(1)} ms, ${steps.drawTotalMs.toFixed(0)} ms in all; `
+    + `the worker (started in ${steps.workerStartMs?.toFixed(0)} ms): ${steps.slices} slices of ${steps.sliceBudgetMs} ms, longest ${steps.sliceLongestMs.toFixed(1)} ms (${steps.sliceLongestStage}), `
+    + `wasm memory ${(steps.memoryBytes / 2 ** 20).toFixed(1)} MB`);
+  t.ok(steps.mode === "worker" && steps.slices > 10 && steps.memoryBytes > 0, "the session runs in a worker, in slices", JSON.stringify(steps));
+  // The main thread only draws: the progress once per animation frame and the views the worker answers.
+  t.ok(r.long.length === 0, `no main-thread task over ${LONGEST_TASK_MS} ms during the run`, `${r.long.map(Math.round)}`);
+  t.ok(steps.draws > 10 && steps.drawLongestMs <= LONGEST_TASK_MS, `every main-thread draw step within ${LONGEST_TASK_MS} ms`, JSON.stringify(steps));
 
   // ---- The views of the photo's features: HOG glyphs, distance transform, Hough lines, superpixels ----
   const f = await page.evaluate(async ({ imageUrl }) => {
@@ -64,8 +85,8 @@ try {
     const ctx = canvas.getContext("2d", { willReadFrequently: true });
     const { width: w, height: h } = canvas;
     const select = document.getElementById("stage-view");
-    const show = (view) => new Promise((resolve) => setTimeout(() => {
-      select.value = view; select.dispatchEvent(new Event("change")); resolve(ctx.getImageData(0, 0, w, h).data);
+    const show = (view) => new Promise((resolve) => setTimeout(async () => {
+      select.value = view; select.dispatchEvent(new Event("change")); await window.fineposeDrawing; resolve(ctx.getImageData(0, 0, w, h).data);
     }, 20));
     const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
     const c2 = new OffscreenCanvas(w, h).getContext("2d");
@@ -186,7 +207,7 @@ try {
     c2.drawImage(bmp, 0, 0);
     const photo = c2.getImageData(0, 0, w, h).data;
     const select = document.getElementById("stage-view"), slider = document.getElementById("hits-k");
-    const tick = () => new Promise((r) => setTimeout(r, 20));
+    const tick = () => new Promise((r) => setTimeout(r, 20)).then(() => window.fineposeDrawing);
     const changed = () => { const d = ctx.getImageData(0, 0, w, h).data; let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] !== photo[i] || d[i + 1] !== photo[i + 1] || d[i + 2] !== photo[i + 2]) n++; return n; };
     const setK = async (k) => { slider.value = String(k); slider.dispatchEvent(new Event("input")); await tick(); return { ...window.fineposeHits, pixels: changed() }; };
     select.value = "hits"; select.dispatchEvent(new Event("change")); await tick();
@@ -214,6 +235,7 @@ try {
     return { panelShown, k10, k1, dots, model, pics, hiddenElsewhere, time: window.fineposeViewTimes.hits };
   }, { imageUrl: pair.image });
   await page.keyboard.press("ArrowRight");
+  await page.evaluate(() => window.fineposeDrawing);
   const hk = await page.evaluate(() => ({ value: document.getElementById("hits-k").value, out: document.getElementById("hits-k-out").value, hits: window.fineposeHits }));
   console.log(`  info hits view: ${hv.k10.hits} hits at k = 10, ${hv.k1.hits} at k = 1 (${hv.k10.points} points), ${hv.pics.length} template pictures, ${hv.dots} dot pixels on the model, ${hv.time.toFixed(1)} ms`);
   t.ok(hv.panelShown && hv.hiddenElsewhere, "the hits panel shows with the hits view only", JSON.stringify(hv));
@@ -241,11 +263,13 @@ try {
     const inBox = (i) => { const x = i % w, y = Math.floor(i / w); return x >= Math.floor(x0) && x < Math.ceil(x1) && y >= Math.floor(y0) && y < Math.ceil(y1); };
     const select = document.getElementById("stage-view");
     const slider = document.getElementById("novel-angle");
-    // Each interaction runs in a task of its own (a timer), timed, so that the long tasks it causes
-    // can be told from this analysis code's.
+    // Each interaction runs in a task of its own (a timer), timed from the input to the view drawn
+    // (in the task that gets the worker's answer), and the pixels are read in a later task, so that
+    // the long tasks it causes can be told from this analysis code's.
     window.__interactions = [];
-    const inTask = (f) => new Promise((resolve) => setTimeout(() => {
-      const t0 = performance.now(); f(); window.__interactions.push([t0, performance.now()]); resolve(pixels());
+    const inTask = (f) => new Promise((resolve) => setTimeout(async () => {
+      const t0 = performance.now(); f(); await window.fineposeDrawing; window.__interactions.push([t0, performance.now()]);
+      setTimeout(() => resolve(pixels()), 0);
     }, 20));
     const show = (view) => inTask(() => { select.value = view; select.dispatchEvent(new Event("change")); });
     const turn = (deg) => inTask(() => { slider.value = String(deg); slider.dispatchEvent(new Event("input")); });
@@ -283,6 +307,7 @@ try {
     return { oIn, oOut, nIn, nOut, aIn, aOut, aSame, changed, normalsMs, novelMs, view: select.value };
   }, { imageUrl: pair.image });
   await page.keyboard.press("ArrowRight");
+  await page.evaluate(() => window.fineposeDrawing);
   const key = await page.evaluate(() => ({ angle: document.getElementById("novel-angle").value, out: document.getElementById("novel-angle-out").value, ms: window.fineposeViewTimes.novel }));
   t.ok(v.oIn > 100 && v.oOut === 0, "the result view outlines the reported best detection, inside its box", JSON.stringify(v));
   t.ok(v.nIn > 300 && v.nOut === 0, "the normals view colours the model inside the detection's box and nothing outside", JSON.stringify(v));
@@ -313,19 +338,51 @@ try {
   const longAfter = await page.evaluate(() => window.__longTaskSpans
     .filter(([start, ms]) => window.__interactions.some(([a, b]) => start < b && start + ms > a)).map(([, ms]) => ms));
   console.log(`  info result views: normals ${v.normalsMs.toFixed(1)} ms, novel ${v.novelMs.toFixed(1)} ms (keyboard step ${key.ms.toFixed(1)} ms); long tasks of these interactions: ${longAfter.map(Math.round).join(", ") || "none"}`);
-  t.ok(longAfter.every((x) => x <= Math.max(50, longest)), "the result views add no task longer than the run's longest", `${JSON.stringify(longAfter)} vs ${longest}`);
+  t.ok(longAfter.every((x) => x <= LONGEST_TASK_MS), `the result views add no main-thread task over ${LONGEST_TASK_MS} ms`, JSON.stringify(longAfter));
 
-  // Cancel mid-run, then run again to the end.
+  // Cancel mid-run (in the image stage's slices), then run again to the end.
   await page.click("#run");
-  await page.waitForFunction(() => document.body.dataset.state === "running");
-  await page.click("#cancel");
-  await page.waitForFunction(() => document.body.dataset.state === "idle");
-  t.ok(true, "Cancel stops a run");
+  await page.waitForFunction(() => document.body.dataset.state === "running" && (window.fineposeSteps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
+  const cancelMs = await page.evaluate(() => new Promise((resolve) => {
+    const t0 = performance.now();
+    new MutationObserver((_, o) => { if (document.body.dataset.state === "idle") { o.disconnect(); resolve(performance.now() - t0); } })
+      .observe(document.body, { attributes: true, attributeFilter: ["data-state"] });
+    document.getElementById("cancel").click();
+  }));
+  console.log(`  info Cancel to idle: ${cancelMs.toFixed(1)} ms`);
+  t.ok(cancelMs < 50, "Cancel stops a run at once (the worker is terminated)", `${cancelMs.toFixed(1)} ms`);
   await page.click("#run");
   await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
   const again = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult }));
   t.ok(again.state === "done" && JSON.stringify(again.result.detections) === JSON.stringify(d), "a second run gives the same detections");
   t.ok(errors.length === 0, "no console errors", errors.join(" | "));
+
+  // The fallback: without Workers, the session runs on the main thread, a slice per animation frame,
+  // and gives the same detections; its views are drawn too.
+  const fallback = await context.newPage();
+  const fallbackErrors = [];
+  fallback.on("console", (m) => { if (m.type() === "error") fallbackErrors.push(m.text()); });
+  fallback.on("pageerror", (e) => fallbackErrors.push(String(e)));
+  await fallback.addInitScript(observe);
+  await fallback.addInitScript(() => { delete window.Worker; });
+  await fallback.goto(`${server.url}/www/?${q}`);
+  await fallback.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
+  await fallback.waitForTimeout(200);
+  const fb = await fallback.evaluate(async () => {
+    const out = { state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, steps: window.fineposeSteps, long: window.__runLongTasks() };
+    const select = document.getElementById("stage-view");
+    select.value = "hits"; select.dispatchEvent(new Event("change")); await window.fineposeDrawing;
+    out.hits = window.fineposeHits;
+    return out;
+  });
+  await fallback.close();
+  console.log(`  info main-thread fallback: ${fb.steps?.slices} frame slices of ${fb.steps?.sliceBudgetMs} ms, longest ${fb.steps?.sliceLongestMs?.toFixed(1)} ms (${fb.steps?.sliceLongestStage}); `
+    + `${fb.long.length} long tasks, longest ${Math.round(Math.max(0, ...fb.long))} ms`);
+  t.ok(fb.state === "done" && fb.steps?.mode === "main" && JSON.stringify(fb.result?.detections) === JSON.stringify(d),
+    "without Workers the session runs on the main thread and gives the same detections", JSON.stringify({ state: fb.state, error: fb.error, mode: fb.steps?.mode }));
+  t.ok(fb.steps?.slices > 50 && fb.long.every((x) => x <= FALLBACK_TASK_MS), `... a slice per frame, no task over ${FALLBACK_TASK_MS} ms`, JSON.stringify({ steps: fb.steps, long: fb.long }));
+  t.ok(fb.hits?.hits > 0 && fb.hits.templates > 0, "... and its views are drawn (the hits view and its panel)", JSON.stringify(fb.hits));
+  t.ok(fallbackErrors.length === 0, "no console errors in the fallback", fallbackErrors.join(" | "));
 } finally {
   await close();
   server.stop();

@@ -3,7 +3,8 @@
 // sentence naming the file and its problem), leave the page responsive (a click answered, and the
 // next frame painted, within 100 ms) and keep both inputs the user had (the model and photo shown,
 // the outline still drawn). Afterwards the bundled pair still runs: Run progresses, Cancel stops it,
-// and a second Run finishes; after a (simulated) panic inside wasm, a new run starts. No uncaught
+// and a second Run finishes; after a (simulated) panic inside wasm, in the session's worker and on
+// the main thread (the fallback without Workers), a new run starts. No uncaught
 // exception and no console error throughout.
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
@@ -200,23 +201,45 @@ try {
     .catch(() => page.evaluate(() => ({ state: document.body.dataset.state, status: document.getElementById("status").textContent })));
   t.ok(end.state === "done" && end.n > 0, "a second run of the bundled pair finishes with detections", JSON.stringify(end));
 
-  // A panic inside wasm, simulated: step throws what a trap throws, and the handle refuses to be
-  // freed (a panic leaves it borrowed). The run is reported as failed, and a new one starts.
-  await page.evaluate(async () => {
-    const m = await import("/pkg/finepose.js");
-    const { step, free } = m.Detector.prototype;
-    m.Detector.prototype.step = function () { throw new WebAssembly.RuntimeError("unreachable"); };
-    m.Detector.prototype.free = function () { throw new Error("recursive use of an object detected which would lead to unsafe aliasing in rust"); };
-    window.__restoreDetector = () => Object.assign(m.Detector.prototype, { step, free });
+  // A panic inside wasm, simulated: step throws what a trap throws. In the session's worker (a
+  // wrapper worker patches the Detector of the worker's wasm module, then runs the real worker script),
+  // and on the main thread without Workers (the fallback), where the handle also refuses to be freed
+  // (a panic leaves it borrowed). Each run is reported as failed, and a new one starts.
+  await page.evaluate(() => {
+    const Real = window.Worker;
+    const pkg = new URL("/pkg/finepose.js", location.href).href;
+    window.Worker = class extends Real {
+      constructor(url, options) {
+        const src = `const m = await import(${JSON.stringify(pkg)});
+          m.Detector.prototype.step = function () { throw new WebAssembly.RuntimeError("unreachable"); };
+          await import(${JSON.stringify(String(url))});`;
+        super(URL.createObjectURL(new Blob([src], { type: "text/javascript" })), options);
+      }
+    };
+    window.__restoreWorker = () => { window.Worker = Real; };
   });
   await page.click("#run");
   const panicked = await shownError("Detection failed");
   t.ok(/unreachable/.test(panicked) && await page.evaluate(() => document.body.dataset.state === "error" && !document.getElementById("run").disabled),
-    "a panic inside wasm is reported and Run is enabled again", panicked);
+    "a panic inside wasm (in the worker) is reported and Run is enabled again", panicked);
+  await page.evaluate(async () => {
+    window.__restoreWorker();
+    const Real = window.Worker;
+    delete window.Worker;
+    const m = await import("/pkg/finepose.js");
+    const { step, free } = m.Detector.prototype;
+    m.Detector.prototype.step = function () { throw new WebAssembly.RuntimeError("unreachable"); };
+    m.Detector.prototype.free = function () { throw new Error("recursive use of an object detected which would lead to unsafe aliasing in rust"); };
+    window.__restoreDetector = () => { Object.assign(m.Detector.prototype, { step, free }); window.Worker = Real; };
+  });
+  await page.click("#run");
+  const panickedMain = await shownError("Detection failed");
+  t.ok(/unreachable/.test(panickedMain) && await page.evaluate(() => document.body.dataset.state === "error" && !document.getElementById("run").disabled && window.fineposeSteps.mode === "main"),
+    "a panic inside wasm on the main thread (no Workers) is reported and Run is enabled again", panickedMain);
   await page.evaluate(() => window.__restoreDetector());
   await page.click("#run");
-  await page.waitForFunction(() => document.body.dataset.state === "running" && document.getElementById("p-image").value === 1, null, { timeout: 30000 })
-    .then(() => t.ok(true, "after it, a new run starts and progresses"), () => t.ok(false, "after it, a new run starts and progresses"));
+  await page.waitForFunction(() => document.body.dataset.state === "running" && document.getElementById("p-image").value === 1 && window.fineposeSteps.mode === "worker", null, { timeout: 30000 })
+    .then(() => t.ok(true, "after them, a new run starts (in a worker) and progresses"), () => t.ok(false, "after them, a new run starts (in a worker) and progresses"));
   await page.click("#cancel");
   t.ok(errors.length === 0, "no uncaught exception and no console error", errors.join(" | "));
   console.log(`  info ${HOSTILE.length * 2} hostile loads, ${((Date.now() - started) / 1000).toFixed(1)} s`);

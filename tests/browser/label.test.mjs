@@ -2,7 +2,8 @@
 // clicks model points in the model view, then the same points in the photo where the ground truth
 // projects them, and checks that the pose fitted from the clicks has an Eq. 9 error below 0.01 (by
 // `finepose eval`, the native evaluator) with a known and with an unknown focal length; that
-// dragging a point moves the outline, undo puts it back, and an exported file imports again.
+// dragging a point moves the outline, undo puts it back, and an exported file imports again; and
+// that "Refine with the detector" runs a detection (in the page's worker) from the fitted pose.
 import { execFileSync } from "node:child_process";
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync, copyFileSync } from "node:fs";
 import { tmpdir } from "node:os";
@@ -222,6 +223,16 @@ try {
     await page.evaluate(() => window.scrollTo(0, 0));
     await page.screenshot({ path: join(ROOT, "docs/label.png") });
   }
+  // "Refine with the detector": the fitted pose seeds a detection session (in the page's worker),
+  // which runs to the end in the pose view.
+  const refineStart = Date.now();
+  await page.click("#label-refine");
+  const refined = await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state) && document.body.dataset.mode !== "label", null, { timeout: 120000 })
+    .then(() => page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, mode: document.body.dataset.mode,
+      n: window.fineposeResult?.detections.length ?? 0, session: window.fineposeSteps?.mode })));
+  console.log(`  info refine with the detector: ${((Date.now() - refineStart) / 1000).toFixed(1)} s, ${refined.n} detections`);
+  t.ok(refined.state === "done" && refined.mode === "pose" && refined.n > 0 && refined.session === "worker",
+    "Refine with the detector runs a detection from the fitted pose (in the worker)", JSON.stringify(refined));
   t.ok(errors.length === 0, "no console errors", errors.join(" | "));
 } finally {
   await close();

@@ -1,0 +1,97 @@
+// What a stage view draws, read from a detection session: the page asks for one view at a time (a
+// request naming the view and its settings) and draws the answer. The session's worker
+// (session-worker.js) answers from its Detector and transfers the arrays; the main-thread fallback
+// (detect.js) calls the same function on its own Detector. Every array here is a fresh copy out of
+// wasm memory, so its buffer can be transferred as it is.
+
+// The distance (pixels) at which the distance heat map is palest.
+const DISTANCE_CAP_PX = 40;
+// The colour of the superpixel boundaries (RGBA), drawn over the photo.
+const BOUNDARY_RGBA = [255, 230, 0, 255];
+
+/**
+ * The data of view `req.view` of detector `d` (its model `model`), with the buffers to transfer:
+ * `{data, transfer}`. `data` is null when the view has nothing yet (its stage not reached).
+ *
+ * `req`: `{view, width, height}` (the working size), and per view: `k` (hits: each point's best k),
+ * `overview` ({width, height} of the hits panel's model view, or null when the page has it drawn),
+ * `templatesKey` (the key of the template pictures the page shows), `angle` (novel: degrees), `cell`
+ * (hits: pixels per HOG cell in the template pictures), `candidates` (how many outlines).
+ */
+export function viewData(d, model, req) {
+  const { view, width, height } = req;
+  const rgba = (x) => (x ? { data: { rgba: x }, transfer: [x.buffer] } : { data: null, transfer: [] });
+  switch (view) {
+    case "edges": {
+      const e = d.edgeMap();
+      if (!e) return rgba(null);
+      const out = new Uint8Array(4 * width * height);
+      for (let i = 0; i < e.length; i++) {
+        const v = e[i] ? 255 : 0;
+        out[4 * i] = v; out[4 * i + 1] = v; out[4 * i + 2] = v; out[4 * i + 3] = 255;
+      }
+      return rgba(out);
+    }
+    case "hog": return rgba(d.hogGlyphs());
+    case "distance": return rgba(d.distanceMap(DISTANCE_CAP_PX));
+    case "lbp": return rgba(d.lbpMap());
+    case "superpixels": return rgba(d.superpixelBoundaries(...BOUNDARY_RGBA));
+    case "normals": return rgba(d.normalMap(0));
+    case "novel": return rgba(d.novelView(0, req.angle));
+    case "hough": {
+      const segments = d.houghSegments();
+      return segments ? { data: { segments }, transfer: [segments.buffer] } : rgba(null);
+    }
+    case "hits": return hitsData(d, req);
+    case "candidates":
+    case "result": {
+      // Outlines as [k, x0, y0, x1, y1 (k times), k, ...], best first: the reported best detection
+      // once finished (result), the best-scored candidates so far while running.
+      const best = view === "result" ? d.detectionOutline(model, 0) : null;
+      let flat;
+      if (best) {
+        flat = new Float32Array(best.length + 1);
+        flat[0] = best.length / 4;
+        flat.set(best, 1);
+      } else {
+        flat = d.candidateOutlines(model, view === "result" ? 1 : req.candidates);
+      }
+      return { data: { outlines: flat }, transfer: [flat.buffer] };
+    }
+    default: return rgba(null);
+  }
+}
+
+/**
+ * The hits view: each point's best `k` hits `[x, y, point, score, ...]`, the number of points, and
+ * for the panel, when the page asks or they changed: the model at the overview pose with its points
+ * projected (`overview`), and each point's template as a picture (`templates`, under `templatesKey`).
+ */
+function hitsData(d, req) {
+  const hits = d.hitsPerPoint(req.k);
+  const points = d.pointCount();
+  const transfer = [hits.buffer];
+  const data = { hits, points, overview: null, templates: null, templatesKey: req.templatesKey };
+  if (req.overview && points > 0) {
+    const { width: w, height: h } = req.overview;
+    const shade = d.overviewShade(w, h);
+    const uv = d.overviewPoints(w, h);
+    data.overview = { shade, uv, width: w, height: h };
+    transfer.push(shade.buffer, uv.buffer);
+  }
+  // Each point's template: there once the detectors are trained, its cluster final once the
+  // correspondences are (the number of hits says which).
+  const key = `${points}:${d.correspondences().length}:${d.templateInfo(0) ? 1 : 0}`;
+  if (points > 0 && key !== req.templatesKey) {
+    data.templatesKey = key;
+    data.templates = [];
+    for (let p = 0; p < points; p++) {
+      const info = d.templateInfo(p);
+      const picture = info && d.templatePicture(p, req.cell);
+      if (!picture) continue;
+      data.templates.push({ point: p, info, picture });
+      transfer.push(picture.buffer);
+    }
+  }
+  return { data, transfer };
+}

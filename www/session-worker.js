@@ -1,0 +1,104 @@
+// The detection session in a dedicated module worker, so that the page's main thread only draws.
+// It loads its own wasm instance, makes the model, the photo and the Detector from the bytes the page
+// sends, and steps the session continuously in slices of about SLICE_MS, yielding to its message loop
+// between slices so that the page's view requests are answered within a slice. After each slice it
+// posts the progress; when the session finishes, the result. The page ends a run (Cancel, new inputs,
+// a new run) by terminating the worker, which releases all of its memory.
+//
+// Page → worker: {type: "start", model, modelName, photo, options, scoreColumns} (model and photo the
+//   files' bytes; options the Detector's), {type: "view", id, req} (session-views.js).
+// Worker → page: {type: "ready", sliceMs}, {type: "fatal", message} (no wasm: the page falls back to the main
+//   thread), {type: "progress", progress, stageTimes, candidates, sliceMs, sliceStage, memoryBytes},
+//   {type: "done", result, scores}, {type: "error", during: "start" | "step", message},
+//   {type: "reply", id, data} or {type: "reply", id, error}.
+import init, * as fp from "../pkg/finepose.js";
+import { viewData } from "./session-views.js";
+
+// Work per slice, ms, made of Detector.step calls of STEP_MS each: the Detector counts each call's
+// time to the stage it started in, so short calls keep timings_ms per stage as sharp as the page's
+// frame slices were, and the slice stays long enough that yielding costs nothing measurable.
+const SLICE_MS = 50;
+const STEP_MS = 10;
+
+// {detector, model, scoreColumns, stageTimes: {stage: ms}, last, lastStage, work}; work is where the
+// worker's time went since the start message, ms: {setupMs, sliceMs, viewMs, views, wallMs}.
+let session = null;
+let memory = null;
+
+const ready = init().then((wasm) => { memory = wasm.memory; });
+ready.then(() => postMessage({ type: "ready", sliceMs: SLICE_MS }), (e) => postMessage({ type: "fatal", message: String(e?.message ?? e) }));
+
+// The next slice is queued behind any message that arrived during this one (a MessageChannel task,
+// not setTimeout: nested timeouts are clamped to 4 ms).
+const tick = new MessageChannel();
+tick.port1.onmessage = slice;
+
+function slice() {
+  if (!session) return;
+  const { detector } = session;
+  const t0 = performance.now();
+  const sliceStage = session.lastStage;
+  let p;
+  try {
+    do p = detector.step(STEP_MS); while (!p.finished && performance.now() - t0 < SLICE_MS);
+  } catch (e) {
+    session = null;
+    postMessage({ type: "error", during: "step", message: String(e?.message ?? e) });
+    return;
+  }
+  // Wall time per stage for the progress bars: each slice's time to the stage it ended in.
+  const now = performance.now();
+  session.stageTimes[session.lastStage] = (session.stageTimes[session.lastStage] ?? 0) + (now - session.last);
+  session.last = now;
+  session.lastStage = p.stage;
+  const { work } = session;
+  work.sliceMs += now - t0;
+  work.wallMs = now - work.t0;
+  postMessage({
+    type: "progress", progress: p, stageTimes: session.stageTimes, candidates: detector.candidateCount(),
+    sliceMs: now - t0, sliceStage, memoryBytes: memory.buffer.byteLength, work,
+  });
+  if (p.finished) postMessage({ type: "done", result: detector.result(), scores: detector.scoreTerms(session.scoreColumns) });
+  else tick.port2.postMessage(0);
+}
+
+/** Answers a view request (session-views.js), transferring the arrays. */
+function answer({ id, req }) {
+  if (!session) { postMessage({ type: "reply", id, data: null }); return; }
+  const t0 = performance.now();
+  try {
+    const { data, transfer } = viewData(session.detector, session.model, req);
+    postMessage({ type: "reply", id, data }, transfer);
+  } catch (e) {
+    postMessage({ type: "reply", id, error: String(e?.message ?? e) });
+  }
+  session.work.viewMs += performance.now() - t0;
+  session.work.views++;
+}
+
+self.onmessage = async ({ data: m }) => {
+  await ready.catch(() => {});
+  if (!memory) return; // "fatal" was posted; the page does not use this worker
+  if (m.type === "start") start(m);
+  else if (m.type === "view") answer(m);
+};
+
+function start(m) {
+  const t0 = performance.now();
+  let model = null, photo = null;
+  try {
+    model = fp.Model.fromBytes(m.model, m.modelName);
+    photo = fp.Photo.decode(m.photo);
+    const detector = new fp.Detector(model, photo, m.options);
+    const now = performance.now();
+    const work = { t0, setupMs: now - t0, sliceMs: 0, viewMs: 0, views: 0, wallMs: 0 };
+    session = { detector, model, scoreColumns: m.scoreColumns, stageTimes: {}, last: now, lastStage: "image", work };
+  } catch (e) {
+    model?.free();
+    postMessage({ type: "error", during: "start", message: String(e?.message ?? e) });
+    return;
+  } finally {
+    photo?.free(); // the Detector keeps its own copy
+  }
+  tick.port2.postMessage(0);
+}
