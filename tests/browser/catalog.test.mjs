@@ -16,6 +16,8 @@ const SEED = process.env.CATALOG_SEED ?? "8101";
 // Scenes (of 9) whose top detection must be within Eq. 9 < 0.1: measured 6 of 9 (seed 8101, 2026-12-16;
 // natively, 15 of 36 clean unoccluded scenes of seed 2001 have a correct top, docs/RESULTS.md).
 const FLOOR = 5;
+// The longest main-thread task the runs may have, ms (issue 8).
+const LONGEST_TASK_MS = 50;
 
 const models = JSON.parse(readFileSync(join(ROOT, "www/assets/models/catalog.json"), "utf8"));
 const names = (Array.isArray(models) ? models : models.models).map((m) => (typeof m === "string" ? m : m.file ?? `${m.name}.glb`));
@@ -65,9 +67,10 @@ try {
   const correct = rows.filter((r) => r.err < 0.1).length;
   console.log(`  info ${correct} of ${rows.length} top detections within Eq. 9 < 0.1 (goal 80 %)`);
   t.ok(correct >= FLOOR, `at least ${FLOOR} of ${rows.length} catalog scenes have a correct top detection`, `${correct}`);
-  // Long tasks are reported, not asserted: detect.test.mjs asserts them on a quiet single run, while
-  // nine runs back to back on a loaded 2-core machine meet scheduler noise.
-  console.log(`  info longest task over the ${rows.length} runs: ${Math.round(Math.max(...rows.map((r) => r.longest)))} ms`);
+  // The session runs in a Web Worker: the page's own thread only draws, so no task of its may reach
+  // the issue's 50 ms in any of the runs (page load included).
+  const longest = Math.max(...rows.map((r) => r.longest));
+  t.ok(longest <= LONGEST_TASK_MS, `no main-thread task over ${LONGEST_TASK_MS} ms in ${rows.length} runs`, `${Math.round(longest)} ms`);
 } finally {
   await close();
   server.stop();
