@@ -24,6 +24,12 @@ pub fn version() -> String {
     env!("CARGO_PKG_VERSION").to_owned()
 }
 
+/// The detection score from which an object is called found ([`crate::session::CONFIDENT_SCORE`]).
+#[wasm_bindgen(js_name = confidentScore)]
+pub fn confident_score() -> f64 {
+    crate::session::CONFIDENT_SCORE
+}
+
 fn js_error(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
 }

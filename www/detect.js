@@ -385,7 +385,15 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     const det = JSON.parse(json);
     ui.results.replaceChildren(...det.detections.map((d, i) => {
       const li = document.createElement("li");
-      li.textContent = `#${i + 1} score ${d.score.toFixed(3)}, f ${d.f.toFixed(0)} px, box [${d.bbox.map((v) => v.toFixed(0)).join(", ")}]`;
+      // A score at or above the core's confidence line means "found"; below it the pose is the best
+      // guess, and the object may not be there at all (src/session.rs, CONFIDENT_SCORE).
+      window.fineposeConfidentScore = fp.confidentScore();
+      const verdict = d.score >= fp.confidentScore() ? "found" : "unsure";
+      li.dataset.verdict = verdict;
+      li.textContent = `#${i + 1} ${verdict}: score ${d.score.toFixed(3)}, f ${d.f.toFixed(0)} px, box [${d.bbox.map((v) => v.toFixed(0)).join(", ")}]`;
+      li.title = verdict === "found"
+        ? `score ≥ ${fp.confidentScore()}: no photo without the object scored this high in training`
+        : `score < ${fp.confidentScore()}: the best pose found, but photos without the object can score this high too`;
       return li;
     }));
     ui.exportJson.disabled = ui.exportPng.disabled = false;
@@ -552,7 +560,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     if (job) finish("cancelled");
     dropResult();
     resetBars();
-    const focal = ui.useFocal.checked ? Number($("s-focal").value) : undefined;
+    const focal = ui.useFocal.checked ? (app.focalGiven ?? Number($("s-focal").value)) : undefined;
     const options = { focal, seed: 1, initial };
     job = { session: null, started: performance.now(), latest: null, frame: 0, lastDraw: 0, lastDrawnStage: "", viewPending: false };
     ui.run.disabled = true;

@@ -23,7 +23,9 @@ const canvas = $("view");
 const ctx = canvas.getContext("2d");
 // modelBytes and photoBytes are the loaded files, for the detection session's worker (which makes
 // its own model and photo from them).
-const app = { model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, image: null, viewer: null };
+// focalGiven is a focal length given exactly (the URL, the bundled pair, the photo's Exif): the
+// detection uses it as it is, not rounded to the slider's whole pixels, until the slider is moved.
+const app = { model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, image: null, viewer: null, focalGiven: null };
 
 function showError(message) {
   document.body.dataset.error = message;
@@ -53,6 +55,7 @@ function buildSliders(params) {
     const input = row.querySelector("input");
     input.value = params.has(id) ? params.get(id) : value;
     input.addEventListener("input", redraw);
+    if (id === "focal") input.addEventListener("input", () => { app.focalGiven = null; });
   }
 }
 
@@ -154,7 +157,10 @@ function loadPhoto(bytes, name, params = new URLSearchParams()) {
   const exif = photo.exifFocal;
   if (!params.has("focal")) {
     if (exif) $("s-focal").value = Math.round(exif);
+    app.focalGiven = exif ?? null;
     $("use-focal").checked = Boolean(exif);
+  } else {
+    app.focalGiven = Number(params.get("focal")) > 0 ? Number(params.get("focal")) : null;
   }
   showInfo($("photo-info"), [
     ["file", name], ["size", `${photo.originalWidth} × ${photo.originalHeight}`],

@@ -63,11 +63,17 @@ try {
   t.ok(d.every((x, i) => i === 0 || d[i - 1].score >= x.score), "detections sorted best first");
   t.ok(Object.keys(r.result?.timings_ms ?? {}).includes("correspondences"), "timings per stage");
   // Determinism across builds: the page's detections equal the native CLI's for the same inputs and
-  // seed, number for number (the JSON without the timings); the focal length is the slider's (whole pixels).
+  // seed, number for number (the JSON without the timings); the focal length is the URL's, as given
+  // (not the slider's whole pixels).
   const native = JSON.parse(execFileSync(join(ROOT, "target/release/finepose"),
-    ["detect", "--model", join(ROOT, "www", pair.model), "--image", join(ROOT, "www", pair.image), "--focal", String(r.focal), "--seed", "1"], { encoding: "utf8" }));
+    ["detect", "--model", join(ROOT, "www", pair.model), "--image", join(ROOT, "www", pair.image), "--focal", String(pair.view.focal), "--seed", "1"], { encoding: "utf8" }));
   t.ok(JSON.stringify(d) === JSON.stringify(native.detections), "Chromium's detections equal the native CLI's, number for number",
     `${JSON.stringify(d[0] ?? null).slice(0, 160)} vs ${JSON.stringify(native.detections[0] ?? null).slice(0, 160)}`);
+  // Each listed detection says whether its score reaches the core's confidence line.
+  const verdicts = await page.evaluate(() => ({ line: window.fineposeConfidentScore, items: [...document.querySelectorAll("#results li")].map((li) => li.dataset.verdict) }));
+  t.ok(verdicts.items.length === d.length && d.every((x, i) => verdicts.items[i] === (x.score >= verdicts.line ? "found" : "unsure")),
+    "each detection is labelled found (score at or above the confidence line) or unsure", JSON.stringify(verdicts));
+  console.log(`  info top detection: score ${d[0]?.score.toFixed(2)}, ${verdicts.items[0]} (line ${verdicts.line})`);
   const longest = Math.max(0, ...r.long);
   const steps = await page.evaluate(() => window.fineposeSteps);
   console.log(`  info main thread during the run: ${r.long.length} long tasks${r.long.length ? `, longest ${Math.round(longest)} ms` : ""}; `
