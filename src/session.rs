@@ -394,9 +394,10 @@ pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 
 /// The detection score from which finepose calls an object found: no top detection of the 198
 /// sessions on the 22 training photographs without any object (every catalog model, f = 1.2 × the
-/// long side) reached it (their maximum 3.76, 99th percentile 2.72). On the 36 validation scenes
-/// (known f) 7 top detections score above it, all correct; below it lie 6 correct and 23 wrong
-/// tops, so a lower score means "unsure", not "absent" (docs/RESULTS.md, session 5).
+/// long side) reached it (their maximum 3.76, 99th percentile 2.72; with the screening cascade
+/// 3.17 and 2.66). On the 36 validation scenes (known f) 7 top detections score above it, all
+/// correct; below it lie 6 correct and 23 wrong tops, so a lower score means "unsure", not "absent"
+/// (docs/RESULTS.md, session 5).
 pub const CONFIDENT_SCORE: f64 = 3.8;
 
 /// Before refinement, NMS suppresses a candidate by box overlap only once this many kept ones overlap
