@@ -86,19 +86,45 @@ pub fn local_binary_pattern_rows(img: &GrayF32, p: u32, r: f64, method: LbpMetho
             (round5(-r * det::sin(a)), round5(r * det::cos(a)))
         })
         .collect();
-    let mut bits = vec![0u32; p as usize];
+    // Per neighbour, the integer offsets of the four interpolation samples (the same for every pixel:
+    // `floor(row + dr) = row + floor(dr)` for an integer row) decide whether a pixel's samples all lie
+    // inside the image; inside, they are read without bounds checks. The arithmetic of each sample is
+    // skimage's (`rr = row + dr`, then floor, ceil and the bilinear weights), so codes stay identical.
+    let reach = offs.iter().flat_map(|&(dr, dc)| [dr.abs().ceil(), dc.abs().ceil()]).fold(0.0f64, |m, v| if v > m { v } else { m }) as usize;
+    // floor and ceil of (row + dr, col + dc) as offsets from (row, col), shifted by `reach` to stay
+    // unsigned: exact, as row + dr is never an integer unless dr is.
+    let cells: Vec<(usize, usize, usize, usize)> = offs
+        .iter()
+        .map(|&(dr, dc)| {
+            let k = |v: f64| (v + reach as f64) as usize;
+            (k(dr.floor()), k(dr.ceil()), k(dc.floor()), k(dc.ceil()))
+        })
+        .collect();
+    let mut bits = [0u32; 16];
+    let bits = &mut bits[..p as usize];
     for row in rows.start.min(h)..rows.end.min(h) {
+        let row_inside = row >= reach && row + reach < h;
         for col in 0..w {
             let centre = img.data[row * w + col] as f64;
-            for (b, &(dr, dc)) in bits.iter_mut().zip(&offs) {
+            let inside = row_inside && col >= reach && col + reach < w;
+            for ((b, &(dr, dc)), &(r0, r1, c0, c1)) in bits.iter_mut().zip(&offs).zip(&cells) {
                 let (rr, cc) = (row as f64 + dr, col as f64 + dc);
-                let (minr, minc) = (rr.floor(), cc.floor());
-                let (maxr, maxc) = (rr.ceil(), cc.ceil());
-                let (fr, fc) = (rr - minr, cc - minc);
-                let (minr, minc, maxr, maxc) = (minr as i64, minc as i64, maxr as i64, maxc as i64);
-                let top = (1.0 - fc) * pixel(img, minr, minc) + fc * pixel(img, minr, maxc);
-                let bottom = (1.0 - fc) * pixel(img, maxr, minc) + fc * pixel(img, maxr, maxc);
-                let v = (1.0 - fr) * top + fr * bottom;
+                let v = if inside {
+                    let (minr, maxr, minc, maxc) = (row + r0 - reach, row + r1 - reach, col + c0 - reach, col + c1 - reach);
+                    let (fr, fc) = (rr - minr as f64, cc - minc as f64);
+                    let at = |r: usize, c: usize| img.data[r * w + c] as f64;
+                    let top = (1.0 - fc) * at(minr, minc) + fc * at(minr, maxc);
+                    let bottom = (1.0 - fc) * at(maxr, minc) + fc * at(maxr, maxc);
+                    (1.0 - fr) * top + fr * bottom
+                } else {
+                    let (minr, minc) = (rr.floor(), cc.floor());
+                    let (maxr, maxc) = (rr.ceil(), cc.ceil());
+                    let (fr, fc) = (rr - minr, cc - minc);
+                    let (minr, minc, maxr, maxc) = (minr as i64, minc as i64, maxr as i64, maxc as i64);
+                    let top = (1.0 - fc) * pixel(img, minr, minc) + fc * pixel(img, minr, maxc);
+                    let bottom = (1.0 - fc) * pixel(img, maxr, minc) + fc * pixel(img, maxr, maxc);
+                    (1.0 - fr) * top + fr * bottom
+                };
                 *b = (v - centre >= 0.0) as u32;
             }
             let code = match method {
