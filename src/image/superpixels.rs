@@ -115,6 +115,10 @@ pub struct Segmenter {
     ends: Vec<(u32, u32)>,
     order: Vec<u32>,
     scratch: Vec<u32>,
+    /// `weights[order[i]]`, permuted with `order` by each radix pass, so that the passes read their
+    /// keys in sequence instead of gathering them (the same order results).
+    keys: Vec<u32>,
+    scratch_keys: Vec<u32>,
     /// The radix pass's bucket counts (prefix sums once counted).
     count: [usize; 257],
     forest: Forest,
@@ -171,6 +175,8 @@ impl Segmenter {
             ends: Vec::new(),
             order: Vec::new(),
             scratch: Vec::new(),
+            keys: Vec::new(),
+            scratch_keys: Vec::new(),
             count: [0; 257],
             forest: Forest { parent: Vec::new() },
             size: Vec::new(),
@@ -210,8 +216,8 @@ impl Segmenter {
             Phase::Count { pass, at } => {
                 let shift = pass * 8;
                 let stop = (at + EDGE_CHUNK).min(edges);
-                for &i in &self.order[at..stop] {
-                    self.count[((self.weights[i as usize] >> shift) & 0xff) as usize + 1] += 1;
+                for &key in &self.keys[at..stop] {
+                    self.count[((key >> shift) & 0xff) as usize + 1] += 1;
                 }
                 if stop < edges {
                     Phase::Count { pass, at: stop }
@@ -225,15 +231,18 @@ impl Segmenter {
             Phase::Scatter { pass, at } => {
                 let shift = pass * 8;
                 let stop = (at + EDGE_CHUNK).min(edges);
-                for &i in &self.order[at..stop] {
-                    let byte = ((self.weights[i as usize] >> shift) & 0xff) as usize;
-                    self.scratch[self.count[byte]] = i;
+                for (&i, &key) in self.order[at..stop].iter().zip(&self.keys[at..stop]) {
+                    let byte = ((key >> shift) & 0xff) as usize;
+                    let to = self.count[byte];
+                    self.scratch[to] = i;
+                    self.scratch_keys[to] = key;
                     self.count[byte] += 1;
                 }
                 if stop < edges {
                     Phase::Scatter { pass, at: stop }
                 } else {
                     std::mem::swap(&mut self.order, &mut self.scratch);
+                    std::mem::swap(&mut self.keys, &mut self.scratch_keys);
                     self.count = [0; 257];
                     if pass < 3 {
                         Phase::Count { pass: pass + 1, at: 0 }
@@ -243,6 +252,8 @@ impl Segmenter {
                         self.size = vec![1u32; n];
                         self.inner = vec![0.0f32; n];
                         self.scratch = Vec::new();
+                        self.keys = Vec::new();
+                        self.scratch_keys = Vec::new();
                         Phase::Merge(0)
                     }
                 }
@@ -334,6 +345,8 @@ impl Segmenter {
                 }
                 self.order = (0..self.weights.len() as u32).collect();
                 self.scratch = vec![0; self.weights.len()];
+                self.keys = self.weights.clone();
+                self.scratch_keys = vec![0; self.weights.len()];
                 // The smoothed channels are not needed any more.
                 self.chans = Vec::new();
             }
