@@ -930,7 +930,7 @@ impl Session {
             coverage: None,
             coverages: self.screen.get(i).copied(),
         };
-        self.verification_features(&probe).map_or(f64::NEG_INFINITY, |x| x.iter().zip(&SCREEN_WEIGHTS).map(|(a, b)| a * b).sum())
+        self.weighted(&probe, &SCREEN_WEIGHTS).unwrap_or(f64::NEG_INFINITY)
     }
 
     /// Keeps the [`SessionOptions::full_top`] candidates best by the screening score (a given start

@@ -169,8 +169,8 @@ fn photos_without_the_object_give_no_confident_detection() {
 
 /// Top-1 symmetric Eq. 9 errors on one clean, unoccluded scene per catalog model (batch seed 8101,
 /// as tests/browser/catalog.test.mjs asks `finepose scenes` for them; that test's scenes differ a
-/// little, through the photo list and PNG files), with the true focal length or without it.
-fn catalog_scene_errors(known_focal: bool) -> Vec<(String, f64)> {
+/// little, through the photo list and PNG files), with the true focal length.
+fn catalog_scene_errors() -> Vec<(String, f64)> {
     let photos = val_photos();
     let config = SceneConfig { occluded_share: 0.0, degrade: false, ..SceneConfig::default() };
     catalog()
@@ -180,11 +180,11 @@ fn catalog_scene_errors(known_focal: bool) -> Vec<(String, f64)> {
             let scene = generate(&[SceneModel { name: &file, mesh: &m.mesh }], &photos, &config, 8101, 0).expect("scene");
             let (w, h) = scene.image.dimensions();
             let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
-            let options = SessionOptions { focal_px: known_focal.then_some(scene.object.focal_px), ..SessionOptions::default() };
+            let options = SessionOptions { focal_px: Some(scene.object.focal_px), ..SessionOptions::default() };
             let det = Session::new(m.mesh.clone(), photo, options).expect("session").run(|_| {}).expect("run").clone();
             let sym = detect_symmetry(&m.mesh);
             let err = det.detections.first().map_or(f64::INFINITY, |d| symmetric_pose_error(m.mesh.positions(), &sym, &d.pose, &scene.object.pose));
-            eprintln!("{file} (f {}): top-1 error {err:.3}", if known_focal { "known" } else { "unknown" });
+            eprintln!("{file}: top-1 error {err:.3}");
             (file, err)
         })
         .collect()
@@ -195,7 +195,7 @@ fn catalog_scene_errors(known_focal: bool) -> Vec<(String, f64)> {
 /// unknown-f case is [`unknown_focal_close_ups_are_found_finely`]'s.
 #[test]
 fn clean_catalog_scenes_are_found_finely_for_several_models() {
-    let errs = catalog_scene_errors(true);
+    let errs = catalog_scene_errors();
     let fine: Vec<&str> = errs.iter().filter(|(_, e)| *e < 0.05).map(|(m, _)| m.as_str()).collect();
     eprintln!("f known: {} of {} catalog models below 0.05: {fine:?}", fine.len(), errs.len());
     assert!(fine.len() >= CATALOG_FINE_KNOWN, "only {} catalog models found within Eq. 9 < 0.05: {errs:?}", fine.len());

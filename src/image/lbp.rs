@@ -90,7 +90,7 @@ pub fn local_binary_pattern_rows(img: &GrayF32, p: u32, r: f64, method: LbpMetho
     // `floor(row + dr) = row + floor(dr)` for an integer row) decide whether a pixel's samples all lie
     // inside the image; inside, they are read without bounds checks. The arithmetic of each sample is
     // skimage's (`rr = row + dr`, then floor, ceil and the bilinear weights), so codes stay identical.
-    let reach = offs.iter().flat_map(|&(dr, dc)| [dr.abs().ceil(), dc.abs().ceil()]).fold(0.0f64, |m, v| if v > m { v } else { m }) as usize;
+    let reach = offs.iter().flat_map(|&(dr, dc)| [dr.abs().ceil(), dc.abs().ceil()]).fold(0.0, f64::max) as usize;
     // floor and ceil of (row + dr, col + dc) as offsets from (row, col), shifted by `reach` to stay
     // unsigned: exact, as row + dr is never an integer unless dr is.
     let cells: Vec<(usize, usize, usize, usize)> = offs
@@ -109,22 +109,21 @@ pub fn local_binary_pattern_rows(img: &GrayF32, p: u32, r: f64, method: LbpMetho
             let inside = row_inside && col >= reach && col + reach < w;
             for ((b, &(dr, dc)), &(r0, r1, c0, c1)) in bits.iter_mut().zip(&offs).zip(&cells) {
                 let (rr, cc) = (row as f64 + dr, col as f64 + dc);
-                let v = if inside {
+                // The fractional offsets and the four samples (top left, top right, bottom left,
+                // bottom right), then skimage's bilinear interpolation.
+                let (fr, fc, [s00, s01, s10, s11]) = if inside {
                     let (minr, maxr, minc, maxc) = (row + r0 - reach, row + r1 - reach, col + c0 - reach, col + c1 - reach);
-                    let (fr, fc) = (rr - minr as f64, cc - minc as f64);
                     let at = |r: usize, c: usize| img.data[r * w + c] as f64;
-                    let top = (1.0 - fc) * at(minr, minc) + fc * at(minr, maxc);
-                    let bottom = (1.0 - fc) * at(maxr, minc) + fc * at(maxr, maxc);
-                    (1.0 - fr) * top + fr * bottom
+                    (rr - minr as f64, cc - minc as f64, [at(minr, minc), at(minr, maxc), at(maxr, minc), at(maxr, maxc)])
                 } else {
                     let (minr, minc) = (rr.floor(), cc.floor());
-                    let (maxr, maxc) = (rr.ceil(), cc.ceil());
-                    let (fr, fc) = (rr - minr, cc - minc);
-                    let (minr, minc, maxr, maxc) = (minr as i64, minc as i64, maxr as i64, maxc as i64);
-                    let top = (1.0 - fc) * pixel(img, minr, minc) + fc * pixel(img, minr, maxc);
-                    let bottom = (1.0 - fc) * pixel(img, maxr, minc) + fc * pixel(img, maxr, maxc);
-                    (1.0 - fr) * top + fr * bottom
+                    let (maxr, maxc) = (rr.ceil() as i64, cc.ceil() as i64);
+                    let (r, c) = (minr as i64, minc as i64);
+                    (rr - minr, cc - minc, [pixel(img, r, c), pixel(img, r, maxc), pixel(img, maxr, c), pixel(img, maxr, maxc)])
                 };
+                let top = (1.0 - fc) * s00 + fc * s01;
+                let bottom = (1.0 - fc) * s10 + fc * s11;
+                let v = (1.0 - fr) * top + fr * bottom;
                 *b = (v - centre >= 0.0) as u32;
             }
             let code = match method {

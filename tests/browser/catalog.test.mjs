@@ -19,8 +19,7 @@ const FLOOR = 5;
 // The longest main-thread task the runs may have, ms (issue 8).
 const LONGEST_TASK_MS = 50;
 
-const models = JSON.parse(readFileSync(join(ROOT, "www/assets/models/catalog.json"), "utf8"));
-const names = (Array.isArray(models) ? models : models.models).map((m) => (typeof m === "string" ? m : m.file ?? `${m.name}.glb`));
+const names = JSON.parse(readFileSync(join(ROOT, "www/assets/models/catalog.json"), "utf8")).models.map((m) => m.file);
 const sceneRoot = join(ROOT, "target", `catalog-test-${process.pid}`);
 const work = mkdtempSync(join(tmpdir(), "finepose-catalog-"));
 const backgrounds = join(ROOT, "tests/data/fetched/photos/val");
@@ -32,8 +31,8 @@ function topError(dir, detections) {
   mkdirSync(det);
   writeFileSync(join(det, "0000.json"), JSON.stringify({ detections: detections.slice(0, 1) }));
   execFileSync(FINEPOSE, ["eval", "--gt", join(dir, "gt"), "--det", det, "--models", join(dir, "models"), "--symmetric", "--json", join(work, "eval.json")], { stdio: "ignore" });
-  const e = JSON.parse(readFileSync(join(work, "eval.json"), "utf8"));
-  return e.per_model?.[Object.keys(e.per_model)[0]]?.median_err ?? e.mean.median_err;
+  // One image, one object: the median error is its top detection's.
+  return JSON.parse(readFileSync(join(work, "eval.json"), "utf8")).mean.median_err;
 }
 
 const t = checks();
