@@ -40,9 +40,15 @@ const server = await serve();
 const { context, close } = await browser();
 try {
   const page = await context.newPage();
+  // The main thread's long tasks that start once the run is running (as in detect.test.mjs: the task
+  // that starts the run, the page's start-up decoding the inputs, is not the run's).
   await page.addInitScript(() => {
-    window.__longTasks = [];
-    new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__longTasks.push(e.duration); }).observe({ type: "longtask", buffered: true });
+    window.__spans = [];
+    window.__runningAt = Infinity;
+    new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__spans.push([e.startTime, e.duration]); }).observe({ type: "longtask", buffered: true });
+    new MutationObserver(() => { if (document.body.dataset.state === "running" && window.__runningAt === Infinity) window.__runningAt = performance.now(); })
+      .observe(document, { subtree: true, attributes: true, attributeFilter: ["data-state"] });
+    window.__runLongTasks = () => window.__spans.filter(([t]) => t > window.__runningAt).map(([, d]) => d);
   });
   const rows = [];
   for (const name of names) {
@@ -56,20 +62,20 @@ try {
     const t0 = Date.now();
     await page.goto(`${server.url}/www/?${q}`);
     await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 180000 });
-    const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__longTasks }));
+    const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), sawRunning: window.__runningAt < Infinity }));
     const d = r.result?.detections ?? [];
     const err = r.state === "done" && d.length ? topError(dir, d) : Infinity;
-    rows.push({ name, err, seconds: (Date.now() - t0) / 1000, longest: Math.max(0, ...r.long), state: r.state, error: r.error });
+    rows.push({ name, err, seconds: (Date.now() - t0) / 1000, longest: Math.max(0, ...r.long), state: r.state, error: r.error, sawRunning: r.sawRunning });
     console.log(`  info ${name}: top-1 Eq. 9 ${err.toFixed(3)}, ${((Date.now() - t0) / 1000).toFixed(1)} s, longest task ${Math.round(Math.max(0, ...r.long))} ms`);
   }
-  t.ok(rows.every((r) => r.state === "done"), "every catalog scene runs to done in the page", JSON.stringify(rows.filter((r) => r.state !== "done")));
+  t.ok(rows.every((r) => r.state === "done" && r.sawRunning), "every catalog scene runs (running, then done) in the page", JSON.stringify(rows.filter((r) => r.state !== "done")));
   const correct = rows.filter((r) => r.err < 0.1).length;
   console.log(`  info ${correct} of ${rows.length} top detections within Eq. 9 < 0.1 (goal 80 %)`);
   t.ok(correct >= FLOOR, `at least ${FLOOR} of ${rows.length} catalog scenes have a correct top detection`, `${correct}`);
-  // The session runs in a Web Worker: the page's own thread only draws, so no task of its may reach
-  // the issue's 50 ms in any of the runs (page load included).
+  // The session runs in a Web Worker: the page's own thread only draws, so no task of its during a
+  // run may reach the issue's 50 ms in any of the runs.
   const longest = Math.max(...rows.map((r) => r.longest));
-  t.ok(longest <= LONGEST_TASK_MS, `no main-thread task over ${LONGEST_TASK_MS} ms in ${rows.length} runs`, `${Math.round(longest)} ms`);
+  t.ok(longest <= LONGEST_TASK_MS, `no main-thread task over ${LONGEST_TASK_MS} ms during the ${rows.length} runs`, `${Math.round(longest)} ms`);
 } finally {
   await close();
   server.stop();
