@@ -29,7 +29,7 @@ fn main() {
             .iter()
             .filter(|c| c.coverage.is_some())
             .filter_map(|c| {
-                let [cov2, cov, cov5, _, _] = c.coverages?;
+                let [cov2, cov, cov5, ..] = c.coverages?;
                 let err = symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose);
                 Some((err, cov, cov2, cov5, c.features.clone(), c.inliers, c.score))
             })

@@ -50,7 +50,20 @@ fn main() {
             pose.translation *= focal_factor;
             let start = Candidate { pose, focal_px: o.focal_px * scale * focal_factor };
             let e0 = symmetric_pose_error(mesh.positions(), &sym, &pose, &o.pose);
-            let out = refine_pose(&mut renderer, &mesh, pf, &start, &options).unwrap();
+            // FP_MS = "1.06,0.94": also refine from the start moved along its viewing ray by these
+            // depth factors; keep the result with the best coverage at 1.5 px.
+            let factors: Vec<f64> = std::iter::once(1.0).chain(std::env::var("FP_MS").unwrap_or_default().split(',').filter_map(|v| v.parse().ok())).collect();
+            let mut best: Option<(f64, finepose::score::refine::RefineOutcome)> = None;
+            for k in factors {
+                let mut st = start;
+                st.pose.translation *= k;
+                let out = refine_pose(&mut renderer, &mesh, pf, &st, &options).unwrap();
+                let cov = if std::env::var("FP_MS_COST").is_ok() { -out.cost_after } else { oriented_coverages(&mut renderer, &mesh, pf, &out.candidate, &[1.5]).unwrap_or_default().first().copied().unwrap_or(0.0) };
+                if best.as_ref().is_none_or(|b| cov > b.0) {
+                    best = Some((cov, out));
+                }
+            }
+            let out = best.unwrap().1;
             let e1 = symmetric_pose_error(mesh.positions(), &sym, &out.candidate.pose, &o.pose);
             let cov = oriented_coverages(&mut renderer, &mesh, pf, &out.candidate, &[1.5]).unwrap_or_default();
             ok_before += (e0 < 0.05) as usize;

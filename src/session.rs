@@ -53,10 +53,11 @@ use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
 use crate::image::superpixels::EDGE_CHUNK;
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
-use crate::render::{MeshEdges, Renderer};
+use crate::render::{EdgeOptions, MeshEdges, RenderOptions, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
-use crate::score::refine::{Refiner, oriented_coverage_counts, render_coverage_counts};
+use crate::score::refine::{EdgeCoverage, Refiner, oriented_coverages, render_coverage_of};
+use crate::score::features::window;
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -106,8 +107,11 @@ pub struct SessionOptions {
     /// Candidates refined on the global alignment after NMS; only refined candidates are
     /// reported. Default: 16.
     pub refine_top: usize,
-    /// Refinement iterations per candidate. Default: 10.
+    /// Refinement iterations per candidate and start. Default: 10.
     pub refine_iterations: u32,
+    /// Starts refined per candidate, of [`REFINE_DEPTH_STARTS`] (1: the candidate only). The
+    /// refined pose with the best oriented edge coverage at 1.5 px is kept. Default: 3.
+    pub refine_starts: usize,
     /// Detections reported. Default: 5.
     pub report_top: usize,
     /// A starting pose and focal length (working pixels), e.g. from the labelling tool: it joins
@@ -128,6 +132,7 @@ impl Default for SessionOptions {
             full_top: 32,
             refine_top: 16,
             refine_iterations: 10,
+            refine_starts: 3,
             report_top: 5,
             initial: None,
         }
@@ -240,10 +245,11 @@ pub struct ScoredCandidate {
     pub coverage: Option<f64>,
     /// Edge evidence of the pose ([`Session::verification_features`]), of the scored pose until
     /// refinement, of the refined pose after: oriented edge coverage at 1.5, 3 and 5 px
-    /// ([`oriented_coverage_counts`]), the rendered edge pixels it is a fraction of, and the
-    /// projected box diagonal in pixels.
+    /// ([`oriented_coverage_counts`]), the rendered edge pixels it is a fraction of, the
+    /// projected box diagonal in pixels, and the worst part's coverage at 1.5 and 3 px over a 2 × 2
+    /// and a 3 × 3 grid ([`EdgeCoverage::worst_part`]).
     #[serde(skip)]
-    pub coverages: Option<[f64; 5]>,
+    pub coverages: Option<[f64; COVERAGE_DIM]>,
 }
 
 /// Photo features computed in separate units (each an indivisible step).
@@ -277,7 +283,7 @@ struct ScoreJob {
     started: bool,
     features: Option<[f64; crate::score::FEATURE_DIM]>,
     /// The pose's coverages when the screening measured them already.
-    coverages: Option<[f64; 5]>,
+    coverages: Option<[f64; COVERAGE_DIM]>,
 }
 
 impl ScoreJob {
@@ -358,8 +364,11 @@ const MIN_DIAGONAL_PX: f64 = 60.0;
 /// (three radii: the verification score weighs them, [`ScoreWeights::verify`]).
 const COVERAGE_RADII_PX: [f32; 3] = [1.5, 3.0, 5.0];
 
+/// Length of [`ScoredCandidate::coverages`].
+pub const COVERAGE_DIM: usize = 13;
+
 /// Length of [`Session::verification_features`].
-pub const VERIFY_DIM: usize = 16;
+pub const VERIFY_DIM: usize = 24;
 
 /// The learnt weights over [`Session::verification_features`], one set per focal-length mode (the
 /// candidates' errors differ: with f unknown a pose is only as good as its focal length). Learnt by
@@ -377,8 +386,8 @@ pub struct ScoreWeights {
 
 /// [`ScoreWeights`] with the focal length known.
 pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
-    preselect: [0.864093, 0.976424, 1.06031, 0.674467, 2.00255, 0.761673, -0.000248429, -0.0633779, -0.025191, -0.442442, -3.44822, 0.0583645, 0.119507, 1.55223, 0.276903, -2.01759],
-    verify: [1.18988, 1.36525, 1.5052, -0.0607704, 1.94485, 0.319705, -0.286365, -0.027053, 0.159858, -0.0572056, -0.890152, -0.480389, 0.101754, 1.70736, 0.479575, -1.9162],
+    preselect: [0.864093, 0.976424, 1.06031, 0.674467, 2.00255, 0.761673, -0.000248429, -0.0633779, -0.025191, -0.442442, -3.44822, 0.0583645, 0.119507, 1.55223, 0.276903, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.01759],
+    verify: [1.18988, 1.36525, 1.5052, -0.0607704, 1.94485, 0.319705, -0.286365, -0.027053, 0.159858, -0.0572056, -0.890152, -0.480389, 0.101754, 1.70736, 0.479575, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.9162],
 };
 
 /// The screening score over the entries of [`Session::verification_features`] known before G(P)
@@ -387,7 +396,7 @@ pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
 /// `scripts/train_verify.py --kind pre --k 24 --columns 0,1,2,11,13,14` over the unrefined candidates
 /// of the 168 training scenes (positive: Eq. 9 below 0.1), chosen by the validation scenes with a
 /// positive among their top 24 (23 of 36; 27 have one among all 96).
-pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [0.406685, 0.560273, 3.14099, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.13658, 0.0, 2.61484, -0.116567, -2.64299];
+pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [0.406685, 0.560273, 3.14099, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.13658, 0.0, 2.61484, -0.116567, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.64299];
 
 /// [`ScoreWeights`] with the focal length estimated.
 pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
@@ -401,10 +410,22 @@ pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 pub const CONFIDENT_SCORE: f64 = 3.8;
 
 /// Before refinement, NMS suppresses a candidate by box overlap only once this many kept ones overlap
-/// it ([`NmsOptions::max_overlapping`]): two poses per image region reach refinement, so a wrong pose
-/// scored first cannot remove the right one before verification (known-f sym AP@0.1 on the second
-/// validation batch 0.25 → 0.48 with 2, the same with 3).
-const PRE_NMS_OVERLAPPING: usize = 2;
+/// it ([`NmsOptions::max_overlapping`]): several poses per image region reach refinement, so a wrong
+/// pose scored first cannot remove the right one before verification (known-f sym AP@0.1 on the
+/// second validation batch 0.25 → 0.48 with 2, the same with 3; session 6, on the 36 clean
+/// validation scenes: a correct refined candidate in 19 with 2, 21 with 4, the same with 8, where
+/// the pose NMS binds).
+const PRE_NMS_OVERLAPPING: usize = 4;
+
+/// The starts of a candidate's refinement: its translation scaled by these factors (the model moved
+/// along the ray through its origin: the same place in the image, 6 % nearer or farther). ICP on
+/// edges converges to the true pose from a start on one side of it in depth and stalls from the
+/// other (a start too near lays its outline over the background's edges); of the three refined
+/// poses the one whose edges the photo covers best is kept. From nudged true poses of the 36 clean
+/// validation scenes (rotation ~6°, depth ±8 %, `examples/refine_conv.rs`, FP_NUDGE=2): Eq. 9 below
+/// 0.01 after refinement for 47 of 144 with one start, 72 with these three (58 with one start and
+/// 30 iterations instead of 10).
+pub const REFINE_DEPTH_STARTS: [f64; 3] = [1.0, 1.06, 0.94];
 
 /// Short names of the entries of [`Session::verification_features`], in order (for reports and the
 /// page's score bars).
@@ -424,6 +445,14 @@ pub const VERIFY_NAMES: [&str; VERIFY_DIM] = [
     "SVM score (Eq. 1)",
     "covered edge pixels (log)",
     "projected size (log)",
+    "worst part 2×2, 1.5 px",
+    "worst part 2×2, 3 px",
+    "worst part 3×3, 1.5 px",
+    "worst part 3×3, 3 px",
+    "silhouette coverage 1.5 px",
+    "silhouette coverage 3 px",
+    "silhouette coverage 5 px",
+    "silhouette worst part 2×2, 3 px",
     "bias",
 ];
 
@@ -437,6 +466,10 @@ pub struct Session {
     features: Option<PhotoFeatures>,
     /// The refinement in progress (resumable, one iteration per unit).
     refiner: Option<Refiner>,
+    /// Which of [`REFINE_DEPTH_STARTS`] the refinement in progress started from.
+    refine_start: usize,
+    /// The best refined pose of the current candidate so far, by coverage at 1.5 px.
+    refine_best: Option<(f64, Proposal)>,
     /// The candidate being scored or verified, in parts.
     job: Option<ScoreJob>,
     pyramid: Option<HogPyramid>,
@@ -451,7 +484,7 @@ pub struct Session {
     searches: Vec<Search>,
     raw: Vec<(Proposal, usize, f64)>,
     /// The coverages of `raw[i]` ([`ScoredCandidate::coverages`]), measured by the screening.
-    screen: Vec<[f64; 5]>,
+    screen: Vec<[f64; COVERAGE_DIM]>,
     /// How many candidates the screening measured.
     screened: usize,
     scored: Vec<ScoredCandidate>,
@@ -499,6 +532,8 @@ impl Session {
             parts: ImageParts::default(),
             features: None,
             refiner: None,
+            refine_start: 0,
+            refine_best: None,
             job: None,
             pyramid: None,
             edges3d: None,
@@ -1027,9 +1062,13 @@ impl Session {
         let features = self.features.as_ref().ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
         let Some(refiner) = self.refiner.as_mut() else {
             let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
-            self.refiner = Refiner::new(&mut self.renderer, &self.mesh, features, &start.proposal, &options).ok();
+            let mut from = start.proposal;
+            from.pose.translation *= REFINE_DEPTH_STARTS.get(self.refine_start).copied().unwrap_or(1.0);
+            self.refiner = Refiner::new(&mut self.renderer, &self.mesh, features, &from, &options).ok();
             if self.refiner.is_none() {
                 // The start cannot be refined (no camera): verified as it is.
+                self.refine_start = 0;
+                self.refine_best = None;
                 self.job = Some(ScoreJob::new(start.proposal, start.inliers, start.d_cost, true));
             }
             return Ok(false);
@@ -1042,24 +1081,58 @@ impl Session {
         let out = refiner.finish(&mut self.renderer, &self.mesh, features);
         // The user's start is theirs to judge: only RANSAC's candidates must look plausible.
         let given = index == 0 && self.options.initial.is_some();
-        let refined = if given || self.admissible(&out.candidate) { out.candidate } else { start.proposal };
+        if given || self.admissible(&out.candidate) {
+            let coverage = oriented_coverages(&mut self.renderer, &self.mesh, features, &out.candidate, &COVERAGE_RADII_PX[..1]).and_then(|c| c.first().copied()).unwrap_or(0.0);
+            if self.refine_best.is_none_or(|(best, _)| coverage > best) {
+                self.refine_best = Some((coverage, out.candidate));
+            }
+        }
+        self.refine_start += 1;
+        if self.refine_start < self.options.refine_starts.clamp(1, REFINE_DEPTH_STARTS.len()) {
+            return Ok(false);
+        }
+        self.refine_start = 0;
+        let refined = self.refine_best.take().map_or(start.proposal, |(_, p)| p);
         self.job = Some(ScoreJob::new(refined, start.inliers, start.d_cost, true));
         Ok(false)
     }
 
     /// The edge evidence of `pose` ([`ScoredCandidate::coverages`]; zeros when nothing renders),
     /// from the render G(P) just made of it when `after_g` and there is one, else from its own render.
-    fn coverages(&mut self, pose: &Proposal, after_g: bool) -> Result<[f64; 5], SessionError> {
+    fn coverages(&mut self, pose: &Proposal, after_g: bool) -> Result<[f64; COVERAGE_DIM], SessionError> {
         let (w, h) = self.size();
         let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
-        let counts = match self.scorer.render_at(pose, w, h).filter(|_| after_g) {
-            Some(render) => render_coverage_counts(render, features, &COVERAGE_RADII_PX),
-            None => oriented_coverage_counts(&mut self.renderer, &self.mesh, features, pose, &COVERAGE_RADII_PX),
+        let silhouette = EdgeOptions { creases: false, depth: false, ..EdgeOptions::default() };
+        let (all, outline) = match self.scorer.render_at(pose, w, h).filter(|_| after_g) {
+            Some(render) => (render_coverage_of(render, &EdgeOptions::default(), features, &COVERAGE_RADII_PX), render_coverage_of(render, &silhouette, features, &COVERAGE_RADII_PX)),
+            None => match (pose.camera(w, h).ok(), window(&self.mesh, pose, w, h)) {
+                (Some(cam), Some(roi)) => {
+                    let render = self.renderer.render_with(&self.mesh, &cam, &RenderOptions::default().roi(roi));
+                    (render_coverage_of(render, &EdgeOptions::default(), features, &COVERAGE_RADII_PX), render_coverage_of(render, &silhouette, features, &COVERAGE_RADII_PX))
+                }
+                _ => (None, None),
+            },
         };
-        let (hits, n) = counts.unwrap_or((vec![0; 3], 1));
-        let frac = |i: usize| hits.get(i).copied().unwrap_or(0) as f64 / n as f64;
+        let none = || EdgeCoverage { hits: vec![0; 3], n: 1, worst_part: vec![[0.0; 2]; 3] };
+        let (all, outline) = (all.unwrap_or_else(none), outline.unwrap_or_else(none));
+        let frac = |c: &EdgeCoverage, i: usize| c.hits.get(i).copied().unwrap_or(0) as f64 / c.n as f64;
+        let part = |c: &EdgeCoverage, k: usize, g: usize| c.worst_part.get(k).map_or(0.0, |p| p[g]);
         let diagonal = pose.projected_box(&self.mesh, w, h).map_or(0.0, |b| ((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt());
-        Ok([frac(0), frac(1), frac(2), n as f64, diagonal])
+        Ok([
+            frac(&all, 0),
+            frac(&all, 1),
+            frac(&all, 2),
+            all.n as f64,
+            diagonal,
+            part(&all, 0, 0),
+            part(&all, 1, 0),
+            part(&all, 0, 1),
+            part(&all, 1, 1),
+            frac(&outline, 0),
+            frac(&outline, 1),
+            frac(&outline, 2),
+            part(&outline, 1, 0),
+        ])
     }
 
     /// Candidate `index` verified as `s` (scored at its refined pose, [`Session::refine_unit`]):
@@ -1183,6 +1256,14 @@ impl Session {
             c.score,
             crate::geometry::det::ln(1.0 + cov[1] * cov[3] / photo_diagonal),
             crate::geometry::det::ln(cov[4].max(1.0) / photo_diagonal),
+            cov[5],
+            cov[6],
+            cov[7],
+            cov[8],
+            cov[9],
+            cov[10],
+            cov[11],
+            cov[12],
             1.0,
         ])
     }
