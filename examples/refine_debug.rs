@@ -18,7 +18,7 @@ fn main() {
     let mut r = Renderer::new();
     let o = RefineOptions { max_iterations: iters, ..RefineOptions::default() };
     let v = mesh.positions().to_vec();
-    let mut rf = Refiner::new(&mut r, &mesh, &pf, &c, &o).unwrap();
+    let mut rf = Refiner::new(&mesh, &pf, &c, &o).unwrap();
     println!("start err {:.4}", pose_error(&v, &start, &truth));
     loop {
         let done = rf.step(&mut r, &mesh, &pf).unwrap();

@@ -53,11 +53,10 @@ use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
 use crate::image::superpixels::EDGE_CHUNK;
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
-use crate::render::{EdgeOptions, MeshEdges, RenderOptions, Renderer};
+use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
-use crate::score::refine::{EdgeCoverage, Refiner, oriented_coverages, render_coverage_of};
-use crate::score::features::window;
+use crate::score::refine::{Refiner, oriented_coverage_counts, oriented_coverages, render_coverage_counts};
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -245,11 +244,10 @@ pub struct ScoredCandidate {
     pub coverage: Option<f64>,
     /// Edge evidence of the pose ([`Session::verification_features`]), of the scored pose until
     /// refinement, of the refined pose after: oriented edge coverage at 1.5, 3 and 5 px
-    /// ([`oriented_coverage_counts`]), the rendered edge pixels it is a fraction of, the
-    /// projected box diagonal in pixels, and the worst part's coverage at 1.5 and 3 px over a 2 × 2
-    /// and a 3 × 3 grid ([`EdgeCoverage::worst_part`]).
+    /// ([`oriented_coverage_counts`]), the rendered edge pixels it is a fraction of, and the
+    /// projected box diagonal in pixels.
     #[serde(skip)]
-    pub coverages: Option<[f64; COVERAGE_DIM]>,
+    pub coverages: Option<[f64; 5]>,
 }
 
 /// Photo features computed in separate units (each an indivisible step).
@@ -283,7 +281,7 @@ struct ScoreJob {
     started: bool,
     features: Option<[f64; crate::score::FEATURE_DIM]>,
     /// The pose's coverages when the screening measured them already.
-    coverages: Option<[f64; COVERAGE_DIM]>,
+    coverages: Option<[f64; 5]>,
 }
 
 impl ScoreJob {
@@ -364,11 +362,8 @@ const MIN_DIAGONAL_PX: f64 = 60.0;
 /// (three radii: the verification score weighs them, [`ScoreWeights::verify`]).
 const COVERAGE_RADII_PX: [f32; 3] = [1.5, 3.0, 5.0];
 
-/// Length of [`ScoredCandidate::coverages`].
-pub const COVERAGE_DIM: usize = 13;
-
 /// Length of [`Session::verification_features`].
-pub const VERIFY_DIM: usize = 24;
+pub const VERIFY_DIM: usize = 16;
 
 /// The learnt weights over [`Session::verification_features`], one set per focal-length mode (the
 /// candidates' errors differ: with f unknown a pose is only as good as its focal length). Learnt by
@@ -386,8 +381,8 @@ pub struct ScoreWeights {
 
 /// [`ScoreWeights`] with the focal length known.
 pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
-    preselect: [0.864093, 0.976424, 1.06031, 0.674467, 2.00255, 0.761673, -0.000248429, -0.0633779, -0.025191, -0.442442, -3.44822, 0.0583645, 0.119507, 1.55223, 0.276903, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.01759],
-    verify: [1.18988, 1.36525, 1.5052, -0.0607704, 1.94485, 0.319705, -0.286365, -0.027053, 0.159858, -0.0572056, -0.890152, -0.480389, 0.101754, 1.70736, 0.479575, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.9162],
+    preselect: [0.864093, 0.976424, 1.06031, 0.674467, 2.00255, 0.761673, -0.000248429, -0.0633779, -0.025191, -0.442442, -3.44822, 0.0583645, 0.119507, 1.55223, 0.276903, -2.01759],
+    verify: [1.18988, 1.36525, 1.5052, -0.0607704, 1.94485, 0.319705, -0.286365, -0.027053, 0.159858, -0.0572056, -0.890152, -0.480389, 0.101754, 1.70736, 0.479575, -1.9162],
 };
 
 /// The screening score over the entries of [`Session::verification_features`] known before G(P)
@@ -396,7 +391,7 @@ pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
 /// `scripts/train_verify.py --kind pre --k 24 --columns 0,1,2,11,13,14` over the unrefined candidates
 /// of the 168 training scenes (positive: Eq. 9 below 0.1), chosen by the validation scenes with a
 /// positive among their top 24 (23 of 36; 27 have one among all 96).
-pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [0.406685, 0.560273, 3.14099, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.13658, 0.0, 2.61484, -0.116567, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.64299];
+pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [0.406685, 0.560273, 3.14099, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.13658, 0.0, 2.61484, -0.116567, -2.64299];
 
 /// [`ScoreWeights`] with the focal length estimated.
 pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
@@ -445,14 +440,6 @@ pub const VERIFY_NAMES: [&str; VERIFY_DIM] = [
     "SVM score (Eq. 1)",
     "covered edge pixels (log)",
     "projected size (log)",
-    "worst part 2×2, 1.5 px",
-    "worst part 2×2, 3 px",
-    "worst part 3×3, 1.5 px",
-    "worst part 3×3, 3 px",
-    "silhouette coverage 1.5 px",
-    "silhouette coverage 3 px",
-    "silhouette coverage 5 px",
-    "silhouette worst part 2×2, 3 px",
     "bias",
 ];
 
@@ -484,7 +471,7 @@ pub struct Session {
     searches: Vec<Search>,
     raw: Vec<(Proposal, usize, f64)>,
     /// The coverages of `raw[i]` ([`ScoredCandidate::coverages`]), measured by the screening.
-    screen: Vec<[f64; COVERAGE_DIM]>,
+    screen: Vec<[f64; 5]>,
     /// How many candidates the screening measured.
     screened: usize,
     scored: Vec<ScoredCandidate>,
@@ -1064,7 +1051,7 @@ impl Session {
             let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
             let mut from = start.proposal;
             from.pose.translation *= REFINE_DEPTH_STARTS.get(self.refine_start).copied().unwrap_or(1.0);
-            self.refiner = Refiner::new(&mut self.renderer, &self.mesh, features, &from, &options).ok();
+            self.refiner = Refiner::new(&self.mesh, features, &from, &options).ok();
             if self.refiner.is_none() {
                 // The start cannot be refined (no camera): verified as it is.
                 self.refine_start = 0;
@@ -1099,40 +1086,17 @@ impl Session {
 
     /// The edge evidence of `pose` ([`ScoredCandidate::coverages`]; zeros when nothing renders),
     /// from the render G(P) just made of it when `after_g` and there is one, else from its own render.
-    fn coverages(&mut self, pose: &Proposal, after_g: bool) -> Result<[f64; COVERAGE_DIM], SessionError> {
+    fn coverages(&mut self, pose: &Proposal, after_g: bool) -> Result<[f64; 5], SessionError> {
         let (w, h) = self.size();
         let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
-        let silhouette = EdgeOptions { creases: false, depth: false, ..EdgeOptions::default() };
-        let (all, outline) = match self.scorer.render_at(pose, w, h).filter(|_| after_g) {
-            Some(render) => (render_coverage_of(render, &EdgeOptions::default(), features, &COVERAGE_RADII_PX), render_coverage_of(render, &silhouette, features, &COVERAGE_RADII_PX)),
-            None => match (pose.camera(w, h).ok(), window(&self.mesh, pose, w, h)) {
-                (Some(cam), Some(roi)) => {
-                    let render = self.renderer.render_with(&self.mesh, &cam, &RenderOptions::default().roi(roi));
-                    (render_coverage_of(render, &EdgeOptions::default(), features, &COVERAGE_RADII_PX), render_coverage_of(render, &silhouette, features, &COVERAGE_RADII_PX))
-                }
-                _ => (None, None),
-            },
+        let counts = match self.scorer.render_at(pose, w, h).filter(|_| after_g) {
+            Some(render) => render_coverage_counts(render, features, &COVERAGE_RADII_PX),
+            None => oriented_coverage_counts(&mut self.renderer, &self.mesh, features, pose, &COVERAGE_RADII_PX),
         };
-        let none = || EdgeCoverage { hits: vec![0; 3], n: 1, worst_part: vec![[0.0; 2]; 3] };
-        let (all, outline) = (all.unwrap_or_else(none), outline.unwrap_or_else(none));
-        let frac = |c: &EdgeCoverage, i: usize| c.hits.get(i).copied().unwrap_or(0) as f64 / c.n as f64;
-        let part = |c: &EdgeCoverage, k: usize, g: usize| c.worst_part.get(k).map_or(0.0, |p| p[g]);
+        let (hits, n) = counts.unwrap_or((vec![0; 3], 1));
+        let frac = |i: usize| hits.get(i).copied().unwrap_or(0) as f64 / n as f64;
         let diagonal = pose.projected_box(&self.mesh, w, h).map_or(0.0, |b| ((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt());
-        Ok([
-            frac(&all, 0),
-            frac(&all, 1),
-            frac(&all, 2),
-            all.n as f64,
-            diagonal,
-            part(&all, 0, 0),
-            part(&all, 1, 0),
-            part(&all, 0, 1),
-            part(&all, 1, 1),
-            frac(&outline, 0),
-            frac(&outline, 1),
-            frac(&outline, 2),
-            part(&outline, 1, 0),
-        ])
+        Ok([frac(0), frac(1), frac(2), n as f64, diagonal])
     }
 
     /// Candidate `index` verified as `s` (scored at its refined pose, [`Session::refine_unit`]):
@@ -1256,14 +1220,6 @@ impl Session {
             c.score,
             crate::geometry::det::ln(1.0 + cov[1] * cov[3] / photo_diagonal),
             crate::geometry::det::ln(cov[4].max(1.0) / photo_diagonal),
-            cov[5],
-            cov[6],
-            cov[7],
-            cov[8],
-            cov[9],
-            cov[10],
-            cov[11],
-            cov[12],
             1.0,
         ])
     }

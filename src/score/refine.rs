@@ -239,24 +239,32 @@ fn full_cost(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Ca
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
     let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
-    render_cost(render, photo, tau)
+    edges_cost(&render.edge_map(&EdgeOptions::default()), render.origin, photo, tau)
 }
 
-/// [`full_cost`] of a render already made.
-fn render_cost(render: &crate::render::Render, photo: &PhotoFeatures, tau: f32) -> Option<f64> {
-    let edges = render.edge_map(&EdgeOptions::default());
-    let [ox, oy] = render.origin;
+/// [`full_cost`] of a render's edge map (all kinds, [`EdgeOptions::default`]) with its origin in
+/// the photo.
+fn edges_cost(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeatures, tau: f32) -> Option<f64> {
+    let [ox, oy] = origin;
     let px = edges.pixels();
     if px.is_empty() {
         return None;
     }
     let a = px.iter().map(|&[x, y]| photo.distance.dist(x + ox, y + oy).min(tau) as f64).sum::<f64>() / px.len() as f64;
-    let dt = distance_transform(&PixelEdges::from_raw(edges.width, edges.height, edges.data).ok()?);
+    // The photo-to-render term through the distance transform of the rendered edges at half
+    // resolution (a cell is an edge when one of its 2 × 2 pixels is; distances within 1.5 px of the
+    // full resolution's): a quarter of the work, and this cost only ranks the iterates.
+    let (hw, hh) = (edges.width.div_ceil(2), edges.height.div_ceil(2));
+    let mut half = vec![0u8; (hw * hh) as usize];
+    for [x, y] in px.iter().copied() {
+        half[((y / 2) * hw + x / 2) as usize] = 255;
+    }
+    let dt = distance_transform(&PixelEdges::from_raw(hw, hh, half).ok()?);
     let (mut sum, mut n) = (0.0f64, 0usize);
-    for y in 0..dt.height {
-        for x in 0..dt.width {
+    for y in 0..edges.height {
+        for x in 0..edges.width {
             if photo.edges.is_edge(x + ox, y + oy) {
-                sum += dt.dist(x, y).min(tau) as f64;
+                sum += (2.0 * dt.dist(x / 2, y / 2)).min(tau) as f64;
                 n += 1;
             }
         }
@@ -281,99 +289,44 @@ pub fn oriented_coverages(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFea
 /// The counts behind [`oriented_coverages`]: covered rendered edge pixels per radius, and the
 /// rendered edge pixels with a defined normal (at least one). `None` when nothing renders.
 pub fn oriented_coverage_counts(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
-    oriented_edge_coverage(renderer, mesh, photo, c, radii_px).map(|c| (c.hits, c.n))
-}
-
-/// [`EdgeCoverage`] of candidate `c` (rendered over its window). `None` when nothing renders.
-pub fn oriented_edge_coverage(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radii_px: &[f32]) -> Option<EdgeCoverage> {
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
-    render_coverage(renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi)), photo, radii_px)
+    render_coverage_counts(renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi)), photo, radii_px)
 }
 
 /// [`oriented_coverage_counts`] of a render already made (over the candidate's window).
 pub fn render_coverage_counts(render: &crate::render::Render, photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
-    render_coverage(render, photo, radii_px).map(|c| (c.hits, c.n))
-}
-
-/// The edge evidence of a render: its oriented coverage ([`oriented_coverage_counts`]) overall and
-/// in its worst part ([`EdgeCoverage::worst_part`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct EdgeCoverage {
-    /// Covered rendered edge pixels per radius.
-    pub hits: Vec<usize>,
-    /// Rendered edge pixels with a defined normal (at least one).
-    pub n: usize,
-    /// Per radius, the lowest coverage over the cells of a 2 × 2 and of a 3 × 3 grid over the
-    /// rendered edges' box (`[2 × 2, 3 × 3]`), among the cells holding at least
-    /// [`MIN_PART_SHARE`] of the edge pixels (and 8). A pose that lays one part of the model on the
-    /// object well and the rest on nothing (a table's top on the top, its legs beside the legs; a
-    /// cabinet's upper half on the cabinet, its lower half on the floor) has a high overall
-    /// coverage from the well-placed part's many edge pixels and a low coverage in the misplaced
-    /// part's cells; the true pose is covered throughout.
-    pub worst_part: Vec<[f64; 2]>,
-}
-
-/// The smallest share of the rendered edge pixels a grid cell needs to count as a part
-/// ([`EdgeCoverage::worst_part`]).
-pub const MIN_PART_SHARE: f64 = 0.05;
-
-/// [`EdgeCoverage`] of a render already made (over the candidate's window). `None` when nothing
-/// renders.
-pub fn render_coverage(render: &crate::render::Render, photo: &PhotoFeatures, radii_px: &[f32]) -> Option<EdgeCoverage> {
-    render_coverage_of(render, &EdgeOptions::default(), photo, radii_px)
-}
-
-/// [`render_coverage`] of the render's edges of the kinds `options` marks (e.g. the silhouette only).
-pub fn render_coverage_of(render: &crate::render::Render, options: &EdgeOptions, photo: &PhotoFeatures, radii_px: &[f32]) -> Option<EdgeCoverage> {
-    let edges = render.edge_map(options);
+    let edges = render.edge_map(&EdgeOptions::default());
     let [ox, oy] = render.origin;
     let w = photo.width;
-    // Each rendered edge pixel with a normal: its position and the smallest radius covering it.
-    let mut pixels: Vec<(u32, u32, usize)> = Vec::new();
+    let mut hits = vec![0usize; radii_px.len()];
+    let mut n = 0usize;
     for [x, y] in edges.pixels() {
         let Some(rn) = edge_normal(&edges, x, y) else { continue };
+        n += 1;
         let (ix, iy) = (x + ox, y + oy);
         let d = photo.distance.dist(ix, iy);
-        let mut first = radii_px.len();
-        if let Some(k) = radii_px.iter().position(|&r| d <= r)
-            && let Some((ex, ey)) = photo.distance.nearest_edge(ix, iy)
-        {
-            let gi = (ey * w + ex) as usize;
-            let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
-            let gn = (gx * gx + gy * gy).sqrt();
-            if gn > 1e-6 && (rn.x * gx + rn.y * gy).abs() / gn >= MIN_NORMAL_COS {
-                first = k;
+        if !radii_px.iter().any(|&r| d <= r) {
+            continue;
+        }
+        let Some((ex, ey)) = photo.distance.nearest_edge(ix, iy) else { continue };
+        let gi = (ey * w + ex) as usize;
+        let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
+        let gn = (gx * gx + gy * gy).sqrt();
+        if gn > 1e-6 && (rn.x * gx + rn.y * gy).abs() / gn >= MIN_NORMAL_COS {
+            for (h, &r) in hits.iter_mut().zip(radii_px) {
+                if d <= r {
+                    *h += 1;
+                }
             }
         }
-        pixels.push((x, y, first));
     }
-    if pixels.is_empty() {
-        return None;
-    }
-    let n = pixels.len();
-    let hits = (0..radii_px.len()).map(|k| pixels.iter().filter(|p| p.2 <= k).count()).collect();
-    let (x0, x1) = pixels.iter().fold((u32::MAX, 0), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (y0, y1) = pixels.iter().fold((u32::MAX, 0), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    let min_count = ((n as f64 * MIN_PART_SHARE).ceil() as usize).max(8);
-    let worst = |grid: u32, k: usize| -> f64 {
-        let cells = (grid * grid) as usize;
-        let (mut total, mut covered) = (vec![0usize; cells], vec![0usize; cells]);
-        let cell = |v: u32, lo: u32, hi: u32| (((v - lo) as u64 * grid as u64) / (hi - lo + 1) as u64) as usize;
-        for &(x, y, first) in &pixels {
-            let c = cell(y, y0, y1) * grid as usize + cell(x, x0, x1);
-            total[c] += 1;
-            covered[c] += usize::from(first <= k);
-        }
-        total.iter().zip(&covered).filter(|(t, _)| **t >= min_count).map(|(&t, &c)| c as f64 / t as f64).fold(1.0, f64::min)
-    };
-    let worst_part = (0..radii_px.len()).map(|k| [worst(2, k), worst(3, k)]).collect();
-    Some(EdgeCoverage { hits, n, worst_part })
+    (n > 0).then_some((hits, n))
 }
 
 /// Refines `start` on the photo's edges (module docs), all iterations at once.
 pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions) -> Result<RefineOutcome, ScoreError> {
-    let mut r = Refiner::new(renderer, mesh, photo, start, options)?;
+    let mut r = Refiner::new(mesh, photo, start, options)?;
     while !r.step(renderer, mesh, photo)? {}
     Ok(r.finish(renderer, mesh, photo))
 }
@@ -397,8 +350,8 @@ pub struct Refiner {
 }
 
 impl Refiner {
-    /// A refinement of `start` (the start's cost is measured here).
-    pub fn new(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions) -> Result<Self, ScoreError> {
+    /// A refinement of `start` (the start's cost is measured by the first [`Self::step`]).
+    pub fn new(mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions) -> Result<Self, ScoreError> {
         start.camera(photo.width, photo.height)?;
         let tau = options.initial_radius_px as f32;
         Ok(Self {
@@ -408,7 +361,8 @@ impl Refiner {
             radius: options.initial_radius_px.max(options.final_radius_px),
             tau,
             best: None,
-            cost_before: full_cost(renderer, mesh, photo, start, tau).unwrap_or(f64::NAN),
+            // Measured by the first iteration, from its render of the start.
+            cost_before: f64::NAN,
             start_diagonal: diagonal(mesh, start, photo.width, photo.height).unwrap_or(0.0),
             termination: None,
             iterations: 0,
@@ -464,16 +418,22 @@ impl Refiner {
             return self.stop(Termination::NothingRendered);
         };
         let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
-        // The iterate's cost, from the render the matching uses.
-        if let Some(cost) = render_cost(render, photo, self.tau)
+        // The iterate's cost, from the render (and the edge map) the matching uses.
+        render.edge_map_into(&EdgeOptions::default(), &mut self.edges);
+        let cost = edges_cost(&self.edges, render.origin, photo, self.tau);
+        if it == 0 {
+            self.cost_before = cost.unwrap_or(f64::NAN);
+        }
+        if let Some(cost) = cost
             && self.best.is_none_or(|(b, _)| cost < b)
         {
             self.best = Some((cost, current));
         }
         // Coarse to fine: the silhouette alone first (unambiguous), then creases and depth edges.
         let silhouette_only = it < options.silhouette_iterations;
-        let edge_options = EdgeOptions { creases: !silhouette_only, depth: !silhouette_only, ..EdgeOptions::default() };
-        render.edge_map_into(&edge_options, &mut self.edges);
+        if silhouette_only {
+            render.edge_map_into(&EdgeOptions { creases: false, depth: false, ..EdgeOptions::default() }, &mut self.edges);
+        }
         let edges = &self.edges;
         let pixels = edges.pixels();
         if pixels.is_empty() {
