@@ -117,28 +117,48 @@ impl Render {
         for y in 0..h {
             for x in 0..w {
                 let p = y * w + x;
-                for (qx, qy) in [(x + 1, y), (x, y + 1)] {
-                    if qx >= w || qy >= h {
-                        continue;
-                    }
-                    let q = qy * w + qx;
-                    let (fp, fq) = (self.face[p], self.face[q]);
-                    if fp == fq {
-                        continue;
-                    }
-                    if fp == NO_FACE || fq == NO_FACE {
-                        if options.silhouette {
-                            out.data[if fp == NO_FACE { q } else { p }] |= EdgeMap::SILHOUETTE;
-                        }
-                        continue;
-                    }
-                    let flag = self.classify([x as u32, y as u32, fp], [qx as u32, qy as u32, fq], cos_crease, rel, options);
-                    if flag != 0 {
-                        let near = if self.depth[q] < self.depth[p] { q } else { p };
-                        out.data[near] |= flag;
-                    }
+                let fp = self.face[p];
+                // The right and the lower neighbour; most pairs lie inside one triangle.
+                if x + 1 < w && self.face[p + 1] != fp {
+                    self.mark_pair(out, options, [x, y, p], [x + 1, y, p + 1], cos_crease, rel);
+                }
+                if y + 1 < h && self.face[p + w] != fp {
+                    self.mark_pair(out, options, [x, y, p], [x, y + 1, p + w], cos_crease, rel);
                 }
             }
+        }
+    }
+
+    /// Marks the edge between neighbouring pixels `[x, y, index]` covered by different faces.
+    #[inline]
+    fn mark_pair(&self, out: &mut EdgeMap, options: &EdgeOptions, [x, y, p]: [usize; 3], [qx, qy, q]: [usize; 3], cos_crease: f64, rel: f64) {
+        let (fp, fq) = (self.face[p], self.face[q]);
+        if fp == NO_FACE || fq == NO_FACE {
+            if options.silhouette {
+                out.data[if fp == NO_FACE { q } else { p }] |= EdgeMap::SILHOUETTE;
+            }
+            return;
+        }
+        if self.coplanar(fp, fq) {
+            // Two triangles of one plane: no depth step, no crease (what the tests below find).
+            return;
+        }
+        let flag = self.classify([x as u32, y as u32, fp], [qx as u32, qy as u32, fq], cos_crease, rel, options);
+        if flag != 0 {
+            let near = if self.depth[q] < self.depth[p] { q } else { p };
+            out.data[near] |= flag;
+        }
+    }
+
+    /// Whether triangles `a` and `b` lie in one plane (equal inverse-depth planes to 1e-9 relative).
+    #[inline]
+    fn coplanar(&self, a: u32, b: u32) -> bool {
+        match (self.planes.get(a as usize), self.planes.get(b as usize)) {
+            (Some(&[a0, a1, a2]), Some(&[b0, b1, b2])) => {
+                let scale = a0.abs() + a1.abs() + a2.abs();
+                (a0 - b0).abs() + (a1 - b1).abs() + (a2 - b2).abs() <= 1e-9 * scale
+            }
+            _ => false,
         }
     }
 
