@@ -92,9 +92,11 @@ fn unknown_focal_close_ups_are_found_finely() {
     assert!(fine >= CLOSE_UP_FINE_FLOOR, "unknown f, close-ups: only {fine} of {SCENES} within Eq. 9 < 0.05: {errs:?}");
 }
 
-/// Measured 1 of 8 (2026-12-14, scenes 7101/0..8, close_up(); with f given, 2 of 8: the close-ups
-/// are hard for the detectors too, whose templates are trained at a canonical, weaker perspective).
-const CLOSE_UP_FINE_FLOOR: usize = 1;
+/// Measured 2 of 8 (frosta, lisabo_round; 2026-12-16, refinement from three starts; 1 of 8 on
+/// 2026-12-14; scenes 7101/0..8, close_up(); with f given, 2 of 8 then: the close-ups are hard for
+/// the detectors too, whose templates are trained at a canonical, weaker perspective). The session
+/// is deterministic, so the floor is the measurement.
+const CLOSE_UP_FINE_FLOOR: usize = 2;
 
 
 /// Two models in one photo: two generated scenes through the same camera (fixed focal length),
@@ -170,7 +172,7 @@ fn photos_without_the_object_give_no_confident_detection() {
 /// Top-1 symmetric Eq. 9 errors on one clean, unoccluded scene per catalog model (batch seed 8101,
 /// as tests/browser/catalog.test.mjs asks `finepose scenes` for them; that test's scenes differ a
 /// little, through the photo list and PNG files), with the true focal length.
-fn catalog_scene_errors() -> Vec<(String, f64)> {
+fn catalog_scene_errors(known_focal: bool) -> Vec<(String, f64)> {
     let photos = val_photos();
     let config = SceneConfig { occluded_share: 0.0, degrade: false, ..SceneConfig::default() };
     catalog()
@@ -180,7 +182,7 @@ fn catalog_scene_errors() -> Vec<(String, f64)> {
             let scene = generate(&[SceneModel { name: &file, mesh: &m.mesh }], &photos, &config, 8101, 0).expect("scene");
             let (w, h) = scene.image.dimensions();
             let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
-            let options = SessionOptions { focal_px: Some(scene.object.focal_px), ..SessionOptions::default() };
+            let options = SessionOptions { focal_px: known_focal.then_some(scene.object.focal_px), ..SessionOptions::default() };
             let det = Session::new(m.mesh.clone(), photo, options).expect("session").run(|_| {}).expect("run").clone();
             let sym = detect_symmetry(&m.mesh);
             let err = det.detections.first().map_or(f64::INFINITY, |d| symmetric_pose_error(m.mesh.positions(), &sym, &d.pose, &scene.object.pose));
@@ -191,15 +193,17 @@ fn catalog_scene_errors() -> Vec<(String, f64)> {
 }
 
 /// With f unknown these scenes (objects 2–15 m away through a normal lens) do not tell the focal
-/// length (examples/focal_observability.rs): 0 of 9 below 0.05 when this was written, so the fine
+/// length (examples/focal_observability.rs): 0 of 9 below 0.05 when this was written (and on
+/// 2026-12-16), so the fine
 /// unknown-f case is [`unknown_focal_close_ups_are_found_finely`]'s.
 #[test]
 fn clean_catalog_scenes_are_found_finely_for_several_models() {
-    let errs = catalog_scene_errors();
+    let errs = catalog_scene_errors(true);
     let fine: Vec<&str> = errs.iter().filter(|(_, e)| *e < 0.05).map(|(m, _)| m.as_str()).collect();
     eprintln!("f known: {} of {} catalog models below 0.05: {fine:?}", fine.len(), errs.len());
     assert!(fine.len() >= CATALOG_FINE_KNOWN, "only {} catalog models found within Eq. 9 < 0.05: {errs:?}", fine.len());
 }
 
-/// Measured 4 of 9 below 0.05 (billy, kallax, frosta, ivar_chair; 2026-12-16), less one scene of slack.
-const CATALOG_FINE_KNOWN: usize = 3;
+/// Measured 5 of 9 below 0.05 (lack, billy, kallax, frosta, ivar_chair; 2026-12-16, refinement from
+/// three starts; 4 of 9 before), less one scene of slack.
+const CATALOG_FINE_KNOWN: usize = 4;
