@@ -53,10 +53,24 @@ fn main() {
             // FP_MS = "1.06,0.94": also refine from the start moved along its viewing ray by these
             // depth factors; keep the result with the best coverage at 1.5 px.
             let factors: Vec<f64> = std::iter::once(1.0).chain(std::env::var("FP_MS").unwrap_or_default().split(',').filter_map(|v| v.parse().ok())).collect();
+            // FP_YAW = degrees: two more starts turned by ± that about the model's up axis through its centre.
+            let yaw = env("FP_YAW", 0.0).to_radians();
+            let mut starts: Vec<(f64, f64)> = factors.iter().map(|&k| (k, 0.0)).collect();
+            if yaw != 0.0 {
+                starts.push((1.0, yaw));
+                starts.push((1.0, -yaw));
+            }
             let mut best: Option<(f64, finepose::score::refine::RefineOutcome)> = None;
-            for k in factors {
+            for (k, a) in starts {
                 let mut st = start;
                 st.pose.translation *= k;
+                if a != 0.0 {
+                    let up = st.pose.rotation * Vector3::new(0.0, 1.0, 0.0);
+                    let c = st.pose.apply(&centre).coords;
+                    let r = exp_so3(&(up * a));
+                    st.pose.rotation = r * st.pose.rotation;
+                    st.pose.translation = r * (st.pose.translation - c) + c;
+                }
                 let out = refine_pose(&mut renderer, &mesh, pf, &st, &options).unwrap();
                 let cov = if std::env::var("FP_MS_COST").is_ok() { -out.cost_after } else { oriented_coverages(&mut renderer, &mesh, pf, &out.candidate, &[1.5]).unwrap_or_default().first().copied().unwrap_or(0.0) };
                 if best.as_ref().is_none_or(|b| cov > b.0) {
