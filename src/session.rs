@@ -93,10 +93,11 @@ pub struct SessionOptions {
     pub candidates_per_seed: usize,
     /// RANSAC samples per seed group. Default: 150.
     pub iterations_per_seed: usize,
-    /// Candidates (best by inliers, then D) that get the global features. Default: 96 (on the 36
-    /// validation scenes, known f, sym AP@0.1 0.40 / 0.56 with 64, 0.51 / 0.67 with 96, 0.45 / 0.70
-    /// with 112, 0.43 / 0.61 with 160; unknown f unchanged; each candidate costs ~15 ms of G(P) and
-    /// coverage).
+    /// Candidates (best by inliers, then D) that are screened ([`SessionOptions::full_top`]).
+    /// Default: 192 (session 6, with three refinement starts, on 90 validation scenes with f known:
+    /// 39 correct tops with 96, 43 with 192, 44 with 320; scoring 535 → 714 ms per image; before the
+    /// screening cascade, when all of them got G(P): sym AP@0.1 0.40 / 0.56 with 64, 0.51 / 0.67 with
+    /// 96, 0.43 / 0.61 with 160 on 36 scenes).
     pub score_top: usize,
     /// Of those, the candidates (best by the screening score, [`SCREEN_WEIGHTS`]: edge coverage,
     /// inliers, size, one render each) that get G(P) and the SVM score. Default: 32 (on the 36
@@ -127,7 +128,7 @@ impl Default for SessionOptions {
             seed: 1,
             candidates_per_seed: 40,
             iterations_per_seed: 150,
-            score_top: 96,
+            score_top: 192,
             full_top: 32,
             refine_top: 16,
             refine_iterations: 10,
