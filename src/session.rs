@@ -112,6 +112,12 @@ pub struct SessionOptions {
     /// Starts refined per candidate, of [`REFINE_DEPTH_STARTS`] (1: the candidate only). The
     /// refined pose with the best oriented edge coverage at 1.5 px is kept. Default: 3.
     pub refine_starts: usize,
+    /// With f known, only the first this many candidates refined (in the preselection's order) get
+    /// [`SessionOptions::refine_starts`]; the rest are refined from the candidate alone (with f
+    /// estimated all get them). Default: 8 (90 validation scenes, f known: 43 correct tops with 8 or
+    /// all 16, 42 with 4; refinement 1093 → 782 ms per image with 8; f unknown, 8 would give 13
+    /// correct tops instead of 15).
+    pub refine_starts_top: usize,
     /// Detections reported. Default: 5.
     pub report_top: usize,
     /// A starting pose and focal length (working pixels), e.g. from the labelling tool: it joins
@@ -133,6 +139,7 @@ impl Default for SessionOptions {
             refine_top: 16,
             refine_iterations: 10,
             refine_starts: 3,
+            refine_starts_top: 8,
             report_top: 5,
             initial: None,
         }
@@ -712,7 +719,7 @@ impl Session {
             }
             Cursor::Refinement(i) => {
                 if i < self.kept.len().min(self.options.refine_top) {
-                    if self.refine_unit(self.kept[i])? { Cursor::Refinement(i + 1) } else { Cursor::Refinement(i) }
+                    if self.refine_unit(self.kept[i], i)? { Cursor::Refinement(i + 1) } else { Cursor::Refinement(i) }
                 } else {
                     Cursor::Finish
                 }
@@ -1033,7 +1040,7 @@ impl Session {
     /// One unit of the refinement of candidate `index`: the start (its cost), one iteration of
     /// [`Refiner`], the end (the best iterate), then the units of its verification (scoring the
     /// refined pose, [`Session::score_unit`]); true when it is done.
-    fn refine_unit(&mut self, index: usize) -> Result<bool, SessionError> {
+    fn refine_unit(&mut self, index: usize, position: usize) -> Result<bool, SessionError> {
         let Some(start) = self.scored.get(index).cloned() else { return Ok(true) };
         if let Some(mut job) = self.job.take() {
             return match self.score_unit(&mut job)? {
@@ -1076,7 +1083,10 @@ impl Session {
             }
         }
         self.refine_start += 1;
-        if self.refine_start < self.options.refine_starts.clamp(1, REFINE_DEPTH_STARTS.len()) {
+        // With f estimated every refined candidate gets the starts (the first 8 only: 15 → 13 of 90).
+        let top = if self.known_focal().is_some() { self.options.refine_starts_top } else { usize::MAX };
+        let starts = if position < top { self.options.refine_starts.clamp(1, REFINE_DEPTH_STARTS.len()) } else { 1 };
+        if self.refine_start < starts {
             return Ok(false);
         }
         self.refine_start = 0;
