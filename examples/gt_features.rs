@@ -3,7 +3,7 @@
 mod common;
 
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
-use finepose::session::{Session, SessionOptions, Stage, Units};
+use finepose::session::{Session, SessionOptions, Stage, Units, VERIFY_DIM};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -25,12 +25,13 @@ fn main() {
         let post = s.verification_features(c).unwrap();
         let err = symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose);
         let best_other = s.scored().iter().skip(1).filter(|c| c.coverage.is_some()).max_by(|a, b| a.coverage.partial_cmp(&b.coverage).unwrap());
-        let f = |x: &[f64]| x.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(" ");
-        println!("{stem} {:16} gt score {pre_score:.2} [{}]", o.model, f(&pre[..15]));
-        println!("{stem} {:16} refined err {err:.3} score {:.2} [{}]", "", c.coverage.unwrap_or(f64::NAN), f(&post[..15]));
+        // The features without the bias (the last entry).
+        let f = |x: &[f64]| x[..VERIFY_DIM - 1].iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(" ");
+        println!("{stem} {:16} gt score {pre_score:.2} [{}]", o.model, f(&pre));
+        println!("{stem} {:16} refined err {err:.3} score {:.2} [{}]", "", c.coverage.unwrap_or(f64::NAN), f(&post));
         if let Some(b) = best_other {
             let e = symmetric_pose_error(mesh.positions(), &sym, &b.proposal.pose, &o.pose);
-            println!("{stem} {:16} other err {e:.3} score {:.2} [{}]", "", b.coverage.unwrap_or(f64::NAN), f(&s.verification_features(b).unwrap()[..15]));
+            println!("{stem} {:16} other err {e:.3} score {:.2} [{}]", "", b.coverage.unwrap_or(f64::NAN), f(&s.verification_features(b).unwrap()));
         }
     }
 }

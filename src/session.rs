@@ -1076,16 +1076,17 @@ impl Session {
         let out = refiner.finish(&mut self.renderer, &self.mesh, features);
         // The user's start is theirs to judge: only RANSAC's candidates must look plausible.
         let given = index == 0 && self.options.initial.is_some();
+        // With f estimated every refined candidate gets the starts (the first 8 only: 15 → 13 of 90).
+        let top = if self.known_focal().is_some() { self.options.refine_starts_top } else { usize::MAX };
+        let starts = if position < top { self.options.refine_starts.clamp(1, REFINE_DEPTH_STARTS.len()) } else { 1 };
         if given || self.admissible(&out.candidate) {
-            let coverage = oriented_coverages(&mut self.renderer, &self.mesh, features, &out.candidate, &COVERAGE_RADII_PX[..1]).and_then(|c| c.first().copied()).unwrap_or(0.0);
+            // One start leaves nothing to choose between: no render for its coverage.
+            let coverage = if starts > 1 { oriented_coverages(&mut self.renderer, &self.mesh, features, &out.candidate, &COVERAGE_RADII_PX[..1]).and_then(|c| c.first().copied()).unwrap_or(0.0) } else { 0.0 };
             if self.refine_best.is_none_or(|(best, _)| coverage > best) {
                 self.refine_best = Some((coverage, out.candidate));
             }
         }
         self.refine_start += 1;
-        // With f estimated every refined candidate gets the starts (the first 8 only: 15 → 13 of 90).
-        let top = if self.known_focal().is_some() { self.options.refine_starts_top } else { usize::MAX };
-        let starts = if position < top { self.options.refine_starts.clamp(1, REFINE_DEPTH_STARTS.len()) } else { 1 };
         if self.refine_start < starts {
             return Ok(false);
         }

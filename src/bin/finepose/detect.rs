@@ -89,7 +89,7 @@ pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectA
     }
     let focal = focal.or(exif.map(|e| e.focal_px));
     for (name, mesh) in models {
-        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), iterations_per_seed: a.iterations.max(1), score_top: a.score_top.max(1), full_top: a.full_top.max(1), refine_top: a.refine_top.max(1), refine_iterations: a.refine_iterations.max(1), refine_starts: a.refine_starts.clamp(1, 3), refine_starts_top: a.refine_starts_top, ..SessionOptions::default() };
+        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), iterations_per_seed: a.iterations.max(1), score_top: a.score_top.max(1), full_top: a.full_top.max(1), refine_top: a.refine_top.max(1), refine_iterations: a.refine_iterations.max(1), refine_starts: a.refine_starts, refine_starts_top: a.refine_starts_top, ..SessionOptions::default() };
         let mut session = Session::new(mesh.clone(), photo.clone(), options).map_err(|e| e.to_string())?;
         let mut timings: BTreeMap<Stage, f64> = BTreeMap::new();
         let mut t = Instant::now();
