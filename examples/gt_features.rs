@@ -1,5 +1,5 @@
 //! Diagnostic: the verification features of the true pose (given as the session's start), before and
-//! after its refinement, next to the reported top's. `gt_features SCENES N`
+//! after its refinement, next to the reported top's. `gt_features SCENES N [FIRST]` (scenes FIRST..N)
 mod common;
 
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
@@ -9,7 +9,8 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dir = std::path::Path::new(&args[1]);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
-    for i in 0..n {
+    let first: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(0);
+    for i in first..n {
         let Some(common::SceneCase { stem, object: o, mesh, photo }) = common::load_scene(dir, i) else { break };
         let scale = photo.scale;
         let sym = detect_symmetry(&mesh);

@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scenes=$1; out=$2; mode=${3:-known}; shift 3 || true
-bin=target/release/finepose
+bin=${FINEPOSE_BIN:-target/release/finepose}
 mkdir -p "$out/det"
 focal=()
 [ "$mode" = known ] && focal=(--focal-from-gt "$scenes/gt")
