@@ -37,13 +37,32 @@ pub struct ScenesArgs {
     /// larger scene keeps the framing of the default one (for timing against image size).
     #[arg(long, default_value_t = 480)]
     height: u32,
+    /// The focal length's range in pixels, `MIN,MAX` (at a height of 480; scaled as above).
+    /// Default: 500,1200. Close-ups through a wide lens: `--focal 350,450 --object-height 300,420`.
+    #[arg(long, value_delimiter = ',')]
+    focal: Option<Vec<f64>>,
+    /// The object's projected height range in pixels, `MIN,MAX` (at a height of 480). Default: 100,400.
+    #[arg(long, value_delimiter = ',')]
+    object_height: Option<Vec<f64>>,
     /// Also write a contact sheet of the first 16 scenes with their ground-truth outlines.
     #[arg(long)]
     sheet: Option<PathBuf>,
 }
 
+/// A `MIN,MAX` range argument, checked.
+fn range(name: &str, v: &Option<Vec<f64>>, default: (f64, f64)) -> Result<(f64, f64), String> {
+    match v.as_deref() {
+        None => Ok(default),
+        Some(&[lo, hi]) if lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi => Ok((lo, hi)),
+        Some(x) => Err(format!("--{name} wants MIN,MAX with 0 < MIN <= MAX, got {x:?}")),
+    }
+}
+
 /// Writes the scenes.
 pub fn run(a: ScenesArgs) -> Result<(), String> {
+    let base = SceneConfig::default();
+    let focal = range("focal", &a.focal, base.focal_px)?;
+    let object_height = range("object-height", &a.object_height, base.height_px)?;
     let models: Vec<(String, finepose::Mesh)> = if a.models.is_empty() {
         finepose::model::catalog::catalog().into_iter().map(|m| (format!("{}.glb", m.name), m.mesh)).collect()
     } else {
@@ -58,13 +77,12 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
         std::fs::write(&path, finepose::model::gltf::write_glb(mesh, name)).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     let scene_models: Vec<SceneModel<'_>> = models.iter().map(|(name, mesh)| SceneModel { name, mesh }).collect();
-    let base = SceneConfig::default();
     let k = f64::from(a.height) / f64::from(base.height);
     let config = SceneConfig {
         width: a.width,
         height: a.height,
-        focal_px: (base.focal_px.0 * k, base.focal_px.1 * k),
-        height_px: (base.height_px.0 * k, base.height_px.1 * k),
+        focal_px: (focal.0 * k, focal.1 * k),
+        height_px: (object_height.0 * k, object_height.1 * k),
         occluded_share: a.occluded,
         degrade: !a.clean,
         ..base
