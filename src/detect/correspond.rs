@@ -302,11 +302,8 @@ mod tests {
     /// (within 10 px of the true projection) is at least 0.3 over the four, with at least 5 such points
     /// in every scene (what RANSAC needs); and the resumable matcher gives what one call gives.
     const SCENES: u64 = 4;
-    /// Measured 0.24 (7, 7, 6, 15 of 36 points; the 36 include self-occluded back corners) with the
-    /// templates' canonical focal length at 400 px (session 7); 0.35 (14, 11, 6, 20) at 800 px, which
-    /// found fewer correct poses end to end (docs/RESULTS.md, session 7: the stronger perspective
-    /// trades recall of these far, small LACKs for better seeds).
-    const MIN_RECALL: f64 = 0.2;
+    /// Measured 0.35 (14, 11, 6, 20 of 36 points; the 36 include self-occluded back corners).
+    const MIN_RECALL: f64 = 0.3;
 
     #[test]
     fn render_then_detect_finds_correct_correspondences_on_a_clean_scene() {

@@ -27,11 +27,12 @@ pub struct ViewpointOptions {
     /// smallest object the pyramid (which only shrinks the photo) can match. Default: 120.
     pub diameter_px: Real,
     /// Canonical focal length, pixels: with [`Self::diameter_px`] it sets the perspective the
-    /// templates see, the canonical distance being about `2 · focal_px / diameter_px` bounding-sphere
-    /// radii. Default: 400 (6.7 radii: the object spans about 17° of view, as furniture photographed
-    /// from a few metres does). 800 (13 radii, nearly affine) found fewer poses: on 162 validation
-    /// scenes with f known, correct tops with RANSAC seeds 1, 2, 3: 74, 73, 69 with 800; 78, 83, 82
-    /// with 400; 83, 83, 73 with 300 (docs/RESULTS.md, session 7).
+    /// templates see (the canonical distance is about `2 · focal_px / diameter_px` bounding-sphere
+    /// radii: 13 at the default, nearly affine). Default: 800. 400 (6.7 radii) was tried in session 7
+    /// and not adopted: close-ups gained (f known, 7 → 10 of 36 correct), far objects lost (the
+    /// correspondence recall of `render_then_detect_finds_correct_correspondences_on_a_clean_scene`
+    /// 0.35 → 0.24), and overall it was a wash (216 scenes, three RANSAC seeds: 300 → 316 correct
+    /// tops, but 84 → 73 on the 54 of them generated last; docs/RESULTS.md, session 7).
     pub focal_px: Real,
     /// Empty border around the projected sphere in the cluster's image, pixels. Default: 32.
     pub margin_px: u32,
@@ -44,7 +45,7 @@ impl Default for ViewpointOptions {
             azimuth_steps: 8,
             rolls_deg: vec![0.0],
             diameter_px: 120.0,
-            focal_px: 400.0,
+            focal_px: 800.0,
             margin_px: 32,
         }
     }
@@ -97,7 +98,7 @@ pub fn viewpoint_clusters(mesh: &Mesh, o: &ViewpointOptions) -> Vec<ViewpointClu
     let centre = Point3::from((b.min.coords + b.max.coords) * 0.5);
     let diameter_m = b.size().norm().max(1e-6);
     let diameter_px = if o.diameter_px.is_finite() { o.diameter_px.max(16.0) } else { 120.0 };
-    let focal = if o.focal_px.is_finite() && o.focal_px > 0.0 { o.focal_px } else { 400.0 };
+    let focal = if o.focal_px.is_finite() && o.focal_px > 0.0 { o.focal_px } else { 800.0 };
     // A sphere of radius ρ at distance d subtends 2·f·ρ/sqrt(d² − ρ²) pixels; solve for d.
     let rho = diameter_m / 2.0;
     let half_px = diameter_px / 2.0;
@@ -143,7 +144,7 @@ mod tests {
             let uv = c.camera.intrinsics.project(&pc).unwrap();
             assert!((uv.x - 92.0).abs() < 1e-9 && (uv.y - 92.0).abs() < 1e-9, "{uv:?}");
             let d = pc.z;
-            let r_px = c.camera.intrinsics.focal_px * rho / (d * d - rho * rho).sqrt();
+            let r_px = 800.0 * rho / (d * d - rho * rho).sqrt();
             assert!((r_px - 60.0).abs() < 1e-9);
             // Every vertex lands inside the image.
             for p in m.positions() {
