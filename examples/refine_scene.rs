@@ -5,6 +5,7 @@
 //! `cargo run --release --example refine_scene -- SCENES I [iterations]`
 mod common;
 
+use finepose::eval::contract::{BBox, Detection, Detections, write_detections};
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::render::Renderer;
 use finepose::score::RefineOptions;
@@ -26,23 +27,19 @@ fn main() {
     let pf = s.photo_features().unwrap();
     let mut r = Renderer::new();
     let options = RefineOptions { max_iterations: iterations, ..RefineOptions::default() };
+    // With FP_DUMP=PREFIX, each pose as a detections file PREFIX_TAG.json (for `finepose overlay`).
+    let dump = |tag: String, pose: &finepose::ModelToCamera| {
+        let Ok(prefix) = std::env::var("FP_DUMP") else { return };
+        let detection = Detection { model: o.model.clone(), score: 0.0, pose: *pose, focal_px: o.focal_px, bbox: BBox { x0: 0.0, y0: 0.0, x1: 1.0, y1: 1.0 } };
+        let file = Detections { detections: vec![detection], timings_ms: Default::default(), focal_source: None };
+        std::fs::write(format!("{prefix}_{tag}.json"), write_detections(&file).unwrap()).unwrap();
+    };
     for (k, c) in s.scored().iter().enumerate() {
         let e0 = err(&c.proposal.pose);
         if e0 >= 0.2 {
             continue;
         }
         println!("{stem} candidate {k} err {e0:.3} inliers {} preselect {:.2}", c.inliers, s.preselection_score(c));
-        let dump = |tag: String, pose: &finepose::ModelToCamera| {
-            let Ok(path) = std::env::var("FP_DUMP") else { return };
-            // The pose as a detections file (for `finepose overlay`).
-            let (rr, t) = (pose.rotation, pose.translation);
-            let rows: Vec<String> = (0..3).map(|i| format!("[{},{},{}]", rr[(i, 0)], rr[(i, 1)], rr[(i, 2)])).collect();
-            let json = format!(
-                "{{\"detections\":[{{\"model\":\"{}\",\"score\":0,\"R\":[{}],\"t\":[{},{},{}],\"f\":{},\"bbox\":[0,0,1,1]}}],\"timings_ms\":{{}}}}",
-                o.model, rows.join(","), t.x, t.y, t.z, o.focal_px
-            );
-            std::fs::write(format!("{path}_{tag}.json"), json).unwrap();
-        };
         dump(format!("{k}"), &c.proposal.pose);
         for f in REFINE_DEPTH_STARTS {
             let mut from = c.proposal;
@@ -82,7 +79,8 @@ fn main() {
 }
 
 /// Coordinate search on the oriented coverage (1.5 and 3 px) around `c`: ±steps of the rotation
-/// about the model's centre (camera axes), the lateral shift and the depth, halved when none helps.
+/// about the model's centre (camera axes; the pose update of the refinement's `apply_step`, which is
+/// crate-private), the lateral shift and the depth, halved when none helps.
 fn coverage_search(r: &mut Renderer, mesh: &finepose::Mesh, pf: &finepose::score::PhotoFeatures, c: &finepose::score::Candidate) -> (finepose::score::Candidate, usize) {
     use finepose::geometry::{Vector3, exp_so3};
     let objective = |r: &mut Renderer, c: &finepose::score::Candidate| -> f64 {

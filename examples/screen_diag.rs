@@ -6,7 +6,7 @@
 mod common;
 
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
-use finepose::session::{SCREEN_WEIGHTS, Session, SessionOptions, Stage, Units};
+use finepose::session::{SCREEN_WEIGHTS, Session, SessionOptions, Stage, Units, VERIFY_DIM};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -22,21 +22,22 @@ fn main() {
         while s.stage() != Stage::Refinement && s.stage() != Stage::Done {
             s.step(&mut Units(1)).unwrap();
         }
-        let rows: Vec<(f64, f64, f64, [f64; 16])> = s
+        let rows: Vec<(f64, f64, f64, [f64; VERIFY_DIM])> = s
             .scored()
             .iter()
             .map(|c| {
-                let f = s.verification_features(c).unwrap_or([0.0; 16]);
+                let f = s.verification_features(c).unwrap_or([0.0; VERIFY_DIM]);
                 let screen: f64 = f.iter().zip(SCREEN_WEIGHTS.iter()).map(|(a, b)| a * b).sum();
                 (symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose), screen, s.preselection_score(c), f)
             })
             .collect();
-        let rank_by = |key: &dyn Fn(&(f64, f64, f64, [f64; 16])) -> f64| -> (Option<usize>, usize) {
+        let rank_by = |key: &dyn Fn(&(f64, f64, f64, [f64; VERIFY_DIM])) -> f64| -> (Option<usize>, usize) {
             let mut idx: Vec<usize> = (0..rows.len()).collect();
             idx.sort_by(|&a, &b| key(&rows[b]).total_cmp(&key(&rows[a])));
             (idx.iter().position(|&k| rows[k].0 < 0.1), idx[0])
         };
-        let (by_inl, _) = (rows.iter().position(|r| r.0 < 0.1), 0);
+        // `scored()` keeps the (inliers, D) order.
+        let by_inl = rows.iter().position(|r| r.0 < 0.1);
         let (by_screen, top_screen) = rank_by(&|r| r.1);
         let (by_pre, _) = rank_by(&|r| r.2);
         let best = rows.iter().enumerate().filter(|(_, r)| r.0 < 0.1).max_by(|a, b| a.1.1.total_cmp(&b.1.1)).map(|(k, _)| k);
