@@ -175,3 +175,18 @@ fn write_sheet(tiles: &[image::RgbImage], path: &Path) -> Result<(), String> {
     }
     sheet.save(path).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::range;
+
+    #[test]
+    fn range_arguments_are_checked() {
+        assert_eq!(range("focal", &None, (500.0, 1200.0)), Ok((500.0, 1200.0)));
+        assert_eq!(range("focal", &Some(vec![350.0, 450.0]), (500.0, 1200.0)), Ok((350.0, 450.0)));
+        for bad in [vec![450.0, 350.0], vec![0.0, 10.0], vec![f64::NAN, 1.0], vec![1.0], vec![1.0, 2.0, 3.0]] {
+            let e = range("focal", &Some(bad.clone()), (500.0, 1200.0)).unwrap_err();
+            assert!(e.starts_with("--focal wants MIN,MAX"), "{bad:?}: {e}");
+        }
+    }
+}
