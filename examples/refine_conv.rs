@@ -46,7 +46,7 @@ fn main() {
             let c = pose.apply(&centre).coords;
             let r = exp_so3(&Vector3::new(w[0], w[1], w[2]));
             pose.rotation = r * pose.rotation;
-            pose.translation = r * (pose.translation - c) + c + c * (k - 1.0) + Vector3::new(0.01, -0.01, 0.0) * c.z;
+            pose.translation = r * (pose.translation - c) + c + c * (k - 1.0) + Vector3::new(0.01, -0.01, 0.0) * (c.z * amp);
             pose.translation *= focal_factor;
             let start = Candidate { pose, focal_px: o.focal_px * scale * focal_factor };
             let e0 = symmetric_pose_error(mesh.positions(), &sym, &pose, &o.pose);

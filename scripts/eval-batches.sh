@@ -6,7 +6,7 @@
 #   scripts/eval-batches.sh OUT [known|unknown] [extra finepose detect args...]
 # Environment: SCENES_ROOT (default /tmp/finepose-batches), FINEPOSE_BIN (default
 # target/release/finepose), BATCHES (default: all; names as below).
-#   batch N (N = 1..10): finepose scenes --seed 100N --count 18 over the validation photographs
+#   batch N (N = 1..10 by default; 11 on: held out): finepose scenes --seed 1000+N --count 18 over the validation photographs
 #   clean: --seed 2001 --count 36 --occluded 0 --clean
 #   close: --seed 3001 --count 36 --occluded 0 --focal 350,450 --object-height 300,420
 set -euo pipefail
@@ -26,7 +26,7 @@ make_batch() {
   case $name in
     clean) "$bin" scenes --out "$dir" --seed 2001 --count 36 --occluded 0 --clean --backgrounds "$photos" ;;
     close) "$bin" scenes --out "$dir" --seed 3001 --count 36 --occluded 0 --focal 350,450 --object-height 300,420 --backgrounds "$photos" ;;
-    [0-9]|10) "$bin" scenes --out "$dir" --seed $((1000 + name)) --count 18 --backgrounds "$photos" ;;
+    [0-9]|[0-9][0-9]) "$bin" scenes --out "$dir" --seed $((1000 + name)) --count 18 --backgrounds "$photos" ;;
     *) echo "eval-batches: unknown batch '$name'" >&2; return 1 ;;
   esac >/dev/null 2>&1
 }

@@ -56,7 +56,7 @@ use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
-use crate::score::refine::{Refiner, oriented_coverage_counts, oriented_coverages, render_coverage_counts};
+use crate::score::refine::{Refiner, oriented_coverage_counts, oriented_coverages, quick_refine, render_coverage_counts};
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -104,6 +104,12 @@ pub struct SessionOptions {
     /// validation scenes a correct candidate among the 16 chosen for refinement in 21 scenes, 19
     /// with all 96; docs/RESULTS.md, session 5).
     pub full_top: usize,
+    /// Refinement iterations each screened candidate gets before its edge coverage is measured
+    /// ([`quick_refine`], silhouette only with the default schedule; the start is kept when it
+    /// screens better): a rough correct candidate covers few of its edges at 1.5–5 px and was
+    /// screened out before it could be refined. 0: the candidates as RANSAC gave them. Default:
+    /// [`SCREEN_ITERATIONS`].
+    pub screen_iterations: u32,
     /// Candidates refined on the global alignment after NMS; only refined candidates are
     /// reported. Default: 16.
     pub refine_top: usize,
@@ -136,6 +142,7 @@ impl Default for SessionOptions {
             iterations_per_seed: 150,
             score_top: 192,
             full_top: 32,
+            screen_iterations: SCREEN_ITERATIONS,
             refine_top: 16,
             refine_iterations: 10,
             refine_starts: 3,
@@ -401,6 +408,9 @@ pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
 /// positive among their top 24 (23 of 36; 27 have one among all 96).
 pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [0.406685, 0.560273, 3.14099, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.13658, 0.0, 2.61484, -0.116567, -2.64299];
 
+/// The default of [`SessionOptions::screen_iterations`].
+pub const SCREEN_ITERATIONS: u32 = 6;
+
 /// [`ScoreWeights`] with the focal length estimated.
 pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 
@@ -429,6 +439,16 @@ const PRE_NMS_OVERLAPPING: usize = 4;
 /// 0.01 after refinement for 47 of 144 with one start, 72 with these three (58 with one start and
 /// 30 iterations instead of 10).
 pub const REFINE_DEPTH_STARTS: [f64; 3] = [1.0, 1.06, 0.94];
+
+/// The coverage entries of [`ScoredCandidate::coverages`] from oriented coverage counts (zeros when
+/// nothing renders): the fractions covered at [`COVERAGE_RADII_PX`], the rendered edge pixels, the
+/// projected box diagonal.
+fn coverage_entries(mesh: &Mesh, pose: &Proposal, counts: Option<&(Vec<usize>, usize)>, w: u32, h: u32) -> [f64; 5] {
+    let (hits, n) = counts.map_or((&[][..], 1), |(hits, n)| (&hits[..], *n));
+    let frac = |i: usize| hits.get(i).copied().unwrap_or(0) as f64 / n.max(1) as f64;
+    let diagonal = pose.projected_box(mesh, w, h).map_or(0.0, |b| ((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt());
+    [frac(0), frac(1), frac(2), n as f64, diagonal]
+}
 
 /// Short names of the entries of [`Session::verification_features`], in order (for reports and the
 /// page's score bars).
@@ -602,6 +622,11 @@ impl Session {
         }
     }
 
+    /// Renders per screened candidate ([`Self::screen_unit`]).
+    fn screen_renders(&self) -> usize {
+        self.options.screen_iterations as usize + 1
+    }
+
     /// Where the session is.
     pub fn progress(&self) -> Progress {
         let (done, total) = match self.cursor {
@@ -617,9 +642,16 @@ impl Session {
             },
             Cursor::Group => (0, 1),
             Cursor::Candidates(g) => (g, self.searches.len()),
-            // A screening unit (one render) counts a third of a scoring unit (G(P)).
-            Cursor::Screening(i) => (i, self.raw.len() + 3 * self.raw.len().min(self.options.full_top)),
-            Cursor::Scoring(i) => (self.screened + 3 * i, self.screened + 3 * self.raw.len()),
+            // A screening unit (a render per refinement iteration and one more) counts a third of a
+            // scoring unit (G(P)) per render.
+            Cursor::Screening(i) => {
+                let s = self.screen_renders();
+                (s * i, s * self.raw.len() + 3 * self.raw.len().min(self.options.full_top))
+            }
+            Cursor::Scoring(i) => {
+                let s = self.screen_renders();
+                (s * self.screened + 3 * i, s * self.screened + 3 * self.raw.len())
+            }
             Cursor::Nms => (1, 1),
             Cursor::Refinement(i) => (i, self.kept.len().min(self.options.refine_top)),
             Cursor::Finish => (1, 1),
@@ -685,8 +717,7 @@ impl Session {
             }
             Cursor::Screening(i) => {
                 if i < self.raw.len() {
-                    let pose = self.raw[i].0;
-                    let cov = self.coverages(&pose, false)?;
+                    let cov = self.screen_unit(i)?;
                     self.screen.push(cov);
                     Cursor::Screening(i + 1)
                 } else {
@@ -949,18 +980,41 @@ impl Session {
 
     /// The screening score of `raw[i]`: [`SCREEN_WEIGHTS`] over the features known before G(P).
     fn screening_score(&self, i: usize) -> f64 {
-        let (_, inliers, _) = self.raw[i];
-        let probe = ScoredCandidate {
-            proposal: self.raw[i].0,
-            inliers,
-            d_cost: 0.0,
-            features: Vec::new(),
-            score: 0.0,
-            refined: false,
-            coverage: None,
-            coverages: self.screen.get(i).copied(),
-        };
+        let (proposal, inliers, _) = self.raw[i];
+        self.screening_score_of(proposal, inliers, self.screen.get(i).copied())
+    }
+
+    /// [`Self::screening_score`] of a pose with `inliers` and its coverages.
+    fn screening_score_of(&self, proposal: Proposal, inliers: usize, coverages: Option<[f64; 5]>) -> f64 {
+        let probe = ScoredCandidate { proposal, inliers, d_cost: 0.0, features: Vec::new(), score: 0.0, refined: false, coverage: None, coverages };
         self.weighted(&probe, &SCREEN_WEIGHTS).unwrap_or(f64::NEG_INFINITY)
+    }
+
+    /// Screens `raw[i]`: [`SessionOptions::screen_iterations`] of refinement ([`quick_refine`]),
+    /// the refined pose replacing the candidate when it is admissible and screens better, and the
+    /// coverages of the pose kept.
+    fn screen_unit(&mut self, i: usize) -> Result<[f64; 5], SessionError> {
+        let (pose, inliers, _) = self.raw[i];
+        if self.options.screen_iterations == 0 {
+            return self.coverages(&pose, false);
+        }
+        let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
+        let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.screen_iterations, ..RefineOptions::default() };
+        let Ok(q) = quick_refine(&mut self.renderer, &self.mesh, features, &pose, &options, &COVERAGE_RADII_PX) else {
+            return self.coverages(&pose, false);
+        };
+        let (w, h) = self.size();
+        let start = coverage_entries(&self.mesh, &pose, q.start_counts.as_ref(), w, h);
+        if q.end == pose || !self.admissible(&q.end) {
+            return Ok(start);
+        }
+        let end = coverage_entries(&self.mesh, &q.end, q.end_counts.as_ref(), w, h);
+        if self.screening_score_of(q.end, inliers, Some(end)) > self.screening_score_of(pose, inliers, Some(start)) {
+            self.raw[i].0 = q.end;
+            Ok(end)
+        } else {
+            Ok(start)
+        }
     }
 
     /// Keeps the [`SessionOptions::full_top`] candidates best by the screening score (a given start
@@ -1105,10 +1159,7 @@ impl Session {
             Some(render) => render_coverage_counts(render, features, &COVERAGE_RADII_PX),
             None => oriented_coverage_counts(&mut self.renderer, &self.mesh, features, pose, &COVERAGE_RADII_PX),
         };
-        let (hits, n) = counts.unwrap_or((vec![0; 3], 1));
-        let frac = |i: usize| hits.get(i).copied().unwrap_or(0) as f64 / n as f64;
-        let diagonal = pose.projected_box(&self.mesh, w, h).map_or(0.0, |b| ((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt());
-        Ok([frac(0), frac(1), frac(2), n as f64, diagonal])
+        Ok(coverage_entries(&self.mesh, pose, counts.as_ref(), w, h))
     }
 
     /// Candidate `index` verified as `s` (scored at its refined pose, [`Session::refine_unit`]):

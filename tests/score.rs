@@ -118,3 +118,29 @@ fn refine_converges_from_a_perturbed_start_on_a_clean_scene() {
     }
 }
 
+
+#[test]
+fn quick_refine_moves_a_rough_start_nearer_and_measures_both_ends() {
+    use finepose::score::refine::{oriented_coverage_counts, quick_refine};
+    static RADII: [f32; 3] = [1.5, 3.0, 5.0];
+    let mut renderer = Renderer::new();
+    for (model, index) in [("lack", 4), ("micke", 6)] {
+        let (mesh, s) = scene(model, index);
+        let photo = PhotoFeatures::new(&s.image).unwrap();
+        let truth = s.object.pose;
+        let c = truth.apply(&mesh.bounds().centre()).coords;
+        let r = axis_angle(&Vector3::new(0.3, 1.0, -0.2), 5.0f64.to_radians());
+        let start = ModelToCamera { rotation: r * truth.rotation, translation: r * (truth.translation - c) + c + Vector3::new(0.008, -0.005, 0.03) * c.z };
+        let start = Candidate { pose: start, focal_px: s.object.focal_px };
+        let opts = RefineOptions { max_iterations: 4, ..RefineOptions::default() };
+        let q = quick_refine(&mut renderer, &mesh, &photo, &start, &opts, &RADII).unwrap();
+        // The counts are those of a render of each end.
+        assert_eq!(q.start_counts, oriented_coverage_counts(&mut renderer, &mesh, &photo, &start, &RADII), "{model}: start counts");
+        assert_eq!(q.end_counts, oriented_coverage_counts(&mut renderer, &mesh, &photo, &q.end, &RADII), "{model}: end counts");
+        let (e0, e1) = (pose_error(mesh.positions(), &start.pose, &truth), pose_error(mesh.positions(), &q.end.pose, &truth));
+        let cov = |counts: &Option<(Vec<usize>, usize)>| counts.as_ref().map_or(0.0, |(h, n)| h[2] as f64 / *n as f64);
+        eprintln!("{model}: Eq. 9 {e0:.4} → {e1:.4}, coverage at 5 px {:.2} → {:.2}", cov(&q.start_counts), cov(&q.end_counts));
+        assert!(e1 < 0.6 * e0, "{model}: Eq. 9 {e0:.4} → {e1:.4}");
+        assert!(cov(&q.end_counts) > cov(&q.start_counts) + 0.1, "{model}: coverage at 5 px did not rise");
+    }
+}

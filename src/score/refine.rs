@@ -331,6 +331,36 @@ pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, 
     Ok(r.finish(renderer, mesh, photo))
 }
 
+/// The result of [`quick_refine`]: the start's and the end's oriented coverage counts
+/// ([`oriented_coverage_counts`]; `None` when nothing renders) and the end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuickRefine {
+    /// Covered rendered edge pixels per radius and rendered edge pixels with a normal, at the start.
+    pub start_counts: Option<(Vec<usize>, usize)>,
+    /// The last iterate (the start when the refinement left [`MAX_SIZE_CHANGE`] or could not begin).
+    pub end: Candidate,
+    /// The counts at the end (the start's when the end is the start).
+    pub end_counts: Option<(Vec<usize>, usize)>,
+}
+
+/// A few refinement iterations for the screening of many candidates (the session's
+/// [`SCREEN_ITERATIONS`](crate::session::SCREEN_ITERATIONS)): the schedule of `options` without
+/// the per-iterate chamfer of [`refine_pose`] (the caller compares the start and the end by their
+/// edge coverage at `radii_px`, both measured here: the start's from the first iteration's render),
+/// so `options.max_iterations` + 1 renders in all.
+pub fn quick_refine(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions, radii_px: &'static [f32]) -> Result<QuickRefine, ScoreError> {
+    let mut r = Refiner::new(mesh, photo, start, options)?;
+    r.quick = Some(radii_px);
+    while !r.step(renderer, mesh, photo)? {}
+    let start_counts = r.start_counts.take();
+    let end = r.current;
+    if end == *start || !r.local(mesh, &end, photo.width, photo.height) {
+        return Ok(QuickRefine { end_counts: start_counts.clone(), start_counts, end: *start });
+    }
+    let end_counts = oriented_coverage_counts(renderer, mesh, photo, &end, radii_px);
+    Ok(QuickRefine { start_counts, end, end_counts })
+}
+
 /// [`refine_pose`] one iteration at a time ([`Refiner::step`]), so that a browser spends at most
 /// one render–match–solve iteration per slice.
 #[derive(Debug, Clone)]
@@ -347,6 +377,10 @@ pub struct Refiner {
     iterations: u32,
     edges: EdgeMap,
     matches: Vec<Match>,
+    /// Screening mode ([`quick_refine`]): no cost per iterate, and the start's coverage counts at
+    /// these radii from the first iteration's render.
+    quick: Option<&'static [f32]>,
+    start_counts: Option<(Vec<usize>, usize)>,
 }
 
 impl Refiner {
@@ -368,6 +402,8 @@ impl Refiner {
             iterations: 0,
             edges: EdgeMap { width: 0, height: 0, data: Vec::new() },
             matches: Vec::new(),
+            quick: None,
+            start_counts: None,
         })
     }
 
@@ -418,16 +454,22 @@ impl Refiner {
             return self.stop(Termination::NothingRendered);
         };
         let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
-        // The iterate's cost, from the render (and the edge map) the matching uses.
         render.edge_map_into(&EdgeOptions::default(), &mut self.edges);
-        let cost = edges_cost(&self.edges, render.origin, photo, self.tau);
-        if it == 0 {
-            self.cost_before = cost.unwrap_or(f64::NAN);
-        }
-        if let Some(cost) = cost
-            && self.best.is_none_or(|(b, _)| cost < b)
-        {
-            self.best = Some((cost, current));
+        if let Some(radii) = self.quick {
+            if it == 0 {
+                self.start_counts = render_coverage_counts(render, photo, radii);
+            }
+        } else {
+            // The iterate's cost, from the render (and the edge map) the matching uses.
+            let cost = edges_cost(&self.edges, render.origin, photo, self.tau);
+            if it == 0 {
+                self.cost_before = cost.unwrap_or(f64::NAN);
+            }
+            if let Some(cost) = cost
+                && self.best.is_none_or(|(b, _)| cost < b)
+            {
+                self.best = Some((cost, current));
+            }
         }
         // Coarse to fine: the silhouette alone first (unambiguous), then creases and depth edges.
         let silhouette_only = it < options.silhouette_iterations;

@@ -52,6 +52,9 @@ pub struct DetectArgs {
     /// Of those, the candidates (best by the screening score) that get G(P) (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().full_top)]
     full_top: usize,
+    /// Refinement iterations each screened candidate gets before the screening measures it; 0: none (speed/accuracy).
+    #[arg(long, default_value_t = SessionOptions::default().screen_iterations)]
+    screen_iterations: u32,
     /// Candidates refined and verified after NMS (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().refine_top)]
     refine_top: usize,
@@ -89,7 +92,7 @@ pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectA
     }
     let focal = focal.or(exif.map(|e| e.focal_px));
     for (name, mesh) in models {
-        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), iterations_per_seed: a.iterations.max(1), score_top: a.score_top.max(1), full_top: a.full_top.max(1), refine_top: a.refine_top.max(1), refine_iterations: a.refine_iterations.max(1), refine_starts: a.refine_starts, refine_starts_top: a.refine_starts_top, ..SessionOptions::default() };
+        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), iterations_per_seed: a.iterations.max(1), score_top: a.score_top.max(1), full_top: a.full_top.max(1), screen_iterations: a.screen_iterations, refine_top: a.refine_top.max(1), refine_iterations: a.refine_iterations.max(1), refine_starts: a.refine_starts, refine_starts_top: a.refine_starts_top, ..SessionOptions::default() };
         let mut session = Session::new(mesh.clone(), photo.clone(), options).map_err(|e| e.to_string())?;
         let mut timings: BTreeMap<Stage, f64> = BTreeMap::new();
         let mut t = Instant::now();
