@@ -1,7 +1,7 @@
 //! Verification-score data: the candidates of the session on each scene of a folder, one JSON line
 //! each: scene, kind (`pre`: a scored candidate before refinement, with `err_refined` when it was
-//! refined; `refined`: a refined, verified candidate), symmetric Eq. 9 error, and the candidate's
-//! features (`verification_features` in src/session.rs).
+//! refined; `refined`: a refined, verified candidate, with its pose: R column-major, then t),
+//! symmetric Eq. 9 error, and the candidate's features (`verification_features` in src/session.rs).
 //! `collect_verify SCENES N known|unknown [FIRST] > out.jsonl`
 mod common;
 
@@ -34,7 +34,9 @@ fn main() {
         }
         for c in s.scored().iter().filter(|c| c.coverage.is_some()) {
             let Some(x) = s.verification_features(c) else { continue };
-            println!("{}", serde_json::json!({"scene": scene, "model": o.model, "kind": "refined", "err": err(c), "x": x}));
+            let (r, t) = (c.proposal.pose.rotation, c.proposal.pose.translation);
+            let pose: Vec<f64> = r.iter().copied().chain(t.iter().copied()).collect();
+            println!("{}", serde_json::json!({"scene": scene, "model": o.model, "kind": "refined", "err": err(c), "x": x, "pose": pose}));
         }
     }
 }

@@ -60,7 +60,8 @@ fn known_focal_top_detection_is_correct_in_a_quarter_of_the_scenes() {
     assert!(correct >= KNOWN_FLOOR, "only {correct} of {SCENES} top detections within Eq. 9 < 0.1: {errs:?}");
 }
 
-/// Measured 2 of 8 (2026-12-13, scenes 7001/0..8).
+/// Measured 2 of 8 (2026-12-13, scenes 7001/0..8); 3 of 8 with the screening's refinement
+/// (2026-12-20), one of slack kept.
 const KNOWN_FLOOR: usize = 2;
 
 #[test]
@@ -72,7 +73,8 @@ fn unknown_focal_top_detection_is_near_at_the_measured_rate() {
     assert!(near >= UNKNOWN_NEAR_FLOOR, "unknown f: only {near} of {SCENES} top detections within Eq. 9 < 0.3: {errs:?}");
 }
 
-/// Measured 1 of 8 below 0.3 and 0 below 0.1 (2026-12-14, scenes 7001/0..8, f unknown). Eq. 9 at
+/// Measured 1 of 8 below 0.3 and 0 below 0.1 (2026-12-14, scenes 7001/0..8, f unknown; 2 and 1 on
+/// 2026-12-20). Eq. 9 at
 /// 0.1 needs the focal length within about 10 %, which these scenes rarely let the image decide
 /// (examples/focal_observability.rs), so the floor is on the looser 0.3.
 const UNKNOWN_NEAR_FLOOR: usize = 1;
@@ -92,11 +94,12 @@ fn unknown_focal_close_ups_are_found_finely() {
     assert!(fine >= CLOSE_UP_FINE_FLOOR, "unknown f, close-ups: only {fine} of {SCENES} within Eq. 9 < 0.05: {errs:?}");
 }
 
-/// Measured 2 of 8 (frosta, lisabo_round; 2026-12-16, refinement from three starts; 1 of 8 on
-/// 2026-12-14; scenes 7101/0..8, close_up(); with f given, 2 of 8 then: the close-ups are hard for
-/// the detectors too, whose templates are trained at a canonical, weaker perspective). The session
-/// is deterministic, so the floor is the measurement.
-const CLOSE_UP_FINE_FLOOR: usize = 2;
+/// Measured 3 of 8, three models (kallax, frosta, lisabo_round; 2026-12-20, with the screening's
+/// refinement; 2 of 8 on 2026-12-16, 1 of 8 on 2026-12-14; scenes 7101/0..8, close_up(); with f
+/// given, 2 of 8 on 2026-12-16: the close-ups are hard for the detectors too, whose templates are
+/// trained at a canonical, weaker perspective). The session is deterministic, so the floor is the
+/// measurement.
+const CLOSE_UP_FINE_FLOOR: usize = 3;
 
 
 /// Two models in one photo: two generated scenes through the same camera (fixed focal length),
@@ -205,5 +208,6 @@ fn clean_catalog_scenes_are_found_finely_for_several_models() {
 }
 
 /// Measured 5 of 9 below 0.05 (lack, billy, kallax, frosta, ivar_chair; 2026-12-16, refinement from
-/// three starts; 4 of 9 before), less one scene of slack.
+/// three starts; 4 of 9 before); 4 of 9 with the screening's refinement (2026-12-20: kallax at 0.051,
+/// malm and linnmon at 0.087 and 0.081: 7 of 9 below 0.1, 6 before).
 const CATALOG_FINE_KNOWN: usize = 4;

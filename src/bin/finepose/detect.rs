@@ -43,7 +43,7 @@ pub struct DetectArgs {
     /// file of the same name in this folder (e.g. scenes/gt).
     #[arg(long, conflicts_with = "focal")]
     focal_from_gt: Option<PathBuf>,
-    /// Candidates (best by inliers and D) that get the global features of Eq. 1 (speed/accuracy).
+    /// Candidates (best by inliers and D) that are screened (refined briefly, then ranked by edge coverage, inliers and size) (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().score_top)]
     score_top: usize,
     /// RANSAC samples per seed group of correspondences (speed/accuracy).
