@@ -408,7 +408,10 @@ pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
 /// positive among their top 24 (23 of 36; 27 have one among all 96).
 pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [0.406685, 0.560273, 3.14099, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.13658, 0.0, 2.61484, -0.116567, -2.64299];
 
-/// The default of [`SessionOptions::screen_iterations`].
+/// The default of [`SessionOptions::screen_iterations`]. Correct tops over the 216 validation
+/// scenes with f known (`scripts/eval-batches.sh`, RANSAC seeds 1 / 2): 0 iterations 100 / 103, 2
+/// 112, 4 119 / 116, 6 122 / 120, 8 122; f estimated, 0 → 6: 33 → 49 (seed 1). Native time per image
+/// with f known 1.37 → 2.53 s (docs/RESULTS.md, session 8).
 pub const SCREEN_ITERATIONS: u32 = 6;
 
 /// [`ScoreWeights`] with the focal length estimated.
