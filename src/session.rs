@@ -56,7 +56,7 @@ use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
-use crate::score::refine::{Refiner, oriented_coverage_counts, oriented_coverages, quick_refine, render_coverage_counts};
+use crate::score::refine::{Refiner, diagonal, oriented_coverage_counts, oriented_coverages, quick_refine, render_coverage_counts};
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -449,8 +449,7 @@ pub const REFINE_DEPTH_STARTS: [f64; 3] = [1.0, 1.06, 0.94];
 fn coverage_entries(mesh: &Mesh, pose: &Proposal, counts: Option<&(Vec<usize>, usize)>, w: u32, h: u32) -> [f64; 5] {
     let (hits, n) = counts.map_or((&[][..], 1), |(hits, n)| (&hits[..], *n));
     let frac = |i: usize| hits.get(i).copied().unwrap_or(0) as f64 / n.max(1) as f64;
-    let diagonal = pose.projected_box(mesh, w, h).map_or(0.0, |b| ((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt());
-    [frac(0), frac(1), frac(2), n as f64, diagonal]
+    [frac(0), frac(1), frac(2), n as f64, diagonal(mesh, pose, w, h).unwrap_or(0.0)]
 }
 
 /// Short names of the entries of [`Session::verification_features`], in order (for reports and the

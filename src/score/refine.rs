@@ -48,7 +48,7 @@ use crate::render::{EdgeMap, EdgeOptions, RenderOptions, Renderer};
 pub const MAX_SIZE_CHANGE: f64 = 1.25;
 
 /// The projected box diagonal of a candidate, pixels.
-fn diagonal(mesh: &Mesh, c: &Candidate, w: u32, h: u32) -> Option<f64> {
+pub(crate) fn diagonal(mesh: &Mesh, c: &Candidate, w: u32, h: u32) -> Option<f64> {
     let b = c.projected_box(mesh, w, h)?;
     Some(((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt())
 }
@@ -296,13 +296,17 @@ pub fn oriented_coverage_counts(renderer: &mut Renderer, mesh: &Mesh, photo: &Ph
 
 /// [`oriented_coverage_counts`] of a render already made (over the candidate's window).
 pub fn render_coverage_counts(render: &crate::render::Render, photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
-    let edges = render.edge_map(&EdgeOptions::default());
-    let [ox, oy] = render.origin;
+    edges_coverage_counts(&render.edge_map(&EdgeOptions::default()), render.origin, photo, radii_px)
+}
+
+/// [`render_coverage_counts`] of a render's edge map (all kinds) with its origin in the photo.
+fn edges_coverage_counts(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
+    let [ox, oy] = origin;
     let w = photo.width;
     let mut hits = vec![0usize; radii_px.len()];
     let mut n = 0usize;
     for [x, y] in edges.pixels() {
-        let Some(rn) = edge_normal(&edges, x, y) else { continue };
+        let Some(rn) = edge_normal(edges, x, y) else { continue };
         n += 1;
         let (ix, iy) = (x + ox, y + oy);
         let d = photo.distance.dist(ix, iy);
@@ -457,7 +461,7 @@ impl Refiner {
         render.edge_map_into(&EdgeOptions::default(), &mut self.edges);
         if let Some(radii) = self.quick {
             if it == 0 {
-                self.start_counts = render_coverage_counts(render, photo, radii);
+                self.start_counts = edges_coverage_counts(&self.edges, render.origin, photo, radii);
             }
         } else {
             // The iterate's cost, from the render (and the edge map) the matching uses.
