@@ -26,14 +26,15 @@ from train_verify import fit  # noqa: E402
 
 NAMES = ["coverage 1.5 px", "coverage 3 px", "coverage 5 px", "HOG cosine", "HOG cosine (in proposal)", "region",
          "chamfer 10", "chamfer 25", "chamfer 50", "chamfer inf", "texture", "inliers / 20", "SVM score (Eq. 1)",
-         "covered edge pixels (log)", "projected size (log)", "bias"]
+         "covered edge pixels (log)", "projected size (log)", "colour χ² 3 px", "colour χ² wide", "colour steps", "bias"]
 LAMBDA = 1e-2
 ROWS = [
     ("D+L (inliers of the search)", [11]),
     ("+HOG (Eq. 6)", [11, 3, 4]),
     ("+Region (Eq. 7)", [11, 3, 4, 5]),
     ("full Eq. 1 terms (+edges Eq. 8, texture, SVM score)", [11, 3, 4, 5, 6, 7, 8, 9, 10, 12]),
-    ("finepose (+oriented coverage, size)", list(range(15))),
+    ("+oriented coverage, size (session 8's finepose)", list(range(15))),
+    ("finepose (+the outline's colour evidence)", list(range(18))),
 ]
 
 
@@ -93,7 +94,7 @@ def main():
     print("\nLeave-models-out (the finepose score; SVM score feature included, its own weights were trained on all models):\n")
     print("| held-out model | val scenes | correct at 0.1, trained on all | trained without the model |")
     print("|---|---|---|---|")
-    full = list(range(15))
+    full = list(range(18))
     w_all = subset_weights(xt, yt, full)
     tot_all = tot_out = tot_n = 0
     for m in sorted(set(mv)):

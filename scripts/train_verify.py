@@ -119,7 +119,7 @@ def main():
     print(f"train: {len(yt)} candidates, {int(yt.sum())} positive, {len(set(st))} scenes; val: {len(yv)}, {int(yv.sum())} positive, {len(set(sv))} scenes")
     print(f"top-{K} hits below {THRESHOLD} ({KIND})")
     print("coverage at 3 px alone: train %d/%d, val %d/%d" % (*top1(xt, yt, st, base), *top1(xv, yv, sv, base)))
-    svm = np.zeros(xt.shape[1]); svm[-2] = 1.0
+    svm = np.zeros(xt.shape[1]); svm[12] = 1.0
     print("SVM score alone: train %d/%d, val %d/%d" % (*top1(xt, yt, st, svm), *top1(xv, yv, sv, svm)))
     oracle = (yt > 0).astype(float)
     print("oracle: train %d/%d" % (sum(1 for sc in set(st) if any(yt[i] > 0 for i, s2 in enumerate(st) if s2 == sc)), len(set(st))))

@@ -57,6 +57,8 @@ use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
 use crate::score::refine::{Refiner, diagonal, oriented_coverage_counts, oriented_coverages, quick_refine, render_coverage_counts};
+use crate::score::contrast::{CONTRAST_DIM, outline_contrast, pose_contrast};
+use crate::score::features::window;
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -263,6 +265,10 @@ pub struct ScoredCandidate {
     /// projected box diagonal in pixels.
     #[serde(skip)]
     pub coverages: Option<[f64; 5]>,
+    /// Colour evidence of the same pose's outline ([`outline_contrast`]): whether the photo's
+    /// colours change where the rendered silhouette ends.
+    #[serde(skip)]
+    pub contrast: Option<[f64; CONTRAST_DIM]>,
 }
 
 /// Photo features computed in separate units (each an indivisible step).
@@ -295,13 +301,14 @@ struct ScoreJob {
     refined: bool,
     started: bool,
     features: Option<[f64; crate::score::FEATURE_DIM]>,
-    /// The pose's coverages when the screening measured them already.
+    /// The pose's coverages and outline contrast when the screening measured them already.
     coverages: Option<[f64; 5]>,
+    contrast: Option<[f64; CONTRAST_DIM]>,
 }
 
 impl ScoreJob {
     fn new(proposal: Proposal, inliers: usize, d_cost: f64, refined: bool) -> Self {
-        Self { proposal, inliers, d_cost, refined, started: false, features: None, coverages: None }
+        Self { proposal, inliers, d_cost, refined, started: false, features: None, coverages: None, contrast: None }
     }
 }
 
@@ -378,12 +385,14 @@ const MIN_DIAGONAL_PX: f64 = 60.0;
 const COVERAGE_RADII_PX: [f32; 3] = [1.5, 3.0, 5.0];
 
 /// Length of [`Session::verification_features`].
-pub const VERIFY_DIM: usize = 16;
+pub const VERIFY_DIM: usize = 19;
 
 /// The learnt weights over [`Session::verification_features`], one set per focal-length mode (the
 /// candidates' errors differ: with f unknown a pose is only as good as its focal length). Learnt by
-/// `scripts/train_verify.py` (logistic regression, λ = 0.1) from `examples/collect_verify.rs` runs
-/// over 168 training scenes (seeds 101 and 102 over the training photos); docs/RESULTS.md.
+/// `scripts/train_verify.py` (logistic regression, λ = 0.01; `--kind pre` for the preselection)
+/// from `examples/collect_verify.rs` runs over 168 training scenes (seeds 101 and 102 over the
+/// training photos); validation batches clean, 1 and 2: verification top-1 45 → 48 of 72 with the
+/// outline's colour evidence, preselection top-16 49 → 50 (docs/RESULTS.md, session 9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScoreWeights {
     /// The preselection score over unrefined candidates: it orders them (and their NMS) for
@@ -396,17 +405,19 @@ pub struct ScoreWeights {
 
 /// [`ScoreWeights`] with the focal length known.
 pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
-    preselect: [0.864093, 0.976424, 1.06031, 0.674467, 2.00255, 0.761673, -0.000248429, -0.0633779, -0.025191, -0.442442, -3.44822, 0.0583645, 0.119507, 1.55223, 0.276903, -2.01759],
-    verify: [1.18988, 1.36525, 1.5052, -0.0607704, 1.94485, 0.319705, -0.286365, -0.027053, 0.159858, -0.0572056, -0.890152, -0.480389, 0.101754, 1.70736, 0.479575, -1.9162],
+    preselect: [2.28946, -6.55581, 3.61954, -2.86372, 9.15396, 2.13416, 2.35224, -7.04009, 5.69744, -2.75479, -9.95009, 0.419053, 0.274621, 2.81203, 0.788407, -2.70596, 5.10423, -0.387346, -5.35181],
+    verify: [-0.590506, -1.76176, -0.360391, -0.979493, 8.28363, 1.27342, -0.0502743, 0.32502, 0.694848, -1.95469, -3.33976, -0.355949, 0.356278, 1.91474, 1.11654, 0.713369, 3.37727, 1.37521, -4.4192],
 };
 
 /// The screening score over the entries of [`Session::verification_features`] known before G(P)
-/// (oriented coverage at 1.5/3/5 px, inliers, covered edge pixels, projected size; the others weigh
-/// 0): which of the [`SessionOptions::score_top`] candidates get G(P). Learnt by
-/// `scripts/train_verify.py --kind pre --k 24 --columns 0,1,2,11,13,14` over the unrefined candidates
-/// of the 168 training scenes (positive: Eq. 9 below 0.1), chosen by the validation scenes with a
-/// positive among their top 24 (23 of 36; 27 have one among all 96).
-pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [0.406685, 0.560273, 3.14099, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.13658, 0.0, 2.61484, -0.116567, -2.64299];
+/// (oriented coverage at 1.5/3/5 px, inliers, covered edge pixels, projected size, the outline's
+/// colour evidence; the others weigh 0): which of the [`SessionOptions::score_top`] candidates get
+/// G(P). Learnt by `scripts/train_verify.py --kind pre --k 32 --lambda 0.001 --columns
+/// 0,1,2,11,13,14,15,16,17` over the screened candidates (after the screening's refinement,
+/// `examples/collect_screen.rs`) of 120 training scenes (positive: Eq. 9 below 0.1):
+/// validation scenes with a positive among their top 32, 52 of 72 without the colour evidence, 53
+/// with it (train 82 → 85 of 120; 91 have one among all 192); docs/RESULTS.md, session 9.
+pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [3.50508, -1.69379, 2.55508, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.251489, 0.0, 3.43361, -0.521078, -5.41247, 4.78157, -1.22368, -3.76376];
 
 /// The default of [`SessionOptions::screen_iterations`]. Correct tops over the 216 validation
 /// scenes with f known (`scripts/eval-batches.sh`, RANSAC seeds 1 / 2): 0 iterations 100 / 103, 2
@@ -419,11 +430,12 @@ pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 
 /// The detection score from which finepose calls an object found: no top detection of the 198
 /// sessions on the 22 training photographs without any object (every catalog model, f = 1.2 × the
-/// long side) reached it (their maximum 3.76, 99th percentile 2.72; with the screening cascade
-/// 3.17 and 2.66). On the 36 validation scenes (known f) 7 top detections score above it, all
-/// correct; below it lie 6 correct and 23 wrong tops, so a lower score means "unsure", not "absent"
-/// (docs/RESULTS.md, session 5).
-pub const CONFIDENT_SCORE: f64 = 3.8;
+/// long side, `examples/collect_empty.rs`) reached it (their maximum 4.03, 99th percentile 3.77,
+/// median −0.54, with session 9's verification weights). On validation batches clean, 1 and 2
+/// (72 scenes, known f) 25 top detections score above it, all correct; below it lie 23 correct and
+/// 24 wrong tops, so a lower score means "unsure", not "absent" (docs/RESULTS.md, session 9; the
+/// line was 3.8 for session 8's weights).
+pub const CONFIDENT_SCORE: f64 = 4.2;
 
 /// Before refinement, NMS suppresses a candidate by box overlap only once this many kept ones overlap
 /// it ([`NmsOptions::max_overlapping`]): several poses per image region reach refinement, so a wrong
@@ -470,6 +482,9 @@ pub const VERIFY_NAMES: [&str; VERIFY_DIM] = [
     "SVM score (Eq. 1)",
     "covered edge pixels (log)",
     "projected size (log)",
+    "colour χ² 3 px",
+    "colour χ² wide",
+    "colour steps",
     "bias",
 ];
 
@@ -500,8 +515,9 @@ pub struct Session {
     detections2d: Vec<Detection2d>,
     searches: Vec<Search>,
     raw: Vec<(Proposal, usize, f64)>,
-    /// The coverages of `raw[i]` ([`ScoredCandidate::coverages`]), measured by the screening.
-    screen: Vec<[f64; 5]>,
+    /// The coverages and outline contrast of `raw[i]` ([`ScoredCandidate::coverages`],
+    /// [`ScoredCandidate::contrast`]), measured by the screening.
+    screen: Vec<([f64; 5], [f64; CONTRAST_DIM])>,
     /// How many candidates the screening measured.
     screened: usize,
     scored: Vec<ScoredCandidate>,
@@ -730,8 +746,8 @@ impl Session {
             Cursor::Scoring(i) => {
                 if i < self.raw.len() {
                     let (proposal, inliers, d_cost) = self.raw[i];
-                    let coverages = self.screen.get(i).copied();
-                    let mut job = self.job.take().unwrap_or_else(|| ScoreJob { coverages, ..ScoreJob::new(proposal, inliers, d_cost, false) });
+                    let (coverages, contrast) = self.screen.get(i).map_or((None, None), |&(c, k)| (Some(c), Some(k)));
+                    let mut job = self.job.take().unwrap_or_else(|| ScoreJob { coverages, contrast, ..ScoreJob::new(proposal, inliers, d_cost, false) });
                     match self.score_unit(&mut job)? {
                         Some(s) => {
                             self.scored.push(s);
@@ -987,36 +1003,57 @@ impl Session {
     }
 
     /// [`Self::screening_score`] of a pose with `inliers` and its coverages.
-    fn screening_score_of(&self, proposal: Proposal, inliers: usize, coverages: Option<[f64; 5]>) -> f64 {
-        let probe = ScoredCandidate { proposal, inliers, d_cost: 0.0, features: Vec::new(), score: 0.0, refined: false, coverage: None, coverages };
+    fn screening_score_of(&self, proposal: Proposal, inliers: usize, evidence: Option<([f64; 5], [f64; CONTRAST_DIM])>) -> f64 {
+        let (coverages, contrast) = evidence.map_or((None, None), |(c, k)| (Some(c), Some(k)));
+        let probe = ScoredCandidate { proposal, inliers, d_cost: 0.0, features: Vec::new(), score: 0.0, refined: false, coverage: None, coverages, contrast };
         self.weighted(&probe, &SCREEN_WEIGHTS).unwrap_or(f64::NEG_INFINITY)
     }
 
     /// Screens `raw[i]`: [`SessionOptions::screen_iterations`] of refinement ([`quick_refine`]),
     /// the refined pose replacing the candidate when it is admissible and screens better, and the
-    /// coverages of the pose kept.
-    fn screen_unit(&mut self, i: usize) -> Result<[f64; 5], SessionError> {
+    /// coverages and outline contrast of the pose kept (the contrast from the last render when it
+    /// was of that pose, else from one more).
+    fn screen_unit(&mut self, i: usize) -> Result<([f64; 5], [f64; CONTRAST_DIM]), SessionError> {
         let (pose, inliers, _) = self.raw[i];
         if self.options.screen_iterations == 0 {
-            return self.coverages(&pose, false);
+            let coverages = self.coverages(&pose, false)?;
+            return Ok((coverages, self.pose_contrast(&pose)));
         }
         let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
         let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.screen_iterations, ..RefineOptions::default() };
         let Ok(q) = quick_refine(&mut self.renderer, &self.mesh, features, &pose, &options, &COVERAGE_RADII_PX) else {
-            return self.coverages(&pose, false);
+            let coverages = self.coverages(&pose, false)?;
+            return Ok((coverages, self.pose_contrast(&pose)));
         };
         let (w, h) = self.size();
         let start = coverage_entries(&self.mesh, &pose, q.start_counts.as_ref(), w, h);
         if q.end == pose || !self.admissible(&q.end) {
-            return Ok(start);
+            return Ok((start, self.pose_contrast(&pose)));
         }
         let end = coverage_entries(&self.mesh, &q.end, q.end_counts.as_ref(), w, h);
+        // The end's render is the renderer's last; the start's contrast needs one more.
+        let end = (end, self.pose_contrast(&q.end));
+        let start = (start, self.pose_contrast(&pose));
         if self.screening_score_of(q.end, inliers, Some(end)) > self.screening_score_of(pose, inliers, Some(start)) {
             self.raw[i].0 = q.end;
             Ok(end)
         } else {
             Ok(start)
         }
+    }
+
+    /// The outline contrast of `pose` ([`outline_contrast`]), from the renderer's last render when
+    /// it was made at `pose` over its window, else from a new one.
+    fn pose_contrast(&mut self, pose: &Proposal) -> [f64; CONTRAST_DIM] {
+        let (w, h) = self.size();
+        let last = self.renderer.last();
+        let reusable = window(&self.mesh, pose, w, h).is_some_and(|roi| {
+            pose.camera(w, h).is_ok_and(|cam| cam == last.camera) && last.origin == [roi[0], roi[1]] && last.width == roi[2] - roi[0] && last.height == roi[3] - roi[1]
+        });
+        if reusable {
+            return outline_contrast(&self.photo.rgb, &last.mask(), last.origin);
+        }
+        pose_contrast(&mut self.renderer, &self.mesh, &self.photo.rgb, pose)
     }
 
     /// Keeps the [`SessionOptions::full_top`] candidates best by the screening score (a given start
@@ -1052,6 +1089,12 @@ impl Session {
             Some(c) => c,
             None => self.coverages(&job.proposal, true)?,
         });
+        let (w, h) = self.size();
+        let contrast = Some(match (job.contrast, self.scorer.render_at(&job.proposal, w, h)) {
+            (Some(k), _) => k,
+            (None, Some(render)) => outline_contrast(&self.photo.rgb, &render.mask(), render.origin),
+            (None, None) => self.pose_contrast(&job.proposal),
+        });
         Ok(Some(ScoredCandidate {
             proposal: job.proposal,
             inliers: job.inliers,
@@ -1061,6 +1104,7 @@ impl Session {
             refined: job.refined,
             coverage: None,
             coverages,
+            contrast,
         }))
     }
 
@@ -1262,9 +1306,11 @@ impl Session {
     /// rendered edge pixels at 3 px, `ln(1 + covered / D)`, and the projected box diagonal,
     /// `ln(diagonal / D)`, with D the photo's diagonal (how much of the photo's evidence the pose
     /// explains: a small pose on a part of the object covers its few edges as well as the whole
-    /// object's pose covers its many); 1 (bias).
+    /// object's pose covers its many); the outline's colour evidence ([`outline_contrast`]: colour
+    /// χ² across thin and wide bands, the fraction of outline pixels with a colour step); 1 (bias).
     pub fn verification_features(&self, c: &ScoredCandidate) -> Option<[f64; VERIFY_DIM]> {
         let cov = c.coverages?;
+        let contrast = c.contrast.unwrap_or([0.0; CONTRAST_DIM]);
         let (w, h) = self.size();
         let photo_diagonal = ((w as f64).powi(2) + (h as f64).powi(2)).sqrt();
         let g = &c.features;
@@ -1285,6 +1331,9 @@ impl Session {
             c.score,
             crate::geometry::det::ln(1.0 + cov[1] * cov[3] / photo_diagonal),
             crate::geometry::det::ln(cov[4].max(1.0) / photo_diagonal),
+            contrast[0],
+            contrast[1],
+            contrast[2],
             1.0,
         ])
     }

@@ -144,3 +144,43 @@ fn quick_refine_moves_a_rough_start_nearer_and_measures_both_ends() {
         assert!(cov(&q.end_counts) > cov(&q.start_counts) + 0.1, "{model}: coverage at 5 px did not rise");
     }
 }
+
+#[test]
+fn outline_contrast_separates_an_outline_on_the_object_from_one_across_it() {
+    use finepose::render::Mask;
+    use finepose::score::contrast::outline_contrast;
+    // A red rectangle on a blue photo; masks over a 200 × 150 window at the photo's origin.
+    let photo = image::RgbImage::from_fn(200, 150, |x, y| if (70..130).contains(&x) && (50..90).contains(&y) { image::Rgb([200, 40, 30]) } else { image::Rgb([30, 60, 190]) });
+    let rect = |x0: u32, y0: u32| Mask { width: 200, height: 150, data: (0..150u32).flat_map(|y| (0..200u32).map(move |x| u8::from((x0..x0 + 60).contains(&x) && (y0..y0 + 40).contains(&y)))).collect() };
+    let on = outline_contrast(&photo, &rect(70, 50), [0, 0]);
+    assert!(on[0] > 0.99 && on[1] > 0.99, "disjoint colours on the two sides: χ² {on:?}");
+    assert!(on[2] > 0.95, "a colour step all along the outline: {on:?}");
+    
+    // Shifted by half its width, the outline cuts across the rectangle: mixed bands, fewer steps.
+    let across = outline_contrast(&photo, &rect(100, 50), [0, 0]);
+    assert!(across[0] < 0.7 * on[0] && across[1] < 0.7 * on[1], "{across:?} vs {on:?}");
+    assert!(across[2] < 0.8 * on[2], "{across:?} vs {on:?}");
+    // On the flat background nothing changes; an empty mask gives zeros.
+    assert_eq!(outline_contrast(&photo, &rect(5, 100), [0, 0])[..3], [0.0, 0.0, 0.0]);
+    assert_eq!(outline_contrast(&photo, &Mask { width: 200, height: 150, data: vec![0; 200 * 150] }, [0, 0]), [0.0; 3]);
+    // The same mask over a window that starts at the rectangle's corner reads the same pixels.
+    let window = Mask { width: 100, height: 80, data: (0..80u32).flat_map(|y| (0..100u32).map(move |x| u8::from((20..80).contains(&x) && (20..60).contains(&y)))).collect() };
+    let moved = outline_contrast(&photo, &window, [50, 30]);
+    assert!(moved[0] > 0.99 && moved[2] > 0.95, "{moved:?}");
+}
+
+#[test]
+fn the_true_pose_has_more_outline_contrast_than_a_shifted_one() {
+    use finepose::score::contrast::pose_contrast;
+    let mut renderer = Renderer::new();
+    for (model, index) in [("lack", 0), ("kallax", 1), ("micke", 2)] {
+        let (mesh, s) = scene(model, index);
+        let truth = Candidate { pose: s.object.pose, focal_px: s.object.focal_px };
+        let ct = pose_contrast(&mut renderer, &mesh, &s.image, &truth);
+        for (dx, dy) in [(10.0, 0.0), (0.0, -10.0), (-7.0, 7.0)] {
+            let cs = pose_contrast(&mut renderer, &mesh, &s.image, &shifted(&mesh, &truth, dx, dy));
+            assert!(ct[0] > cs[0], "{model}: thin-band χ² {} vs {}", ct[0], cs[0]);
+            assert!(ct[2] > cs[2], "{model}: colour steps {} vs {}", ct[2], cs[2]);
+        }
+    }
+}

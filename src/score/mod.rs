@@ -9,6 +9,7 @@
 //! - [`nms`]: greedy non-maximum suppression by pose distance and box overlap.
 //! - [`refine`]: edge-based Gauss–Newton refinement of a pose (6 or 7 parameters).
 
+pub mod contrast;
 pub mod features;
 pub mod image_side;
 pub mod nms;

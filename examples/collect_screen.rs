@@ -1,0 +1,33 @@
+//! Screening-score data: every screened candidate (the first `score_top` by inliers, after the
+//! screening's refinement) of the session on each scene of a folder, one JSON line each (kind
+//! `pre`): scene, model, symmetric Eq. 9 error and `verification_features` (src/session.rs: the
+//! screening's coverages, inliers, size and the outline's colour evidence; G(P) too, which the
+//! screening does not read). The data of SCREEN_WEIGHTS (`scripts/train_verify.py --kind pre`).
+//! `collect_screen SCENES N known|unknown [FIRST] > out.jsonl`
+mod common;
+
+use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
+use finepose::session::{Session, SessionOptions, Stage, Units};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = std::path::Path::new(&args[1]);
+    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
+    let known = args.get(3).map(|s| s == "known").unwrap_or(true);
+    let first: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(0);
+    for i in first..first + n {
+        let Some(common::SceneCase { stem, object: o, mesh, photo }) = common::load_scene(dir, i) else { break };
+        let opts = SessionOptions { focal_px: known.then_some(o.focal_px), full_top: usize::MAX, ..SessionOptions::default() };
+        let mut s = Session::new(mesh.clone(), photo, opts).unwrap();
+        while s.stage() != Stage::Refinement && s.stage() != Stage::Done {
+            s.step(&mut Units(1)).unwrap();
+        }
+        let sym = detect_symmetry(&mesh);
+        let scene = format!("{}/{stem}", dir.display());
+        for c in s.scored() {
+            let Some(x) = s.verification_features(c) else { continue };
+            let err = symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose);
+            println!("{}", serde_json::json!({"scene": scene, "model": o.model, "kind": "pre", "err": err, "x": x}));
+        }
+    }
+}

@@ -1,0 +1,141 @@
+//! Colour evidence of a candidate's outline: whether the photo's colours change where the rendered
+//! silhouette says the object ends. Edge coverage (the verification's main evidence) cannot tell an
+//! outline laid over the object from one laid over clutter's edges; the colours on the two sides of
+//! the outline can: an object's silhouette separates its own material from what lies behind it,
+//! while a pose on clutter cuts across regions.
+//!
+//! [`outline_contrast`] measures, from the mask of a render at the pose:
+//!
+//! | index | meaning |
+//! |---|---|
+//! | 0 | χ² distance between the colour histograms (4 × 4 × 4 RGB bins) of a band inside the outline and a band outside it, [`BAND_THIN_PX`] wide |
+//! | 1 | the same with bands as wide as a tenth of the mask's box diagonal (4 to 16 px) |
+//! | 2 | fraction of outline pixels across which the colour changes: the photo's mean absolute channel difference between 2 px outside and 2 px inside along the mask's normal above [`STEP_THRESHOLD`] |
+//!
+//! (A fourth entry, the colour concentration inside the mask, helped the verification less than
+//! the other three and rewards uniformly coloured objects, which the scene generator's finishes are
+//! and photographed furniture need not be: not used; docs/RESULTS.md, session 9.)
+
+use crate::image::canny::EdgeMap as PixelEdges;
+use crate::image::distance::distance_transform;
+use crate::render::Mask;
+use image::RgbImage;
+
+/// Length of [`outline_contrast`]'s vector.
+pub const CONTRAST_DIM: usize = 3;
+
+/// A colour step across the outline (mean absolute channel difference, 0–255) above which an outline
+/// pixel counts as separating two regions.
+pub const STEP_THRESHOLD: f32 = 12.0;
+
+/// Width of the thin bands (entry 0), pixels.
+pub const BAND_THIN_PX: f32 = 3.0;
+
+/// Bins per channel of the colour histograms.
+const BINS: usize = 4;
+
+fn bin(p: &image::Rgb<u8>) -> usize {
+    let q = |v: u8| v as usize * BINS / 256;
+    (q(p[0]) * BINS + q(p[1])) * BINS + q(p[2])
+}
+
+fn chi2(a: &[f32], b: &[f32]) -> f64 {
+    let (sa, sb) = (a.iter().sum::<f32>().max(1.0), b.iter().sum::<f32>().max(1.0));
+    a.iter()
+        .zip(b)
+        .map(|(&x, &y)| {
+            let (x, y) = (x / sa, y / sb);
+            if x + y > 0.0 { ((x - y) * (x - y) / (x + y)) as f64 } else { 0.0 }
+        })
+        .sum::<f64>()
+        * 0.5
+}
+
+/// The colour evidence (module docs) of a mask `mask` whose pixel (0, 0) is the photo's pixel
+/// `origin`; zeros when the mask is empty or lies outside the photo.
+///
+/// The bands come from one distance transform of the outline (the mask's pixels with a 4-neighbour
+/// outside it and the outside pixels with one inside): a pixel lies in a band of width r when its
+/// distance to the outline is below r. (Stamping a disk at every outline pixel, as
+/// [`crate::image::lbp::silhouette_bands`] does, costs r² per outline pixel: 10× more for 16-px bands.)
+pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; CONTRAST_DIM] {
+    let mut out = [0.0; CONTRAST_DIM];
+    let (w, h) = (mask.width, mask.height);
+    if w == 0 || h == 0 || mask.area() == 0 || mask.data.len() != w as usize * h as usize {
+        return out;
+    }
+    let (pw, ph) = rgb.dimensions();
+    let pixel = |x: i64, y: i64| -> Option<&image::Rgb<u8>> {
+        let (px, py) = (x + origin[0] as i64, y + origin[1] as i64);
+        (px >= 0 && py >= 0 && (px as u32) < pw && (py as u32) < ph).then(|| rgb.get_pixel(px as u32, py as u32))
+    };
+    let inside = |x: i64, y: i64| x >= 0 && y >= 0 && (x as u32) < w && (y as u32) < h && mask.data[(y as u32 * w + x as u32) as usize] != 0;
+    let on_outline = |x: i64, y: i64| {
+        let m = inside(x, y);
+        [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|&(dx, dy)| {
+            let (qx, qy) = (x + dx, y + dy);
+            qx >= 0 && qy >= 0 && (qx as u32) < w && (qy as u32) < h && inside(qx, qy) != m
+        })
+    };
+    let mut outline_px = vec![0u8; w as usize * h as usize];
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            outline_px[(y as u32 * w + x as u32) as usize] = u8::from(on_outline(x, y));
+        }
+    }
+    let Ok(edges) = PixelEdges::from_raw(w, h, outline_px) else { return out };
+    let dt = distance_transform(&edges);
+
+    let diag = mask.bbox().map_or(0.0, |b| (((b[2] - b[0]) as f32).powi(2) + ((b[3] - b[1]) as f32).powi(2)).sqrt());
+    let wide = (0.1 * diag).clamp(4.0, 16.0);
+    const NB: usize = BINS * BINS * BINS;
+    let (mut thin_in, mut thin_out, mut wide_in, mut wide_out) = ([0.0f32; NB], [0.0f32; NB], [0.0f32; NB], [0.0f32; NB]);
+    let (mut outline, mut steps) = (0usize, 0usize);
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            let Some(p) = pixel(x, y) else { continue };
+            let b = bin(p);
+            let m = inside(x, y);
+            let d = dt.dist(x as u32, y as u32);
+            if d < BAND_THIN_PX {
+                if m { thin_in[b] += 1.0 } else { thin_out[b] += 1.0 }
+            }
+            if d < wide {
+                if m { wide_in[b] += 1.0 } else { wide_out[b] += 1.0 }
+            }
+            if !m || d > 0.0 {
+                continue;
+            }
+            // An outline pixel of the mask: the colour step along the mask's normal (its Sobel
+            // gradient, pointing into the mask).
+            let s = |dx: i64, dy: i64| f32::from(u8::from(inside(x + dx, y + dy)));
+            let gx = (s(1, -1) + 2.0 * s(1, 0) + s(1, 1)) - (s(-1, -1) + 2.0 * s(-1, 0) + s(-1, 1));
+            let gy = (s(-1, 1) + 2.0 * s(0, 1) + s(1, 1)) - (s(-1, -1) + 2.0 * s(0, -1) + s(1, -1));
+            let norm = (gx * gx + gy * gy).sqrt();
+            if norm < 1e-3 {
+                continue;
+            }
+            let (nx, ny) = (gx / norm, gy / norm);
+            let at = |t: f32| pixel(x + (t * nx).round() as i64, y + (t * ny).round() as i64);
+            let (Some(a), Some(c)) = (at(2.0), at(-2.0)) else { continue };
+            outline += 1;
+            let step = (0..3).map(|k| (a[k] as f32 - c[k] as f32).abs()).sum::<f32>() / 3.0;
+            if step > STEP_THRESHOLD {
+                steps += 1;
+            }
+        }
+    }
+    out[0] = chi2(&thin_in, &thin_out);
+    out[1] = chi2(&wide_in, &wide_out);
+    out[2] = if outline > 0 { steps as f64 / outline as f64 } else { 0.0 };
+    out
+}
+
+/// [`outline_contrast`] of `candidate`, rendered over its window ([`super::features::window`]) by
+/// `renderer`; zeros when nothing renders.
+pub fn pose_contrast(renderer: &mut crate::render::Renderer, mesh: &crate::model::mesh::Mesh, rgb: &RgbImage, candidate: &super::Candidate) -> [f64; CONTRAST_DIM] {
+    let (w, h) = rgb.dimensions();
+    let (Some(roi), Ok(cam)) = (super::features::window(mesh, candidate, w, h), candidate.camera(w, h)) else { return [0.0; CONTRAST_DIM] };
+    let render = renderer.render_with(mesh, &cam, &crate::render::RenderOptions::default().roi(roi));
+    outline_contrast(rgb, &render.mask(), render.origin)
+}
