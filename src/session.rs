@@ -520,6 +520,9 @@ pub struct Session {
     screen: Vec<([f64; 5], [f64; CONTRAST_DIM])>,
     /// How many candidates the screening measured.
     screened: usize,
+    /// The screened candidate whose refined end is measured and whose start's contrast is not
+    /// yet ([`Session::screen_unit`]'s second unit): the end, its evidence, the start's coverages.
+    screen_pending: Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]), [f64; 5])>,
     scored: Vec<ScoredCandidate>,
     kept: Vec<usize>,
     renderer: Renderer,
@@ -581,6 +584,7 @@ impl Session {
             raw: Vec::new(),
             screen: Vec::new(),
             screened: 0,
+            screen_pending: None,
             scored: Vec::new(),
             kept: Vec::new(),
             renderer: Renderer::new(),
@@ -735,9 +739,13 @@ impl Session {
             }
             Cursor::Screening(i) => {
                 if i < self.raw.len() {
-                    let cov = self.screen_unit(i)?;
-                    self.screen.push(cov);
-                    Cursor::Screening(i + 1)
+                    match self.screen_unit(i)? {
+                        Some(evidence) => {
+                            self.screen.push(evidence);
+                            Cursor::Screening(i + 1)
+                        }
+                        None => Cursor::Screening(i),
+                    }
                 } else {
                     self.screen_candidates();
                     Cursor::Scoring(0)
@@ -1011,35 +1019,39 @@ impl Session {
 
     /// Screens `raw[i]`: [`SessionOptions::screen_iterations`] of refinement ([`quick_refine`]),
     /// the refined pose replacing the candidate when it is admissible and screens better, and the
-    /// coverages and outline contrast of the pose kept (the contrast from the last render when it
-    /// was of that pose, else from one more).
-    fn screen_unit(&mut self, i: usize) -> Result<([f64; 5], [f64; CONTRAST_DIM]), SessionError> {
+    /// coverages and outline contrast of the pose kept (the end's contrast from the render that
+    /// measured its coverage, the start's from one more). In two units when the end is a new pose
+    /// (the refinement and the end's evidence, then the start's contrast and the choice), so that
+    /// no unit holds more than the refinement's renders; `None` after the first.
+    fn screen_unit(&mut self, i: usize) -> Result<Option<([f64; 5], [f64; CONTRAST_DIM])>, SessionError> {
         let (pose, inliers, _) = self.raw[i];
+        if let Some((end_pose, end, start_coverages)) = self.screen_pending.take() {
+            let start = (start_coverages, self.pose_contrast(&pose));
+            if self.screening_score_of(end_pose, inliers, Some(end)) > self.screening_score_of(pose, inliers, Some(start)) {
+                self.raw[i].0 = end_pose;
+                return Ok(Some(end));
+            }
+            return Ok(Some(start));
+        }
         if self.options.screen_iterations == 0 {
             let coverages = self.coverages(&pose, false)?;
-            return Ok((coverages, self.pose_contrast(&pose)));
+            return Ok(Some((coverages, self.pose_contrast(&pose))));
         }
         let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
         let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.screen_iterations, ..RefineOptions::default() };
         let Ok(q) = quick_refine(&mut self.renderer, &self.mesh, features, &pose, &options, &COVERAGE_RADII_PX) else {
             let coverages = self.coverages(&pose, false)?;
-            return Ok((coverages, self.pose_contrast(&pose)));
+            return Ok(Some((coverages, self.pose_contrast(&pose))));
         };
         let (w, h) = self.size();
         let start = coverage_entries(&self.mesh, &pose, q.start_counts.as_ref(), w, h);
         if q.end == pose || !self.admissible(&q.end) {
-            return Ok((start, self.pose_contrast(&pose)));
+            return Ok(Some((start, self.pose_contrast(&pose))));
         }
-        let end = coverage_entries(&self.mesh, &q.end, q.end_counts.as_ref(), w, h);
-        // The end's render is the renderer's last; the start's contrast needs one more.
-        let end = (end, self.pose_contrast(&q.end));
-        let start = (start, self.pose_contrast(&pose));
-        if self.screening_score_of(q.end, inliers, Some(end)) > self.screening_score_of(pose, inliers, Some(start)) {
-            self.raw[i].0 = q.end;
-            Ok(end)
-        } else {
-            Ok(start)
-        }
+        // The end's render is the renderer's last.
+        let end = (coverage_entries(&self.mesh, &q.end, q.end_counts.as_ref(), w, h), self.pose_contrast(&q.end));
+        self.screen_pending = Some((q.end, end, start));
+        Ok(None)
     }
 
     /// The outline contrast of `pose` ([`outline_contrast`]), from the renderer's last render when

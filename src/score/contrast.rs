@@ -16,8 +16,6 @@
 //! the other three and rewards uniformly coloured objects, which the scene generator's finishes are
 //! and photographed furniture need not be: not used; docs/RESULTS.md, session 9.)
 
-use crate::image::canny::EdgeMap as PixelEdges;
-use crate::image::distance::distance_transform;
 use crate::render::Mask;
 use image::RgbImage;
 
@@ -31,10 +29,13 @@ pub const STEP_THRESHOLD: f32 = 12.0;
 /// Width of the thin bands (entry 0), pixels.
 pub const BAND_THIN_PX: f32 = 3.0;
 
+/// The widest band (entry 1), pixels.
+pub const WIDE_MAX_PX: f32 = 16.0;
+
 /// Bins per channel of the colour histograms.
 const BINS: usize = 4;
 
-fn bin(p: &image::Rgb<u8>) -> usize {
+fn bin(p: &[u8; 3]) -> usize {
     let q = |v: u8| v as usize * BINS / 256;
     (q(p[0]) * BINS + q(p[1])) * BINS + q(p[2])
 }
@@ -56,59 +57,114 @@ fn chi2(a: &[f32], b: &[f32]) -> f64 {
 ///
 /// The bands come from one distance transform of the outline (the mask's pixels with a 4-neighbour
 /// outside it and the outside pixels with one inside): a pixel lies in a band of width r when its
-/// distance to the outline is below r. (Stamping a disk at every outline pixel, as
-/// [`crate::image::lbp::silhouette_bands`] does, costs r² per outline pixel: 10× more for 16-px bands.)
+/// distance to the outline is below r. The transform is the two-pass 3-4 chamfer (Borgefors 1986),
+/// within 8 % of the Euclidean distance, capped just above the widest band: hand-written because
+/// only distances up to 16 px matter and the screening measures 384 poses per photo, where an
+/// exact transform ([`crate::image::distance::distance_transform`]) and per-pixel bounds checks
+/// made this cost more than the render it reads (6 ms against 1–3 ms on a 400-px window).
 pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; CONTRAST_DIM] {
     let mut out = [0.0; CONTRAST_DIM];
-    let (w, h) = (mask.width, mask.height);
-    if w == 0 || h == 0 || mask.area() == 0 || mask.data.len() != w as usize * h as usize {
+    let (w, h) = (mask.width as usize, mask.height as usize);
+    if w == 0 || h == 0 || mask.data.len() != w * h || mask.area() == 0 {
         return out;
     }
     let (pw, ph) = rgb.dimensions();
-    let pixel = |x: i64, y: i64| -> Option<&image::Rgb<u8>> {
-        let (px, py) = (x + origin[0] as i64, y + origin[1] as i64);
-        (px >= 0 && py >= 0 && (px as u32) < pw && (py as u32) < ph).then(|| rgb.get_pixel(px as u32, py as u32))
+    let (ox, oy) = (origin[0] as usize, origin[1] as usize);
+    // The part of the window inside the photo.
+    let (x_end, y_end) = (w.min((pw as usize).saturating_sub(ox)), h.min((ph as usize).saturating_sub(oy)));
+    if x_end == 0 || y_end == 0 {
+        return out;
+    }
+    let m = &mask.data;
+    let raw = rgb.as_raw();
+    let photo_at = |x: usize, y: usize| -> [u8; 3] {
+        let i = ((y + oy) * pw as usize + x + ox) * 3;
+        [raw[i], raw[i + 1], raw[i + 2]]
     };
-    let inside = |x: i64, y: i64| x >= 0 && y >= 0 && (x as u32) < w && (y as u32) < h && mask.data[(y as u32 * w + x as u32) as usize] != 0;
-    let on_outline = |x: i64, y: i64| {
-        let m = inside(x, y);
-        [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|&(dx, dy)| {
-            let (qx, qy) = (x + dx, y + dy);
-            qx >= 0 && qy >= 0 && (qx as u32) < w && (qy as u32) < h && inside(qx, qy) != m
-        })
+
+    // Chamfer distances to the outline, in thirds of a pixel.
+    let wide = {
+        let diag = mask.bbox().map_or(0.0, |b| (((b[2] - b[0]) as f32).powi(2) + ((b[3] - b[1]) as f32).powi(2)).sqrt());
+        (0.1 * diag).clamp(4.0, WIDE_MAX_PX)
     };
-    let mut outline_px = vec![0u8; w as usize * h as usize];
-    for y in 0..h as i64 {
-        for x in 0..w as i64 {
-            outline_px[(y as u32 * w + x as u32) as usize] = u8::from(on_outline(x, y));
+    const CAP: u16 = 3 * (WIDE_MAX_PX as u16 + 1);
+    let mut d = vec![CAP; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            let v = m[i] != 0;
+            let differs = (x > 0 && (m[i - 1] != 0) != v) || (x + 1 < w && (m[i + 1] != 0) != v) || (y > 0 && (m[i - w] != 0) != v) || (y + 1 < h && (m[i + w] != 0) != v);
+            if differs {
+                d[i] = 0;
+            }
         }
     }
-    let Ok(edges) = PixelEdges::from_raw(w, h, outline_px) else { return out };
-    let dt = distance_transform(&edges);
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            let mut v = d[i];
+            if x > 0 {
+                v = v.min(d[i - 1] + 3);
+            }
+            if y > 0 {
+                v = v.min(d[i - w] + 3);
+                if x > 0 {
+                    v = v.min(d[i - w - 1] + 4);
+                }
+                if x + 1 < w {
+                    v = v.min(d[i - w + 1] + 4);
+                }
+            }
+            d[i] = v.min(CAP);
+        }
+    }
+    for y in (0..h).rev() {
+        for x in (0..w).rev() {
+            let i = y * w + x;
+            let mut v = d[i];
+            if x + 1 < w {
+                v = v.min(d[i + 1] + 3);
+            }
+            if y + 1 < h {
+                v = v.min(d[i + w] + 3);
+                if x + 1 < w {
+                    v = v.min(d[i + w + 1] + 4);
+                }
+                if x > 0 {
+                    v = v.min(d[i + w - 1] + 4);
+                }
+            }
+            d[i] = v.min(CAP);
+        }
+    }
 
-    let diag = mask.bbox().map_or(0.0, |b| (((b[2] - b[0]) as f32).powi(2) + ((b[3] - b[1]) as f32).powi(2)).sqrt());
-    let wide = (0.1 * diag).clamp(4.0, 16.0);
+    let (thin, wide3) = ((3.0 * BAND_THIN_PX) as u16, 3.0 * wide);
     const NB: usize = BINS * BINS * BINS;
     let (mut thin_in, mut thin_out, mut wide_in, mut wide_out) = ([0.0f32; NB], [0.0f32; NB], [0.0f32; NB], [0.0f32; NB]);
     let (mut outline, mut steps) = (0usize, 0usize);
-    for y in 0..h as i64 {
-        for x in 0..w as i64 {
-            let Some(p) = pixel(x, y) else { continue };
-            let b = bin(p);
-            let m = inside(x, y);
-            let d = dt.dist(x as u32, y as u32);
-            if d < BAND_THIN_PX {
-                if m { thin_in[b] += 1.0 } else { thin_out[b] += 1.0 }
+    let inside = |x: i64, y: i64| x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && m[y as usize * w + x as usize] != 0;
+    for y in 0..y_end {
+        for x in 0..x_end {
+            let i = y * w + x;
+            let di = d[i];
+            if di >= CAP {
+                continue;
             }
-            if d < wide {
-                if m { wide_in[b] += 1.0 } else { wide_out[b] += 1.0 }
+            let inner = m[i] != 0;
+            let b = bin(&photo_at(x, y));
+            if di < thin {
+                if inner { thin_in[b] += 1.0 } else { thin_out[b] += 1.0 }
             }
-            if !m || d > 0.0 {
+            if (di as f32) < wide3 {
+                if inner { wide_in[b] += 1.0 } else { wide_out[b] += 1.0 }
+            }
+            if !inner || di > 0 {
                 continue;
             }
             // An outline pixel of the mask: the colour step along the mask's normal (its Sobel
             // gradient, pointing into the mask).
-            let s = |dx: i64, dy: i64| f32::from(u8::from(inside(x + dx, y + dy)));
+            let (xi, yi) = (x as i64, y as i64);
+            let s = |dx: i64, dy: i64| f32::from(u8::from(inside(xi + dx, yi + dy)));
             let gx = (s(1, -1) + 2.0 * s(1, 0) + s(1, 1)) - (s(-1, -1) + 2.0 * s(-1, 0) + s(-1, 1));
             let gy = (s(-1, 1) + 2.0 * s(0, 1) + s(1, 1)) - (s(-1, -1) + 2.0 * s(0, -1) + s(1, -1));
             let norm = (gx * gx + gy * gy).sqrt();
@@ -116,7 +172,10 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
                 continue;
             }
             let (nx, ny) = (gx / norm, gy / norm);
-            let at = |t: f32| pixel(x + (t * nx).round() as i64, y + (t * ny).round() as i64);
+            let at = |t: f32| {
+                let (px, py) = (xi + (t * nx).round() as i64 + ox as i64, yi + (t * ny).round() as i64 + oy as i64);
+                (px >= 0 && py >= 0 && (px as u32) < pw && (py as u32) < ph).then(|| rgb.get_pixel(px as u32, py as u32).0)
+            };
             let (Some(a), Some(c)) = (at(2.0), at(-2.0)) else { continue };
             outline += 1;
             let step = (0..3).map(|k| (a[k] as f32 - c[k] as f32).abs()).sum::<f32>() / 3.0;
