@@ -58,7 +58,6 @@ use crate::rng::Pcg32;
 use crate::score::image_side::FINE_SBIN;
 use crate::score::refine::{Refiner, diagonal, oriented_coverage_counts, oriented_coverages, quick_refine, render_coverage_counts};
 use crate::score::contrast::{CONTRAST_DIM, outline_contrast, pose_contrast};
-use crate::score::features::window;
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -754,7 +753,7 @@ impl Session {
             Cursor::Scoring(i) => {
                 if i < self.raw.len() {
                     let (proposal, inliers, d_cost) = self.raw[i];
-                    let (coverages, contrast) = self.screen.get(i).map_or((None, None), |&(c, k)| (Some(c), Some(k)));
+                    let (coverages, contrast) = self.screen.get(i).copied().unzip();
                     let mut job = self.job.take().unwrap_or_else(|| ScoreJob { coverages, contrast, ..ScoreJob::new(proposal, inliers, d_cost, false) });
                     match self.score_unit(&mut job)? {
                         Some(s) => {
@@ -1012,7 +1011,7 @@ impl Session {
 
     /// [`Self::screening_score`] of a pose with `inliers` and its coverages.
     fn screening_score_of(&self, proposal: Proposal, inliers: usize, evidence: Option<([f64; 5], [f64; CONTRAST_DIM])>) -> f64 {
-        let (coverages, contrast) = evidence.map_or((None, None), |(c, k)| (Some(c), Some(k)));
+        let (coverages, contrast) = evidence.unzip();
         let probe = ScoredCandidate { proposal, inliers, d_cost: 0.0, features: Vec::new(), score: 0.0, refined: false, coverage: None, coverages, contrast };
         self.weighted(&probe, &SCREEN_WEIGHTS).unwrap_or(f64::NEG_INFINITY)
     }
@@ -1054,17 +1053,9 @@ impl Session {
         Ok(None)
     }
 
-    /// The outline contrast of `pose` ([`outline_contrast`]), from the renderer's last render when
-    /// it was made at `pose` over its window, else from a new one.
+    /// The outline contrast of `pose` ([`pose_contrast`]: the renderer's last render when it was
+    /// made at `pose` over its window).
     fn pose_contrast(&mut self, pose: &Proposal) -> [f64; CONTRAST_DIM] {
-        let (w, h) = self.size();
-        let last = self.renderer.last();
-        let reusable = window(&self.mesh, pose, w, h).is_some_and(|roi| {
-            pose.camera(w, h).is_ok_and(|cam| cam == last.camera) && last.origin == [roi[0], roi[1]] && last.width == roi[2] - roi[0] && last.height == roi[3] - roi[1]
-        });
-        if reusable {
-            return outline_contrast(&self.photo.rgb, &last.mask(), last.origin);
-        }
         pose_contrast(&mut self.renderer, &self.mesh, &self.photo.rgb, pose)
     }
 

@@ -190,11 +190,18 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
     out
 }
 
-/// [`outline_contrast`] of `candidate`, rendered over its window ([`super::features::window`]) by
-/// `renderer`; zeros when nothing renders.
+/// [`outline_contrast`] of `candidate` over its window ([`super::features::window`]): from
+/// `renderer`'s last render when that was made at the candidate's camera over the same window (the
+/// screening measures a pose's coverage from such a render just before), else from a new render;
+/// zeros when nothing renders.
 pub fn pose_contrast(renderer: &mut crate::render::Renderer, mesh: &crate::model::mesh::Mesh, rgb: &RgbImage, candidate: &super::Candidate) -> [f64; CONTRAST_DIM] {
     let (w, h) = rgb.dimensions();
     let (Some(roi), Ok(cam)) = (super::features::window(mesh, candidate, w, h), candidate.camera(w, h)) else { return [0.0; CONTRAST_DIM] };
-    let render = renderer.render_with(mesh, &cam, &crate::render::RenderOptions::default().roi(roi));
+    let last = renderer.last();
+    let render = if last.camera == cam && last.origin == [roi[0], roi[1]] && last.width == roi[2] - roi[0] && last.height == roi[3] - roi[1] {
+        last
+    } else {
+        renderer.render_with(mesh, &cam, &crate::render::RenderOptions::default().roi(roi))
+    };
     outline_contrast(rgb, &render.mask(), render.origin)
 }
