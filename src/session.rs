@@ -125,6 +125,12 @@ pub struct SessionOptions {
     /// all 16, 42 with 4; refinement 1093 → 782 ms per image with 8; f unknown, 8 would give 13
     /// correct tops instead of 15).
     pub refine_starts_top: usize,
+    /// Verified candidates (the first after the final NMS) whose poses are turned about the
+    /// model's vertical axis ([`TURN_STEPS`] turns, [`Session::turned`]), screened, and the best
+    /// [`SessionOptions::turn_keep`] turns of each refined and verified beside them. Default: 2.
+    pub turn_parents: usize,
+    /// Turns per parent refined and verified. Default: 2.
+    pub turn_keep: usize,
     /// Detections reported. Default: 5.
     pub report_top: usize,
     /// A starting pose and focal length (working pixels), e.g. from the labelling tool: it joins
@@ -148,6 +154,8 @@ impl Default for SessionOptions {
             refine_iterations: 10,
             refine_starts: 3,
             refine_starts_top: 8,
+            turn_parents: 2,
+            turn_keep: 2,
             report_top: 5,
             initial: None,
         }
@@ -322,6 +330,10 @@ enum Cursor {
     Scoring(usize),
     Nms,
     Refinement(usize),
+    /// Screening turn `i` of [`Session::turns`].
+    Turning(usize),
+    /// Refining and verifying the chosen turn `i` ([`Session::turn_refine`]).
+    TurnRefinement(usize),
     Finish,
     Done,
 }
@@ -524,12 +536,23 @@ pub struct Session {
     screen_pending: Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]), [f64; 5])>,
     scored: Vec<ScoredCandidate>,
     kept: Vec<usize>,
+    /// The turned poses of the verified parents ([`Session::turned`]): pose, the parent's inliers
+    /// and D, the parent's place among the parents; each replaced by its screened pose, with its
+    /// screening score, as it is screened.
+    turns: Vec<(Proposal, usize, f64, usize)>,
+    turn_scores: Vec<f64>,
+    /// The indices into `scored` of the turns chosen for refinement.
+    turn_refine: Vec<usize>,
     renderer: Renderer,
     scorer: GlobalScorer,
     svm: LinearSvm,
     stats: BackgroundStats,
     result: Option<Detections>,
 }
+
+/// Positions of a turn about the model's vertical axis ([`Session::turned`]): the parent and
+/// TURN_STEPS − 1 turns, 30° apart.
+const TURN_STEPS: usize = 12;
 
 /// Units of [`Session::step`] in the image stage.
 const IMAGE_UNITS: usize = 9;
@@ -586,6 +609,9 @@ impl Session {
             screen_pending: None,
             scored: Vec::new(),
             kept: Vec::new(),
+            turns: Vec::new(),
+            turn_scores: Vec::new(),
+            turn_refine: Vec::new(),
             renderer: Renderer::new(),
             scorer: GlobalScorer::new(),
             svm,
@@ -638,7 +664,7 @@ impl Session {
             Cursor::Correspondences => Stage::Correspondences,
             Cursor::Group | Cursor::Candidates(_) => Stage::Candidates,
             Cursor::Screening(_) | Cursor::Scoring(_) | Cursor::Nms => Stage::Scoring,
-            Cursor::Refinement(_) | Cursor::Finish => Stage::Refinement,
+            Cursor::Refinement(_) | Cursor::Turning(_) | Cursor::TurnRefinement(_) | Cursor::Finish => Stage::Refinement,
             Cursor::Done => Stage::Done,
         }
     }
@@ -674,7 +700,10 @@ impl Session {
                 (s * self.screened + 3 * i, s * self.screened + 3 * self.raw.len())
             }
             Cursor::Nms => (1, 1),
-            Cursor::Refinement(i) => (i, self.kept.len().min(self.options.refine_top)),
+            // A refined candidate counts as much as a screening of all its turns.
+            Cursor::Refinement(i) => (i, self.refinements() + self.turn_work()),
+            Cursor::Turning(i) => (self.refinements() + i / (TURN_STEPS - 1), self.refinements() + self.turn_work()),
+            Cursor::TurnRefinement(i) => (self.refinements() + self.turns.len().div_ceil(TURN_STEPS - 1) + i, self.refinements() + self.turn_work()),
             Cursor::Finish => (1, 1),
             Cursor::Done => (1, 1),
         };
@@ -774,12 +803,35 @@ impl Session {
                 Cursor::Refinement(0)
             }
             Cursor::Refinement(i) => {
-                if i < self.kept.len().min(self.options.refine_top) {
+                if i < self.refinements() {
                     if self.refine_unit(self.kept[i], i)? { Cursor::Refinement(i + 1) } else { Cursor::Refinement(i) }
                 } else {
-                    Cursor::Finish
+                    self.turns = self.turned();
+                    Cursor::Turning(0)
                 }
             }
+            Cursor::Turning(i) => {
+                if i < self.turns.len() {
+                    let (pose, inliers, _, _) = self.turns[i];
+                    match self.screen_pose(pose, inliers)? {
+                        Some((kept, evidence)) => {
+                            self.turns[i].0 = kept;
+                            self.turn_scores.push(self.screening_score_of(kept, inliers, Some(evidence)));
+                            Cursor::Turning(i + 1)
+                        }
+                        None => Cursor::Turning(i),
+                    }
+                } else {
+                    self.choose_turns();
+                    Cursor::TurnRefinement(0)
+                }
+            }
+            Cursor::TurnRefinement(i) => match self.turn_refine.get(i).copied() {
+                Some(index) => {
+                    if self.refine_unit(index, 0)? { Cursor::TurnRefinement(i + 1) } else { Cursor::TurnRefinement(i) }
+                }
+                None => Cursor::Finish,
+            },
             Cursor::Finish => {
                 self.finish();
                 Cursor::Done
@@ -1024,28 +1076,36 @@ impl Session {
     /// no unit holds more than the refinement's renders; `None` after the first.
     fn screen_unit(&mut self, i: usize) -> Result<Option<([f64; 5], [f64; CONTRAST_DIM])>, SessionError> {
         let (pose, inliers, _) = self.raw[i];
+        Ok(self.screen_pose(pose, inliers)?.map(|(kept, evidence)| {
+            self.raw[i].0 = kept;
+            evidence
+        }))
+    }
+
+    /// [`Self::screen_unit`] of any pose with `inliers`: the pose kept (the start or the refined
+    /// end) and its evidence, `None` after the first of two units.
+    fn screen_pose(&mut self, pose: Proposal, inliers: usize) -> Result<Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]))>, SessionError> {
         if let Some((end_pose, end, start_coverages)) = self.screen_pending.take() {
             let start = (start_coverages, self.pose_contrast(&pose));
             if self.screening_score_of(end_pose, inliers, Some(end)) > self.screening_score_of(pose, inliers, Some(start)) {
-                self.raw[i].0 = end_pose;
-                return Ok(Some(end));
+                return Ok(Some((end_pose, end)));
             }
-            return Ok(Some(start));
+            return Ok(Some((pose, start)));
         }
         if self.options.screen_iterations == 0 {
             let coverages = self.coverages(&pose, false)?;
-            return Ok(Some((coverages, self.pose_contrast(&pose))));
+            return Ok(Some((pose, (coverages, self.pose_contrast(&pose)))));
         }
         let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
         let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.screen_iterations, ..RefineOptions::default() };
         let Ok(q) = quick_refine(&mut self.renderer, &self.mesh, features, &pose, &options, &COVERAGE_RADII_PX) else {
             let coverages = self.coverages(&pose, false)?;
-            return Ok(Some((coverages, self.pose_contrast(&pose))));
+            return Ok(Some((pose, (coverages, self.pose_contrast(&pose)))));
         };
         let (w, h) = self.size();
         let start = coverage_entries(&self.mesh, &pose, q.start_counts.as_ref(), w, h);
         if q.end == pose || !self.admissible(&q.end) {
-            return Ok(Some((start, self.pose_contrast(&pose))));
+            return Ok(Some((pose, (start, self.pose_contrast(&pose)))));
         }
         // The end's render is the renderer's last.
         let end = (coverage_entries(&self.mesh, &q.end, q.end_counts.as_ref(), w, h), self.pose_contrast(&q.end));
@@ -1211,6 +1271,55 @@ impl Session {
         Ok(coverage_entries(&self.mesh, pose, counts.as_ref(), w, h))
     }
 
+    /// The candidates refined in the refinement proper (before the turns).
+    fn refinements(&self) -> usize {
+        self.kept.len().min(self.options.refine_top)
+    }
+
+    /// The turns' work in refined candidates, for [`Session::progress`]: per parent, the screening
+    /// of its turns and the turns refined.
+    fn turn_work(&self) -> usize {
+        self.options.turn_parents.min(self.refinements()) * (1 + self.options.turn_keep)
+    }
+
+    /// The parents' turned poses: the first [`SessionOptions::turn_parents`] verified candidates
+    /// after the final NMS, each turned by k · 360° / [`TURN_STEPS`] (k = 1, …, TURN_STEPS − 1)
+    /// about the model's vertical axis (glTF +Y) through its box centre
+    /// ([`ModelToCamera::turned_about_vertical`]: upright and where it was in the photo), the
+    /// admissible ones.
+    fn turned(&self) -> Vec<(Proposal, usize, f64, usize)> {
+        let verified: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
+        let parents = self.suppress_by(&verified, |s| s.coverage.unwrap_or(0.0), &NmsOptions::default());
+        let centre = self.mesh.bounds().centre();
+        let mut turns = Vec::new();
+        for (place, &i) in parents.iter().take(self.options.turn_parents).enumerate() {
+            let c = &self.scored[i];
+            for k in 1..TURN_STEPS {
+                let angle = std::f64::consts::TAU * k as f64 / TURN_STEPS as f64;
+                let turned = Proposal { pose: c.proposal.pose.turned_about_vertical(&centre, angle), focal_px: c.proposal.focal_px };
+                if self.admissible(&turned) {
+                    turns.push((turned, c.inliers, c.d_cost, place));
+                }
+            }
+        }
+        turns
+    }
+
+    /// The best [`SessionOptions::turn_keep`] screened turns of each parent join the scored
+    /// candidates (without G(P): their verification scores them) to be refined.
+    fn choose_turns(&mut self) {
+        let parents = self.turns.iter().map(|t| t.3 + 1).max().unwrap_or(0);
+        for place in 0..parents {
+            let mut mine: Vec<usize> = (0..self.turns.len()).filter(|&j| self.turns[j].3 == place).collect();
+            mine.sort_by(|&a, &b| self.turn_scores[b].total_cmp(&self.turn_scores[a]).then(a.cmp(&b)));
+            for &j in mine.iter().take(self.options.turn_keep) {
+                let (proposal, inliers, d_cost, _) = self.turns[j];
+                self.turn_refine.push(self.scored.len());
+                self.scored.push(ScoredCandidate { proposal, inliers, d_cost, features: Vec::new(), score: 0.0, refined: false, coverage: None, coverages: None, contrast: None });
+            }
+        }
+    }
+
     /// Candidate `index` verified as `s` (scored at its refined pose, [`Session::refine_unit`]):
     /// sets its coverage (the reported score).
     fn verified(&mut self, index: usize, mut s: ScoredCandidate) {
@@ -1231,7 +1340,7 @@ impl Session {
         let (w, h) = self.size();
         let s = self.photo.scale;
         // The final NMS (poses and boxes) over the verified candidates, best coverage first.
-        let verified: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
+        let verified: Vec<usize> = self.kept.iter().chain(&self.turn_refine).copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
         let mut order = self.suppress_by(&verified, |s| s.coverage.unwrap_or(0.0), &NmsOptions::default());
         if self.options.initial.is_some() && self.scored.first().is_some_and(|s| s.coverage.is_some()) {
             // The user's start, refined, is the answer they asked for: reported first.

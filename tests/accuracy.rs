@@ -211,3 +211,46 @@ fn clean_catalog_scenes_are_found_finely_for_several_models() {
 /// three starts; 4 of 9 before); 4 of 9 with the screening's refinement (2026-12-20: kallax at 0.051,
 /// malm and linnmon at 0.087 and 0.081: 7 of 9 below 0.1, 6 before).
 const CATALOG_FINE_KNOWN: usize = 4;
+
+/// The turns ([`SessionOptions::turn_parents`]): a session given only the true pose of a clean
+/// scene turned 90° about the model's vertical axis (the wrong front, placed where the object is:
+/// the verification's commonest near miss) refines it to a wrong pose, which it reports first as
+/// the user's start; among its turns one refines to the truth and verifies above it. Without turns
+/// nothing near the truth is found (the control).
+#[test]
+fn a_turn_of_a_pose_with_the_wrong_front_finds_the_truth() {
+    let photos = val_photos();
+    let models = catalog();
+    let m = models.iter().find(|m| m.name == "micke").expect("micke in the catalog");
+    let file = format!("{}.glb", m.name);
+    let config = SceneConfig { occluded_share: 0.0, degrade: false, ..SceneConfig::default() };
+    let scene = generate(&[SceneModel { name: &file, mesh: &m.mesh }], &photos, &config, 7301, 0).expect("scene");
+    let (w, h) = scene.image.dimensions();
+    let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
+    let wrong = scene.object.pose.turned_about_vertical(&m.mesh.bounds().centre(), std::f64::consts::FRAC_PI_2);
+    let sym = detect_symmetry(&m.mesh);
+    let err = |d: &finepose::eval::contract::Detection| symmetric_pose_error(m.mesh.positions(), &sym, &d.pose, &scene.object.pose);
+    let run = |turn_parents: usize| {
+        let options = SessionOptions {
+            focal_px: Some(scene.object.focal_px),
+            initial: Some((wrong, scene.object.focal_px)),
+            score_top: 1,
+            full_top: 1,
+            refine_top: 1,
+            turn_parents,
+            ..SessionOptions::default()
+        };
+        let det = Session::new(m.mesh.clone(), photo.clone(), options).expect("session").run(|_| {}).expect("run").clone();
+        det.detections.iter().map(|d| (err(d), d.score)).collect::<Vec<_>>()
+    };
+    let without = run(0);
+    eprintln!("without turns: {without:?}");
+    assert!(without.iter().all(|&(e, _)| e > 0.1), "the control: the refinement alone found the truth from the wrong front: {without:?}");
+    let with = run(1);
+    eprintln!("with turns: {with:?}");
+    let (start_err, start_score) = with[0];
+    assert!(start_err > 0.1, "the user's start comes first and stays wrong: {with:?}");
+    let best = with.iter().skip(1).copied().fold((f64::INFINITY, f64::NEG_INFINITY), |a, b| if b.0 < a.0 { b } else { a });
+    assert!(best.0 < 0.05, "no turn refined to within Eq. 9 0.05 of the truth: {with:?}");
+    assert!(best.1 > start_score, "the truth, found by a turn, verifies below the wrong start: {with:?}");
+}

@@ -97,6 +97,15 @@ impl ModelToCamera {
         Point3::from(self.rotation.transpose() * (x_cam.coords - self.translation))
     }
 
+    /// The model turned by `angle` radians about its vertical axis (+Y, glTF's up) through the
+    /// model point `pivot`: R' = R·D, t' = t + R(pivot − D·pivot), D the turn. The model stays
+    /// upright and the pivot stays where it was in front of the camera.
+    pub fn turned_about_vertical(&self, pivot: &Point3, angle: Real) -> Self {
+        let (s, c) = (det::sin(angle), det::cos(angle));
+        let d = Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c);
+        Self { rotation: self.rotation * d, translation: self.translation + self.rotation * (pivot.coords - d * pivot.coords) }
+    }
+
     /// The camera centre in model coordinates: `-Rᵀ t`.
     pub fn camera_centre(&self) -> Point3 {
         Point3::from(-(self.rotation.transpose() * self.translation))
@@ -364,5 +373,25 @@ mod tests {
         let uv = Camera { intrinsics: k, pose: moved }.project(&anchor).expect("in front");
         assert!((uv - Point2::new(100.0, 400.0)).norm() < 1e-9);
         assert!((moved.apply(&anchor).z - pose.apply(&anchor).z).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_turn_about_the_vertical_keeps_the_pivot_and_the_up_axis_and_twelve_make_a_circle() {
+        let pose = ModelToCamera::look_at(&Orbit { target: Point3::new(0.1, 0.4, -0.2), distance_m: 3.0, elevation_deg: 25.0, azimuth_deg: 40.0, roll_deg: 5.0 });
+        let pivot = Point3::new(0.3, 0.5, -0.1);
+        let turned = pose.turned_about_vertical(&pivot, std::f64::consts::FRAC_PI_2);
+        assert!((turned.apply(&pivot) - pose.apply(&pivot)).norm() < 1e-12, "the pivot moved");
+        let up = Vector3::y();
+        assert!((turned.apply_vector(&up) - pose.apply_vector(&up)).norm() < 1e-12, "the up axis moved");
+        assert!(is_rotation(&turned.rotation, 1e-12));
+        // A quarter turn moves a point off the axis: +X of the model goes where −Z was (D·x = −z).
+        let x = Point3::new(pivot.x + 1.0, pivot.y, pivot.z);
+        let minus_z = Point3::new(pivot.x, pivot.y, pivot.z - 1.0);
+        assert!((turned.apply(&x) - pose.apply(&minus_z)).norm() < 1e-12, "{:?}", turned.apply(&x));
+        let mut p = pose;
+        for _ in 0..12 {
+            p = p.turned_about_vertical(&pivot, std::f64::consts::TAU / 12.0);
+        }
+        assert!((p.rotation - pose.rotation).norm() < 1e-12 && (p.translation - pose.translation).norm() < 1e-12);
     }
 }

@@ -67,6 +67,12 @@ pub struct DetectArgs {
     /// With f known, how many of the refined candidates (best first) get those starts; the rest get one (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().refine_starts_top)]
     refine_starts_top: usize,
+    /// Verified detections whose poses are also tried turned about the model's vertical axis (11 turns, 30° apart); 0: none (speed/accuracy).
+    #[arg(long, default_value_t = SessionOptions::default().turn_parents)]
+    turn_parents: usize,
+    /// Turns per such detection (best by the screening score) refined and verified (speed/accuracy).
+    #[arg(long, default_value_t = SessionOptions::default().turn_keep)]
+    turn_keep: usize,
     /// Process only the i-th of n deterministic slices of --images (e.g. 2/8), for fanning out.
     #[arg(long)]
     shard: Option<String>,
@@ -92,7 +98,7 @@ pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectA
     }
     let focal = focal.or(exif.map(|e| e.focal_px));
     for (name, mesh) in models {
-        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), iterations_per_seed: a.iterations.max(1), score_top: a.score_top.max(1), full_top: a.full_top.max(1), screen_iterations: a.screen_iterations, refine_top: a.refine_top.max(1), refine_iterations: a.refine_iterations.max(1), refine_starts: a.refine_starts, refine_starts_top: a.refine_starts_top, ..SessionOptions::default() };
+        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), iterations_per_seed: a.iterations.max(1), score_top: a.score_top.max(1), full_top: a.full_top.max(1), screen_iterations: a.screen_iterations, refine_top: a.refine_top.max(1), refine_iterations: a.refine_iterations.max(1), refine_starts: a.refine_starts, refine_starts_top: a.refine_starts_top, turn_parents: a.turn_parents, turn_keep: a.turn_keep, ..SessionOptions::default() };
         let mut session = Session::new(mesh.clone(), photo.clone(), options).map_err(|e| e.to_string())?;
         let mut timings: BTreeMap<Stage, f64> = BTreeMap::new();
         let mut t = Instant::now();
