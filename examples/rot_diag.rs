@@ -37,7 +37,7 @@ fn main() {
         println!("{stem} {} TOP {top}", o.model);
         for c in s.scored().iter().filter(|c| c.coverage.is_some()) {
             let e = symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose);
-            if (0.1..0.6).contains(&e) {
+            if e < 0.6 {
                 println!("{stem} {} ref {} verify {:.2}", o.model, describe(&c.proposal.pose), s.verification_score(c).unwrap_or(f64::NAN));
             }
         }

@@ -125,7 +125,7 @@ pub struct SessionOptions {
     /// all 16, 42 with 4; refinement 1093 → 782 ms per image with 8; f unknown, 8 would give 13
     /// correct tops instead of 15).
     pub refine_starts_top: usize,
-    /// Verified candidates (the first after the final NMS) whose poses are turned about the
+    /// Verified candidates (the best by the verification score) whose poses are turned about the
     /// model's vertical axis ([`TURN_STEPS`] turns, [`Session::turned`]), screened, and the best
     /// [`SessionOptions::turn_keep`] turns of each refined and verified beside them. Default: 2.
     pub turn_parents: usize,
@@ -1283,13 +1283,15 @@ impl Session {
     }
 
     /// The parents' turned poses: the first [`SessionOptions::turn_parents`] verified candidates
-    /// after the final NMS, each turned by k · 360° / [`TURN_STEPS`] (k = 1, …, TURN_STEPS − 1)
+    /// by their verification score (no NMS: two poses of the object's place that differ in more
+    /// than the turn are both worth turning; with the final NMS the same 216 validation scenes gave
+    /// 138 correct tops against 139), each turned by k · 360° / [`TURN_STEPS`] (k = 1, …, TURN_STEPS − 1)
     /// about the model's vertical axis (glTF +Y) through its box centre
     /// ([`ModelToCamera::turned_about_vertical`]: upright and where it was in the photo), the
     /// admissible ones.
     fn turned(&self) -> Vec<(Proposal, usize, f64, usize)> {
-        let verified: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
-        let parents = self.suppress_by(&verified, |s| s.coverage.unwrap_or(0.0), &NmsOptions::default());
+        let mut parents: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
+        parents.sort_by(|&a, &b| self.scored[b].coverage.unwrap_or(0.0).total_cmp(&self.scored[a].coverage.unwrap_or(0.0)).then(a.cmp(&b)));
         let centre = self.mesh.bounds().centre();
         let mut turns = Vec::new();
         for (place, &i) in parents.iter().take(self.options.turn_parents).enumerate() {

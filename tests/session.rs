@@ -21,7 +21,7 @@ fn run(known_focal: bool) -> (String, Vec<Stage>) {
         if stages.last() != Some(&p.stage) {
             stages.push(p.stage);
         }
-        assert!(p.done <= p.total.max(p.done), "{p:?}");
+        assert!(p.done <= p.total, "progress past its total: {p:?}");
         if p.finished {
             break;
         }
