@@ -20,7 +20,10 @@
 //!    scenes) over the coverages, G(P), the covered edge pixels and the projected size. That score
 //!    is the reported one (a logit, comparable across photos); refinement keeps its start when the
 //!    start verifies better. Ranking by the SVM score of Eq. 1 picked a correct pose far less often
-//!    (docs/RESULTS.md).
+//!    (docs/RESULTS.md). Then the **turns**: the best verified poses are turned about the model's
+//!    vertical axis in 30° steps where they stand ([`SessionOptions::turn_parents`]), the turns
+//!    screened like RANSAC's candidates, and the best of each refined and verified beside the
+//!    others: the commonest wrong answer is the object's place with the wrong front.
 //!
 //! The core never reads a clock: the caller passes a [`Budget`] (the facade checks
 //! `performance.now()`, the CLI runs unbounded) and measures time per stage itself. The longest
@@ -536,8 +539,8 @@ pub struct Session {
     screen_pending: Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]), [f64; 5])>,
     scored: Vec<ScoredCandidate>,
     kept: Vec<usize>,
-    /// The turned poses of the verified parents ([`Session::turned`]): pose, the parent's inliers
-    /// and D, the parent's place among the parents; each replaced by its screened pose, with its
+    /// The turned poses of the verified parents ([`Session::turned`]): pose, the parent's inliers,
+    /// D and index in `scored`; each replaced by its screened pose, with its
     /// screening score, as it is screened.
     turns: Vec<(Proposal, usize, f64, usize)>,
     turn_scores: Vec<f64>,
@@ -1294,13 +1297,13 @@ impl Session {
         parents.sort_by(|&a, &b| self.scored[b].coverage.unwrap_or(0.0).total_cmp(&self.scored[a].coverage.unwrap_or(0.0)).then(a.cmp(&b)));
         let centre = self.mesh.bounds().centre();
         let mut turns = Vec::new();
-        for (place, &i) in parents.iter().take(self.options.turn_parents).enumerate() {
+        for &i in parents.iter().take(self.options.turn_parents) {
             let c = &self.scored[i];
             for k in 1..TURN_STEPS {
                 let angle = std::f64::consts::TAU * k as f64 / TURN_STEPS as f64;
                 let turned = Proposal { pose: c.proposal.pose.turned_about_vertical(&centre, angle), focal_px: c.proposal.focal_px };
                 if self.admissible(&turned) {
-                    turns.push((turned, c.inliers, c.d_cost, place));
+                    turns.push((turned, c.inliers, c.d_cost, i));
                 }
             }
         }
@@ -1308,16 +1311,19 @@ impl Session {
     }
 
     /// The best [`SessionOptions::turn_keep`] screened turns of each parent join the scored
-    /// candidates (without G(P): their verification scores them) to be refined.
+    /// candidates to be refined, without G(P) (their verification scores them; until then they
+    /// carry the parent's SVM score).
     fn choose_turns(&mut self) {
-        let parents = self.turns.iter().map(|t| t.3 + 1).max().unwrap_or(0);
-        for place in 0..parents {
-            let mut mine: Vec<usize> = (0..self.turns.len()).filter(|&j| self.turns[j].3 == place).collect();
+        let mut parents: Vec<usize> = self.turns.iter().map(|t| t.3).collect();
+        parents.dedup();
+        for parent in parents {
+            let mut mine: Vec<usize> = (0..self.turns.len()).filter(|&j| self.turns[j].3 == parent).collect();
             mine.sort_by(|&a, &b| self.turn_scores[b].total_cmp(&self.turn_scores[a]).then(a.cmp(&b)));
             for &j in mine.iter().take(self.options.turn_keep) {
                 let (proposal, inliers, d_cost, _) = self.turns[j];
+                let score = self.scored[parent].score;
                 self.turn_refine.push(self.scored.len());
-                self.scored.push(ScoredCandidate { proposal, inliers, d_cost, features: Vec::new(), score: 0.0, refined: false, coverage: None, coverages: None, contrast: None });
+                self.scored.push(ScoredCandidate { proposal, inliers, d_cost, features: Vec::new(), score, refined: false, coverage: None, coverages: None, contrast: None });
             }
         }
     }
