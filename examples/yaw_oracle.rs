@@ -10,7 +10,6 @@ mod common;
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::geometry::camera::ModelToCamera;
 use finepose::session::{Session, SessionOptions};
-use nalgebra::{Rotation3, Vector3};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -33,10 +32,7 @@ fn main() {
         let mut best_turn_err = f64::INFINITY;
         for (pi, c) in verified.iter().take(parents).enumerate() {
             for k in 1..12 {
-                let d = Rotation3::from_axis_angle(&Vector3::y_axis(), (k as f64 * 30.0).to_radians()).into_inner();
-                let r = c.proposal.pose.rotation;
-                let t = c.proposal.pose.translation + r * (centre.coords - d * centre.coords);
-                let Ok(turned) = ModelToCamera::new(r * d, t) else { continue };
+                let turned = c.proposal.pose.turned_about_vertical(&centre, (k as f64 * 30.0).to_radians());
                 let o2 = SessionOptions { initial: Some((turned, c.proposal.focal_px)), score_top: 1, full_top: 1, refine_top: 1, report_top: 1, ..opts.clone() };
                 let mut s2 = Session::new(mesh.clone(), photo.clone(), o2).unwrap();
                 s2.run(|_| {}).unwrap();

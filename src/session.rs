@@ -130,9 +130,12 @@ pub struct SessionOptions {
     pub refine_starts_top: usize,
     /// Verified candidates (the best by the verification score) whose poses are turned about the
     /// model's vertical axis ([`TURN_STEPS`] turns, [`Session::turned`]), screened, and the best
-    /// [`SessionOptions::turn_keep`] turns of each refined and verified beside them. Default: 2.
+    /// [`SessionOptions::turn_keep`] turns of each refined and verified beside them; 0: no turns.
+    /// Default: 2 (216 validation scenes, f known, RANSAC seeds 1 / 2: 132 / 127 correct tops
+    /// without turns, 139 / 138 with them, for 1.19× the time per image; docs/RESULTS.md, session 10).
     pub turn_parents: usize,
-    /// Turns per parent refined and verified. Default: 2.
+    /// Turns per parent refined and verified (the best by the screening score). Default: 2 (all
+    /// eleven gave the same correct tops on 72 validation scenes, 52, at five times the turns' cost).
     pub turn_keep: usize,
     /// Detections reported. Default: 5.
     pub report_top: usize,
