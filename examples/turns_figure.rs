@@ -1,4 +1,4 @@
-//! The figure of the turns (docs/turns.png): on one generated scene, left, the session's top
+//! The figure of the turns (docs/turns.jpg, from the PNG this writes): on one generated scene, left, the session's top
 //! without turns (magenta) and its eleven turns about the model's vertical axis as they start
 //! (yellow); right, the top with the turns (magenta) and the truth (green).
 //! `cargo run --release --example turns_figure -- SCENES INDEX OUT.png` (f known)

@@ -21,7 +21,9 @@ fn main() {
         let Some(common::SceneCase { stem, object: o, mesh, photo }) = common::load_scene(dir, i) else { break };
         let sym = detect_symmetry(&mesh);
         let err = |p: &ModelToCamera| symmetric_pose_error(mesh.positions(), &sym, p, &o.pose);
-        let opts = SessionOptions { focal_px: Some(o.focal_px), ..SessionOptions::default() };
+        // The session's own turns off: the base is the session without them, and each turned start is
+        // refined alone.
+        let opts = SessionOptions { focal_px: Some(o.focal_px), turn_parents: 0, ..SessionOptions::default() };
         let mut s = Session::new(mesh.clone(), photo.clone(), opts.clone()).unwrap();
         s.run(|_| {}).unwrap();
         let top = s.result().unwrap().detections.first().map(|d| (err(&d.pose), d.score)).unwrap_or((f64::INFINITY, f64::NEG_INFINITY));

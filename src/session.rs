@@ -123,18 +123,20 @@ pub struct SessionOptions {
     /// refined pose with the best oriented edge coverage at 1.5 px is kept. Default: 3.
     pub refine_starts: usize,
     /// With f known, only the first this many candidates refined (in the preselection's order) get
-    /// [`SessionOptions::refine_starts`]; the rest are refined from the candidate alone (with f
+    /// [`SessionOptions::refine_starts`] (the turns always do); the rest are refined from the candidate alone (with f
     /// estimated all get them). Default: 8 (90 validation scenes, f known: 43 correct tops with 8 or
     /// all 16, 42 with 4; refinement 1093 → 782 ms per image with 8; f unknown, 8 would give 13
     /// correct tops instead of 15).
     pub refine_starts_top: usize,
     /// Verified candidates (the best by the verification score) whose poses are turned about the
-    /// model's vertical axis ([`TURN_STEPS`] turns, [`Session::turned`]), screened, and the best
-    /// [`SessionOptions::turn_keep`] turns of each refined and verified beside them; 0: no turns.
+    /// model's vertical axis (eleven turns, 30° apart, through the model's box centre), screened,
+    /// and the best [`SessionOptions::turn_keep`] turns of each refined (from
+    /// [`SessionOptions::refine_starts`] starts) and verified beside them; 0: no turns.
     /// Default: 2 (216 validation scenes, f known, RANSAC seeds 1 / 2: 132 / 127 correct tops
     /// without turns, 139 / 138 with them, for 1.19× the time per image; docs/RESULTS.md, session 10).
     pub turn_parents: usize,
-    /// Turns per parent refined and verified (the best by the screening score). Default: 2 (all
+    /// Turns per parent refined and verified (the best by the screening score); 0: no turns.
+    /// Default: 2 (all
     /// eleven gave the same correct tops on 72 validation scenes, 52, at five times the turns' cost).
     pub turn_keep: usize,
     /// Detections reported. Default: 5.
@@ -543,9 +545,9 @@ pub struct Session {
     scored: Vec<ScoredCandidate>,
     kept: Vec<usize>,
     /// The turned poses of the verified parents ([`Session::turned`]): pose, the parent's inliers,
-    /// D and index in `scored`; each replaced by its screened pose, with its
-    /// screening score, as it is screened.
+    /// D and index in `scored`; each replaced by its screened pose as it is screened.
     turns: Vec<(Proposal, usize, f64, usize)>,
+    /// The screening scores of the turns screened so far, in `turns` order.
     turn_scores: Vec<f64>,
     /// The indices into `scored` of the turns chosen for refinement.
     turn_refine: Vec<usize>,
@@ -1285,7 +1287,7 @@ impl Session {
     /// The turns' work in refined candidates, for [`Session::progress`]: per parent, the screening
     /// of its turns and the turns refined.
     fn turn_work(&self) -> usize {
-        self.options.turn_parents.min(self.refinements()) * (1 + self.options.turn_keep)
+        self.options.turn_parents.min(self.refinements()) * (1 + self.options.turn_keep.min(TURN_STEPS - 1))
     }
 
     /// The parents' turned poses: the first [`SessionOptions::turn_parents`] verified candidates
@@ -1296,6 +1298,9 @@ impl Session {
     /// ([`ModelToCamera::turned_about_vertical`]: upright and where it was in the photo), the
     /// admissible ones.
     fn turned(&self) -> Vec<(Proposal, usize, f64, usize)> {
+        if self.options.turn_keep == 0 {
+            return Vec::new();
+        }
         let mut parents: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
         parents.sort_by(|&a, &b| self.scored[b].coverage.unwrap_or(0.0).total_cmp(&self.scored[a].coverage.unwrap_or(0.0)).then(a.cmp(&b)));
         let centre = self.mesh.bounds().centre();

@@ -181,7 +181,8 @@ fn rows_of(scenes: &[LoadedScene], models: &BTreeMap<String, (finepose::Mesh, Ev
         if session {
             let (w, h) = s.rgb.dimensions();
             let photo = finepose::image::decode::Photo { rgb: s.rgb.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
-            let options = finepose::session::SessionOptions { focal_px: Some(s.truth.focal_px), seed: seed ^ i as u64, ..Default::default() };
+            // The candidates G(P) scores before refinement, as the SVM was trained on: no turns.
+            let options = finepose::session::SessionOptions { focal_px: Some(s.truth.focal_px), seed: seed ^ i as u64, turn_parents: 0, ..Default::default() };
             let mut session = finepose::session::Session::new(mesh.clone(), photo, options).map_err(|e| e.to_string())?;
             session.run(|_| {}).map_err(|e| e.to_string())?;
             for c in session.scored() {
