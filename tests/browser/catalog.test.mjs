@@ -13,8 +13,10 @@ import { join, relative } from "node:path";
 
 const FINEPOSE = join(ROOT, "target/release/finepose");
 const SEED = process.env.CATALOG_SEED ?? "8101";
-// Scenes (of 9) whose top detection must be within Eq. 9 < 0.1: measured 6 of 9 (seed 8101, 2026-12-16;
-// natively, 15 of 36 clean unoccluded scenes of seed 2001 have a correct top, docs/RESULTS.md).
+// Scenes (of 9) whose top detection must be within Eq. 9 < 0.1: measured 6 of 9 (seed 8101, 2026-12-16,
+// and 2026-12-21 with the outline's colour evidence; natively, 15 of 36 clean unoccluded scenes of
+// seed 2001 had a correct top then, 24 of 36 on 2026-12-21), 5 of 9 with the turns (2026-12-21:
+// lisabo_round 0.056 → 0.186, while the clean scenes went 24 → 29 of 36; docs/RESULTS.md, session 10).
 const FLOOR = 5;
 
 const names = JSON.parse(readFileSync(join(ROOT, "www/assets/models/catalog.json"), "utf8")).models.map((m) => m.file);
