@@ -10,10 +10,8 @@ use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::session::{Session, SessionOptions, Stage, Units};
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let dir = std::path::Path::new(&args[1]);
-    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
-    let known = args.get(3).map(|s| s == "known").unwrap_or(true);
+    let common::SceneArgs { dir, n, known, .. } = common::SceneArgs::from_env();
+    let dir = dir.as_path();
     let mut tally = std::collections::BTreeMap::<&str, usize>::new();
     for i in 0..n {
         let Some(common::SceneCase { stem, object: o, mesh, photo }) = common::load_scene(dir, i) else { break };

@@ -41,3 +41,25 @@ pub fn session_with_photo_features(mesh: &Mesh, photo: Photo, focal_px: f64) -> 
     }
     s
 }
+
+/// The command line the scene diagnostics share: `SCENES [N] [known|unknown] [FIRST]` (N default 6,
+/// known by default, FIRST default 0).
+#[allow(dead_code)] // not every example uses it
+pub struct SceneArgs {
+    pub dir: std::path::PathBuf,
+    pub n: usize,
+    pub known: bool,
+    pub first: usize,
+}
+
+#[allow(dead_code)]
+impl SceneArgs {
+    pub fn from_env() -> Self {
+        let args: Vec<String> = std::env::args().collect();
+        let dir = std::path::PathBuf::from(args.get(1).expect("usage: SCENES [N] [known|unknown] [FIRST]"));
+        let n = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
+        let known = args.get(3).map(|s| s == "known").unwrap_or(true);
+        let first = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(0);
+        Self { dir, n, known, first }
+    }
+}
