@@ -3,8 +3,10 @@
 //! the CLI runs the very same code to the end. Same inputs and seed, same detections, everywhere.
 //!
 //! Stages (PAPER.md, Algorithm 1 and Eq. 1), each resumable through a cursor, never by recursion:
-//! 1. **image**: grey, edge map (auto Canny), its distance transform, smoothed gradients, the fine
-//!    HOG of Eq. 6, superpixels (Eq. 7), LBP codes, the HOG pyramid of the edge map (Eqs. 2–3);
+//! 1. **image**: grey, edge map (auto Canny), its distance transform, smoothed gradients, the
+//!    detectors' edge map (the same after surround inhibition, [`crate::detect::detector_canny`]),
+//!    the fine HOG of Eq. 6, superpixels (Eq. 7), LBP codes, the HOG pyramid of the detectors' edge
+//!    map (Eqs. 2–3);
 //! 2. **model**: mesh edges, 3D interest points, viewpoint clusters (the seed poses), the LDA solver;
 //! 3. **detectors**: one LDA template per (interest point, cluster), one cluster per unit;
 //! 4. **correspondences**: every template over the pyramid, top k per template (Eq. 2);
@@ -300,8 +302,10 @@ struct ImageParts {
     /// The LBP codes so far and the next row.
     lbp_codes: Option<Vec<u16>>,
     lbp_row: usize,
-    /// The edge map as an image and the pyramid's levels so far.
+    /// The edge map as an image (for the fine HOG), the detectors' edge map as an image and the
+    /// pyramid's levels so far.
     edge_gray: Option<GrayF32>,
+    detector_gray: Option<GrayF32>,
     levels: Vec<HogLevel>,
     /// The fine HOG of the edge map, a band of rows per unit.
     edge_hog_builder: Option<HogBuilder>,
@@ -524,6 +528,8 @@ pub struct Session {
     /// The candidate being scored or verified, in parts.
     job: Option<ScoreJob>,
     pyramid: Option<HogPyramid>,
+    /// The detectors' edge map (module docs, stage 1), once computed.
+    detector_edges: Option<EdgeMap>,
     edges3d: Option<MeshEdges>,
     points: Vec<InterestPoint>,
     clusters: Vec<ViewpointCluster>,
@@ -602,6 +608,7 @@ impl Session {
             refine_best: None,
             job: None,
             pyramid: None,
+            detector_edges: None,
             edges3d: None,
             points: Vec::new(),
             clusters: Vec::new(),
@@ -866,6 +873,8 @@ impl Session {
             2 => {
                 let g = p.gradients.as_ref().ok_or_else(|| e(&"no gradients"))?;
                 p.edges = Some(canny_auto_from_gradients(g, &canny).map_err(|x| e(&x))?.0);
+                // The detectors' edges: the same gradients after surround inhibition.
+                self.detector_edges = Some(canny_auto_from_gradients(g, &crate::detect::detector_canny()).map_err(|x| e(&x))?.0);
             }
             3 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
             4 => {
@@ -880,6 +889,7 @@ impl Session {
                     return Ok(false);
                 }
                 p.edge_hog = p.edge_hog_builder.take().map(|b| b.finish(None));
+                p.edge_gray = None;
             }
             5 => {
                 let seg = match p.segmenter.as_mut() {
@@ -908,15 +918,15 @@ impl Session {
                 p.lbp = Some(LbpCodes { width: g.width, height: g.height, p: LBP_P, method: LbpMethod::Uniform, codes });
             }
             7 => {
-                let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
-                let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
+                let edges = self.detector_edges.as_ref().ok_or_else(|| e(&"no detector edges"))?;
+                let gray = p.detector_gray.get_or_insert_with(|| edges.to_gray());
                 match hog_pyramid_level(gray, &pyramid_params(), p.levels.len()).map_err(|x| e(&x))? {
                     Some(level) => {
                         p.levels.push(level);
                         return Ok(false);
                     }
                     None => {
-                        p.edge_gray = None;
+                        p.detector_gray = None;
                         self.pyramid = Some(HogPyramid { levels: std::mem::take(&mut p.levels) });
                     }
                 }
@@ -1396,7 +1406,12 @@ impl Session {
     pub fn edge_map(&self) -> Option<&EdgeMap> {
         self.features.as_ref().map(|f| &f.edges).or(self.parts.edges.as_ref())
     }
-    /// The HOG pyramid of the edge map (8-px cells, level 0 at the working size), once computed.
+    /// The detectors' edge map (the edge map after surround inhibition, [`crate::detect::detector_canny`]):
+    /// what the HOG pyramid and the LDA detectors read, once computed.
+    pub fn detector_edge_map(&self) -> Option<&EdgeMap> {
+        self.detector_edges.as_ref()
+    }
+    /// The HOG pyramid of the detectors' edge map (8-px cells, level 0 at the working size), once computed.
     pub fn hog_pyramid(&self) -> Option<&HogPyramid> {
         self.pyramid.as_ref()
     }

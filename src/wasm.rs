@@ -592,6 +592,13 @@ impl Detector {
         self.session.edge_map().map(|e| e.data.clone())
     }
 
+    /// The detectors' edge map (the photo's after surround inhibition: texture suppressed) as 0/1
+    /// bytes (working size), once computed.
+    #[wasm_bindgen(js_name = detectorEdgeMap)]
+    pub fn detector_edge_map(&self) -> Option<Vec<u8>> {
+        self.session.detector_edge_map().map(|e| e.data.clone())
+    }
+
     /// The orientation glyphs of the edge map's HOG (8-px cells, [`crate::image::views::hog_glyphs_rgba`])
     /// as RGBA bytes at the working size, once the pyramid is computed; else `null`.
     #[wasm_bindgen(js_name = hogGlyphs)]

@@ -7,6 +7,7 @@ use finepose::image::decode::{DecodeLimits, Photo, decode_image};
 
 /// Scene `i` of a scenes folder: its stem, its (first) ground-truth object, that object's model and
 /// the photo.
+#[allow(dead_code)] // not every example reads every field
 pub struct SceneCase {
     pub stem: String,
     pub object: GtObject,

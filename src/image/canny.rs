@@ -81,11 +81,16 @@ pub struct CannyParams {
     /// for pure Gaussian noise the median gradient magnitude is about 1.18 σ of the gradient), so
     /// that hysteresis does not run through the noise of flat, noisy photos. Default: 2.5
     pub noise_factor: f32,
+    /// Surround inhibition ([`surround_inhibited`]): the weight α of the surround's mean gradient
+    /// magnitude subtracted from each pixel's (0 = none, plain Canny as OpenCV's). Default: 0
+    pub surround: f32,
+    /// The surround's Gaussian σ in pixels. Default: 6
+    pub surround_sigma: f32,
 }
 
 impl Default for CannyParams {
     fn default() -> Self {
-        Self { sigma: 1.4, high_quantile: 0.9, low_ratio: 0.4, min_high_fraction: 0.05, noise_factor: 2.5 }
+        Self { sigma: 1.4, high_quantile: 0.9, low_ratio: 0.4, min_high_fraction: 0.05, noise_factor: 2.5, surround: 0.0, surround_sigma: 6.0 }
     }
 }
 
@@ -128,6 +133,13 @@ pub fn canny_auto(img: &GrayF32, params: &CannyParams) -> Result<(EdgeMap, Canny
 /// who runs the two halves in separate slices of work, computes them once).
 pub fn canny_auto_from_gradients(g: &Gradients, params: &CannyParams) -> Result<(EdgeMap, CannyThresholds), FeatureError> {
     check_auto(params)?;
+    let inhibited;
+    let g = if params.surround > 0.0 {
+        inhibited = surround_inhibited(g, params.surround, params.surround_sigma)?;
+        &inhibited
+    } else {
+        g
+    };
     let q = params.high_quantile;
     let mag = g.magnitude();
     let max = mag.iter().fold(0.0f32, |a, &b| a.max(b));
@@ -137,10 +149,33 @@ pub fn canny_auto_from_gradients(g: &Gradients, params: &CannyParams) -> Result<
     Ok((nms_hysteresis(g, t.low, t.high), t))
 }
 
+/// Texture suppression by surround inhibition (Grigorescu, Petkov, Westenberg, "Contour detection
+/// based on nonclassical receptive field inhibition", IEEE TIP 2003, isotropic form): each pixel's
+/// gradient magnitude m loses `alpha` times the Gaussian-weighted (σ = `sigma` px) mean magnitude
+/// S around it, t = max(0, m − α S), and the gradient is scaled to t (its direction kept). In wood
+/// grain or a patterned fabric every pixel is surrounded by gradients and fades; an object's outline
+/// against a plainer background keeps most of its strength. Written here: no wasm crate has it.
+pub fn surround_inhibited(g: &Gradients, alpha: f32, sigma: f32) -> Result<Gradients, FeatureError> {
+    let mag = g.magnitude();
+    let surround = gaussian_blur(&GrayF32::from_raw(g.width, g.height, mag.clone())?, sigma)?;
+    let scale = |i: usize| {
+        let m = mag[i];
+        if m > 0.0 { (m - alpha * surround.data[i]).max(0.0) / m } else { 0.0 }
+    };
+    Ok(Gradients {
+        width: g.width,
+        height: g.height,
+        gx: g.gx.iter().enumerate().map(|(i, v)| v * scale(i)).collect(),
+        gy: g.gy.iter().enumerate().map(|(i, v)| v * scale(i)).collect(),
+    })
+}
+
 fn check_auto(params: &CannyParams) -> Result<(), FeatureError> {
     let q = params.high_quantile;
     if !(0.0..=1.0).contains(&q) || !(0.0..=1.0).contains(&params.low_ratio) || !(0.0..=1.0).contains(&params.min_high_fraction)
         || !(params.noise_factor >= 0.0 && params.noise_factor.is_finite())
+        || !(params.surround >= 0.0 && params.surround.is_finite())
+        || !(params.surround_sigma >= 0.0 && params.surround_sigma.is_finite())
     {
         return Err(FeatureError::BadParameter {
             name: "CannyParams",
@@ -256,6 +291,44 @@ mod tests {
     fn step_image(w: u32, h: u32, x0: u32) -> GrayF32 {
         let data = (0..w * h).map(|i| if i % w >= x0 { 200.0 } else { 10.0 }).collect();
         GrayF32::from_raw(w, h, data).unwrap()
+    }
+
+    /// A bright square on a flat background beside a patch of dense stripes (grain, 3 px wide).
+    fn square_and_stripes() -> GrayF32 {
+        let (w, h) = (160u32, 80u32);
+        let data = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                if (20..60).contains(&x) && (20..60).contains(&y) {
+                    200.0
+                } else if (90..150).contains(&x) && (10..70).contains(&y) {
+                    if (x / 3) % 2 == 0 { 150.0 } else { 60.0 }
+                } else {
+                    60.0
+                }
+            })
+            .collect();
+        GrayF32::from_raw(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn surround_inhibition_removes_the_stripes_and_keeps_the_square() {
+        let img = square_and_stripes();
+        let count = |e: &EdgeMap, x: std::ops::Range<u32>, y: std::ops::Range<u32>| y.clone().flat_map(|y| x.clone().map(move |x| (x, y))).filter(|&(x, y)| e.is_edge(x, y)).count();
+        let plain = canny_auto(&img, &CannyParams::default()).unwrap().0;
+        let params = CannyParams { surround: 2.0, surround_sigma: 6.0, ..CannyParams::default() };
+        let inhibited = canny_auto(&img, &params).unwrap().0;
+        // Inside the striped patch (away from its border): plain Canny marks the stripes, the
+        // inhibited map almost none of them.
+        let (stripes_plain, stripes_inhibited) = (count(&plain, 96..144, 16..64), count(&inhibited, 96..144, 16..64));
+        assert!(stripes_plain > 500, "plain Canny finds the stripes: {stripes_plain}");
+        assert!(stripes_inhibited * 20 < stripes_plain, "inhibited: {stripes_inhibited} of {stripes_plain}");
+        // The square's outline (its 160-pixel perimeter, within a pixel) survives.
+        let outline = |e: &EdgeMap| count(e, 17..63, 17..63) - count(e, 22..58, 22..58);
+        assert!(outline(&plain) >= 150 && outline(&inhibited) * 10 >= outline(&plain) * 9, "outline {} → {}", outline(&plain), outline(&inhibited));
+        // α = 0 is plain Canny.
+        assert_eq!(canny_auto(&img, &CannyParams { surround: 0.0, ..params }).unwrap().0, plain);
+        assert!(canny_auto(&img, &CannyParams { surround: f32::NAN, ..params }).is_err());
     }
 
     #[test]

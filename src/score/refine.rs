@@ -299,6 +299,33 @@ pub fn render_coverage_counts(render: &crate::render::Render, photo: &PhotoFeatu
     edges_coverage_counts(&render.edge_map(&EdgeOptions::default()), render.origin, photo, radii_px)
 }
 
+/// [`render_coverage_counts`] over the rendered edges of the kinds `options` draws only.
+pub fn render_coverage_counts_of(render: &crate::render::Render, options: &EdgeOptions, photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
+    edges_coverage_counts(&render.edge_map(options), render.origin, photo, radii_px)
+}
+
+/// The rendered edge pixels (all kinds) of `render` with a defined normal, in photo pixels, each with
+/// whether it is covered within `radius_px` as [`oriented_coverage`] counts it.
+pub fn render_covered_pixels(render: &crate::render::Render, photo: &PhotoFeatures, radius_px: f32) -> Vec<([u32; 2], bool)> {
+    let edges = render.edge_map(&EdgeOptions::default());
+    let [ox, oy] = render.origin;
+    let w = photo.width;
+    let mut out = Vec::new();
+    for [x, y] in edges.pixels() {
+        let Some(rn) = edge_normal(&edges, x, y) else { continue };
+        let (ix, iy) = (x + ox, y + oy);
+        let covered = photo.distance.dist(ix, iy) <= radius_px
+            && photo.distance.nearest_edge(ix, iy).is_some_and(|(ex, ey)| {
+                let gi = (ey * w + ex) as usize;
+                let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
+                let gn = (gx * gx + gy * gy).sqrt();
+                gn > 1e-6 && (rn.x * gx + rn.y * gy).abs() / gn >= MIN_NORMAL_COS
+            });
+        out.push(([ix, iy], covered));
+    }
+    out
+}
+
 /// [`render_coverage_counts`] of a render's edge map (all kinds) with its origin in the photo.
 fn edges_coverage_counts(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
     let [ox, oy] = origin;
