@@ -451,14 +451,15 @@ pub const SCREEN_ITERATIONS: u32 = 6;
 /// [`ScoreWeights`] with the focal length estimated.
 pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 
-/// The detection score from which finepose calls an object found: no top detection of the 198
+/// The detection score from which finepose calls an object found: no top detection of the
 /// sessions on the 22 training photographs without any object (every catalog model, f = 1.2 × the
-/// long side, `examples/collect_empty.rs`) reached it (their maximum 4.03, 99th percentile 3.77,
-/// median −0.54, with session 9's verification weights). On validation batches clean, 1 and 2
-/// (72 scenes, known f) 25 top detections score above it, all correct; below it lie 23 correct and
-/// 24 wrong tops, so a lower score means "unsure", not "absent" (docs/RESULTS.md, session 9; the
-/// line was 3.8 for session 8's weights).
-pub const CONFIDENT_SCORE: f64 = 4.2;
+/// long side, `examples/collect_empty.rs`) reached it (180 of the 198 sessions measured with
+/// session 11's detectors' edges: maximum 4.22, 99th percentile 3.98, median −0.34). On
+/// validation batches clean, 1 and 2 (72 scenes, known f) 29 top detections score above it, all
+/// correct; below it lie 29 correct and 14 wrong tops, so a lower score means "unsure", not
+/// "absent" (docs/RESULTS.md, session 11; the line was 4.2 for session 9's and 10's edges, 3.8 for
+/// session 8's weights).
+pub const CONFIDENT_SCORE: f64 = 4.3;
 
 /// Before refinement, NMS suppresses a candidate by box overlap only once this many kept ones overlap
 /// it ([`NmsOptions::max_overlapping`]): several poses per image region reach refinement, so a wrong

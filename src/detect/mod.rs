@@ -46,8 +46,8 @@ pub fn pyramid_params() -> PyramidParams {
 
 /// The weight α of [`surround_inhibited`](crate::image::canny::surround_inhibited) in the
 /// detectors' Canny: wood grain and patterned surfaces fade, outlines stay. On the 216 validation
-/// scenes (f known) 139 / 138 → 152 / 149 correct tops (RANSAC seeds 1 / 2) with 2 (docs/RESULTS.md,
-/// session 11).
+/// scenes (f known) 139 / 138 → 159 / 138 correct tops (RANSAC seeds 1 / 2) with 2; held-out batch 14
+/// 10 → 11 of 18 (docs/RESULTS.md, session 11).
 pub const DETECTOR_SURROUND: f32 = 2.0;
 
 /// The Gaussian σ in pixels of the surround of [`DETECTOR_SURROUND`] (grain lines lie 3–6 px apart
