@@ -570,7 +570,7 @@ pub struct Session {
 const TURN_STEPS: usize = 12;
 
 /// Units of [`Session::step`] in the image stage.
-const IMAGE_UNITS: usize = 9;
+const IMAGE_UNITS: usize = 10;
 /// LBP neighbours (the f_texture codes, P = 8, R = 1).
 const LBP_P: u32 = 8;
 /// Rows of LBP codes per image unit.
@@ -874,11 +874,15 @@ impl Session {
             2 => {
                 let g = p.gradients.as_ref().ok_or_else(|| e(&"no gradients"))?;
                 p.edges = Some(canny_auto_from_gradients(g, &canny).map_err(|x| e(&x))?.0);
-                // The detectors' edges: the same gradients after surround inhibition.
+            }
+            3 => {
+                // The detectors' edges: the same gradients after surround inhibition (a unit of
+                // its own: the surround's blur costs about as much as Canny).
+                let g = p.gradients.as_ref().ok_or_else(|| e(&"no gradients"))?;
                 self.detector_edges = Some(canny_auto_from_gradients(g, &crate::detect::detector_canny()).map_err(|x| e(&x))?.0);
             }
-            3 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
-            4 => {
+            4 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
+            5 => {
                 let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
                 let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
                 let builder = match p.edge_hog_builder.as_mut() {
@@ -892,7 +896,7 @@ impl Session {
                 p.edge_hog = p.edge_hog_builder.take().map(|b| b.finish(None));
                 p.edge_gray = None;
             }
-            5 => {
+            6 => {
                 let seg = match p.segmenter.as_mut() {
                     Some(seg) => seg,
                     None => p.segmenter.insert(Segmenter::rgb(&self.photo.rgb, &SuperpixelParams::default()).map_err(|x| e(&x))?),
@@ -905,7 +909,7 @@ impl Session {
                     None => return Ok(false),
                 }
             }
-            6 => {
+            7 => {
                 let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
                 let (w, h) = (g.w(), g.h());
                 let codes = p.lbp_codes.get_or_insert_with(|| vec![0; w * h]);
@@ -918,7 +922,7 @@ impl Session {
                 let codes = p.lbp_codes.take().unwrap_or_default();
                 p.lbp = Some(LbpCodes { width: g.width, height: g.height, p: LBP_P, method: LbpMethod::Uniform, codes });
             }
-            7 => {
+            8 => {
                 let edges = self.detector_edges.as_ref().ok_or_else(|| e(&"no detector edges"))?;
                 let gray = p.detector_gray.get_or_insert_with(|| edges.to_gray());
                 match hog_pyramid_level(gray, &pyramid_params(), p.levels.len()).map_err(|x| e(&x))? {
