@@ -158,16 +158,14 @@ pub fn canny_auto_from_gradients(g: &Gradients, params: &CannyParams) -> Result<
 pub fn surround_inhibited(g: &Gradients, alpha: f32, sigma: f32) -> Result<Gradients, FeatureError> {
     let mag = g.magnitude();
     let surround = gaussian_blur(&GrayF32::from_raw(g.width, g.height, mag.clone())?, sigma)?;
-    let scale = |i: usize| {
+    let (mut gx, mut gy) = (g.gx.clone(), g.gy.clone());
+    for (i, (x, y)) in gx.iter_mut().zip(gy.iter_mut()).enumerate() {
         let m = mag[i];
-        if m > 0.0 { (m - alpha * surround.data[i]).max(0.0) / m } else { 0.0 }
-    };
-    Ok(Gradients {
-        width: g.width,
-        height: g.height,
-        gx: g.gx.iter().enumerate().map(|(i, v)| v * scale(i)).collect(),
-        gy: g.gy.iter().enumerate().map(|(i, v)| v * scale(i)).collect(),
-    })
+        let scale = if m > 0.0 { (m - alpha * surround.data[i]).max(0.0) / m } else { 0.0 };
+        *x *= scale;
+        *y *= scale;
+    }
+    Ok(Gradients { width: g.width, height: g.height, gx, gy })
 }
 
 fn check_auto(params: &CannyParams) -> Result<(), FeatureError> {

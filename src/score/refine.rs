@@ -309,27 +309,29 @@ pub fn render_coverage_counts_of(render: &crate::render::Render, options: &EdgeO
 pub fn render_covered_pixels(render: &crate::render::Render, photo: &PhotoFeatures, radius_px: f32) -> Vec<([u32; 2], bool)> {
     let edges = render.edge_map(&EdgeOptions::default());
     let [ox, oy] = render.origin;
-    let w = photo.width;
     let mut out = Vec::new();
     for [x, y] in edges.pixels() {
         let Some(rn) = edge_normal(&edges, x, y) else { continue };
         let (ix, iy) = (x + ox, y + oy);
-        let covered = photo.distance.dist(ix, iy) <= radius_px
-            && photo.distance.nearest_edge(ix, iy).is_some_and(|(ex, ey)| {
-                let gi = (ey * w + ex) as usize;
-                let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
-                let gn = (gx * gx + gy * gy).sqrt();
-                gn > 1e-6 && (rn.x * gx + rn.y * gy).abs() / gn >= MIN_NORMAL_COS
-            });
+        let covered = photo.distance.dist(ix, iy) <= radius_px && nearest_edge_agrees(photo, ix, iy, rn);
         out.push(([ix, iy], covered));
     }
     out
 }
 
+/// Whether the photo edge nearest to photo pixel (ix, iy) has a gradient along the rendered edge's
+/// normal `rn` (|cos| ≥ [`MIN_NORMAL_COS`]): the orientation test of [`oriented_coverage`].
+fn nearest_edge_agrees(photo: &PhotoFeatures, ix: u32, iy: u32, rn: Vector2) -> bool {
+    let Some((ex, ey)) = photo.distance.nearest_edge(ix, iy) else { return false };
+    let gi = (ey * photo.width + ex) as usize;
+    let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
+    let gn = (gx * gx + gy * gy).sqrt();
+    gn > 1e-6 && (rn.x * gx + rn.y * gy).abs() / gn >= MIN_NORMAL_COS
+}
+
 /// [`render_coverage_counts`] of a render's edge map (all kinds) with its origin in the photo.
 fn edges_coverage_counts(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
     let [ox, oy] = origin;
-    let w = photo.width;
     let mut hits = vec![0usize; radii_px.len()];
     let mut n = 0usize;
     for [x, y] in edges.pixels() {
@@ -340,11 +342,7 @@ fn edges_coverage_counts(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeature
         if !radii_px.iter().any(|&r| d <= r) {
             continue;
         }
-        let Some((ex, ey)) = photo.distance.nearest_edge(ix, iy) else { continue };
-        let gi = (ey * w + ex) as usize;
-        let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
-        let gn = (gx * gx + gy * gy).sqrt();
-        if gn > 1e-6 && (rn.x * gx + rn.y * gy).abs() / gn >= MIN_NORMAL_COS {
+        if nearest_edge_agrees(photo, ix, iy, rn) {
             for (h, &r) in hits.iter_mut().zip(radii_px) {
                 if d <= r {
                     *h += 1;
