@@ -1,6 +1,6 @@
 //! The photo's edge map with and without surround inhibition (docs/texture.jpg):
 //! `edges_figure SCENES INDEX OUT.png` writes the photo, OpenCV-style Canny
-//! (`CannyParams::default`) and the detectors' Canny (`finepose::detect::detector_canny`) side by side.
+//! (`CannyParams::default`) and the pipeline's Canny (`CannyParams::inhibited`) side by side.
 mod common;
 
 use finepose::image::canny::{CannyParams, EdgeMap, canny_auto};
@@ -13,7 +13,7 @@ fn main() {
     let gray = finepose::image::gray::rgb_to_gray(&photo.rgb).expect("grey");
     let picture = |e: &EdgeMap| image::RgbImage::from_fn(e.width, e.height, |x, y| image::Rgb(if e.is_edge(x, y) { [255; 3] } else { [0; 3] }));
     let plain = canny_auto(&gray, &CannyParams::default()).expect("canny").0;
-    let inhibited = canny_auto(&gray, &finepose::detect::detector_canny()).expect("canny").0;
+    let inhibited = canny_auto(&gray, &CannyParams::inhibited()).expect("canny").0;
     let (w, h) = photo.rgb.dimensions();
     let mut sheet = image::RgbImage::from_pixel(3 * w + 16, h, image::Rgb([255; 3]));
     image::imageops::replace(&mut sheet, &photo.rgb, 0, 0);

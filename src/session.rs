@@ -3,10 +3,10 @@
 //! the CLI runs the very same code to the end. Same inputs and seed, same detections, everywhere.
 //!
 //! Stages (PAPER.md, Algorithm 1 and Eq. 1), each resumable through a cursor, never by recursion:
-//! 1. **image**: grey, edge map (auto Canny), its distance transform, smoothed gradients, the
-//!    detectors' edge map (the same after surround inhibition, [`crate::detect::detector_canny`]),
-//!    the fine HOG of Eq. 6, superpixels (Eq. 7), LBP codes, the HOG pyramid of the detectors' edge
-//!    map (Eqs. 2–3);
+//! 1. **image**: grey, smoothed gradients, the plain Canny map (auto thresholds; the page's view,
+//!    and what a given start is refined on), the edge map every later stage reads (the same after
+//!    surround inhibition, [`CannyParams::inhibited`]), its distance transform, the fine HOG of
+//!    Eq. 6, superpixels (Eq. 7), LBP codes, the HOG pyramid of the edge map (Eqs. 2–3);
 //! 2. **model**: mesh edges, 3D interest points, viewpoint clusters (the seed poses), the LDA solver;
 //! 3. **detectors**: one LDA template per (interest point, cluster), one cluster per unit;
 //! 4. **correspondences**: every template over the pyramid, top k per template (Eq. 2);
@@ -60,7 +60,7 @@ use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
-use crate::score::image_side::FINE_SBIN;
+use crate::score::image_side::{FINE_SBIN, PhotoParams};
 use crate::score::refine::{Refiner, diagonal, oriented_coverage_counts, oriented_coverages, quick_refine, render_coverage_counts};
 use crate::score::contrast::{CONTRAST_DIM, outline_contrast, pose_contrast};
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
@@ -529,8 +529,11 @@ pub struct Session {
     /// The candidate being scored or verified, in parts.
     job: Option<ScoreJob>,
     pyramid: Option<HogPyramid>,
-    /// The detectors' edge map (module docs, stage 1), once computed.
-    detector_edges: Option<EdgeMap>,
+    /// The photo's plain Canny map (module docs, stage 1), once computed.
+    plain_edges: Option<EdgeMap>,
+    /// With a given start ([`SessionOptions::initial`]): the photo features with the plain map and
+    /// its distance transform in place of the inhibited ones, for that start's refinement only.
+    plain_features: Option<PhotoFeatures>,
     edges3d: Option<MeshEdges>,
     points: Vec<InterestPoint>,
     clusters: Vec<ViewpointCluster>,
@@ -570,7 +573,7 @@ pub struct Session {
 const TURN_STEPS: usize = 12;
 
 /// Units of [`Session::step`] in the image stage.
-const IMAGE_UNITS: usize = 10;
+const IMAGE_UNITS: usize = 11;
 /// LBP neighbours (the f_texture codes, P = 8, R = 1).
 const LBP_P: u32 = 8;
 /// Rows of LBP codes per image unit.
@@ -609,7 +612,8 @@ impl Session {
             refine_best: None,
             job: None,
             pyramid: None,
-            detector_edges: None,
+            plain_edges: None,
+            plain_features: None,
             edges3d: None,
             points: Vec::new(),
             clusters: Vec::new(),
@@ -863,7 +867,7 @@ impl Session {
     fn image_unit(&mut self, i: usize) -> Result<bool, SessionError> {
         let e = stage_err("image");
         let p = &mut self.parts;
-        let canny = CannyParams::default();
+        let canny = PhotoParams::default().canny;
         match i {
             0 => p.gray = Some(rgb_to_gray(&self.photo.rgb).map_err(|x| e(&x))?),
             1 => {
@@ -873,13 +877,14 @@ impl Session {
             }
             2 => {
                 let g = p.gradients.as_ref().ok_or_else(|| e(&"no gradients"))?;
-                p.edges = Some(canny_auto_from_gradients(g, &canny).map_err(|x| e(&x))?.0);
+                let plain = CannyParams { surround: 0.0, ..canny };
+                self.plain_edges = Some(canny_auto_from_gradients(g, &plain).map_err(|x| e(&x))?.0);
             }
             3 => {
-                // The detectors' edges: the same gradients after surround inhibition (a unit of
-                // its own: the surround's blur costs about as much as Canny).
+                // The same gradients after surround inhibition (a unit of its own: the surround's
+                // blur costs about as much as Canny).
                 let g = p.gradients.as_ref().ok_or_else(|| e(&"no gradients"))?;
-                self.detector_edges = Some(canny_auto_from_gradients(g, &crate::detect::detector_canny()).map_err(|x| e(&x))?.0);
+                p.edges = Some(canny_auto_from_gradients(g, &canny).map_err(|x| e(&x))?.0);
             }
             4 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
             5 => {
@@ -923,7 +928,7 @@ impl Session {
                 p.lbp = Some(LbpCodes { width: g.width, height: g.height, p: LBP_P, method: LbpMethod::Uniform, codes });
             }
             8 => {
-                let edges = self.detector_edges.as_ref().ok_or_else(|| e(&"no detector edges"))?;
+                let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
                 let gray = p.detector_gray.get_or_insert_with(|| edges.to_gray());
                 match hog_pyramid_level(gray, &pyramid_params(), p.levels.len()).map_err(|x| e(&x))? {
                     Some(level) => {
@@ -936,7 +941,7 @@ impl Session {
                     }
                 }
             }
-            _ => {
+            9 => {
                 let missing = || e(&"a photo feature is missing");
                 let f = PhotoFeatures::from_parts(
                     p.gray.take().ok_or_else(missing)?,
@@ -949,6 +954,21 @@ impl Session {
                 )
                 .map_err(|x| e(&x))?;
                 self.features = Some(f);
+            }
+            _ => {
+                // A given start is already close: every edge of the plain map (a crease between
+                // two grained panels, a thin leg before a pattern) helps align it, where the
+                // inhibited map fades an outline beside a dense pattern (tests/session.rs: from a
+                // start 0.024 off on LACK before a checked background, 0.026 refined on the plain
+                // map, 0.10 on the inhibited one). A copy of the features, made only then.
+                if self.options.initial.is_some() {
+                    let f = self.features.as_ref().ok_or_else(|| e(&"no photo features"))?;
+                    let edges = self.plain_edges.clone().ok_or_else(|| e(&"no plain edges"))?;
+                    let mut plain = f.clone();
+                    plain.distance = distance_transform(&edges);
+                    plain.edges = edges;
+                    self.plain_features = Some(plain);
+                }
             }
         }
         Ok(true)
@@ -1240,7 +1260,11 @@ impl Session {
                 }
             };
         }
-        let features = self.features.as_ref().ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
+        // The user's start is theirs to judge: only RANSAC's candidates must look plausible. It is
+        // refined on the plain map (image unit 10).
+        let given = index == 0 && self.options.initial.is_some();
+        let features = if given { self.plain_features.as_ref() } else { self.features.as_ref() };
+        let features = features.ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
         let Some(refiner) = self.refiner.as_mut() else {
             let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
             let mut from = start.proposal;
@@ -1260,8 +1284,6 @@ impl Session {
         }
         let Some(refiner) = self.refiner.take() else { return Ok(true) };
         let out = refiner.finish(&mut self.renderer, &self.mesh, features);
-        // The user's start is theirs to judge: only RANSAC's candidates must look plausible.
-        let given = index == 0 && self.options.initial.is_some();
         // With f estimated every refined candidate gets the starts (the first 8 only: 15 → 13 of 90).
         let top = if self.known_focal().is_some() { self.options.refine_starts_top } else { usize::MAX };
         let starts = if position < top { self.options.refine_starts.clamp(1, REFINE_DEPTH_STARTS.len()) } else { 1 };
@@ -1407,14 +1429,14 @@ impl Session {
 
     // Stage views (for the page and for teaching): borrowed, never copied.
 
-    /// The photo's edge map, once computed.
+    /// The photo's plain Canny map (OpenCV's, automatic thresholds), once computed.
     pub fn edge_map(&self) -> Option<&EdgeMap> {
-        self.features.as_ref().map(|f| &f.edges).or(self.parts.edges.as_ref())
+        self.plain_edges.as_ref()
     }
-    /// The detectors' edge map (the edge map after surround inhibition, [`crate::detect::detector_canny`]):
-    /// what the HOG pyramid and the LDA detectors read, once computed.
-    pub fn detector_edge_map(&self) -> Option<&EdgeMap> {
-        self.detector_edges.as_ref()
+    /// The edge map after surround inhibition ([`CannyParams::inhibited`]): what the detectors,
+    /// the refinement, the coverages and G(P) read, once computed.
+    pub fn inhibited_edge_map(&self) -> Option<&EdgeMap> {
+        self.features.as_ref().map(|f| &f.edges).or(self.parts.edges.as_ref())
     }
     /// The HOG pyramid of the detectors' edge map (8-px cells, level 0 at the working size), once computed.
     pub fn hog_pyramid(&self) -> Option<&HogPyramid> {

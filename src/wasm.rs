@@ -586,17 +586,17 @@ impl Detector {
         Some(view.picture(self.session.mesh(), &self.session.photo().rgb, angle_deg, [0, 0, 0, 0]).rgba)
     }
 
-    /// The photo's edge map as 0/1 bytes (working size), once computed.
+    /// The photo's plain Canny map as 0/1 bytes (working size), once computed.
     #[wasm_bindgen(js_name = edgeMap)]
     pub fn edge_map(&self) -> Option<Vec<u8>> {
         self.session.edge_map().map(|e| e.data.clone())
     }
 
-    /// The detectors' edge map (the photo's after surround inhibition: texture suppressed) as 0/1
-    /// bytes (working size), once computed.
-    #[wasm_bindgen(js_name = detectorEdgeMap)]
-    pub fn detector_edge_map(&self) -> Option<Vec<u8>> {
-        self.session.detector_edge_map().map(|e| e.data.clone())
+    /// The edge map the pipeline reads (the photo's after surround inhibition: texture suppressed)
+    /// as 0/1 bytes (working size), once computed.
+    #[wasm_bindgen(js_name = inhibitedEdgeMap)]
+    pub fn inhibited_edge_map(&self) -> Option<Vec<u8>> {
+        self.session.inhibited_edge_map().map(|e| e.data.clone())
     }
 
     /// The orientation glyphs of the edge map's HOG (8-px cells, [`crate::image::views::hog_glyphs_rgba`])
@@ -623,13 +623,13 @@ impl Detector {
         Some(crate::image::views::superpixel_boundaries_rgba(&self.session.photo_features()?.superpixels, [r, g, b, a]))
     }
 
-    /// The Hough lines of the photo's edge map cut into their runs of edge pixels
+    /// The Hough lines of the edge map the pipeline reads (after surround inhibition) cut into their runs of edge pixels
     /// ([`crate::image::views::hough_segments`]) as `[x0, y0, x1, y1, ...]` (working pixels), once
     /// the edge map is computed; else `null`. Computed on the first call, then kept.
     #[wasm_bindgen(js_name = houghSegments)]
     pub fn hough_segments(&mut self) -> Result<Option<Vec<f32>>, JsError> {
         if self.hough.is_none() {
-            let Some(edges) = self.session.edge_map() else { return Ok(None) };
+            let Some(edges) = self.session.inhibited_edge_map() else { return Ok(None) };
             self.hough = Some(crate::image::views::hough_segments(edges).map_err(js_error)?);
         }
         Ok(self.hough.clone())

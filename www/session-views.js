@@ -23,8 +23,8 @@ export function viewData(d, model, req) {
   const rgba = (x) => (x ? { data: { rgba: x }, transfer: [x.buffer] } : { data: null, transfer: [] });
   switch (view) {
     case "edges":
-    case "detector-edges": {
-      const e = view === "edges" ? d.edgeMap() : d.detectorEdgeMap();
+    case "inhibited-edges": {
+      const e = view === "edges" ? d.edgeMap() : d.inhibitedEdgeMap();
       if (!e) return rgba(null);
       const out = new Uint8Array(4 * width * height);
       for (let i = 0; i < e.length; i++) {

@@ -94,6 +94,28 @@ impl Default for CannyParams {
     }
 }
 
+/// The weight α of [`surround_inhibited`] in [`CannyParams::inhibited`], the pipeline's edge map:
+/// wood grain and patterned surfaces fade, outlines stay. With it for the detectors alone, the 216
+/// validation scenes (f known) gave 139 / 138 → 159 / 138 correct tops (RANSAC seeds 1 / 2); for the
+/// refinement, coverage and G(P) too 156 / 148, and 5 → 8 of the 9 catalog scenes of the page's test
+/// (docs/RESULTS.md, sessions 11 and 12). α 1 there: 6 of 9.
+pub const SURROUND_ALPHA: f32 = 2.0;
+
+/// The Gaussian σ in pixels of the surround of [`SURROUND_ALPHA`] (grain lines lie 3–6 px apart at
+/// the working size; the surround must hold several of them).
+pub const SURROUND_SIGMA_PX: f32 = 6.0;
+
+impl CannyParams {
+    /// [`CannyParams::default`] (OpenCV's Canny with automatic thresholds) after surround inhibition
+    /// with [`SURROUND_ALPHA`] and [`SURROUND_SIGMA_PX`]: the edge map the detectors, the background
+    /// statistics, the refinement, the coverages and G(P) read. Its cost: an edge next to a dense
+    /// pattern (a thin leg before a checked floor) fades with the pattern, so a start already close
+    /// to the truth is refined on the plain map instead ([`crate::session::SessionOptions::initial`]).
+    pub fn inhibited() -> Self {
+        Self { surround: SURROUND_ALPHA, surround_sigma: SURROUND_SIGMA_PX, ..Self::default() }
+    }
+}
+
 /// The thresholds [`canny_auto`] chose, in magnitude units of the smoothed image.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CannyThresholds {

@@ -32,7 +32,8 @@ pub const FINE_SBIN: u32 = 2;
 /// Parameters of the photo features.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhotoParams {
-    /// Canny on the photo. Default: [`CannyParams::default`] (σ 1.4, 90th percentile).
+    /// Canny on the photo. Default: [`CannyParams::inhibited`] (σ 1.4, 90th percentile, after
+    /// surround inhibition: the session's edge map).
     pub canny: CannyParams,
     /// Superpixels. Default: [`SuperpixelParams::default`] (scale 100, σ 0.8, min size 50).
     pub superpixels: SuperpixelParams,
@@ -44,7 +45,7 @@ pub struct PhotoParams {
 
 impl Default for PhotoParams {
     fn default() -> Self {
-        Self { canny: CannyParams::default(), superpixels: SuperpixelParams::default(), lbp_p: 8, lbp_r: 1.0 }
+        Self { canny: CannyParams::inhibited(), superpixels: SuperpixelParams::default(), lbp_p: 8, lbp_r: 1.0 }
     }
 }
 

@@ -98,7 +98,8 @@ try {
     const c2 = new OffscreenCanvas(w, h).getContext("2d");
     c2.drawImage(bmp, 0, 0);
     const photo = c2.getImageData(0, 0, w, h).data;
-    const e = await show("edges");
+    // The edge map the pipeline reads (after surround inhibition): the HOG, distance and Hough views' source.
+    const e = await show("inhibited-edges");
     const edge = new Uint8Array(w * h).map((_, i) => e[4 * i] > 128 ? 1 : 0);
     // Chessboard distance to the nearest edge pixel (two passes).
     const dist = new Float32Array(w * h).map((_, i) => edge[i] ? 0 : 1e9);
@@ -201,7 +202,7 @@ try {
   "the LBP view draws the photo's uniform LBP codes, one colour per code (grey: non-uniform)", JSON.stringify({ agree: f.lbpAgree, colours: f.lbpColours, share: f.lbpShare }));
   t.ok(f.legend.shown && f.legend.swatches === 10, "the LBP view shows its legend, a swatch per code", JSON.stringify(f.legend));
   t.ok(["hog", "distance", "hough", "superpixels", "lbp"].every((k) => f.times[k] < 50), "each feature view draws within 50 ms", times);
-  t.ok(next === "hog" && back === "edges", "] and [ step through the stage views", `${next}, ${back}`);
+  t.ok(next === "inhibited-edges" && back === "edges", "] and [ step through the stage views", `${next}, ${back}`);
 
   // ---- The hits view: each point's best k (slider), the points on the model, each point's template ----
   const hv = await page.evaluate(async ({ imageUrl }) => {
