@@ -5,6 +5,8 @@
 //   docs/fig9-normals.png  the photo and the surface normals at the best detection's pose, side by side
 //   docs/fig9-novel.png    the novel view turned by −45°, 30° and 70° (the photo's pixels as texture)
 //   docs/score-bars.png    the score of the top three detections by term
+//   docs/stage-edges.png   the photo's Canny edges and the edge map the pipeline reads (after surround
+//                          inhibition: the texture suppressed)
 //   docs/stage-features.png the photo's features as the stage views show them: HOG glyphs of the
 //                          edge map, the distance transform, Hough lines, superpixel boundaries, LBP codes
 //   docs/stage-hits.png    the detectors' hits: each 3D point's best hit (k = 1) and best ten (k = 10)
@@ -76,6 +78,7 @@ try {
   };
   save("fig9-normals.png", await strip([["result", undefined, "best detection"], ["normals", undefined, "surface normals"]], 680));
   save("fig9-novel.png", await strip([["novel", -45, "turned −45°"], ["novel", 30, "turned 30°"], ["novel", 70, "turned 70°"]], 960));
+  save("stage-edges.png", await strip([["edges", undefined, "Canny edges"], ["inhibited-edges", undefined, "after surround inhibition"]], 680));
   save("stage-features.png", await strip([["hog", undefined, "HOG glyphs"], ["distance", undefined, "distance transform"],
     ["hough", undefined, "Hough lines"], ["superpixels", undefined, "superpixels"], ["lbp", undefined, "LBP codes"]], 1200));
   save("stage-hits.png", await strip([["hits", undefined, "best hit per point (k = 1)", 1], ["hits", undefined, "best 10 per point", 10]], 680));
