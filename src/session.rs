@@ -61,7 +61,7 @@ use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
 use crate::score::image_side::{FINE_SBIN, PhotoParams};
-use crate::score::refine::{Refiner, diagonal, oriented_coverage_counts, oriented_coverages, quick_refine, render_coverage_counts};
+use crate::score::refine::{Refiner, diagonal, oriented_coverage_counts, oriented_coverages, render_coverage_counts};
 use crate::score::contrast::{CONTRAST_DIM, outline_contrast, pose_contrast};
 use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
@@ -111,7 +111,7 @@ pub struct SessionOptions {
     /// with all 96; docs/RESULTS.md, session 5).
     pub full_top: usize,
     /// Refinement iterations each screened candidate gets before its edge coverage is measured
-    /// ([`quick_refine`], silhouette only with the default schedule; the start is kept when it
+    /// ([`quick_refine`](crate::score::refine::quick_refine), silhouette only with the default schedule; the start is kept when it
     /// screens better): a rough correct candidate covers few of its edges at 1.5–5 px and was
     /// screened out before it could be refined. 0: the candidates as RANSAC gave them. Default:
     /// [`SCREEN_ITERATIONS`].
@@ -552,6 +552,8 @@ pub struct Session {
     /// The screened candidate whose refined end is measured and whose start's contrast is not
     /// yet ([`Session::screen_unit`]'s second unit): the end, its evidence, the start's coverages.
     screen_pending: Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]), [f64; 5])>,
+    /// The screening's refinement in progress (one iteration per unit).
+    screener: Option<Refiner>,
     scored: Vec<ScoredCandidate>,
     kept: Vec<usize>,
     /// The turned poses of the verified parents ([`Session::turned`]): pose, the parent's inliers,
@@ -627,6 +629,7 @@ impl Session {
             screen: Vec::new(),
             screened: 0,
             screen_pending: None,
+            screener: None,
             scored: Vec::new(),
             kept: Vec::new(),
             turns: Vec::new(),
@@ -1111,12 +1114,13 @@ impl Session {
         self.weighted(&probe, &SCREEN_WEIGHTS).unwrap_or(f64::NEG_INFINITY)
     }
 
-    /// Screens `raw[i]`: [`SessionOptions::screen_iterations`] of refinement ([`quick_refine`]),
+    /// Screens `raw[i]`: [`SessionOptions::screen_iterations`] of refinement ([`quick_refine`](crate::score::refine::quick_refine)),
     /// the refined pose replacing the candidate when it is admissible and screens better, and the
     /// coverages and outline contrast of the pose kept (the end's contrast from the render that
-    /// measured its coverage, the start's from one more). In two units when the end is a new pose
-    /// (the refinement and the end's evidence, then the start's contrast and the choice), so that
-    /// no unit holds more than the refinement's renders; `None` after the first.
+    /// measured its coverage, the start's from one more). A unit per refinement iteration (the
+    /// last also renders the end for its evidence), then, when the end is a new pose, one for the
+    /// start's contrast and the choice: no unit holds more than two renders (the whole refinement
+    /// in one unit took up to 58 ms in wasm); `None` until the last.
     fn screen_unit(&mut self, i: usize) -> Result<Option<([f64; 5], [f64; CONTRAST_DIM])>, SessionError> {
         let (pose, inliers, _) = self.raw[i];
         Ok(self.screen_pose(pose, inliers)?.map(|(kept, evidence)| {
@@ -1140,10 +1144,28 @@ impl Session {
             return Ok(Some((pose, (coverages, self.pose_contrast(&pose)))));
         }
         let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
-        let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.screen_iterations, ..RefineOptions::default() };
-        let Ok(q) = quick_refine(&mut self.renderer, &self.mesh, features, &pose, &options, &COVERAGE_RADII_PX) else {
-            let coverages = self.coverages(&pose, false)?;
-            return Ok(Some((pose, (coverages, self.pose_contrast(&pose)))));
+        let refiner = match self.screener.take() {
+            Some(r) => Ok(r),
+            None => {
+                let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.screen_iterations, ..RefineOptions::default() };
+                Refiner::quick(&self.mesh, features, &pose, &options, &COVERAGE_RADII_PX)
+            }
+        };
+        // One refinement iteration per unit; the refinement's end is judged once it stops.
+        let q = refiner.and_then(|mut r| match r.step(&mut self.renderer, &self.mesh, features)? {
+            true => Ok(Some(r.finish_quick(&mut self.renderer, &self.mesh, features))),
+            false => {
+                self.screener = Some(r);
+                Ok(None)
+            }
+        });
+        let q = match q {
+            Ok(Some(q)) => q,
+            Ok(None) => return Ok(None),
+            Err(_) => {
+                let coverages = self.coverages(&pose, false)?;
+                return Ok(Some((pose, (coverages, self.pose_contrast(&pose)))));
+            }
         };
         let (w, h) = self.size();
         let start = coverage_entries(&self.mesh, &pose, q.start_counts.as_ref(), w, h);

@@ -378,16 +378,9 @@ pub struct QuickRefine {
 /// edge coverage at `radii_px`, both measured here: the start's from the first iteration's render),
 /// so `options.max_iterations` + 1 renders in all.
 pub fn quick_refine(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions, radii_px: &'static [f32]) -> Result<QuickRefine, ScoreError> {
-    let mut r = Refiner::new(mesh, photo, start, options)?;
-    r.quick = Some(radii_px);
+    let mut r = Refiner::quick(mesh, photo, start, options, radii_px)?;
     while !r.step(renderer, mesh, photo)? {}
-    let start_counts = r.start_counts.take();
-    let end = r.current;
-    if end == *start || !r.local(mesh, &end, photo.width, photo.height) {
-        return Ok(QuickRefine { end_counts: start_counts.clone(), start_counts, end: *start });
-    }
-    let end_counts = oriented_coverage_counts(renderer, mesh, photo, &end, radii_px);
-    Ok(QuickRefine { start_counts, end, end_counts })
+    Ok(r.finish_quick(renderer, mesh, photo))
 }
 
 /// [`refine_pose`] one iteration at a time ([`Refiner::step`]), so that a browser spends at most
@@ -434,6 +427,27 @@ impl Refiner {
             quick: None,
             start_counts: None,
         })
+    }
+
+    /// [`quick_refine`] one iteration per [`Self::step`] (the session's screening, so that no
+    /// slice holds all its renders); end it with [`Self::finish_quick`].
+    pub fn quick(mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions, radii_px: &'static [f32]) -> Result<Self, ScoreError> {
+        let mut r = Self::new(mesh, photo, start, options)?;
+        r.quick = Some(radii_px);
+        Ok(r)
+    }
+
+    /// The outcome of a [`Self::quick`] refinement (after [`Self::step`] returned true): one more
+    /// render, for the end's coverage, when the end is a new local pose.
+    pub fn finish_quick(mut self, renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures) -> QuickRefine {
+        let start_counts = self.start_counts.take();
+        let (start, end) = (self.start, self.current);
+        let radii = self.quick.unwrap_or(&[]);
+        if end == start || !self.local(mesh, &end, photo.width, photo.height) {
+            return QuickRefine { end_counts: start_counts.clone(), start_counts, end: start };
+        }
+        let end_counts = oriented_coverage_counts(renderer, mesh, photo, &end, radii);
+        QuickRefine { start_counts, end, end_counts }
     }
 
     /// Whether `c` stays local: its projected diagonal within [`MAX_SIZE_CHANGE`] of the start's.
