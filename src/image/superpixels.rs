@@ -101,7 +101,8 @@ impl Forest {
 /// position)), each pass counted and scattered [`EDGE_CHUNK`] edges per step; the merges, then the
 /// small-region merges, [`EDGE_CHUNK`] edges per step; the labels, [`EDGE_CHUNK`] pixels per step.
 /// Every chunk continues exactly where the last stopped, so the result does not depend on the
-/// chunking. For a 640 × 480 photo each step takes under about 15 ms in wasm on a loaded machine.
+/// chunking. For a 640 × 480 photo each step takes under about 15 ms in wasm on a loaded machine
+/// (the longest 35 ms in `scripts/bench/units.mjs` on the bundled photo; 40 ms with twice this chunk).
 #[derive(Debug, Clone)]
 pub struct Segmenter {
     params: SuperpixelParams,
@@ -130,7 +131,7 @@ pub struct Segmenter {
 }
 
 /// Edges (or pixels) per [`Segmenter::step`] of the chunked phases.
-pub const EDGE_CHUNK: usize = 1 << 17;
+pub const EDGE_CHUNK: usize = 1 << 16;
 
 /// Where a [`Segmenter`] is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
