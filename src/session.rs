@@ -51,7 +51,7 @@ use crate::image::decode::Photo;
 use crate::image::distance::{DistanceMap, distance_transform};
 use crate::image::gradient::Gradients;
 use crate::image::gray::{GrayF32, rgb_to_gray};
-use crate::image::hog::{HogBuilder, HogLevel, HogMap, HogPyramid, hog_pyramid_level};
+use crate::image::hog::{HogBuilder, HogFinisher, HogLevel, HogMap, HogPyramid, hog_pyramid_level};
 use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern_rows};
 use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
 #[cfg(doc)]
@@ -302,13 +302,13 @@ struct ImageParts {
     /// The LBP codes so far and the next row.
     lbp_codes: Option<Vec<u16>>,
     lbp_row: usize,
-    /// The edge map as an image (for the fine HOG), the detectors' edge map as an image and the
-    /// pyramid's levels so far.
+    /// The edge map as an image (for the fine HOG and the detectors' pyramid) and the pyramid's
+    /// levels so far.
     edge_gray: Option<GrayF32>,
-    detector_gray: Option<GrayF32>,
     levels: Vec<HogLevel>,
-    /// The fine HOG of the edge map, a band of rows per unit.
+    /// The fine HOG of the edge map, a band of rows per unit, then its block normalisation.
     edge_hog_builder: Option<HogBuilder>,
+    edge_hog_finisher: Option<HogFinisher>,
 }
 
 /// A candidate scored in parts: G(P) through [`GlobalScorer::begin`] and [`GlobalScorer::resume`] (a
@@ -582,6 +582,8 @@ const LBP_P: u32 = 8;
 const LBP_ROWS: usize = 96;
 /// Pixel rows of the fine edge HOG per image unit.
 const HOG_ROWS: usize = 120;
+/// Rows of cells of the fine edge HOG's block normalisation per image unit (60 px).
+const HOG_CELL_ROWS: usize = 30;
 /// Multiply-adds per correspondence unit (about 2–5 ms natively).
 const MATCH_UNIT: u64 = 20_000_000;
 /// Seed groups (cluster × scale) searched by RANSAC.
@@ -891,18 +893,26 @@ impl Session {
             }
             4 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
             5 => {
-                let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
-                let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
-                let builder = match p.edge_hog_builder.as_mut() {
-                    Some(b) => b,
-                    None => p.edge_hog_builder.insert(HogBuilder::new(gray, FINE_SBIN).map_err(|x| e(&x))?),
-                };
-                if !builder.is_done() {
-                    builder.rows(gray, HOG_ROWS).map_err(|x| e(&x))?;
+                if p.edge_hog_finisher.is_none() {
+                    let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
+                    let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
+                    let builder = match p.edge_hog_builder.as_mut() {
+                        Some(b) => b,
+                        None => p.edge_hog_builder.insert(HogBuilder::new(gray, FINE_SBIN).map_err(|x| e(&x))?),
+                    };
+                    if !builder.is_done() {
+                        builder.rows(gray, HOG_ROWS).map_err(|x| e(&x))?;
+                        return Ok(false);
+                    }
+                    // Then the block normalisation, HOG_CELL_ROWS rows of cells per call.
+                    p.edge_hog_finisher = p.edge_hog_builder.take().map(|b| b.finisher(None));
                     return Ok(false);
                 }
-                p.edge_hog = p.edge_hog_builder.take().map(|b| b.finish(None));
-                p.edge_gray = None;
+                let finisher = p.edge_hog_finisher.as_mut().ok_or_else(|| e(&"no HOG"))?;
+                if !finisher.rows(HOG_CELL_ROWS) {
+                    return Ok(false);
+                }
+                p.edge_hog = p.edge_hog_finisher.take().map(HogFinisher::into_map);
             }
             6 => {
                 let seg = match p.segmenter.as_mut() {
@@ -932,14 +942,14 @@ impl Session {
             }
             8 => {
                 let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
-                let gray = p.detector_gray.get_or_insert_with(|| edges.to_gray());
+                let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
                 match hog_pyramid_level(gray, &pyramid_params(), p.levels.len()).map_err(|x| e(&x))? {
                     Some(level) => {
                         p.levels.push(level);
                         return Ok(false);
                     }
                     None => {
-                        p.detector_gray = None;
+                        p.edge_gray = None;
                         self.pyramid = Some(HogPyramid { levels: std::mem::take(&mut p.levels) });
                     }
                 }

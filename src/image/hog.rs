@@ -249,14 +249,20 @@ impl HogBuilder {
     /// The HOG map (of the rows read; call when [`Self::rows`] returned true), normalised within
     /// `mask` when given ([`hog_masked`]).
     pub fn finish(self, mask: Option<&HogCellMask>) -> HogMap {
+        let mut f = self.finisher(mask);
+        while !f.rows(usize::MAX) {}
+        f.into_map()
+    }
+
+    /// [`Self::finish`] in steps ([`HogFinisher::rows`]): the block normalisation of a fine HOG
+    /// (2-px cells) takes about 40 ms in wasm for a 640 × 480 photo in one go.
+    pub fn finisher(self, mask: Option<&HogCellMask>) -> HogFinisher {
         let (bx, ox, oy, sbin) = (self.bx, self.ox, self.oy, self.sbin);
-        let mut out = HogMap { cells_x: ox as u32, cells_y: oy as u32, sbin, data: vec![0.0; ox * oy * HOG_DIMS] };
-        if self.hist.is_empty() {
-            return out;
-        }
+        let out = HogMap { cells_x: ox as u32, cells_y: oy as u32, sbin, data: vec![0.0; ox * oy * HOG_DIMS] };
         let mut hist = self.hist;
-        if let Some(m) = mask {
-            for (c, &k) in m.keep.iter().enumerate() {
+        let keep = mask.map(|m| m.keep.clone());
+        if let Some(keep) = keep.as_ref().filter(|_| !hist.is_empty()) {
+            for (c, &k) in keep.iter().enumerate() {
                 if !k {
                     hist[c * 18..(c + 1) * 18].fill(0.0);
                 }
@@ -267,15 +273,42 @@ impl HogBuilder {
             .chunks_exact(18)
             .map(|c| (0..9).map(|o| (c[o] + c[o + 9]) * (c[o] + c[o + 9])).sum())
             .collect();
+        HogFinisher { bx, hist, norm, keep, out, cy: 0 }
+    }
+}
+
+/// The block normalisation of a [`HogBuilder`]'s histograms, a few rows of cells per
+/// [`Self::rows`] ([`HogBuilder::finisher`]); the same map as [`HogBuilder::finish`].
+#[derive(Debug, Clone)]
+pub struct HogFinisher {
+    bx: usize,
+    hist: Vec<f32>,
+    norm: Vec<f32>,
+    keep: Option<Vec<bool>>,
+    out: HogMap,
+    /// The next output row of cells.
+    cy: usize,
+}
+
+impl HogFinisher {
+    /// Normalises the next `n` rows of cells; true when every row is done.
+    pub fn rows(&mut self, n: usize) -> bool {
+        let (bx, ox, oy) = (self.bx, self.out.cells_x as usize, self.out.cells_y as usize);
+        if self.hist.is_empty() {
+            self.cy = oy;
+            return true;
+        }
+        let (hist, norm, keep) = (&self.hist, &self.norm, self.keep.as_deref());
         let block = |cx: usize, cy: usize| -> f32 {
             let i = cy * bx + cx;
             1.0 / (norm[i] + norm[i + 1] + norm[i + bx] + norm[i + bx + 1] + EPS).sqrt()
         };
-        for cy in 0..oy {
+        let stop = self.cy.saturating_add(n).min(oy);
+        for cy in self.cy..stop {
             for cx in 0..ox {
                 let c = (cy + 1) * bx + cx + 1;
-                let dst = &mut out.data[(cy * ox + cx) * HOG_DIMS..(cy * ox + cx + 1) * HOG_DIMS];
-                if mask.is_some_and(|m| !m.keep[c]) {
+                let dst = &mut self.out.data[(cy * ox + cx) * HOG_DIMS..(cy * ox + cx + 1) * HOG_DIMS];
+                if keep.is_some_and(|k| !k[c]) {
                     continue;
                 }
                 let n1 = block(cx + 1, cy + 1);
@@ -309,7 +342,13 @@ impl HogBuilder {
                 dst[30] = 0.2357 * t4;
             }
         }
-        out
+        self.cy = stop;
+        self.cy >= oy
+    }
+
+    /// The HOG map (complete once [`Self::rows`] returned true).
+    pub fn into_map(self) -> HogMap {
+        self.out
     }
 }
 
@@ -489,6 +528,30 @@ mod tests {
         assert_eq!(a.cell(0, 3), b.cell(0, 3));
         assert_ne!(a.cell(2, 3), b.cell(2, 3)); // its n1/n2 blocks touch the masked-out cells
         assert!(cosine(&a.data, &a.data) > 0.9999);
+    }
+
+    #[test]
+    fn the_normalisation_in_steps_equals_it_in_one_go() {
+        let mut rng = crate::rng::Pcg32::new(7, 2);
+        let (w, h) = (50u32, 38u32);
+        let img = GrayF32::from_raw(w, h, (0..w * h).map(|_| rng.uniform(0.0, 255.0) as f32).collect()).unwrap();
+        let whole = hog(&img, 2).unwrap();
+        let half: Vec<u8> = (0..w * h).map(|i| (i % w < w / 2) as u8).collect();
+        let mask = HogCellMask::from_pixels(&half, w, h, 2, 0.5).unwrap();
+        for (m, expected) in [(None, whole.clone()), (Some(&mask), hog_masked(&img, 2, &mask).unwrap())] {
+            let mut b = HogBuilder::new(&img, 2).unwrap();
+            while !b.is_done() {
+                b.rows(&img, 5).unwrap();
+            }
+            let mut f = b.finisher(m);
+            let mut calls = 1;
+            while !f.rows(3) {
+                calls += 1;
+            }
+            assert!(calls > 4, "{calls} calls");
+            assert_eq!(f.into_map(), expected);
+        }
+        assert!(whole.data.iter().any(|&v| v > 0.0));
     }
 
     #[test]
