@@ -453,12 +453,12 @@ pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 
 /// The detection score from which finepose calls an object found: no top detection of the
 /// sessions on the 22 training photographs without any object (every catalog model, f = 1.2 × the
-/// long side, `examples/collect_empty.rs`) reached it (180 of the 198 sessions measured with
-/// session 11's detectors' edges: maximum 4.22, 99th percentile 3.98, median −0.34). On
-/// validation batches clean, 1 and 2 (72 scenes, known f) 29 top detections score above it, all
-/// correct; below it lie 29 correct and 14 wrong tops, so a lower score means "unsure", not
-/// "absent" (docs/RESULTS.md, session 11; the line was 4.2 for session 9's and 10's edges, 3.8 for
-/// session 8's weights).
+/// long side, `examples/collect_empty.rs`) reached it (all 198 sessions with the inhibited map
+/// everywhere, measured in session 11: maximum 4.03; 180 of them with the inhibited map for the
+/// detectors only: 4.22). On validation batches clean, 1 and 2 (72 scenes, known f) 28 top
+/// detections score above it, all correct; below it lie 28 correct and 16 wrong tops, so a lower
+/// score means "unsure", not "absent" (docs/RESULTS.md, sessions 11 and 12; the line was 4.2 for
+/// session 9's and 10's edges, 3.8 for session 8's weights).
 pub const CONFIDENT_SCORE: f64 = 4.3;
 
 /// Before refinement, NMS suppresses a candidate by box overlap only once this many kept ones overlap
@@ -1470,7 +1470,7 @@ impl Session {
     pub fn inhibited_edge_map(&self) -> Option<&EdgeMap> {
         self.features.as_ref().map(|f| &f.edges).or(self.parts.edges.as_ref())
     }
-    /// The HOG pyramid of the detectors' edge map (8-px cells, level 0 at the working size), once computed.
+    /// The HOG pyramid of the edge map (8-px cells, level 0 at the working size), once computed.
     pub fn hog_pyramid(&self) -> Option<&HogPyramid> {
         self.pyramid.as_ref()
     }
