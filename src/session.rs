@@ -30,14 +30,16 @@
 //! The core never reads a clock: the caller passes a [`Budget`] (the facade checks
 //! `performance.now()`, the CLI runs unbounded) and measures time per stage itself. The longest
 //! indivisible units are short: measured in wasm (Node, `node scripts/bench/units.mjs`, the bundled
-//! LACK photo, 640 × 480, on a loaded 2-core machine), 1371 units, median 2–5 ms per stage, and the
-//! longest about 30–45 ms: the first image units (grey, the smoothed gradients, whose first call
-//! also pays wasm's baseline-compiled code and memory growth), the seed grouping of RANSAC and one
-//! superpixel step (direction of the graph, a radix or merge chunk of [`EDGE_CHUNK`] edges). G(P)
-//! runs in parts ([`GlobalScorer::begin`]: render, chamfer, the two HOG cosines, region and
-//! texture, then the SVM score and coverages), the fine HOG [`HOG_ROWS`] rows per unit, LBP
-//! [`LBP_ROWS`] rows per unit, the HOG pyramid a level per unit, RANSAC [`SEARCH_UNIT`] samples per
-//! unit and the refinement one iteration per unit (then its verification in G(P)'s parts).
+//! LACK photo, 640 × 480, on a loaded 2-core machine; session 12), about 3000 units, median 1–12 ms
+//! per stage, and the longest about 20–50 ms: the first image units (grey, the smoothed gradients,
+//! whose first call also pays wasm's baseline-compiled code and memory growth), the seed grouping
+//! of RANSAC and one superpixel step (direction of the graph, a radix or merge chunk of
+//! [`EDGE_CHUNK`] edges). G(P) runs in parts ([`GlobalScorer::begin`]: render, chamfer, the two
+//! HOG cosines, region and texture, then the SVM score and coverages), the screening's refinement
+//! one iteration per unit, the fine HOG [`HOG_ROWS`] rows per unit and its normalisation
+//! [`HOG_CELL_ROWS`] rows of cells per unit, LBP [`LBP_ROWS`] rows per unit, the HOG pyramid a level
+//! per unit, RANSAC [`SEARCH_UNIT`] samples per unit and the refinement one iteration per unit
+//! (then its verification in G(P)'s parts).
 
 use crate::detect::lda::{LdaOptions, LdaSolver, Template, TemplateBank};
 use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
@@ -144,8 +146,9 @@ pub struct SessionOptions {
     /// Detections reported. Default: 5.
     pub report_top: usize,
     /// A starting pose and focal length (working pixels), e.g. from the labelling tool: it joins
-    /// the candidates, is always refined and verified first, and its refined pose is reported
-    /// first (the other detections follow). Default: `None`.
+    /// the candidates, is always refined (on the plain Canny map, where every edge helps a pose
+    /// already close; the search's candidates on the inhibited one) and verified first, and its
+    /// refined pose is reported first (the other detections follow). Default: `None`.
     pub initial: Option<(ModelToCamera, f64)>,
 }
 
@@ -714,8 +717,8 @@ impl Session {
             },
             Cursor::Group => (0, 1),
             Cursor::Candidates(g) => (g, self.searches.len()),
-            // A screening unit (a render per refinement iteration and one more) counts a third of a
-            // scoring unit (G(P)) per render.
+            // A screened candidate (a render per refinement iteration and one more) counts a third
+            // of a scored one (G(P)) per render; progress moves per candidate.
             Cursor::Screening(i) => {
                 let s = self.screen_renders();
                 (s * i, s * self.raw.len() + 3 * self.raw.len().min(self.options.full_top))
@@ -968,7 +971,7 @@ impl Session {
                 .map_err(|x| e(&x))?;
                 self.features = Some(f);
             }
-            _ => {
+            10 => {
                 // A given start is already close: every edge of the plain map (a crease between
                 // two grained panels, a thin leg before a pattern) helps align it, where the
                 // inhibited map fades an outline beside a dense pattern (tests/session.rs: from a
@@ -983,6 +986,7 @@ impl Session {
                     self.plain_features = Some(plain);
                 }
             }
+            _ => return Err(e(&format!("no image unit {i}"))),
         }
         Ok(true)
     }
@@ -1130,9 +1134,14 @@ impl Session {
     /// measured its coverage, the start's from one more). A unit per refinement iteration (the
     /// last also renders the end for its evidence), then, when the end is a new pose, one for the
     /// start's contrast and the choice: no unit holds more than two renders (the whole refinement
-    /// in one unit took up to 58 ms in wasm); `None` until the last.
+    /// in one unit took up to 58 ms in wasm); `None` until the last. A given start (always kept)
+    /// is measured as it is: its refinement is on the plain map ([`Self::image_unit`] 10).
     fn screen_unit(&mut self, i: usize) -> Result<Option<([f64; 5], [f64; CONTRAST_DIM])>, SessionError> {
         let (pose, inliers, _) = self.raw[i];
+        if i == 0 && self.options.initial.is_some() {
+            let coverages = self.coverages(&pose, false)?;
+            return Ok(Some((coverages, self.pose_contrast(&pose))));
+        }
         Ok(self.screen_pose(pose, inliers)?.map(|(kept, evidence)| {
             self.raw[i].0 = kept;
             evidence
@@ -1140,7 +1149,7 @@ impl Session {
     }
 
     /// [`Self::screen_unit`] of any pose with `inliers`: the pose kept (the start or the refined
-    /// end) and its evidence, `None` after the first of two units.
+    /// end) and its evidence, `None` until its last unit.
     fn screen_pose(&mut self, pose: Proposal, inliers: usize) -> Result<Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]))>, SessionError> {
         if let Some((end_pose, end, start_coverages)) = self.screen_pending.take() {
             let start = (start_coverages, self.pose_contrast(&pose));
@@ -1161,8 +1170,10 @@ impl Session {
                 Refiner::quick(&self.mesh, features, &pose, &options, &COVERAGE_RADII_PX)
             }
         };
-        // One refinement iteration per unit; the refinement's end is judged once it stops.
-        let q = refiner.and_then(|mut r| match r.step(&mut self.renderer, &self.mesh, features)? {
+        // One refinement iteration per unit; the refinement's end is judged once it stops (in the
+        // unit of its last iteration: the next step would only note the iterations spent).
+        let last = self.options.screen_iterations;
+        let q = refiner.and_then(|mut r| match r.step(&mut self.renderer, &self.mesh, features)? || r.iterations() >= last {
             true => Ok(Some(r.finish_quick(&mut self.renderer, &self.mesh, features))),
             false => {
                 self.screener = Some(r);
@@ -1296,7 +1307,7 @@ impl Session {
         // refined on the plain map (image unit 10).
         let given = index == 0 && self.options.initial.is_some();
         let features = if given { self.plain_features.as_ref() } else { self.features.as_ref() };
-        let features = features.ok_or_else(|| stage_err("refinement")(&"no photo features"))?;
+        let features = features.ok_or_else(|| stage_err("refinement")(&if given { "no plain-map features" } else { "no photo features" }))?;
         let Some(refiner) = self.refiner.as_mut() else {
             let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
             let mut from = start.proposal;
@@ -1331,6 +1342,10 @@ impl Session {
             return Ok(false);
         }
         self.refine_start = 0;
+        if given {
+            // Only the given start reads the plain map's features.
+            self.plain_features = None;
+        }
         let refined = self.refine_best.take().map_or(start.proposal, |(_, p)| p);
         self.job = Some(ScoreJob::new(refined, start.inliers, start.d_cost, true));
         Ok(false)
@@ -1461,8 +1476,10 @@ impl Session {
 
     // Stage views (for the page and for teaching): borrowed, never copied.
 
-    /// The photo's plain Canny map (OpenCV's, automatic thresholds), once computed.
-    pub fn edge_map(&self) -> Option<&EdgeMap> {
+    /// The photo's plain Canny map (OpenCV's, automatic thresholds), once computed: the page's
+    /// view, and the map a given start is refined on; everything else reads
+    /// [`Self::inhibited_edge_map`].
+    pub fn plain_edge_map(&self) -> Option<&EdgeMap> {
         self.plain_edges.as_ref()
     }
     /// The edge map after surround inhibition ([`CannyParams::inhibited`]): what the detectors,

@@ -587,9 +587,9 @@ impl Detector {
     }
 
     /// The photo's plain Canny map as 0/1 bytes (working size), once computed.
-    #[wasm_bindgen(js_name = edgeMap)]
-    pub fn edge_map(&self) -> Option<Vec<u8>> {
-        self.session.edge_map().map(|e| e.data.clone())
+    #[wasm_bindgen(js_name = plainEdgeMap)]
+    pub fn plain_edge_map(&self) -> Option<Vec<u8>> {
+        self.session.plain_edge_map().map(|e| e.data.clone())
     }
 
     /// The edge map the pipeline reads (the photo's after surround inhibition: texture suppressed)

@@ -24,7 +24,7 @@ export function viewData(d, model, req) {
   switch (view) {
     case "edges":
     case "inhibited-edges": {
-      const e = view === "edges" ? d.edgeMap() : d.inhibitedEdgeMap();
+      const e = view === "edges" ? d.plainEdgeMap() : d.inhibitedEdgeMap();
       if (!e) return rgba(null);
       const out = new Uint8Array(4 * width * height);
       for (let i = 0; i < e.length; i++) {

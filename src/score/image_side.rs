@@ -2,9 +2,9 @@
 //! photograph, computed once per photograph and shared by every candidate.
 //!
 //! - grey (BT.601, 0–255, [`crate::image::gray::rgb_to_gray`]);
-//! - the auto-thresholded Canny edge map ([`crate::image::canny::canny_auto`]) — the photo side of
-//!   the modality gap — and its exact distance transform with nearest-edge indices (Eq. 8,
-//!   refinement correspondences);
+//! - the auto-thresholded Canny edge map ([`crate::image::canny::canny_auto`], by default after
+//!   surround inhibition, [`CannyParams::inhibited`]) — the photo side of the modality gap — and its
+//!   exact distance transform with nearest-edge indices (Eq. 8, refinement correspondences);
 //! - the Sobel gradient of the smoothed grey image (σ of the Canny step), whose direction at an edge
 //!   pixel is the edge normal used by point-to-line residuals in [`super::refine`];
 //! - the fine HOG (2 × 2-pixel cells, Eq. 6) of the edge map, over the whole image;
@@ -58,7 +58,7 @@ pub struct PhotoFeatures {
     pub height: u32,
     /// Grey image, 0–255.
     pub gray: GrayF32,
-    /// Canny edges of the photo.
+    /// Canny edges of the photo (with [`PhotoParams::canny`]: by default after surround inhibition).
     pub edges: EdgeMap,
     /// Distance transform of `edges` with nearest-edge indices.
     pub distance: DistanceMap,

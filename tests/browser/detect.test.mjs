@@ -113,6 +113,22 @@ try {
     }
     const lum = (d, i) => d[4 * i] + d[4 * i + 1] + d[4 * i + 2];
     const out = { edges: edge.reduce((a, b) => a + b, 0) };
+    // The photo's plain Canny map: more edges (the texture the inhibition removes), nearly all of
+    // the inhibited map's among them (within a pixel).
+    const pl = await show("edges");
+    const plain = new Uint8Array(w * h).map((_, i) => pl[4 * i] > 128 ? 1 : 0);
+    let inhibitedNearPlain = 0;
+    for (let i = 0; i < w * h; i++) {
+      if (!edge[i]) continue;
+      const x = i % w, y = (i - x) / w;
+      let near = false;
+      for (let dy = -1; dy <= 1 && !near; dy++) for (let dx = -1; dx <= 1 && !near; dx++) {
+        const X = x + dx, Y = y + dy;
+        if (X >= 0 && X < w && Y >= 0 && Y < h && plain[Y * w + X]) near = true;
+      }
+      if (near) inhibitedNearPlain++;
+    }
+    Object.assign(out, { plainEdges: plain.reduce((a, b) => a + b, 0), inhibitedNearPlain });
     // HOG glyphs: a glyph pixel's cell histogram only sees gradients within about 13 px of it.
     const g = await show("hog");
     let glyph = 0, glyphNear = 0;
@@ -191,6 +207,7 @@ try {
   const back = await page.evaluate(() => document.getElementById("stage-view").value);
   const times = ["hog", "distance", "hough", "superpixels", "lbp"].map((k) => `${k} ${f.times[k]?.toFixed(1)} ms`).join(", ");
   console.log(`  info feature views: ${times}; ${JSON.stringify({ ...f, times: undefined })}`);
+  t.ok(f.plainEdges > 1.1 * f.edges && f.inhibitedNearPlain >= 0.95 * f.edges, "the plain Canny view shows more edges than the inhibited one, and nearly all of those", JSON.stringify({ plain: f.plainEdges, inhibited: f.edges, near: f.inhibitedNearPlain }));
   t.ok(f.glyph > 2000 && f.glyphNear >= 0.995 * f.glyph, "the HOG glyphs are drawn, and only near the edge map's edges", JSON.stringify(f));
   t.ok(f.dtOnEdge < 30 && f.dtFar > 600 && f.dtNear < f.dtMid && f.dtMid < f.dtFar, "the distance view is dark on edges, brighter with the distance, pale far from them", JSON.stringify(f));
   t.ok(f.line > 500 && f.lineOnEdge >= 0.9 * f.line, "the Hough lines are drawn and lie on the edge map", JSON.stringify(f));
