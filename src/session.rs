@@ -1170,15 +1170,14 @@ impl Session {
                 Refiner::quick(&self.mesh, features, &pose, &options, &COVERAGE_RADII_PX)
             }
         };
-        // One refinement iteration per unit; the refinement's end is judged once it stops (in the
-        // unit of its last iteration: the next step would only note the iterations spent).
-        let last = self.options.screen_iterations;
-        let q = refiner.and_then(|mut r| match r.step(&mut self.renderer, &self.mesh, features)? || r.iterations() >= last {
-            true => Ok(Some(r.finish_quick(&mut self.renderer, &self.mesh, features))),
-            false => {
-                self.screener = Some(r);
-                Ok(None)
+        // One refinement iteration per unit; the refinement's end is judged in the unit of its
+        // last iteration.
+        let q = refiner.and_then(|mut r| {
+            if r.step(&mut self.renderer, &self.mesh, features)? || r.is_spent() {
+                return Ok(Some(r.finish_quick(&mut self.renderer, &self.mesh, features)));
             }
+            self.screener = Some(r);
+            Ok(None)
         });
         let q = match q {
             Ok(Some(q)) => q,

@@ -461,6 +461,12 @@ impl Refiner {
         self.termination.is_some()
     }
 
+    /// Whether no iteration is left to run: stopped, or its last iteration run (the next
+    /// [`Self::step`] would only note that).
+    pub fn is_spent(&self) -> bool {
+        self.termination.is_some() || self.iterations >= self.options.max_iterations
+    }
+
     /// Iterations run so far.
     pub fn iterations(&self) -> u32 {
         self.iterations
