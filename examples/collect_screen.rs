@@ -10,11 +10,28 @@ use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::session::{Session, SessionOptions, Stage, Units};
 
 fn main() {
-    let common::SceneArgs { dir, n, known, first } = common::SceneArgs::from_env();
+    let common::SceneArgs {
+        dir,
+        n,
+        known,
+        first,
+    } = common::SceneArgs::from_env();
     let dir = dir.as_path();
     for i in first..first + n {
-        let Some(common::SceneCase { stem, object: o, mesh, photo }) = common::load_scene(dir, i) else { break };
-        let opts = SessionOptions { focal_px: known.then_some(o.focal_px), full_top: usize::MAX, ..SessionOptions::default() };
+        let Some(common::SceneCase {
+            stem,
+            object: o,
+            mesh,
+            photo,
+        }) = common::load_scene(dir, i)
+        else {
+            break;
+        };
+        let opts = SessionOptions {
+            focal_px: known.then_some(o.focal_px),
+            full_top: usize::MAX,
+            ..SessionOptions::default()
+        };
         let mut s = Session::new(mesh.clone(), photo, opts).unwrap();
         while s.stage() != Stage::Refinement && s.stage() != Stage::Done {
             s.step(&mut Units(1)).unwrap();
@@ -22,9 +39,14 @@ fn main() {
         let sym = detect_symmetry(&mesh);
         let scene = format!("{}/{stem}", dir.display());
         for c in s.scored() {
-            let Some(x) = s.verification_features(c) else { continue };
+            let Some(x) = s.verification_features(c) else {
+                continue;
+            };
             let err = symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose);
-            println!("{}", serde_json::json!({"scene": scene, "model": o.model, "kind": "pre", "err": err, "x": x}));
+            println!(
+                "{}",
+                serde_json::json!({"scene": scene, "model": o.model, "kind": "pre", "err": err, "x": x})
+            );
         }
     }
 }

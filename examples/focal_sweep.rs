@@ -6,20 +6,37 @@ mod common;
 
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::render::Renderer;
-use finepose::score::refine::{RefineOptions, oriented_coverages, refine_pose};
 use finepose::score::features::Candidate;
+use finepose::score::refine::{RefineOptions, oriented_coverages, refine_pose};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dir = std::path::Path::new(&args[1]);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
-    let factors: Vec<f64> = if args.len() > 3 { vec![0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.4, 1.6, 1.8, 2.0, 2.4, 2.8] } else { vec![0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.4, 1.6] };
+    let factors: Vec<f64> = if args.len() > 3 {
+        vec![
+            0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.4, 1.6, 1.8, 2.0, 2.4, 2.8,
+        ]
+    } else {
+        vec![0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.4, 1.6]
+    };
     // Optional: start from the top detection of a detections folder instead of the truth.
     let det_dir = args.get(3).map(std::path::PathBuf::from);
-    let iterations: u32 = std::env::var("FP_IT").ok().and_then(|v| v.parse().ok()).unwrap_or(12);
+    let iterations: u32 = std::env::var("FP_IT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(12);
     let mut renderer = Renderer::new();
     for i in 0..n {
-        let Some(common::SceneCase { stem, object: o, mesh, photo }) = common::load_scene(dir, i) else { break };
+        let Some(common::SceneCase {
+            stem,
+            object: o,
+            mesh,
+            photo,
+        }) = common::load_scene(dir, i)
+        else {
+            break;
+        };
         let scale = photo.scale;
         let s = common::session_with_photo_features(&mesh, photo, o.focal_px);
         let pf = s.photo_features().unwrap();
@@ -41,15 +58,34 @@ fn main() {
             // Scale the depth of the centre; keep its projection.
             let c = pose.apply(&centre).coords;
             pose.translation += c * (k - 1.0);
-            let start = Candidate { pose, focal_px: start_f * scale * k };
-            let out = refine_pose(&mut renderer, &mesh, pf, &start, &RefineOptions { max_iterations: iterations, ..RefineOptions::default() }).unwrap();
-            let cov = oriented_coverages(&mut renderer, &mesh, pf, &out.candidate, &[1.5, 3.0]).unwrap_or_default();
+            let start = Candidate {
+                pose,
+                focal_px: start_f * scale * k,
+            };
+            let out = refine_pose(
+                &mut renderer,
+                &mesh,
+                pf,
+                &start,
+                &RefineOptions {
+                    max_iterations: iterations,
+                    ..RefineOptions::default()
+                },
+            )
+            .unwrap();
+            let cov = oriented_coverages(&mut renderer, &mesh, pf, &out.candidate, &[1.5, 3.0])
+                .unwrap_or_default();
             let err = symmetric_pose_error(mesh.positions(), &sym, &out.candidate.pose, &o.pose);
             let score = cov.first().copied().unwrap_or(0.0) + cov.get(1).copied().unwrap_or(0.0);
             if score > best.0 {
                 best = (score, k);
             }
-            line.push(format!("{:.2}:{:.3}/e{:.2}", k * start_f / o.focal_px, score, err));
+            line.push(format!(
+                "{:.2}:{:.3}/e{:.2}",
+                k * start_f / o.focal_px,
+                score,
+                err
+            ));
         }
         println!("{stem} {:14} best {} | {}", o.model, best.1, line.join(" "));
     }

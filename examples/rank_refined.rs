@@ -15,11 +15,30 @@ fn main() {
     let mut renderer = Renderer::new();
     let mut tally = std::collections::BTreeMap::<&str, usize>::new();
     for i in 0..n {
-        let Some(common::SceneCase { stem, object, mesh, photo }) = common::load_scene(dir, i) else { break };
+        let Some(common::SceneCase {
+            stem,
+            object,
+            mesh,
+            photo,
+        }) = common::load_scene(dir, i)
+        else {
+            break;
+        };
         let o = &object;
-        let rt = std::env::var("FP_RT").ok().and_then(|v| v.parse().ok()).unwrap_or(SessionOptions::default().refine_top);
-        let ri = std::env::var("FP_RI").ok().and_then(|v| v.parse().ok()).unwrap_or(SessionOptions::default().refine_iterations);
-        let opts = SessionOptions { focal_px: known.then_some(o.focal_px), refine_top: rt, refine_iterations: ri, ..SessionOptions::default() };
+        let rt = std::env::var("FP_RT")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(SessionOptions::default().refine_top);
+        let ri = std::env::var("FP_RI")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(SessionOptions::default().refine_iterations);
+        let opts = SessionOptions {
+            focal_px: known.then_some(o.focal_px),
+            refine_top: rt,
+            refine_iterations: ri,
+            ..SessionOptions::default()
+        };
         let mut s = Session::new(mesh.clone(), photo, opts).unwrap();
         s.run(|_| {}).unwrap();
         let sym = detect_symmetry(&mesh);
@@ -34,28 +53,54 @@ fn main() {
                 Some((err, cov, cov2, cov5, c.features.clone(), c.inliers, c.score))
             })
             .collect();
-        let p2: usize = std::env::var("FP_P2").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
+        let p2: usize = std::env::var("FP_P2")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
         let t0 = std::time::Instant::now();
         let mut rows = rows;
         if p2 > 0 {
-            let mut verified: Vec<&finepose::session::ScoredCandidate> = s.scored().iter().filter(|c| c.coverage.is_some()).collect();
+            let mut verified: Vec<&finepose::session::ScoredCandidate> =
+                s.scored().iter().filter(|c| c.coverage.is_some()).collect();
             verified.sort_by(|a, b| b.coverage.unwrap().total_cmp(&a.coverage.unwrap()));
             rows.clear();
-            let ro = finepose::score::RefineOptions { max_iterations: 20, silhouette_iterations: 0, initial_radius_px: 10.0, refine_focal: !known, ..Default::default() };
+            let ro = finepose::score::RefineOptions {
+                max_iterations: 20,
+                silhouette_iterations: 0,
+                initial_radius_px: 10.0,
+                refine_focal: !known,
+                ..Default::default()
+            };
             for c in verified.iter().take(p2) {
-                let out = finepose::score::refine_pose(&mut renderer, &mesh, pf, &c.proposal, &ro).unwrap();
+                let out = finepose::score::refine_pose(&mut renderer, &mesh, pf, &c.proposal, &ro)
+                    .unwrap();
                 let cand = out.candidate;
-                let c3 = oriented_coverages(&mut renderer, &mesh, pf, &cand, &[3.0, 1.5]).unwrap_or_default();
-                let (cov, cov2) = (c3.first().copied().unwrap_or(0.0), c3.get(1).copied().unwrap_or(0.0));
+                let c3 = oriented_coverages(&mut renderer, &mesh, pf, &cand, &[3.0, 1.5])
+                    .unwrap_or_default();
+                let (cov, cov2) = (
+                    c3.first().copied().unwrap_or(0.0),
+                    c3.get(1).copied().unwrap_or(0.0),
+                );
                 let err = symmetric_pose_error(mesh.positions(), &sym, &cand.pose, &o.pose);
                 rows.push((err, cov, cov2, cov, c.features.clone(), c.inliers, c.score));
             }
         }
         let p2ms = t0.elapsed().as_secs_f64() * 1e3;
-        if p2 > 0 { println!("pass2 {p2ms:.0} ms"); }
+        if p2 > 0 {
+            println!("pass2 {p2ms:.0} ms");
+        }
         let best = rows.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
-        let all_best = s.scored().iter().map(|c| symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose)).fold(f64::INFINITY, f64::min);
-        let pick = |f: &dyn Fn(&(f64, f64, f64, f64, Vec<f64>, usize, f64)) -> f64| rows.iter().max_by(|a, b| f(a).total_cmp(&f(b))).map(|r| r.0).unwrap_or(f64::NAN);
+        let all_best = s
+            .scored()
+            .iter()
+            .map(|c| symmetric_pose_error(mesh.positions(), &sym, &c.proposal.pose, &o.pose))
+            .fold(f64::INFINITY, f64::min);
+        let pick = |f: &dyn Fn(&(f64, f64, f64, f64, Vec<f64>, usize, f64)) -> f64| {
+            rows.iter()
+                .max_by(|a, b| f(a).total_cmp(&f(b)))
+                .map(|r| r.0)
+                .unwrap_or(f64::NAN)
+        };
         let cands: Vec<(&str, f64)> = vec![
             ("cov3", pick(&|r| r.1)),
             ("cov1.5", pick(&|r| r.2)),
@@ -74,10 +119,19 @@ fn main() {
                 *tally.entry(k).or_default() += 1;
             }
         }
-        if best < 0.1 { *tally.entry("oracle_refined").or_default() += 1; }
-        if all_best < 0.1 { *tally.entry("oracle_scored").or_default() += 1; }
+        if best < 0.1 {
+            *tally.entry("oracle_refined").or_default() += 1;
+        }
+        if all_best < 0.1 {
+            *tally.entry("oracle_scored").or_default() += 1;
+        }
         let line: Vec<String> = cands.iter().map(|(k, e)| format!("{k} {e:.3}")).collect();
-        println!("{stem} {:16} refined {} best {best:.3} (scored best {all_best:.3}) | {}", o.model, rows.len(), line.join(" | "));
+        println!(
+            "{stem} {:16} refined {} best {best:.3} (scored best {all_best:.3}) | {}",
+            o.model,
+            rows.len(),
+            line.join(" | ")
+        );
     }
     println!("TALLY over {n}: {tally:?}");
 }

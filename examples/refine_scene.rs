@@ -17,29 +17,71 @@ fn main() {
     let dir = std::path::Path::new(&args[1]);
     let i: usize = args[2].parse().unwrap();
     let iterations: u32 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(10);
-    let common::SceneCase { stem, object: o, mesh, photo } = common::load_scene(dir, i).unwrap();
+    let common::SceneCase {
+        stem,
+        object: o,
+        mesh,
+        photo,
+    } = common::load_scene(dir, i).unwrap();
     let sym = detect_symmetry(&mesh);
-    let err = |p: &finepose::ModelToCamera| symmetric_pose_error(mesh.positions(), &sym, p, &o.pose);
-    let mut s = Session::new(mesh.clone(), photo, SessionOptions { focal_px: Some(o.focal_px), ..SessionOptions::default() }).unwrap();
+    let err =
+        |p: &finepose::ModelToCamera| symmetric_pose_error(mesh.positions(), &sym, p, &o.pose);
+    let mut s = Session::new(
+        mesh.clone(),
+        photo,
+        SessionOptions {
+            focal_px: Some(o.focal_px),
+            ..SessionOptions::default()
+        },
+    )
+    .unwrap();
     while s.stage() != Stage::Refinement && s.stage() != Stage::Done {
         s.step(&mut Units(1)).unwrap();
     }
     let pf = s.photo_features().unwrap();
     let mut r = Renderer::new();
-    let options = RefineOptions { max_iterations: iterations, ..RefineOptions::default() };
+    let options = RefineOptions {
+        max_iterations: iterations,
+        ..RefineOptions::default()
+    };
     // With FP_DUMP=PREFIX, each pose as a detections file PREFIX_TAG.json (for `finepose overlay`).
     let dump = |tag: String, pose: &finepose::ModelToCamera| {
-        let Ok(prefix) = std::env::var("FP_DUMP") else { return };
-        let detection = Detection { model: o.model.clone(), score: 0.0, pose: *pose, focal_px: o.focal_px, bbox: BBox { x0: 0.0, y0: 0.0, x1: 1.0, y1: 1.0 } };
-        let file = Detections { detections: vec![detection], timings_ms: Default::default(), focal_source: None };
-        std::fs::write(format!("{prefix}_{tag}.json"), write_detections(&file).unwrap()).unwrap();
+        let Ok(prefix) = std::env::var("FP_DUMP") else {
+            return;
+        };
+        let detection = Detection {
+            model: o.model.clone(),
+            score: 0.0,
+            pose: *pose,
+            focal_px: o.focal_px,
+            bbox: BBox {
+                x0: 0.0,
+                y0: 0.0,
+                x1: 1.0,
+                y1: 1.0,
+            },
+        };
+        let file = Detections {
+            detections: vec![detection],
+            timings_ms: Default::default(),
+            focal_source: None,
+        };
+        std::fs::write(
+            format!("{prefix}_{tag}.json"),
+            write_detections(&file).unwrap(),
+        )
+        .unwrap();
     };
     for (k, c) in s.scored().iter().enumerate() {
         let e0 = err(&c.proposal.pose);
         if e0 >= 0.2 {
             continue;
         }
-        println!("{stem} candidate {k} err {e0:.3} inliers {} preselect {:.2}", c.inliers, s.preselection_score(c));
+        println!(
+            "{stem} candidate {k} err {e0:.3} inliers {} preselect {:.2}",
+            c.inliers,
+            s.preselection_score(c)
+        );
         dump(format!("{k}"), &c.proposal.pose);
         for f in REFINE_DEPTH_STARTS {
             let mut from = c.proposal;
@@ -61,7 +103,8 @@ fn main() {
                         let mut p = out.candidate;
                         p.pose.rotation = finepose::geometry::exp_so3(&(dr * t)) * a.rotation;
                         p.pose.translation = a.translation * (1.0 - t) + o.pose.translation * t;
-                        let v = oriented_coverages(&mut r, &mesh, pf, &p, &[1.5, 3.0]).unwrap_or_default();
+                        let v = oriented_coverages(&mut r, &mesh, pf, &p, &[1.5, 3.0])
+                            .unwrap_or_default();
                         format!("{:.2}/{:.2}", v[0], v[1])
                     })
                     .collect();
@@ -69,11 +112,24 @@ fn main() {
             }
             if std::env::var("FP_SEARCH").is_ok() {
                 let (p, evals) = coverage_search(&mut r, &mesh, pf, &out.candidate);
-                let cov = oriented_coverages(&mut r, &mesh, pf, &p, &[1.5, 3.0]).unwrap_or_default();
-                println!("    search: err {:.3} cov {:?} evals {evals}", err(&p.pose), cov);
+                let cov =
+                    oriented_coverages(&mut r, &mesh, pf, &p, &[1.5, 3.0]).unwrap_or_default();
+                println!(
+                    "    search: err {:.3} cov {:?} evals {evals}",
+                    err(&p.pose),
+                    cov
+                );
             }
-            let cov = oriented_coverages(&mut r, &mesh, pf, &out.candidate, &[1.5]).map_or(0.0, |c| c[0]);
-            println!("  start x{f:.2}: {} | end {:.3} cov {cov:.2} {:?} cost {:.2}->{:.2}", trace.join(" "), err(&out.candidate.pose), out.termination, out.cost_before, out.cost_after);
+            let cov =
+                oriented_coverages(&mut r, &mesh, pf, &out.candidate, &[1.5]).map_or(0.0, |c| c[0]);
+            println!(
+                "  start x{f:.2}: {} | end {:.3} cov {cov:.2} {:?} cost {:.2}->{:.2}",
+                trace.join(" "),
+                err(&out.candidate.pose),
+                out.termination,
+                out.cost_before,
+                out.cost_after
+            );
         }
     }
 }
@@ -81,7 +137,12 @@ fn main() {
 /// Coordinate search on the oriented coverage (1.5 and 3 px) around `c`: ±steps of the rotation
 /// about the model's centre (camera axes; the pose update of the refinement's `apply_step`, which is
 /// crate-private), the lateral shift and the depth, halved when none helps.
-fn coverage_search(r: &mut Renderer, mesh: &finepose::Mesh, pf: &finepose::score::PhotoFeatures, c: &finepose::score::Candidate) -> (finepose::score::Candidate, usize) {
+fn coverage_search(
+    r: &mut Renderer,
+    mesh: &finepose::Mesh,
+    pf: &finepose::score::PhotoFeatures,
+    c: &finepose::score::Candidate,
+) -> (finepose::score::Candidate, usize) {
     use finepose::geometry::{Vector3, exp_so3};
     let objective = |r: &mut Renderer, c: &finepose::score::Candidate| -> f64 {
         oriented_coverages(r, mesh, pf, c, &[1.5, 3.0]).map_or(0.0, |v| v[0] + 0.5 * v[1])

@@ -8,6 +8,10 @@
 //! pixel or segment count) that the caller can print or compare, and the caller times it
 //! (`std::time::Instant` natively, `performance.now()` in JS).
 
+use crate::Camera;
+use crate::detect::background::BackgroundStats;
+use crate::detect::lda::{LdaOptions, LdaSolver, train_cluster};
+use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
 use crate::error::Error;
 use crate::geometry::det;
 use crate::image::canny::{CannyParams, EdgeMap as ImageEdgeMap, canny, canny_auto};
@@ -19,14 +23,10 @@ use crate::image::hog::{PyramidParams, hog, hog_pyramid};
 use crate::image::hough::{HoughParams, PolarLine, hough_lines, line_segments};
 use crate::image::lbp::{LbpMethod, local_binary_pattern};
 use crate::image::superpixels::{SuperpixelParams, felzenszwalb_rgb};
-use crate::detect::background::BackgroundStats;
-use crate::detect::lda::{LdaOptions, LdaSolver, train_cluster};
-use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
 use crate::preview::{OUTLINE_CREASE_DEG, PreviewView, preview_camera};
 use crate::render::{EdgeOptions, MeshEdges, Renderer, outline_segments};
-use crate::Camera;
 use image::RgbImage;
 
 /// Width of every benchmark render, pixels.
@@ -37,8 +37,16 @@ pub const RENDER_HEIGHT: u32 = 480;
 pub const RENDER_FOCAL_PX: f64 = 600.0;
 /// The (azimuth, elevation) pairs of the benchmark views, degrees: eight directions around the
 /// model, from slightly above to well above, as a photographer would stand.
-pub const RENDER_VIEWS_DEG: [(f64, f64); 8] =
-    [(0.0, 10.0), (45.0, 20.0), (90.0, 30.0), (135.0, 15.0), (180.0, 25.0), (225.0, 35.0), (270.0, 10.0), (315.0, 20.0)];
+pub const RENDER_VIEWS_DEG: [(f64, f64); 8] = [
+    (0.0, 10.0),
+    (45.0, 20.0),
+    (90.0, 30.0),
+    (135.0, 15.0),
+    (180.0, 25.0),
+    (225.0, 35.0),
+    (270.0, 10.0),
+    (315.0, 20.0),
+];
 /// Fraction of the image height the model's bounding sphere spans in every view.
 pub const RENDER_FILL: f64 = 0.8;
 
@@ -78,7 +86,12 @@ impl RenderBench {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let edges = MeshEdges::new(&mesh);
-        Ok(Self { mesh, edges, renderer: Renderer::new(), cameras })
+        Ok(Self {
+            mesh,
+            edges,
+            renderer: Renderer::new(),
+            cameras,
+        })
     }
 
     /// The number of views ([`RENDER_VIEWS_DEG`]).
@@ -101,12 +114,21 @@ impl RenderBench {
 
     /// The edge map (default [`EdgeOptions`]) of the last render; returns its edge pixel count.
     pub fn edge_map(&self) -> usize {
-        self.renderer.last().edge_map(&EdgeOptions::default()).count()
+        self.renderer
+            .last()
+            .edge_map(&EdgeOptions::default())
+            .count()
     }
 
     /// The outline segments of the last render (the page's outline); returns their count.
     pub fn outline(&self) -> usize {
-        outline_segments(&self.mesh, &self.edges, self.renderer.last(), OUTLINE_CREASE_DEG).len()
+        outline_segments(
+            &self.mesh,
+            &self.edges,
+            self.renderer.last(),
+            OUTLINE_CREASE_DEG,
+        )
+        .len()
     }
 }
 
@@ -160,7 +182,15 @@ impl FeatureBench {
         let edge_image = auto_edges.to_gray();
         let lines = hough_lines(&edges, &HoughParams::default())?;
         let pyramid = pyramid_sizes(gray.width, gray.height, &PyramidParams::default());
-        Ok(Self { rgb, gray, gray8, edges, edge_image, lines, pyramid })
+        Ok(Self {
+            rgb,
+            gray,
+            gray8,
+            edges,
+            edge_image,
+            lines,
+            pyramid,
+        })
     }
 
     /// Width and height of the photo, pixels.
@@ -178,7 +208,10 @@ impl FeatureBench {
     /// The (width, height) of the "resize (one level)" stage.
     pub fn one_level_size(&self) -> (u32, u32) {
         let (w, h) = self.size();
-        ((w as f64 * RESIZE_SCALE) as u32, (h as f64 * RESIZE_SCALE) as u32)
+        (
+            (w as f64 * RESIZE_SCALE) as u32,
+            (h as f64 * RESIZE_SCALE) as u32,
+        )
     }
 
     /// Runs stage `index` of [`FEATURE_STAGES`] once; returns a size of its output (pixels, lines,
@@ -204,12 +237,20 @@ impl FeatureBench {
                 n
             }
             8 => hog(&self.edge_image, 8)?.cells_x as usize,
-            9 => hog_pyramid(&self.edge_image, &PyramidParams::default())?.levels.len(),
+            9 => hog_pyramid(&self.edge_image, &PyramidParams::default())?
+                .levels
+                .len(),
             10 => hog(&self.edge_image, 2)?.cells_x as usize,
             11 => hough_lines(&self.edges, &HoughParams::default())?.len(),
-            12 => self.lines.iter().map(|l| line_segments(&self.edges, l, 20.0, 3.0).len()).sum(),
+            12 => self
+                .lines
+                .iter()
+                .map(|l| line_segments(&self.edges, l, 20.0, 3.0).len())
+                .sum(),
             13 => felzenszwalb_rgb(&self.rgb, &SuperpixelParams::default())?.count as usize,
-            14 => local_binary_pattern(&self.gray, 8, 1.0, LbpMethod::Uniform)?.codes.len(),
+            14 => local_binary_pattern(&self.gray, 8, 1.0, LbpMethod::Uniform)?
+                .codes
+                .len(),
             _ => 0,
         };
         Ok(n)
@@ -224,7 +265,10 @@ fn pyramid_sizes(width: u32, height: u32, params: &PyramidParams) -> Vec<(u32, u
     let mut sizes = Vec::new();
     for i in 1..64 {
         let scale = det::pow(2.0, -(i as f64) / per_octave);
-        let (w, h) = ((width as f64 * scale).round(), (height as f64 * scale).round());
+        let (w, h) = (
+            (width as f64 * scale).round(),
+            (height as f64 * scale).round(),
+        );
         if w < min || h < min {
             break;
         }
@@ -253,7 +297,14 @@ impl TrainBench {
     /// A bench for `mesh` with the embedded background statistics; nothing trained yet.
     pub fn new(mesh: Mesh) -> Result<Self, Error> {
         let stats = BackgroundStats::embedded()?;
-        Ok(Self { mesh, stats, points: Vec::new(), clusters: Vec::new(), solver: None, renderer: Renderer::new() })
+        Ok(Self {
+            mesh,
+            stats,
+            points: Vec::new(),
+            clusters: Vec::new(),
+            solver: None,
+            renderer: Renderer::new(),
+        })
     }
 
     /// The model's triangle count.
@@ -288,11 +339,21 @@ impl TrainBench {
         if self.solver.is_none() {
             self.factor()?;
         }
-        let Some(solver) = self.solver.as_ref() else { return Ok(0) };
+        let Some(solver) = self.solver.as_ref() else {
+            return Ok(0);
+        };
         let o = LdaOptions::default();
         let mut templates = Vec::new();
         for c in &self.clusters {
-            train_cluster(&self.mesh, &self.points, c, solver, &o, &mut self.renderer, &mut templates);
+            train_cluster(
+                &self.mesh,
+                &self.points,
+                c,
+                solver,
+                &o,
+                &mut self.renderer,
+                &mut templates,
+            );
         }
         Ok(templates.len())
     }
@@ -305,7 +366,13 @@ mod tests {
     #[test]
     fn training_bench_trains_what_the_library_trains() {
         let mesh = crate::model::catalog::by_name("lack").unwrap().mesh;
-        let bank = crate::detect::lda::train_for_mesh(&mesh, &BackgroundStats::embedded().unwrap(), &ViewpointOptions::default(), &LdaOptions::default()).unwrap();
+        let bank = crate::detect::lda::train_for_mesh(
+            &mesh,
+            &BackgroundStats::embedded().unwrap(),
+            &ViewpointOptions::default(),
+            &LdaOptions::default(),
+        )
+        .unwrap();
         let mut b = TrainBench::new(mesh).unwrap();
         assert_eq!(b.setup(), bank.points.len());
         assert_eq!(b.clusters(), bank.clusters.len());
@@ -330,9 +397,17 @@ mod tests {
                 let covered = b.render(v);
                 // The bounding sphere spans 80 % of the height: the model covers a good part of
                 // the image and does not fill it.
-                assert!(covered > 2_000 && covered < 640 * 480 / 2, "{} view {v}: {covered} px", m.name);
+                assert!(
+                    covered > 2_000 && covered < 640 * 480 / 2,
+                    "{} view {v}: {covered} px",
+                    m.name
+                );
                 let bbox = b.renderer.last().image_bbox().unwrap();
-                assert!(bbox[0] > 0 && bbox[1] > 0 && bbox[2] < 640 && bbox[3] < 480, "{} view {v}: {bbox:?}", m.name);
+                assert!(
+                    bbox[0] > 0 && bbox[1] > 0 && bbox[2] < 640 && bbox[3] < 480,
+                    "{} view {v}: {bbox:?}",
+                    m.name
+                );
             }
         }
     }

@@ -2,8 +2,8 @@
 
 use crate::geometry::camera::CameraError;
 use crate::image::decode::ImageLoadError;
-use crate::model::gltf::GltfError;
 use crate::image::gray::FeatureError;
+use crate::model::gltf::GltfError;
 use crate::model::mesh::MeshError;
 
 /// Any error the library returns. Each message is a sentence a person understands.

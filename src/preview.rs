@@ -37,15 +37,33 @@ pub struct PreviewView {
 /// The camera the sliders describe (checked: focal length positive, image non-empty, numbers finite).
 pub fn preview_camera(mesh: &Mesh, v: &PreviewView) -> Result<Camera, CameraError> {
     let intrinsics = Intrinsics::new(v.focal, v.width, v.height)?;
-    if ![v.azimuth, v.elevation, v.roll, v.distance, v.x, v.y].iter().all(|x| x.is_finite()) {
+    if ![v.azimuth, v.elevation, v.roll, v.distance, v.x, v.y]
+        .iter()
+        .all(|x| x.is_finite())
+    {
         return Err(CameraError::NotFinite);
     }
     let target = mesh.bounds().centre();
-    let orbit = Orbit { elevation_deg: v.elevation, azimuth_deg: v.azimuth, roll_deg: v.roll, distance_m: v.distance, target };
-    let pose = ModelToCamera::look_at(&orbit).shifted_to_pixel(&intrinsics, &target, &Point2::new(v.x, v.y));
+    let orbit = Orbit {
+        elevation_deg: v.elevation,
+        azimuth_deg: v.azimuth,
+        roll_deg: v.roll,
+        distance_m: v.distance,
+        target,
+    };
+    let pose = ModelToCamera::look_at(&orbit).shifted_to_pixel(
+        &intrinsics,
+        &target,
+        &Point2::new(v.x, v.y),
+    );
     // Finite sliders can still overflow (a distance of 1e300 at a focal of 1e-9 px moves the model
     // by more than f64 holds): such a pose would put NaN into every projection.
-    if !pose.translation.iter().chain(pose.rotation.iter()).all(|x| x.is_finite()) {
+    if !pose
+        .translation
+        .iter()
+        .chain(pose.rotation.iter())
+        .all(|x| x.is_finite())
+    {
         return Err(CameraError::NotFinite);
     }
     Ok(Camera { intrinsics, pose })
@@ -53,7 +71,12 @@ pub fn preview_camera(mesh: &Mesh, v: &PreviewView) -> Result<Camera, CameraErro
 
 /// The visible outline (silhouette, creases, boundaries) as flat `[x0, y0, x1, y1, ...]` in pixels,
 /// the form a canvas draws and a typed array carries.
-pub fn outline_flat(mesh: &Mesh, edges: &MeshEdges, renderer: &mut Renderer, camera: &Camera) -> Vec<f32> {
+pub fn outline_flat(
+    mesh: &Mesh,
+    edges: &MeshEdges,
+    renderer: &mut Renderer,
+    camera: &Camera,
+) -> Vec<f32> {
     let render = renderer.render(mesh, camera);
     crate::render::outline_segments(mesh, edges, render, OUTLINE_CREASE_DEG)
         .iter()
@@ -68,7 +91,11 @@ pub fn preview_view_of(mesh: &Mesh, camera: &Camera) -> PreviewView {
     let c = camera.pose.apply(&target);
     // The centre on the camera plane (z = 0) has no projection: put it at the principal point rather
     // than return NaN (the distance slider then reads 0).
-    let px = if c.z != 0.0 { camera.intrinsics.project_unchecked(&c) } else { camera.intrinsics.principal() };
+    let px = if c.z != 0.0 {
+        camera.intrinsics.project_unchecked(&c)
+    } else {
+        camera.intrinsics.principal()
+    };
     PreviewView {
         azimuth: o.azimuth_deg,
         elevation: o.elevation_deg,
@@ -90,10 +117,27 @@ mod tests {
     #[test]
     fn slider_settings_round_trip_through_the_camera() {
         let mesh = by_name("lack").expect("catalog").mesh;
-        let v = PreviewView { azimuth: -40.0, elevation: 25.0, roll: 3.0, distance: 2.5, focal: 800.0, width: 640, height: 480, x: 200.0, y: 300.0 };
+        let v = PreviewView {
+            azimuth: -40.0,
+            elevation: 25.0,
+            roll: 3.0,
+            distance: 2.5,
+            focal: 800.0,
+            width: 640,
+            height: 480,
+            x: 200.0,
+            y: 300.0,
+        };
         let cam = preview_camera(&mesh, &v).expect("valid");
         let back = preview_view_of(&mesh, &cam);
-        for (a, b) in [(v.azimuth, back.azimuth), (v.elevation, back.elevation), (v.roll, back.roll), (v.distance, back.distance), (v.x, back.x), (v.y, back.y)] {
+        for (a, b) in [
+            (v.azimuth, back.azimuth),
+            (v.elevation, back.elevation),
+            (v.roll, back.roll),
+            (v.distance, back.distance),
+            (v.x, back.x),
+            (v.y, back.y),
+        ] {
             assert!((a - b).abs() < 1e-9, "{v:?} vs {back:?}");
         }
     }
@@ -101,8 +145,28 @@ mod tests {
     #[test]
     fn bad_slider_values_are_errors() {
         let mesh = by_name("lack").expect("catalog").mesh;
-        let v = PreviewView { azimuth: f64::NAN, elevation: 25.0, roll: 3.0, distance: 2.5, focal: 800.0, width: 640, height: 480, x: 200.0, y: 300.0 };
+        let v = PreviewView {
+            azimuth: f64::NAN,
+            elevation: 25.0,
+            roll: 3.0,
+            distance: 2.5,
+            focal: 800.0,
+            width: 640,
+            height: 480,
+            x: 200.0,
+            y: 300.0,
+        };
         assert!(preview_camera(&mesh, &v).is_err());
-        assert!(preview_camera(&mesh, &PreviewView { azimuth: 0.0, focal: 0.0, ..v }).is_err());
+        assert!(
+            preview_camera(
+                &mesh,
+                &PreviewView {
+                    azimuth: 0.0,
+                    focal: 0.0,
+                    ..v
+                }
+            )
+            .is_err()
+        );
     }
 }

@@ -43,7 +43,9 @@
 
 use crate::detect::lda::{LdaOptions, LdaSolver, Template, TemplateBank};
 use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
-use crate::detect::{BackgroundStats, Correspondence as Detection2d, DetectOptions, Matcher, pyramid_params};
+use crate::detect::{
+    BackgroundStats, Correspondence as Detection2d, DetectOptions, Matcher, pyramid_params,
+};
 use crate::eval::contract::{BBox, Detection, Detections};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::geometry::pnp::FocalRange;
@@ -55,17 +57,22 @@ use crate::image::gradient::Gradients;
 use crate::image::gray::{GrayF32, rgb_to_gray};
 use crate::image::hog::{HogBuilder, HogFinisher, HogLevel, HogMap, HogPyramid, hog_pyramid_level};
 use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern_rows};
-use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
 #[cfg(doc)]
 use crate::image::superpixels::EDGE_CHUNK;
+use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
 use crate::render::{MeshEdges, Renderer};
 use crate::rng::Pcg32;
-use crate::score::image_side::{FINE_SBIN, PhotoParams};
-use crate::score::refine::{Refiner, diagonal, oriented_coverage_counts, oriented_coverages, render_coverage_counts};
 use crate::score::contrast::{CONTRAST_DIM, outline_contrast, pose_contrast};
-use crate::score::{Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions, non_maximum_suppression};
+use crate::score::image_side::{FINE_SBIN, PhotoParams};
+use crate::score::refine::{
+    Refiner, diagonal, oriented_coverage_counts, oriented_coverages, render_coverage_counts,
+};
+use crate::score::{
+    Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions,
+    non_maximum_suppression,
+};
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
 /// What a session can fail on. Each message is a sentence a person understands.
@@ -85,7 +92,10 @@ pub enum SessionError {
 }
 
 fn stage_err(stage: &'static str) -> impl Fn(&dyn std::fmt::Display) -> SessionError {
-    move |e| SessionError::Stage { stage, message: e.to_string() }
+    move |e| SessionError::Stage {
+        stage,
+        message: e.to_string(),
+    }
 }
 
 /// How a detection runs. `Default` is the project's setting.
@@ -330,7 +340,16 @@ struct ScoreJob {
 
 impl ScoreJob {
     fn new(proposal: Proposal, inliers: usize, d_cost: f64, refined: bool) -> Self {
-        Self { proposal, inliers, d_cost, refined, started: false, features: None, coverages: None, contrast: None }
+        Self {
+            proposal,
+            inliers,
+            d_cost,
+            refined,
+            started: false,
+            features: None,
+            coverages: None,
+            contrast: None,
+        }
     }
 }
 
@@ -359,7 +378,10 @@ enum Cursor {
 /// on it and the level where the object's size matches the template is left with none
 /// (docs/RESULTS.md, "per-level detections").
 fn detect_options() -> DetectOptions {
-    DetectOptions { keep_per_level: DETECTIONS_PER_LEVEL, ..DetectOptions::default() }
+    DetectOptions {
+        keep_per_level: DETECTIONS_PER_LEVEL,
+        ..DetectOptions::default()
+    }
 }
 
 /// Detections kept per template and pyramid level.
@@ -391,7 +413,9 @@ fn plausible(mesh: &Mesh, p: &Proposal, w: u32, h: u32) -> bool {
     if !upright(p) {
         return false;
     }
-    let Some(b) = p.projected_box(mesh, w, h) else { return false };
+    let Some(b) = p.projected_box(mesh, w, h) else {
+        return false;
+    };
     let (bw, bh) = (b[2] - b[0], b[3] - b[1]);
     if (bw * bw + bh * bh).sqrt() < MIN_DIAGONAL_PX || bh > 4.0 * h as f64 || bw > 4.0 * w as f64 {
         return false;
@@ -431,8 +455,16 @@ pub struct ScoreWeights {
 
 /// [`ScoreWeights`] with the focal length known.
 pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
-    preselect: [2.28946, -6.55581, 3.61954, -2.86372, 9.15396, 2.13416, 2.35224, -7.04009, 5.69744, -2.75479, -9.95009, 0.419053, 0.274621, 2.81203, 0.788407, -2.70596, 5.10423, -0.387346, -5.35181],
-    verify: [-0.590506, -1.76176, -0.360391, -0.979493, 8.28363, 1.27342, -0.0502743, 0.32502, 0.694848, -1.95469, -3.33976, -0.355949, 0.356278, 1.91474, 1.11654, 0.713369, 3.37727, 1.37521, -4.4192],
+    preselect: [
+        2.28946, -6.55581, 3.61954, -2.86372, 9.15396, 2.13416, 2.35224, -7.04009, 5.69744,
+        -2.75479, -9.95009, 0.419053, 0.274621, 2.81203, 0.788407, -2.70596, 5.10423, -0.387346,
+        -5.35181,
+    ],
+    verify: [
+        -0.590506, -1.76176, -0.360391, -0.979493, 8.28363, 1.27342, -0.0502743, 0.32502, 0.694848,
+        -1.95469, -3.33976, -0.355949, 0.356278, 1.91474, 1.11654, 0.713369, 3.37727, 1.37521,
+        -4.4192,
+    ],
 };
 
 /// The screening score over the entries of [`Session::verification_features`] known before G(P)
@@ -443,7 +475,10 @@ pub const KNOWN_FOCAL_WEIGHTS: ScoreWeights = ScoreWeights {
 /// `examples/collect_screen.rs`) of 120 training scenes (positive: Eq. 9 below 0.1):
 /// validation scenes with a positive among their top 32, 52 of 72 without the colour evidence, 53
 /// with it (train 82 → 85 of 120; 91 have one among all 192); docs/RESULTS.md, session 9.
-pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [3.50508, -1.69379, 2.55508, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.251489, 0.0, 3.43361, -0.521078, -5.41247, 4.78157, -1.22368, -3.76376];
+pub const SCREEN_WEIGHTS: [f64; VERIFY_DIM] = [
+    3.50508, -1.69379, 2.55508, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.251489, 0.0, 3.43361,
+    -0.521078, -5.41247, 4.78157, -1.22368, -3.76376,
+];
 
 /// The default of [`SessionOptions::screen_iterations`]. Correct tops over the 216 validation
 /// scenes with f known (`scripts/eval-batches.sh`, RANSAC seeds 1 / 2): 0 iterations 100 / 103, 2
@@ -485,10 +520,22 @@ pub const REFINE_DEPTH_STARTS: [f64; 3] = [1.0, 1.06, 0.94];
 /// The coverage entries of [`ScoredCandidate::coverages`] from oriented coverage counts (zeros when
 /// nothing renders): the fractions covered at [`COVERAGE_RADII_PX`], the rendered edge pixels, the
 /// projected box diagonal.
-fn coverage_entries(mesh: &Mesh, pose: &Proposal, counts: Option<&(Vec<usize>, usize)>, w: u32, h: u32) -> [f64; 5] {
+fn coverage_entries(
+    mesh: &Mesh,
+    pose: &Proposal,
+    counts: Option<&(Vec<usize>, usize)>,
+    w: u32,
+    h: u32,
+) -> [f64; 5] {
     let (hits, n) = counts.map_or((&[][..], 1), |(hits, n)| (&hits[..], *n));
     let frac = |i: usize| hits.get(i).copied().unwrap_or(0) as f64 / n.max(1) as f64;
-    [frac(0), frac(1), frac(2), n as f64, diagonal(mesh, pose, w, h).unwrap_or(0.0)]
+    [
+        frac(0),
+        frac(1),
+        frac(2),
+        n as f64,
+        diagonal(mesh, pose, w, h).unwrap_or(0.0),
+    ]
 }
 
 /// Short names of the entries of [`Session::verification_features`], in order (for reports and the
@@ -599,11 +646,15 @@ impl Session {
     pub fn new(mesh: Mesh, photo: Photo, options: SessionOptions) -> Result<Self, SessionError> {
         if let Some(f) = options.focal_px {
             if !(f.is_finite() && f > 0.0 && f < 1e7) {
-                return Err(SessionError::BadOption(format!("the focal length must be a positive number of pixels below 10⁷ (got {f:e})")));
+                return Err(SessionError::BadOption(format!(
+                    "the focal length must be a positive number of pixels below 10⁷ (got {f:e})"
+                )));
             }
         }
         if options.report_top == 0 {
-            return Err(SessionError::BadOption("at least one detection must be reported".into()));
+            return Err(SessionError::BadOption(
+                "at least one detection must be reported".into(),
+            ));
         }
         let stats = BackgroundStats::embedded().map_err(|e| stage_err("model")(&e))?;
         let svm = LinearSvm::shipped().map_err(|e| stage_err("scoring")(&e))?;
@@ -680,7 +731,10 @@ impl Session {
             let p = self.step(&mut Units(0))?;
             on_unit(&p);
         }
-        self.result.as_ref().ok_or_else(|| SessionError::Stage { stage: "done", message: "no result".into() })
+        self.result.as_ref().ok_or_else(|| SessionError::Stage {
+            stage: "done",
+            message: "no result".into(),
+        })
     }
 
     /// The stage the next unit belongs to.
@@ -692,7 +746,10 @@ impl Session {
             Cursor::Correspondences => Stage::Correspondences,
             Cursor::Group | Cursor::Candidates(_) => Stage::Candidates,
             Cursor::Screening(_) | Cursor::Scoring(_) | Cursor::Nms => Stage::Scoring,
-            Cursor::Refinement(_) | Cursor::Turning(_) | Cursor::TurnRefinement(_) | Cursor::Finish => Stage::Refinement,
+            Cursor::Refinement(_)
+            | Cursor::Turning(_)
+            | Cursor::TurnRefinement(_)
+            | Cursor::Finish => Stage::Refinement,
             Cursor::Done => Stage::Done,
         }
     }
@@ -721,21 +778,38 @@ impl Session {
             // of a scored one (G(P)) per render; progress moves per candidate.
             Cursor::Screening(i) => {
                 let s = self.screen_renders();
-                (s * i, s * self.raw.len() + 3 * self.raw.len().min(self.options.full_top))
+                (
+                    s * i,
+                    s * self.raw.len() + 3 * self.raw.len().min(self.options.full_top),
+                )
             }
             Cursor::Scoring(i) => {
                 let s = self.screen_renders();
-                (s * self.screened + 3 * i, s * self.screened + 3 * self.raw.len())
+                (
+                    s * self.screened + 3 * i,
+                    s * self.screened + 3 * self.raw.len(),
+                )
             }
             Cursor::Nms => (1, 1),
             // A refined candidate counts as much as a screening of all its turns.
             Cursor::Refinement(i) => (i, self.refinements() + self.turn_work()),
-            Cursor::Turning(i) => (self.refinements() + i / (TURN_STEPS - 1), self.refinements() + self.turn_work()),
-            Cursor::TurnRefinement(i) => (self.refinements() + self.turns.len().div_ceil(TURN_STEPS - 1) + i, self.refinements() + self.turn_work()),
+            Cursor::Turning(i) => (
+                self.refinements() + i / (TURN_STEPS - 1),
+                self.refinements() + self.turn_work(),
+            ),
+            Cursor::TurnRefinement(i) => (
+                self.refinements() + self.turns.len().div_ceil(TURN_STEPS - 1) + i,
+                self.refinements() + self.turn_work(),
+            ),
             Cursor::Finish => (1, 1),
             Cursor::Done => (1, 1),
         };
-        Progress { stage: self.stage(), done, total, finished: matches!(self.cursor, Cursor::Done) }
+        Progress {
+            stage: self.stage(),
+            done,
+            total,
+            finished: matches!(self.cursor, Cursor::Done),
+        }
     }
 
     /// One indivisible unit of work.
@@ -771,11 +845,19 @@ impl Session {
                 }
             }
             Cursor::Correspondences => {
-                let (Some(m), Some(b), Some(p)) = (self.matcher.as_mut(), self.bank.as_ref(), self.pyramid.as_ref()) else {
+                let (Some(m), Some(b), Some(p)) = (
+                    self.matcher.as_mut(),
+                    self.bank.as_ref(),
+                    self.pyramid.as_ref(),
+                ) else {
                     return Err(stage_err("correspondences")(&"the detectors are missing"));
                 };
                 if m.step(b, p, MATCH_UNIT).finished {
-                    self.detections2d = self.matcher.take().map(Matcher::into_correspondences).unwrap_or_default();
+                    self.detections2d = self
+                        .matcher
+                        .take()
+                        .map(Matcher::into_correspondences)
+                        .unwrap_or_default();
                     Cursor::Group
                 } else {
                     Cursor::Correspondences
@@ -787,7 +869,11 @@ impl Session {
             }
             Cursor::Candidates(g) => {
                 if g < self.searches.len() {
-                    if self.searches[g].step(SEARCH_UNIT) { Cursor::Candidates(g + 1) } else { Cursor::Candidates(g) }
+                    if self.searches[g].step(SEARCH_UNIT) {
+                        Cursor::Candidates(g + 1)
+                    } else {
+                        Cursor::Candidates(g)
+                    }
                 } else {
                     self.rank_candidates();
                     Cursor::Screening(0)
@@ -811,7 +897,11 @@ impl Session {
                 if i < self.raw.len() {
                     let (proposal, inliers, d_cost) = self.raw[i];
                     let (coverages, contrast) = self.screen.get(i).copied().unzip();
-                    let mut job = self.job.take().unwrap_or_else(|| ScoreJob { coverages, contrast, ..ScoreJob::new(proposal, inliers, d_cost, false) });
+                    let mut job = self.job.take().unwrap_or_else(|| ScoreJob {
+                        coverages,
+                        contrast,
+                        ..ScoreJob::new(proposal, inliers, d_cost, false)
+                    });
                     match self.score_unit(&mut job)? {
                         Some(s) => {
                             self.scored.push(s);
@@ -832,7 +922,11 @@ impl Session {
             }
             Cursor::Refinement(i) => {
                 if i < self.refinements() {
-                    if self.refine_unit(self.kept[i], i)? { Cursor::Refinement(i + 1) } else { Cursor::Refinement(i) }
+                    if self.refine_unit(self.kept[i], i)? {
+                        Cursor::Refinement(i + 1)
+                    } else {
+                        Cursor::Refinement(i)
+                    }
                 } else {
                     self.turns = self.turned();
                     Cursor::Turning(0)
@@ -844,7 +938,11 @@ impl Session {
                     match self.screen_pose(pose, inliers)? {
                         Some((kept, evidence)) => {
                             self.turns[i].0 = kept;
-                            self.turn_scores.push(self.screening_score_of(kept, inliers, Some(evidence)));
+                            self.turn_scores.push(self.screening_score_of(
+                                kept,
+                                inliers,
+                                Some(evidence),
+                            ));
                             Cursor::Turning(i + 1)
                         }
                         None => Cursor::Turning(i),
@@ -856,7 +954,11 @@ impl Session {
             }
             Cursor::TurnRefinement(i) => match self.turn_refine.get(i).copied() {
                 Some(index) => {
-                    if self.refine_unit(index, 0)? { Cursor::TurnRefinement(i + 1) } else { Cursor::TurnRefinement(i) }
+                    if self.refine_unit(index, 0)? {
+                        Cursor::TurnRefinement(i + 1)
+                    } else {
+                        Cursor::TurnRefinement(i)
+                    }
                 }
                 None => Cursor::Finish,
             },
@@ -881,11 +983,15 @@ impl Session {
             1 => {
                 // The Sobel gradients of the smoothed grey image serve both Canny and the refinement.
                 let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;
-                p.gradients = Some(PhotoFeatures::smoothed_gradients(g, canny.sigma).map_err(|x| e(&x))?);
+                p.gradients =
+                    Some(PhotoFeatures::smoothed_gradients(g, canny.sigma).map_err(|x| e(&x))?);
             }
             2 => {
                 let g = p.gradients.as_ref().ok_or_else(|| e(&"no gradients"))?;
-                let plain = CannyParams { surround: 0.0, ..canny };
+                let plain = CannyParams {
+                    surround: 0.0,
+                    ..canny
+                };
                 self.plain_edges = Some(canny_auto_from_gradients(g, &plain).map_err(|x| e(&x))?.0);
             }
             3 => {
@@ -894,14 +1000,20 @@ impl Session {
                 let g = p.gradients.as_ref().ok_or_else(|| e(&"no gradients"))?;
                 p.edges = Some(canny_auto_from_gradients(g, &canny).map_err(|x| e(&x))?.0);
             }
-            4 => p.distance = Some(distance_transform(p.edges.as_ref().ok_or_else(|| e(&"no edges"))?)),
+            4 => {
+                p.distance = Some(distance_transform(
+                    p.edges.as_ref().ok_or_else(|| e(&"no edges"))?,
+                ))
+            }
             5 => {
                 if p.edge_hog_finisher.is_none() {
                     let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
                     let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
                     let builder = match p.edge_hog_builder.as_mut() {
                         Some(b) => b,
-                        None => p.edge_hog_builder.insert(HogBuilder::new(gray, FINE_SBIN).map_err(|x| e(&x))?),
+                        None => p
+                            .edge_hog_builder
+                            .insert(HogBuilder::new(gray, FINE_SBIN).map_err(|x| e(&x))?),
                     };
                     if !builder.is_done() {
                         builder.rows(gray, HOG_ROWS).map_err(|x| e(&x))?;
@@ -920,7 +1032,10 @@ impl Session {
             6 => {
                 let seg = match p.segmenter.as_mut() {
                     Some(seg) => seg,
-                    None => p.segmenter.insert(Segmenter::rgb(&self.photo.rgb, &SuperpixelParams::default()).map_err(|x| e(&x))?),
+                    None => p.segmenter.insert(
+                        Segmenter::rgb(&self.photo.rgb, &SuperpixelParams::default())
+                            .map_err(|x| e(&x))?,
+                    ),
                 };
                 match seg.step().map_err(|x| e(&x))? {
                     Some(sp) => {
@@ -935,25 +1050,43 @@ impl Session {
                 let (w, h) = (g.w(), g.h());
                 let codes = p.lbp_codes.get_or_insert_with(|| vec![0; w * h]);
                 let row = p.lbp_row;
-                local_binary_pattern_rows(g, LBP_P, 1.0, LbpMethod::Uniform, row..row + LBP_ROWS, codes).map_err(|x| e(&x))?;
+                local_binary_pattern_rows(
+                    g,
+                    LBP_P,
+                    1.0,
+                    LbpMethod::Uniform,
+                    row..row + LBP_ROWS,
+                    codes,
+                )
+                .map_err(|x| e(&x))?;
                 p.lbp_row += LBP_ROWS;
                 if p.lbp_row < h {
                     return Ok(false);
                 }
                 let codes = p.lbp_codes.take().unwrap_or_default();
-                p.lbp = Some(LbpCodes { width: g.width, height: g.height, p: LBP_P, method: LbpMethod::Uniform, codes });
+                p.lbp = Some(LbpCodes {
+                    width: g.width,
+                    height: g.height,
+                    p: LBP_P,
+                    method: LbpMethod::Uniform,
+                    codes,
+                });
             }
             8 => {
                 let edges = p.edges.as_ref().ok_or_else(|| e(&"no edges"))?;
                 let gray = p.edge_gray.get_or_insert_with(|| edges.to_gray());
-                match hog_pyramid_level(gray, &pyramid_params(), p.levels.len()).map_err(|x| e(&x))? {
+                match hog_pyramid_level(gray, &pyramid_params(), p.levels.len())
+                    .map_err(|x| e(&x))?
+                {
                     Some(level) => {
                         p.levels.push(level);
                         return Ok(false);
                     }
                     None => {
                         p.edge_gray = None;
-                        self.pyramid = Some(HogPyramid { levels: std::mem::take(&mut p.levels) });
+                        self.pyramid = Some(HogPyramid {
+                            levels: std::mem::take(&mut p.levels),
+                        });
                     }
                 }
             }
@@ -978,8 +1111,14 @@ impl Session {
                 // start 0.024 off on LACK before a checked background, 0.026 refined on the plain
                 // map, 0.10 on the inhibited one). A copy of the features, made only then.
                 if self.options.initial.is_some() {
-                    let f = self.features.as_ref().ok_or_else(|| e(&"no photo features"))?;
-                    let edges = self.plain_edges.clone().ok_or_else(|| e(&"no plain edges"))?;
+                    let f = self
+                        .features
+                        .as_ref()
+                        .ok_or_else(|| e(&"no photo features"))?;
+                    let edges = self
+                        .plain_edges
+                        .clone()
+                        .ok_or_else(|| e(&"no plain edges"))?;
                     let mut plain = f.clone();
                     plain.distance = distance_transform(&edges);
                     plain.edges = edges;
@@ -996,13 +1135,19 @@ impl Session {
         self.points = interest_points(&self.mesh, &edges, &InterestOptions::default());
         self.clusters = viewpoint_clusters(&self.mesh, &ViewpointOptions::default());
         let lda = LdaOptions::default();
-        self.solver = Some(LdaSolver::new(&self.stats, lda.cells, lda.lambda).map_err(|x| stage_err("model")(&x))?);
+        self.solver = Some(
+            LdaSolver::new(&self.stats, lda.cells, lda.lambda)
+                .map_err(|x| stage_err("model")(&x))?,
+        );
         self.edges3d = Some(edges);
         Ok(())
     }
 
     fn train_cluster(&mut self, c: usize) -> Result<(), SessionError> {
-        let solver = self.solver.as_ref().ok_or_else(|| stage_err("detectors")(&"no LDA solver"))?;
+        let solver = self
+            .solver
+            .as_ref()
+            .ok_or_else(|| stage_err("detectors")(&"no LDA solver"))?;
         crate::detect::lda::train_cluster(
             &self.mesh,
             &self.points,
@@ -1027,24 +1172,39 @@ impl Session {
         let range = FocalRange::for_image(w, h);
         let (focal, f_guess) = match self.known_focal() {
             Some(f) => (FocalMode::Known(f), f),
-            None => (FocalMode::Unknown(range), (range.min_px * range.max_px).sqrt()),
+            None => (
+                FocalMode::Unknown(range),
+                (range.min_px * range.max_px).sqrt(),
+            ),
         };
-        let camera = SearchCamera { width: w, height: h, focal };
+        let camera = SearchCamera {
+            width: w,
+            height: h,
+            focal,
+        };
         let vertices: Vec<Point3> = self.mesh.positions().to_vec();
         let config = SearchConfig {
             max_candidates: self.options.candidates_per_seed,
             max_iterations: self.options.iterations_per_seed,
             ..SearchConfig::default()
         };
-        let step = crate::geometry::det::pow(2.0, 1.5 / pyramid_params().levels_per_octave as f64) as f32;
+        let step =
+            crate::geometry::det::pow(2.0, 1.5 / pyramid_params().levels_per_octave as f64) as f32;
         let mut groups: Vec<(f64, usize, f32)> = Vec::new();
         for cluster in &self.clusters {
-            let mine: Vec<&Detection2d> = self.detections2d.iter().filter(|d| d.cluster == cluster.id).collect();
+            let mine: Vec<&Detection2d> = self
+                .detections2d
+                .iter()
+                .filter(|d| d.cluster == cluster.id)
+                .collect();
             let mut scales: Vec<f32> = mine.iter().map(|d| d.scale).collect();
             scales.sort_by(f32::total_cmp);
             scales.dedup();
             for &sc in &scales {
-                let members: Vec<&&Detection2d> = mine.iter().filter(|d| d.scale >= sc / step && d.scale <= sc * step).collect();
+                let members: Vec<&&Detection2d> = mine
+                    .iter()
+                    .filter(|d| d.scale >= sc / step && d.scale <= sc * step)
+                    .collect();
                 // Weight: the best score of each distinct point.
                 let mut best: Vec<(usize, f32)> = Vec::new();
                 for d in &members {
@@ -1060,7 +1220,11 @@ impl Session {
                 groups.push((weight, cluster.id, sc));
             }
         }
-        groups.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.total_cmp(&b.2)));
+        groups.sort_by(|a, b| {
+            b.0.total_cmp(&a.0)
+                .then(a.1.cmp(&b.1))
+                .then(a.2.total_cmp(&b.2))
+        });
         groups.truncate(MAX_SEED_GROUPS);
         self.searches.clear();
         for (_, cluster_id, sc) in groups {
@@ -1071,19 +1235,40 @@ impl Session {
                 .detections2d
                 .iter()
                 .filter(|d| d.scale >= sc / step && d.scale <= sc * step)
-                .map(|d| Correspondence { point: d.point, model_xyz: d.model_xyz, pixel: Point2::new(d.pixel.x, d.pixel.y), score: d.score as f64 })
+                .map(|d| Correspondence {
+                    point: d.point,
+                    model_xyz: d.model_xyz,
+                    pixel: Point2::new(d.pixel.x, d.pixel.y),
+                    score: d.score as f64,
+                })
                 .collect();
-            let Some(cluster) = self.clusters.iter().find(|c| c.id == cluster_id) else { continue };
+            let Some(cluster) = self.clusters.iter().find(|c| c.id == cluster_id) else {
+                continue;
+            };
             let target = self.mesh.bounds().centre();
             let z = cluster.pose.apply(&target).z;
             let k = sc as f64 * f_guess / cluster.focal_px();
             let mut seed = cluster.pose;
             seed.translation.z += z * (k - 1.0);
-            let rng = Pcg32::new(self.options.seed ^ ((cluster_id as u64) << 20) ^ (sc.to_bits() as u64), 0xc0ffee);
+            let rng = Pcg32::new(
+                self.options.seed ^ ((cluster_id as u64) << 20) ^ (sc.to_bits() as u64),
+                0xc0ffee,
+            );
             // A detection at a level of scale s is located to about a cell, 8/s photo pixels: the inlier
             // radius grows with it (10 px at full resolution).
-            let config = SearchConfig { inlier_radius_px: (10.0 / sc as f64).clamp(6.0, 48.0), ..config };
-            if let Ok(s) = Search::new(corr, Vec::new(), Some(seed), camera, vertices.clone(), config, rng) {
+            let config = SearchConfig {
+                inlier_radius_px: (10.0 / sc as f64).clamp(6.0, 48.0),
+                ..config
+            };
+            if let Ok(s) = Search::new(
+                corr,
+                Vec::new(),
+                Some(seed),
+                camera,
+                vertices.clone(),
+                config,
+                rng,
+            ) {
                 self.searches.push(s);
             }
         }
@@ -1103,7 +1288,18 @@ impl Session {
         let mut all: Vec<(Proposal, usize, f64)> = self
             .searches
             .iter()
-            .flat_map(|s| s.candidates().iter().map(|c| (Proposal { pose: c.pose, focal_px: c.focal_px }, c.inliers.len(), c.cost)))
+            .flat_map(|s| {
+                s.candidates().iter().map(|c| {
+                    (
+                        Proposal {
+                            pose: c.pose,
+                            focal_px: c.focal_px,
+                        },
+                        c.inliers.len(),
+                        c.cost,
+                    )
+                })
+            })
             .filter(|(p, _, c)| c.is_finite() && self.admissible(p))
             .collect();
         all.sort_by(|a, b| b.1.cmp(&a.1).then(a.2.total_cmp(&b.2)));
@@ -1122,10 +1318,26 @@ impl Session {
     }
 
     /// [`Self::screening_score`] of a pose with `inliers` and its coverages.
-    fn screening_score_of(&self, proposal: Proposal, inliers: usize, evidence: Option<([f64; 5], [f64; CONTRAST_DIM])>) -> f64 {
+    fn screening_score_of(
+        &self,
+        proposal: Proposal,
+        inliers: usize,
+        evidence: Option<([f64; 5], [f64; CONTRAST_DIM])>,
+    ) -> f64 {
         let (coverages, contrast) = evidence.unzip();
-        let probe = ScoredCandidate { proposal, inliers, d_cost: 0.0, features: Vec::new(), score: 0.0, refined: false, coverage: None, coverages, contrast };
-        self.weighted(&probe, &SCREEN_WEIGHTS).unwrap_or(f64::NEG_INFINITY)
+        let probe = ScoredCandidate {
+            proposal,
+            inliers,
+            d_cost: 0.0,
+            features: Vec::new(),
+            score: 0.0,
+            refined: false,
+            coverage: None,
+            coverages,
+            contrast,
+        };
+        self.weighted(&probe, &SCREEN_WEIGHTS)
+            .unwrap_or(f64::NEG_INFINITY)
     }
 
     /// Screens `raw[i]`: [`SessionOptions::screen_iterations`] of refinement ([`quick_refine`](crate::score::refine::quick_refine)),
@@ -1136,7 +1348,10 @@ impl Session {
     /// start's contrast and the choice: no unit holds more than two renders (the whole refinement
     /// in one unit took up to 58 ms in wasm); `None` until the last. A given start (always kept)
     /// is measured as it is: its refinement is on the plain map ([`Self::image_unit`] 10).
-    fn screen_unit(&mut self, i: usize) -> Result<Option<([f64; 5], [f64; CONTRAST_DIM])>, SessionError> {
+    fn screen_unit(
+        &mut self,
+        i: usize,
+    ) -> Result<Option<([f64; 5], [f64; CONTRAST_DIM])>, SessionError> {
         let (pose, inliers, _) = self.raw[i];
         if i == 0 && self.options.initial.is_some() {
             let coverages = self.coverages(&pose, false)?;
@@ -1150,10 +1365,16 @@ impl Session {
 
     /// [`Self::screen_unit`] of any pose with `inliers`: the pose kept (the start or the refined
     /// end) and its evidence, `None` until its last unit.
-    fn screen_pose(&mut self, pose: Proposal, inliers: usize) -> Result<Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]))>, SessionError> {
+    fn screen_pose(
+        &mut self,
+        pose: Proposal,
+        inliers: usize,
+    ) -> Result<Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]))>, SessionError> {
         if let Some((end_pose, end, start_coverages)) = self.screen_pending.take() {
             let start = (start_coverages, self.pose_contrast(&pose));
-            if self.screening_score_of(end_pose, inliers, Some(end)) > self.screening_score_of(pose, inliers, Some(start)) {
+            if self.screening_score_of(end_pose, inliers, Some(end))
+                > self.screening_score_of(pose, inliers, Some(start))
+            {
                 return Ok(Some((end_pose, end)));
             }
             return Ok(Some((pose, start)));
@@ -1162,11 +1383,18 @@ impl Session {
             let coverages = self.coverages(&pose, false)?;
             return Ok(Some((pose, (coverages, self.pose_contrast(&pose)))));
         }
-        let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
+        let features = self
+            .features
+            .as_ref()
+            .ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
         let refiner = match self.screener.take() {
             Some(r) => Ok(r),
             None => {
-                let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.screen_iterations, ..RefineOptions::default() };
+                let options = RefineOptions {
+                    refine_focal: self.known_focal().is_none(),
+                    max_iterations: self.options.screen_iterations,
+                    ..RefineOptions::default()
+                };
                 Refiner::quick(&self.mesh, features, &pose, &options, &COVERAGE_RADII_PX)
             }
         };
@@ -1174,7 +1402,11 @@ impl Session {
         // last iteration.
         let q = refiner.and_then(|mut r| {
             if r.step(&mut self.renderer, &self.mesh, features)? || r.is_spent() {
-                return Ok(Some(r.finish_quick(&mut self.renderer, &self.mesh, features)));
+                return Ok(Some(r.finish_quick(
+                    &mut self.renderer,
+                    &self.mesh,
+                    features,
+                )));
             }
             self.screener = Some(r);
             Ok(None)
@@ -1193,7 +1425,10 @@ impl Session {
             return Ok(Some((pose, (start, self.pose_contrast(&pose)))));
         }
         // The end's render is the renderer's last.
-        let end = (coverage_entries(&self.mesh, &q.end, q.end_counts.as_ref(), w, h), self.pose_contrast(&q.end));
+        let end = (
+            coverage_entries(&self.mesh, &q.end, q.end_counts.as_ref(), w, h),
+            self.pose_contrast(&q.end),
+        );
         self.screen_pending = Some((q.end, end, start));
         Ok(None)
     }
@@ -1209,10 +1444,14 @@ impl Session {
     fn screen_candidates(&mut self) {
         self.screened = self.raw.len();
         let given = usize::from(self.options.initial.is_some());
-        let mut order: Vec<(usize, f64)> = (given..self.raw.len()).map(|i| (i, self.screening_score(i))).collect();
+        let mut order: Vec<(usize, f64)> = (given..self.raw.len())
+            .map(|i| (i, self.screening_score(i)))
+            .collect();
         order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
         order.truncate(self.options.full_top.saturating_sub(given));
-        let mut keep: Vec<usize> = (0..given).chain(order.into_iter().map(|(i, _)| i)).collect();
+        let mut keep: Vec<usize> = (0..given)
+            .chain(order.into_iter().map(|(i, _)| i))
+            .collect();
         keep.sort_unstable();
         self.raw = keep.iter().map(|&i| self.raw[i]).collect();
         self.screen = keep.iter().map(|&i| self.screen[i]).collect();
@@ -1222,10 +1461,16 @@ impl Session {
     /// Eq. 1 and the coverages; the scored candidate after the last.
     fn score_unit(&mut self, job: &mut ScoreJob) -> Result<Option<ScoredCandidate>, SessionError> {
         let e = stage_err("scoring");
-        let features = self.features.as_ref().ok_or_else(|| e(&"no photo features"))?;
+        let features = self
+            .features
+            .as_ref()
+            .ok_or_else(|| e(&"no photo features"))?;
         if !job.started {
             job.started = true;
-            job.features = self.scorer.begin(&self.mesh, features, &job.proposal, job.inliers as u32).map_err(|x| e(&x))?;
+            job.features = self
+                .scorer
+                .begin(&self.mesh, features, &job.proposal, job.inliers as u32)
+                .map_err(|x| e(&x))?;
             return Ok(None);
         }
         let Some(x) = job.features else {
@@ -1238,11 +1483,15 @@ impl Session {
             None => self.coverages(&job.proposal, true)?,
         });
         let (w, h) = self.size();
-        let contrast = Some(match (job.contrast, self.scorer.render_at(&job.proposal, w, h)) {
-            (Some(k), _) => k,
-            (None, Some(render)) => outline_contrast(&self.photo.rgb, &render.mask(), render.origin),
-            (None, None) => self.pose_contrast(&job.proposal),
-        });
+        let contrast = Some(
+            match (job.contrast, self.scorer.render_at(&job.proposal, w, h)) {
+                (Some(k), _) => k,
+                (None, Some(render)) => {
+                    outline_contrast(&self.photo.rgb, &render.mask(), render.origin)
+                }
+                (None, None) => self.pose_contrast(&job.proposal),
+            },
+        );
         Ok(Some(ScoredCandidate {
             proposal: job.proposal,
             inliers: job.inliers,
@@ -1257,16 +1506,31 @@ impl Session {
     }
 
     /// Non-maximum suppression over `indices` of the scored candidates by `key` (higher first).
-    fn suppress_by(&self, indices: &[usize], key: impl Fn(&ScoredCandidate) -> f64, options: &NmsOptions) -> Vec<usize> {
+    fn suppress_by(
+        &self,
+        indices: &[usize],
+        key: impl Fn(&ScoredCandidate) -> f64,
+        options: &NmsOptions,
+    ) -> Vec<usize> {
         let (w, h) = self.size();
         let items: Vec<crate::score::nms::Scored> = indices
             .iter()
             .map(|&i| {
                 let s = &self.scored[i];
-                crate::score::nms::Scored { candidate: s.proposal, score: key(s), bbox: s.proposal.projected_box(&self.mesh, w, h).unwrap_or([0.0; 4]) }
+                crate::score::nms::Scored {
+                    candidate: s.proposal,
+                    score: key(s),
+                    bbox: s
+                        .proposal
+                        .projected_box(&self.mesh, w, h)
+                        .unwrap_or([0.0; 4]),
+                }
             })
             .collect();
-        non_maximum_suppression(&items, self.mesh.positions(), options).into_iter().map(|k| indices[k]).collect()
+        non_maximum_suppression(&items, self.mesh.positions(), options)
+            .into_iter()
+            .map(|k| indices[k])
+            .collect()
     }
 
     /// NMS by the SVM score (poses and boxes, [`NmsOptions::default`]) before refinement. (Merging
@@ -1275,7 +1539,10 @@ impl Session {
     /// from 0.15 to 0.07 on 36 validation scenes; docs/RESULTS.md.)
     fn suppress(&mut self) -> Vec<usize> {
         let all: Vec<usize> = (0..self.scored.len()).collect();
-        let options = NmsOptions { max_overlapping: PRE_NMS_OVERLAPPING, ..NmsOptions::default() };
+        let options = NmsOptions {
+            max_overlapping: PRE_NMS_OVERLAPPING,
+            ..NmsOptions::default()
+        };
         let mut kept = self.suppress_by(&all, |s| self.preselection_score(s), &options);
         if self.options.initial.is_some() && !self.scored.is_empty() {
             // The given start (scored first) is refined first, whatever its score.
@@ -1289,7 +1556,9 @@ impl Session {
     /// [`Refiner`], the end (the best iterate), then the units of its verification (scoring the
     /// refined pose, [`Session::score_unit`]); true when it is done.
     fn refine_unit(&mut self, index: usize, position: usize) -> Result<bool, SessionError> {
-        let Some(start) = self.scored.get(index).cloned() else { return Ok(true) };
+        let Some(start) = self.scored.get(index).cloned() else {
+            return Ok(true);
+        };
         if let Some(mut job) = self.job.take() {
             return match self.score_unit(&mut job)? {
                 Some(s) => {
@@ -1305,33 +1574,81 @@ impl Session {
         // The user's start is theirs to judge: only RANSAC's candidates must look plausible. It is
         // refined on the plain map (image unit 10).
         let given = index == 0 && self.options.initial.is_some();
-        let features = if given { self.plain_features.as_ref() } else { self.features.as_ref() };
-        let features = features.ok_or_else(|| stage_err("refinement")(&if given { "no plain-map features" } else { "no photo features" }))?;
+        let features = if given {
+            self.plain_features.as_ref()
+        } else {
+            self.features.as_ref()
+        };
+        let features = features.ok_or_else(|| {
+            stage_err("refinement")(&if given {
+                "no plain-map features"
+            } else {
+                "no photo features"
+            })
+        })?;
         let Some(refiner) = self.refiner.as_mut() else {
-            let options = RefineOptions { refine_focal: self.known_focal().is_none(), max_iterations: self.options.refine_iterations, ..RefineOptions::default() };
+            let options = RefineOptions {
+                refine_focal: self.known_focal().is_none(),
+                max_iterations: self.options.refine_iterations,
+                ..RefineOptions::default()
+            };
             let mut from = start.proposal;
-            from.pose.translation *= REFINE_DEPTH_STARTS.get(self.refine_start).copied().unwrap_or(1.0);
+            from.pose.translation *= REFINE_DEPTH_STARTS
+                .get(self.refine_start)
+                .copied()
+                .unwrap_or(1.0);
             self.refiner = Refiner::new(&self.mesh, features, &from, &options).ok();
             if self.refiner.is_none() {
                 // The start cannot be refined (no camera): verified as it is.
                 self.refine_start = 0;
                 self.refine_best = None;
-                self.job = Some(ScoreJob::new(start.proposal, start.inliers, start.d_cost, true));
+                self.job = Some(ScoreJob::new(
+                    start.proposal,
+                    start.inliers,
+                    start.d_cost,
+                    true,
+                ));
             }
             return Ok(false);
         };
-        let finished = refiner.step(&mut self.renderer, &self.mesh, features).unwrap_or(true);
+        let finished = refiner
+            .step(&mut self.renderer, &self.mesh, features)
+            .unwrap_or(true);
         if !finished {
             return Ok(false);
         }
-        let Some(refiner) = self.refiner.take() else { return Ok(true) };
+        let Some(refiner) = self.refiner.take() else {
+            return Ok(true);
+        };
         let out = refiner.finish(&mut self.renderer, &self.mesh, features);
         // With f estimated every refined candidate gets the starts (the first 8 only: 15 → 13 of 90).
-        let top = if self.known_focal().is_some() { self.options.refine_starts_top } else { usize::MAX };
-        let starts = if position < top { self.options.refine_starts.clamp(1, REFINE_DEPTH_STARTS.len()) } else { 1 };
+        let top = if self.known_focal().is_some() {
+            self.options.refine_starts_top
+        } else {
+            usize::MAX
+        };
+        let starts = if position < top {
+            self.options
+                .refine_starts
+                .clamp(1, REFINE_DEPTH_STARTS.len())
+        } else {
+            1
+        };
         if given || self.admissible(&out.candidate) {
             // One start leaves nothing to choose between: no render for its coverage.
-            let coverage = if starts > 1 { oriented_coverages(&mut self.renderer, &self.mesh, features, &out.candidate, &COVERAGE_RADII_PX[..1]).and_then(|c| c.first().copied()).unwrap_or(0.0) } else { 0.0 };
+            let coverage = if starts > 1 {
+                oriented_coverages(
+                    &mut self.renderer,
+                    &self.mesh,
+                    features,
+                    &out.candidate,
+                    &COVERAGE_RADII_PX[..1],
+                )
+                .and_then(|c| c.first().copied())
+                .unwrap_or(0.0)
+            } else {
+                0.0
+            };
             if self.refine_best.is_none_or(|(best, _)| coverage > best) {
                 self.refine_best = Some((coverage, out.candidate));
             }
@@ -1354,10 +1671,19 @@ impl Session {
     /// from the render G(P) just made of it when `after_g` and there is one, else from its own render.
     fn coverages(&mut self, pose: &Proposal, after_g: bool) -> Result<[f64; 5], SessionError> {
         let (w, h) = self.size();
-        let features = self.features.as_ref().ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
+        let features = self
+            .features
+            .as_ref()
+            .ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
         let counts = match self.scorer.render_at(pose, w, h).filter(|_| after_g) {
             Some(render) => render_coverage_counts(render, features, &COVERAGE_RADII_PX),
-            None => oriented_coverage_counts(&mut self.renderer, &self.mesh, features, pose, &COVERAGE_RADII_PX),
+            None => oriented_coverage_counts(
+                &mut self.renderer,
+                &self.mesh,
+                features,
+                pose,
+                &COVERAGE_RADII_PX,
+            ),
         };
         Ok(coverage_entries(&self.mesh, pose, counts.as_ref(), w, h))
     }
@@ -1370,7 +1696,8 @@ impl Session {
     /// The turns' work in refined candidates, for [`Session::progress`]: per parent, the screening
     /// of its turns and the turns refined.
     fn turn_work(&self) -> usize {
-        self.options.turn_parents.min(self.refinements()) * (1 + self.options.turn_keep.min(TURN_STEPS - 1))
+        self.options.turn_parents.min(self.refinements())
+            * (1 + self.options.turn_keep.min(TURN_STEPS - 1))
     }
 
     /// The parents' turned poses: the first [`SessionOptions::turn_parents`] verified candidates
@@ -1384,15 +1711,29 @@ impl Session {
         if self.options.turn_keep == 0 {
             return Vec::new();
         }
-        let mut parents: Vec<usize> = self.kept.iter().copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
-        parents.sort_by(|&a, &b| self.scored[b].coverage.unwrap_or(0.0).total_cmp(&self.scored[a].coverage.unwrap_or(0.0)).then(a.cmp(&b)));
+        let mut parents: Vec<usize> = self
+            .kept
+            .iter()
+            .copied()
+            .filter(|&i| self.scored[i].coverage.is_some())
+            .collect();
+        parents.sort_by(|&a, &b| {
+            self.scored[b]
+                .coverage
+                .unwrap_or(0.0)
+                .total_cmp(&self.scored[a].coverage.unwrap_or(0.0))
+                .then(a.cmp(&b))
+        });
         let centre = self.mesh.bounds().centre();
         let mut turns = Vec::new();
         for &i in parents.iter().take(self.options.turn_parents) {
             let c = &self.scored[i];
             for k in 1..TURN_STEPS {
                 let angle = std::f64::consts::TAU * k as f64 / TURN_STEPS as f64;
-                let turned = Proposal { pose: c.proposal.pose.turned_about_vertical(&centre, angle), focal_px: c.proposal.focal_px };
+                let turned = Proposal {
+                    pose: c.proposal.pose.turned_about_vertical(&centre, angle),
+                    focal_px: c.proposal.focal_px,
+                };
                 if self.admissible(&turned) {
                     turns.push((turned, c.inliers, c.d_cost, i));
                 }
@@ -1408,13 +1749,29 @@ impl Session {
         let mut parents: Vec<usize> = self.turns.iter().map(|t| t.3).collect();
         parents.dedup();
         for parent in parents {
-            let mut mine: Vec<usize> = (0..self.turns.len()).filter(|&j| self.turns[j].3 == parent).collect();
-            mine.sort_by(|&a, &b| self.turn_scores[b].total_cmp(&self.turn_scores[a]).then(a.cmp(&b)));
+            let mut mine: Vec<usize> = (0..self.turns.len())
+                .filter(|&j| self.turns[j].3 == parent)
+                .collect();
+            mine.sort_by(|&a, &b| {
+                self.turn_scores[b]
+                    .total_cmp(&self.turn_scores[a])
+                    .then(a.cmp(&b))
+            });
             for &j in mine.iter().take(self.options.turn_keep) {
                 let (proposal, inliers, d_cost, _) = self.turns[j];
                 let score = self.scored[parent].score;
                 self.turn_refine.push(self.scored.len());
-                self.scored.push(ScoredCandidate { proposal, inliers, d_cost, features: Vec::new(), score, refined: false, coverage: None, coverages: None, contrast: None });
+                self.scored.push(ScoredCandidate {
+                    proposal,
+                    inliers,
+                    d_cost,
+                    features: Vec::new(),
+                    score,
+                    refined: false,
+                    coverage: None,
+                    coverages: None,
+                    contrast: None,
+                });
             }
         }
     }
@@ -1422,7 +1779,9 @@ impl Session {
     /// Candidate `index` verified as `s` (scored at its refined pose, [`Session::refine_unit`]):
     /// sets its coverage (the reported score).
     fn verified(&mut self, index: usize, mut s: ScoredCandidate) {
-        let Some(start) = self.scored.get(index).cloned() else { return };
+        let Some(start) = self.scored.get(index).cloned() else {
+            return;
+        };
         s.coverage = self.verification_score(&s);
         // Refinement must not lower the verification score: the start (its coverages measured at
         // scoring) is kept when it verifies better.
@@ -1430,7 +1789,10 @@ impl Session {
             && start.coverage.is_none()
             && before > after
         {
-            s = ScoredCandidate { coverage: Some(before), ..start };
+            s = ScoredCandidate {
+                coverage: Some(before),
+                ..start
+            };
         }
         self.scored[index] = s;
     }
@@ -1439,9 +1801,21 @@ impl Session {
         let (w, h) = self.size();
         let s = self.photo.scale;
         // The final NMS (poses and boxes) over the verified candidates, best coverage first.
-        let verified: Vec<usize> = self.kept.iter().chain(&self.turn_refine).copied().filter(|&i| self.scored[i].coverage.is_some()).collect();
-        let mut order = self.suppress_by(&verified, |s| s.coverage.unwrap_or(0.0), &NmsOptions::default());
-        if self.options.initial.is_some() && self.scored.first().is_some_and(|s| s.coverage.is_some()) {
+        let verified: Vec<usize> = self
+            .kept
+            .iter()
+            .chain(&self.turn_refine)
+            .copied()
+            .filter(|&i| self.scored[i].coverage.is_some())
+            .collect();
+        let mut order = self.suppress_by(
+            &verified,
+            |s| s.coverage.unwrap_or(0.0),
+            &NmsOptions::default(),
+        );
+        if self.options.initial.is_some()
+            && self.scored.first().is_some_and(|s| s.coverage.is_some())
+        {
             // The user's start, refined, is the answer they asked for: reported first.
             order.retain(|&i| i != 0);
             order.insert(0, 0);
@@ -1451,7 +1825,10 @@ impl Session {
             .take(self.options.report_top)
             .filter_map(|&i| {
                 let c = &self.scored[i];
-                let cam = Camera { intrinsics: Intrinsics::new(c.proposal.focal_px, w, h).ok()?, pose: c.proposal.pose };
+                let cam = Camera {
+                    intrinsics: Intrinsics::new(c.proposal.focal_px, w, h).ok()?,
+                    pose: c.proposal.pose,
+                };
                 let r = self.renderer.render(&self.mesh, &cam);
                 let b = r.image_bbox()?;
                 // Report in the original photo's pixels: the pose is unchanged, f and boxes scale.
@@ -1460,12 +1837,28 @@ impl Session {
                     score: c.coverage.unwrap_or(0.0),
                     pose: c.proposal.pose,
                     focal_px: c.proposal.focal_px / s,
-                    bbox: BBox { x0: b[0] as f64 / s, y0: b[1] as f64 / s, x1: b[2] as f64 / s, y1: b[3] as f64 / s },
+                    bbox: BBox {
+                        x0: b[0] as f64 / s,
+                        y0: b[1] as f64 / s,
+                        x1: b[2] as f64 / s,
+                        y1: b[3] as f64 / s,
+                    },
                 })
             })
             .collect();
-        let focal_source = Some(if self.options.focal_px.is_some() { "given" } else { "estimated" }.to_owned());
-        self.result = Some(Detections { detections, timings_ms: Default::default(), focal_source });
+        let focal_source = Some(
+            if self.options.focal_px.is_some() {
+                "given"
+            } else {
+                "estimated"
+            }
+            .to_owned(),
+        );
+        self.result = Some(Detections {
+            detections,
+            timings_ms: Default::default(),
+            focal_source,
+        });
     }
 
     /// The detections, once finished (timings are the caller's to fill in).
@@ -1484,7 +1877,10 @@ impl Session {
     /// The edge map after surround inhibition ([`CannyParams::inhibited`]): what the detectors,
     /// the refinement, the coverages and G(P) read, once computed.
     pub fn inhibited_edge_map(&self) -> Option<&EdgeMap> {
-        self.features.as_ref().map(|f| &f.edges).or(self.parts.edges.as_ref())
+        self.features
+            .as_ref()
+            .map(|f| &f.edges)
+            .or(self.parts.edges.as_ref())
     }
     /// The HOG pyramid of the edge map (8-px cells, level 0 at the working size), once computed.
     pub fn hog_pyramid(&self) -> Option<&HogPyramid> {
@@ -1510,11 +1906,19 @@ impl Session {
     /// Candidates from RANSAC waiting for scoring (pose, inliers, D).
     pub fn candidates(&self) -> Vec<(ModelToCamera, f64, usize)> {
         if !self.raw.is_empty() {
-            return self.raw.iter().map(|(p, n, _)| (p.pose, p.focal_px, *n)).collect();
+            return self
+                .raw
+                .iter()
+                .map(|(p, n, _)| (p.pose, p.focal_px, *n))
+                .collect();
         }
         self.searches
             .iter()
-            .flat_map(|s| s.candidates().iter().map(|c| (c.pose, c.focal_px, c.inliers.len())))
+            .flat_map(|s| {
+                s.candidates()
+                    .iter()
+                    .map(|c| (c.pose, c.focal_px, c.inliers.len()))
+            })
             .collect()
     }
     /// The features of the verification score of a candidate (`None` before its coverages are
@@ -1558,7 +1962,11 @@ impl Session {
 
     /// The weights of this session's scores (by whether the focal length is known).
     pub fn weights(&self) -> &'static ScoreWeights {
-        if self.known_focal().is_some() { &KNOWN_FOCAL_WEIGHTS } else { &UNKNOWN_FOCAL_WEIGHTS }
+        if self.known_focal().is_some() {
+            &KNOWN_FOCAL_WEIGHTS
+        } else {
+            &UNKNOWN_FOCAL_WEIGHTS
+        }
     }
 
     /// The verification score ([`ScoreWeights::verify`] over [`Session::verification_features`]).
@@ -1568,13 +1976,15 @@ impl Session {
 
     /// `weights` · [`Session::verification_features`] of `c`.
     fn weighted(&self, c: &ScoredCandidate, weights: &[f64; VERIFY_DIM]) -> Option<f64> {
-        self.verification_features(c).map(|x| x.iter().zip(weights).map(|(a, b)| a * b).sum())
+        self.verification_features(c)
+            .map(|x| x.iter().zip(weights).map(|(a, b)| a * b).sum())
     }
 
     /// The score that picks the candidates to refine ([`ScoreWeights::preselect`] over
     /// [`Session::verification_features`] of the unrefined pose).
     pub fn preselection_score(&self, c: &ScoredCandidate) -> f64 {
-        self.weighted(c, &self.weights().preselect).unwrap_or(f64::NEG_INFINITY)
+        self.weighted(c, &self.weights().preselect)
+            .unwrap_or(f64::NEG_INFINITY)
     }
 
     /// The photo's features (edges, distance transform, fine HOG, superpixels, LBP), once computed.

@@ -35,7 +35,9 @@ fn js_error(e: impl std::fmt::Display) -> JsError {
 }
 
 fn to_js<T: Serialize>(value: &T) -> Result<JsValue, JsError> {
-    value.serialize(&serde_wasm_bindgen::Serializer::json_compatible()).map_err(js_error)
+    value
+        .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
+        .map_err(js_error)
 }
 
 /// A loaded, validated model and its edge analysis.
@@ -67,7 +69,12 @@ impl Model {
     pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Model, JsError> {
         let loaded = load_model(bytes, &|_| None).map_err(js_error)?;
         let edges = MeshEdges::new(&loaded.mesh);
-        Ok(Model { name: name.to_owned(), mesh: loaded.mesh, edges, notes: loaded.notes })
+        Ok(Model {
+            name: name.to_owned(),
+            mesh: loaded.mesh,
+            edges,
+            notes: loaded.notes,
+        })
     }
 
     /// `{name, triangles, vertices, parts, size, min, max, notes}`; sizes in model units (metres).
@@ -97,13 +104,17 @@ pub struct Photo {
 impl Photo {
     /// Decodes PNG or JPEG bytes, refusing oversized headers before decoding.
     pub fn decode(bytes: &[u8]) -> Result<Photo, JsError> {
-        decode_image(bytes, &DecodeLimits::default()).map(|photo| Photo { photo }).map_err(js_error)
+        decode_image(bytes, &DecodeLimits::default())
+            .map(|photo| Photo { photo })
+            .map_err(js_error)
     }
 
     /// Wraps RGBA pixels (from a canvas).
     #[wasm_bindgen(js_name = fromRgba)]
     pub fn from_rgba(rgba: &[u8], width: u32, height: u32) -> Result<Photo, JsError> {
-        rgba_to_photo(rgba, width, height, &DecodeLimits::default()).map(|photo| Photo { photo }).map_err(js_error)
+        rgba_to_photo(rgba, width, height, &DecodeLimits::default())
+            .map(|photo| Photo { photo })
+            .map_err(js_error)
     }
 
     /// Working width in pixels.
@@ -143,7 +154,11 @@ impl Photo {
     }
     /// The working pixels as RGBA (a copy, made once per photo for the canvas).
     pub fn rgba(&self) -> Vec<u8> {
-        self.photo.rgb.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect()
+        self.photo
+            .rgb
+            .pixels()
+            .flat_map(|p| [p[0], p[1], p[2], 255])
+            .collect()
     }
 }
 
@@ -164,7 +179,13 @@ pub fn pose_from_orbit(model: &Model, view: JsValue) -> Result<JsValue, JsError>
     let v: PreviewView = serde_wasm_bindgen::from_value(view).map_err(js_error)?;
     check_view_size(v.width, v.height)?;
     let cam = preview_camera(&model.mesh, &v).map_err(js_error)?;
-    to_js(&PoseJs { r: cam.pose.rows(), t: cam.pose.t_array(), f: cam.intrinsics.focal_px, width: v.width, height: v.height })
+    to_js(&PoseJs {
+        r: cam.pose.rows(),
+        t: cam.pose.t_array(),
+        f: cam.intrinsics.focal_px,
+        width: v.width,
+        height: v.height,
+    })
 }
 
 #[derive(serde::Deserialize)]
@@ -212,18 +233,37 @@ impl Viewer {
     #[wasm_bindgen(constructor)]
     #[allow(clippy::new_without_default)]
     pub fn new() -> Viewer {
-        Viewer { renderer: Renderer::new() }
+        Viewer {
+            renderer: Renderer::new(),
+        }
     }
 
     /// The visible outline of `model` at `pose` (`{R, t, f}`) in an image `width × height`, as
     /// `[x0, y0, x1, y1, ...]` in pixels.
-    pub fn outline(&mut self, model: &Model, pose: JsValue, width: u32, height: u32) -> Result<Vec<f32>, JsError> {
+    pub fn outline(
+        &mut self,
+        model: &Model,
+        pose: JsValue,
+        width: u32,
+        height: u32,
+    ) -> Result<Vec<f32>, JsError> {
         let cam = camera_of(pose, width, height)?;
-        Ok(outline_flat(&model.mesh, &model.edges, &mut self.renderer, &cam))
+        Ok(outline_flat(
+            &model.mesh,
+            &model.edges,
+            &mut self.renderer,
+            &cam,
+        ))
     }
 
     /// A hex fingerprint of the depth and face buffers of a render (to compare with native renders).
-    pub fn fingerprint(&mut self, model: &Model, pose: JsValue, width: u32, height: u32) -> Result<String, JsError> {
+    pub fn fingerprint(
+        &mut self,
+        model: &Model,
+        pose: JsValue,
+        width: u32,
+        height: u32,
+    ) -> Result<String, JsError> {
         let cam = camera_of(pose, width, height)?;
         let render = self.renderer.render(&model.mesh, &cam);
         Ok(format!("{:016x}", crate::render::fingerprint(render)))
@@ -250,8 +290,15 @@ impl Labeller {
     #[wasm_bindgen(constructor)]
     pub fn new(model: &Model) -> Labeller {
         let o = crate::model::interest::InterestOptions::default();
-        let interest = crate::model::interest::interest_points(&model.mesh, &model.edges, &o).iter().map(|p| p.position).collect();
-        Labeller { renderer: Renderer::new(), interest, shaded: false }
+        let interest = crate::model::interest::interest_points(&model.mesh, &model.edges, &o)
+            .iter()
+            .map(|p| p.position)
+            .collect();
+        Labeller {
+            renderer: Renderer::new(),
+            interest,
+            shaded: false,
+        }
     }
 
     /// The interest points as `[x, y, z, ...]`, model frame (metres).
@@ -262,10 +309,19 @@ impl Labeller {
 
     /// The model at `pose` (`{R, t, f}`) shaded in an image `width × height`, as RGBA bytes; the
     /// render is kept for [`Labeller::pick`].
-    pub fn shade(&mut self, model: &Model, pose: JsValue, width: u32, height: u32) -> Result<Vec<u8>, JsError> {
+    pub fn shade(
+        &mut self,
+        model: &Model,
+        pose: JsValue,
+        width: u32,
+        height: u32,
+    ) -> Result<Vec<u8>, JsError> {
         let cam = camera_of(pose, width, height)?;
         self.shaded = true;
-        Ok(crate::render::shaded_rgba(self.renderer.render(&model.mesh, &cam), [34, 34, 34, 255]))
+        Ok(crate::render::shaded_rgba(
+            self.renderer.render(&model.mesh, &cam),
+            [34, 34, 34, 255],
+        ))
     }
 
     /// The model point under pixel (x, y) of the last [`Labeller::shade`] of `model`, snapped to an
@@ -280,13 +336,24 @@ impl Labeller {
             o = o.snap_radius_px(0.0);
         }
         let pixel = crate::geometry::Point2::new(x, y);
-        let Some(p) = crate::label::pick(&model.mesh, &self.interest, self.renderer.last(), &pixel, &o) else { return Ok(JsValue::NULL) };
+        let Some(p) = crate::label::pick(
+            &model.mesh,
+            &self.interest,
+            self.renderer.last(),
+            &pixel,
+            &o,
+        ) else {
+            return Ok(JsValue::NULL);
+        };
         let snap = match p.snap {
             crate::label::Snap::Interest(_) => "interest",
             crate::label::Snap::Vertex(_) => "vertex",
             crate::label::Snap::Surface => "surface",
         };
-        to_js(&PickedJs { point: [p.point.x, p.point.y, p.point.z], snap })
+        to_js(&PickedJs {
+            point: [p.point.x, p.point.y, p.point.z],
+            snap,
+        })
     }
 }
 
@@ -295,24 +362,37 @@ impl Labeller {
 #[wasm_bindgen(js_name = lbpPalette)]
 pub fn lbp_palette(p: u32) -> Vec<u8> {
     let p = p.min(16);
-    (0..=p as u16 + 1).flat_map(|c| crate::image::views::lbp_colour(c, p)).collect()
+    (0..=p as u16 + 1)
+        .flat_map(|c| crate::image::views::lbp_colour(c, p))
+        .collect()
 }
 
 /// Model points `[x, y, z, ...]` projected at `pose` (`{R, t, f}`) in an image `width × height`:
 /// `[u, v, ...]` in pixels, NaN for a point behind the camera.
 #[wasm_bindgen(js_name = projectPoints)]
-pub fn project_points(pose: JsValue, width: u32, height: u32, xyz: &[f64]) -> Result<Vec<f64>, JsError> {
+pub fn project_points(
+    pose: JsValue,
+    width: u32,
+    height: u32,
+    xyz: &[f64],
+) -> Result<Vec<f64>, JsError> {
     let cam = camera_of(pose, width, height)?;
     Ok(xyz
         .chunks_exact(3)
-        .flat_map(|p| cam.project(&crate::geometry::Point3::new(p[0], p[1], p[2])).map_or([f64::NAN; 2], |uv| [uv.x, uv.y]))
+        .flat_map(|p| {
+            cam.project(&crate::geometry::Point3::new(p[0], p[1], p[2]))
+                .map_or([f64::NAN; 2], |uv| [uv.x, uv.y])
+        })
         .collect())
 }
 
 /// Pairs `[X, Y, Z, u, v, ...]` (model metres, working pixels) as point matches.
 fn pairs_of(flat: &[f64]) -> Result<Vec<crate::geometry::lm::PointMatch>, JsError> {
     if flat.len() % 5 != 0 {
-        return Err(JsError::new(&format!("the pairs must come as [X, Y, Z, u, v, ...], five numbers each, but {} numbers were given", flat.len())));
+        return Err(JsError::new(&format!(
+            "the pairs must come as [X, Y, Z, u, v, ...], five numbers each, but {} numbers were given",
+            flat.len()
+        )));
     }
     Ok(flat
         .chunks_exact(5)
@@ -338,25 +418,58 @@ struct FitJs {
 /// `{R, t, f, residuals, rms}` (residuals per pair in pixels). Fewer than 4 pairs (5 with an
 /// unknown focal length) or degenerate pairs throw.
 #[wasm_bindgen(js_name = fitPose)]
-pub fn fit_pose(pairs: &[f64], width: u32, height: u32, focal: Option<f64>) -> Result<JsValue, JsError> {
+pub fn fit_pose(
+    pairs: &[f64],
+    width: u32,
+    height: u32,
+    focal: Option<f64>,
+) -> Result<JsValue, JsError> {
     check_view_size(width, height)?;
     let fit = crate::label::fit_pose(&pairs_of(pairs)?, width, height, focal).map_err(js_error)?;
-    to_js(&FitJs { r: fit.pose.rows(), t: fit.pose.t_array(), f: fit.focal_px, residuals: fit.residuals_px, rms: fit.rms_px })
+    to_js(&FitJs {
+        r: fit.pose.rows(),
+        t: fit.pose.t_array(),
+        f: fit.focal_px,
+        residuals: fit.residuals_px,
+        rms: fit.rms_px,
+    })
 }
 
 fn frame_of(photo: &Photo, image: &str) -> crate::label::PhotoFrame {
-    crate::label::PhotoFrame { image: image.to_owned(), width: photo.photo.original_width, height: photo.photo.original_height, scale: photo.photo.scale }
+    crate::label::PhotoFrame {
+        image: image.to_owned(),
+        width: photo.photo.original_width,
+        height: photo.photo.original_height,
+        scale: photo.photo.scale,
+    }
 }
 
 /// The ground-truth JSON of DESIGN.md for `model` in `photo` (file name `image`) at `pose`
 /// (`{R, t, f}`, f in working pixels), with the pairs `[X, Y, Z, u, v, ...]` (working pixels) kept
 /// under `"label"`; the file's pixels are the original photo's.
 #[wasm_bindgen(js_name = exportLabel)]
-pub fn export_label(model: &Model, photo: &Photo, image: &str, pose: JsValue, pairs: &[f64], focal_known: bool) -> Result<String, JsError> {
+pub fn export_label(
+    model: &Model,
+    photo: &Photo,
+    image: &str,
+    pose: JsValue,
+    pairs: &[f64],
+    focal_known: bool,
+) -> Result<String, JsError> {
     let (w, h) = (photo.width(), photo.height());
     let cam = camera_of(pose, w, h)?;
     let pairs = pairs_of(pairs)?;
-    crate::label::write_label(&model.mesh, &model.name, &frame_of(photo, image), (w, h), &cam.pose, cam.intrinsics.focal_px, &pairs, focal_known).map_err(js_error)
+    crate::label::write_label(
+        &model.mesh,
+        &model.name,
+        &frame_of(photo, image),
+        (w, h),
+        &cam.pose,
+        cam.intrinsics.focal_px,
+        &pairs,
+        focal_known,
+    )
+    .map_err(js_error)
 }
 
 #[derive(Serialize)]
@@ -371,13 +484,45 @@ struct LabelJs {
 /// clicked pairs: `{pose: {R, t, f, width, height}, pairs: [X, Y, Z, u, v, ...], focalKnown}` in
 /// working pixels.
 #[wasm_bindgen(js_name = importLabel)]
-pub fn import_label(model: &Model, photo: &Photo, text: &str, file_name: &str) -> Result<JsValue, JsError> {
+pub fn import_label(
+    model: &Model,
+    photo: &Photo,
+    text: &str,
+    file_name: &str,
+) -> Result<JsValue, JsError> {
     let frame = frame_of(photo, file_name);
-    let label = crate::label::read_label(text.as_bytes(), file_name, &model.name, &frame).map_err(js_error)?;
-    let o = label.truth.objects.first().ok_or_else(|| JsError::new("the file holds no object"))?;
-    let pose = PoseJs { r: o.pose.rows(), t: o.pose.t_array(), f: o.focal_px * frame.scale, width: photo.width(), height: photo.height() };
-    let pairs = label.pairs.iter().flat_map(|p| [p.model_xyz.x, p.model_xyz.y, p.model_xyz.z, p.pixel.x, p.pixel.y]).collect();
-    to_js(&LabelJs { pose, pairs, focal_known: label.focal_known })
+    let label = crate::label::read_label(text.as_bytes(), file_name, &model.name, &frame)
+        .map_err(js_error)?;
+    let o = label
+        .truth
+        .objects
+        .first()
+        .ok_or_else(|| JsError::new("the file holds no object"))?;
+    let pose = PoseJs {
+        r: o.pose.rows(),
+        t: o.pose.t_array(),
+        f: o.focal_px * frame.scale,
+        width: photo.width(),
+        height: photo.height(),
+    };
+    let pairs = label
+        .pairs
+        .iter()
+        .flat_map(|p| {
+            [
+                p.model_xyz.x,
+                p.model_xyz.y,
+                p.model_xyz.z,
+                p.pixel.x,
+                p.pixel.y,
+            ]
+        })
+        .collect();
+    to_js(&LabelJs {
+        pose,
+        pairs,
+        focal_known: label.focal_known,
+    })
 }
 
 /// `performance.now()` in milliseconds (browsers and Node), or `Date.now()` when absent.
@@ -421,17 +566,27 @@ pub struct Detector {
 
 /// The scored candidate behind reported detection `rank` (0 = best): the one with the same pose and
 /// whose verification score is the reported score (`Session::finish` copies both).
-fn reported_candidate(session: &crate::session::Session, rank: usize) -> Option<&crate::session::ScoredCandidate> {
+fn reported_candidate(
+    session: &crate::session::Session,
+    rank: usize,
+) -> Option<&crate::session::ScoredCandidate> {
     let d = session.result()?.detections.get(rank)?;
-    session.scored().iter().find(|c| c.coverage == Some(d.score) && c.proposal.pose == d.pose)
+    session
+        .scored()
+        .iter()
+        .find(|c| c.coverage == Some(d.score) && c.proposal.pose == d.pose)
 }
 
 /// The camera of reported detection `rank` at the photo's working size.
 fn reported_camera(session: &crate::session::Session, rank: usize) -> Option<crate::Camera> {
     let c = reported_candidate(session, rank)?;
     let photo = session.photo();
-    let intrinsics = crate::Intrinsics::new(c.proposal.focal_px, photo.rgb.width(), photo.rgb.height()).ok()?;
-    Some(crate::Camera { intrinsics, pose: c.proposal.pose })
+    let intrinsics =
+        crate::Intrinsics::new(c.proposal.focal_px, photo.rgb.width(), photo.rgb.height()).ok()?;
+    Some(crate::Camera {
+        intrinsics,
+        pose: c.proposal.pose,
+    })
 }
 
 #[derive(Serialize)]
@@ -464,10 +619,19 @@ fn score_terms(session: &crate::session::Session, n: usize) -> ScoreTermsJs {
             let c = reported_candidate(session, rank)?;
             let x = session.verification_features(c)?;
             let terms = x.iter().zip(&weights).map(|(a, w)| a * w).collect();
-            Some(DetectionTermsJs { rank, score: c.coverage.unwrap_or(0.0), features: x.to_vec(), terms })
+            Some(DetectionTermsJs {
+                rank,
+                score: c.coverage.unwrap_or(0.0),
+                features: x.to_vec(),
+                terms,
+            })
         })
         .collect();
-    ScoreTermsJs { names: VERIFY_NAMES.to_vec(), weights: weights.to_vec(), detections }
+    ScoreTermsJs {
+        names: VERIFY_NAMES.to_vec(),
+        weights: weights.to_vec(),
+        detections,
+    }
 }
 
 #[derive(Serialize)]
@@ -482,14 +646,18 @@ struct TemplateInfoJs {
 
 /// Detections as `[x, y, point, score, ...]` (working pixels).
 fn flat_hits(found: &[crate::detect::Correspondence]) -> Vec<f32> {
-    found.iter().flat_map(|c| [c.pixel.x as f32, c.pixel.y as f32, c.point as f32, c.score]).collect()
+    found
+        .iter()
+        .flat_map(|c| [c.pixel.x as f32, c.pixel.y as f32, c.point as f32, c.score])
+        .collect()
 }
 
 impl Detector {
     /// The model rendered at the overview pose in an image `width × height`.
     fn overview_render(&self, width: u32, height: u32) -> Result<crate::render::Render, JsError> {
         check_view_size(width, height)?;
-        let cam = crate::detect::views::overview_camera(self.session.mesh(), width, height).map_err(js_error)?;
+        let cam = crate::detect::views::overview_camera(self.session.mesh(), width, height)
+            .map_err(js_error)?;
         Ok(crate::render::render(self.session.mesh(), &cam))
     }
 
@@ -519,13 +687,23 @@ impl Detector {
             seed: o.seed.unwrap_or(defaults.seed),
             report_top: o.top.unwrap_or(defaults.report_top),
             initial: match o.initial {
-                Some(p) => Some((crate::ModelToCamera::from_rows(p.r, p.t).map_err(js_error)?, p.f)),
+                Some(p) => Some((
+                    crate::ModelToCamera::from_rows(p.r, p.t).map_err(js_error)?,
+                    p.f,
+                )),
                 None => None,
             },
             ..defaults
         };
-        let session = crate::session::Session::new(model.mesh.clone(), photo.photo.clone(), options).map_err(js_error)?;
-        Ok(Detector { session, timings: Default::default(), novel: None, hough: None })
+        let session =
+            crate::session::Session::new(model.mesh.clone(), photo.photo.clone(), options)
+                .map_err(js_error)?;
+        Ok(Detector {
+            session,
+            timings: Default::default(),
+            novel: None,
+            hough: None,
+        })
     }
 
     /// Works for about `budget_ms` milliseconds (at least one indivisible unit); returns
@@ -542,10 +720,14 @@ impl Detector {
 
     /// The detections JSON (the CLI's format) once finished, else `null`.
     pub fn result(&self) -> Result<Option<String>, JsError> {
-        let Some(r) = self.session.result() else { return Ok(None) };
+        let Some(r) = self.session.result() else {
+            return Ok(None);
+        };
         let mut r = r.clone();
         r.timings_ms = self.timings.clone();
-        crate::eval::contract::write_detections(&r).map(Some).map_err(js_error)
+        crate::eval::contract::write_detections(&r)
+            .map(Some)
+            .map_err(js_error)
     }
 
     /// The verification score of the first `n` reported detections broken down by term, once
@@ -561,7 +743,12 @@ impl Detector {
     #[wasm_bindgen(js_name = detectionOutline)]
     pub fn detection_outline(&self, model: &Model, rank: usize) -> Option<Vec<f32>> {
         let cam = reported_camera(&self.session, rank)?;
-        Some(outline_flat(&model.mesh, &model.edges, &mut Renderer::new(), &cam))
+        Some(outline_flat(
+            &model.mesh,
+            &model.edges,
+            &mut Renderer::new(),
+            &cam,
+        ))
     }
 
     /// The normal map of reported detection `rank` (0 = best) at its pose
@@ -570,7 +757,10 @@ impl Detector {
     #[wasm_bindgen(js_name = normalMap)]
     pub fn normal_map(&self, rank: usize) -> Option<Vec<u8>> {
         let cam = reported_camera(&self.session, rank)?;
-        Some(crate::render::normals_rgba(&crate::render::render(self.session.mesh(), &cam), [0, 0, 0, 0]))
+        Some(crate::render::normals_rgba(
+            &crate::render::render(self.session.mesh(), &cam),
+            [0, 0, 0, 0],
+        ))
     }
 
     /// Reported detection `rank` turned by `angle_deg` about the model's vertical axis, textured
@@ -580,10 +770,21 @@ impl Detector {
     pub fn novel_view(&mut self, rank: usize, angle_deg: f64) -> Option<Vec<u8>> {
         if self.novel.as_ref().is_none_or(|(r, _)| *r != rank) {
             let cam = reported_camera(&self.session, rank)?;
-            self.novel = Some((rank, crate::render::NovelView::new(self.session.mesh(), &cam)));
+            self.novel = Some((
+                rank,
+                crate::render::NovelView::new(self.session.mesh(), &cam),
+            ));
         }
         let (_, view) = self.novel.as_mut()?;
-        Some(view.picture(self.session.mesh(), &self.session.photo().rgb, angle_deg, [0, 0, 0, 0]).rgba)
+        Some(
+            view.picture(
+                self.session.mesh(),
+                &self.session.photo().rgb,
+                angle_deg,
+                [0, 0, 0, 0],
+            )
+            .rgba,
+        )
     }
 
     /// The photo's plain Canny map as 0/1 bytes (working size), once computed.
@@ -605,14 +806,21 @@ impl Detector {
     pub fn hog_glyphs(&self) -> Option<Vec<u8>> {
         let level = self.session.hog_pyramid()?.levels.first()?;
         let photo = self.session.photo();
-        Some(crate::image::views::hog_glyphs_rgba(&level.map, photo.rgb.width(), photo.rgb.height()))
+        Some(crate::image::views::hog_glyphs_rgba(
+            &level.map,
+            photo.rgb.width(),
+            photo.rgb.height(),
+        ))
     }
 
     /// The distance transform of the edge map as a heat map ([`crate::image::views::distance_rgba`],
     /// pale at `cap_px` and beyond), RGBA bytes at the working size, once computed; else `null`.
     #[wasm_bindgen(js_name = distanceMap)]
     pub fn distance_map(&self, cap_px: f32) -> Option<Vec<u8>> {
-        Some(crate::image::views::distance_rgba(&self.session.photo_features()?.distance, cap_px))
+        Some(crate::image::views::distance_rgba(
+            &self.session.photo_features()?.distance,
+            cap_px,
+        ))
     }
 
     /// The superpixel boundaries in `[r, g, b, a]`, transparent elsewhere
@@ -620,7 +828,10 @@ impl Detector {
     /// computed; else `null`.
     #[wasm_bindgen(js_name = superpixelBoundaries)]
     pub fn superpixel_boundaries(&self, r: u8, g: u8, b: u8, a: u8) -> Option<Vec<u8>> {
-        Some(crate::image::views::superpixel_boundaries_rgba(&self.session.photo_features()?.superpixels, [r, g, b, a]))
+        Some(crate::image::views::superpixel_boundaries_rgba(
+            &self.session.photo_features()?.superpixels,
+            [r, g, b, a],
+        ))
     }
 
     /// The Hough lines of the edge map the pipeline reads (after surround inhibition) cut into their runs of edge pixels
@@ -629,7 +840,9 @@ impl Detector {
     #[wasm_bindgen(js_name = houghSegments)]
     pub fn hough_segments(&mut self) -> Result<Option<Vec<f32>>, JsError> {
         if self.hough.is_none() {
-            let Some(edges) = self.session.inhibited_edge_map() else { return Ok(None) };
+            let Some(edges) = self.session.inhibited_edge_map() else {
+                return Ok(None);
+            };
             self.hough = Some(crate::image::views::hough_segments(edges).map_err(js_error)?);
         }
         Ok(self.hough.clone())
@@ -641,7 +854,9 @@ impl Detector {
     /// working size, once computed; else `null`.
     #[wasm_bindgen(js_name = lbpMap)]
     pub fn lbp_map(&self) -> Option<Vec<u8>> {
-        Some(crate::image::views::lbp_rgba(&self.session.photo_features()?.lbp))
+        Some(crate::image::views::lbp_rgba(
+            &self.session.photo_features()?.lbp,
+        ))
     }
 
     /// The LDA detections as `[x, y, point, score, ...]` (working pixels).
@@ -655,8 +870,14 @@ impl Detector {
     /// detectors are trained.
     #[wasm_bindgen(js_name = hitsPerPoint)]
     pub fn hits_per_point(&self, k: usize) -> Vec<f32> {
-        let Some(bank) = self.session.template_bank() else { return Vec::new() };
-        flat_hits(&crate::detect::views::hits_per_point(bank, self.session.correspondences(), k))
+        let Some(bank) = self.session.template_bank() else {
+            return Vec::new();
+        };
+        flat_hits(&crate::detect::views::hits_per_point(
+            bank,
+            self.session.correspondences(),
+            k,
+        ))
     }
 
     /// The number of 3D interest points (0 before the model stage).
@@ -679,7 +900,10 @@ impl Detector {
     #[wasm_bindgen(js_name = overviewPoints)]
     pub fn overview_points(&self, width: u32, height: u32) -> Result<Vec<f64>, JsError> {
         let render = self.overview_render(width, height)?;
-        Ok(crate::detect::views::points_in_view(self.session.interest_points(), &render))
+        Ok(crate::detect::views::points_in_view(
+            self.session.interest_points(),
+            &render,
+        ))
     }
 
     /// The template that stands for 3D point `point` ([`crate::detect::views::point_template`]:
@@ -688,9 +912,22 @@ impl Detector {
     /// `null` when the point has no template.
     #[wasm_bindgen(js_name = templateInfo)]
     pub fn template_info(&self, point: usize) -> Result<JsValue, JsError> {
-        let Some((i, t)) = self.point_template(point) else { return Ok(JsValue::NULL) };
-        let hits = self.session.correspondences().iter().filter(|c| c.point == point).count();
-        to_js(&TemplateInfoJs { template: i, cluster: t.cluster, cells: t.cells, self_score: t.self_score, hits })
+        let Some((i, t)) = self.point_template(point) else {
+            return Ok(JsValue::NULL);
+        };
+        let hits = self
+            .session
+            .correspondences()
+            .iter()
+            .filter(|c| c.point == point)
+            .count();
+        to_js(&TemplateInfoJs {
+            template: i,
+            cluster: t.cluster,
+            cells: t.cells,
+            self_score: t.self_score,
+            hits,
+        })
     }
 
     /// The picture of point `point`'s template ([`crate::detect::views::template_picture_rgba`]:
@@ -706,7 +943,10 @@ impl Detector {
     /// Number of candidates found so far (RANSAC, then scored).
     #[wasm_bindgen(js_name = candidateCount)]
     pub fn candidate_count(&self) -> usize {
-        self.session.candidates().len().max(self.session.scored().len())
+        self.session
+            .candidates()
+            .len()
+            .max(self.session.scored().len())
     }
 
     /// Outlines of up to `n` candidates (the best first once scored), each as a flat segment
@@ -716,18 +956,31 @@ impl Detector {
         let photo = self.session.photo();
         let (w, h) = (photo.rgb.width(), photo.rgb.height());
         let mut poses: Vec<(crate::ModelToCamera, f64)> = if self.session.scored().is_empty() {
-            self.session.candidates().iter().map(|(p, f, _)| (*p, *f)).collect()
+            self.session
+                .candidates()
+                .iter()
+                .map(|(p, f, _)| (*p, *f))
+                .collect()
         } else {
             let mut s: Vec<_> = self.session.scored().iter().collect();
             s.sort_by(|a, b| b.score.total_cmp(&a.score));
-            s.iter().map(|c| (c.proposal.pose, c.proposal.focal_px)).collect()
+            s.iter()
+                .map(|c| (c.proposal.pose, c.proposal.focal_px))
+                .collect()
         };
         poses.truncate(n);
         let mut out = Vec::new();
         let mut renderer = Renderer::new();
         for (pose, f) in poses {
-            let Ok(intrinsics) = crate::Intrinsics::new(f, w, h) else { continue };
-            let seg = outline_flat(&model.mesh, &model.edges, &mut renderer, &crate::Camera { intrinsics, pose });
+            let Ok(intrinsics) = crate::Intrinsics::new(f, w, h) else {
+                continue;
+            };
+            let seg = outline_flat(
+                &model.mesh,
+                &model.edges,
+                &mut renderer,
+                &crate::Camera { intrinsics, pose },
+            );
             out.push((seg.len() / 4) as f32);
             out.extend(seg);
         }
@@ -747,7 +1000,10 @@ mod bench_exports {
     /// The catalog's model names (file stems), in catalog order.
     #[wasm_bindgen(js_name = benchCatalogNames)]
     pub fn bench_catalog_names() -> Vec<String> {
-        crate::model::catalog::catalog().into_iter().map(|m| m.name.to_owned()).collect()
+        crate::model::catalog::catalog()
+            .into_iter()
+            .map(|m| m.name.to_owned())
+            .collect()
     }
 
     /// A catalog model seen from the benchmark views ([`crate::bench::RenderBench`]).
@@ -761,8 +1017,12 @@ mod bench_exports {
         /// The catalog model `name` (e.g. `"lack"`) at the benchmark views.
         #[wasm_bindgen(constructor)]
         pub fn new(name: &str) -> Result<BenchRender, JsError> {
-            let model = crate::model::catalog::by_name(name).ok_or_else(|| JsError::new(&format!("There is no catalog model named {name:?}.")))?;
-            crate::bench::RenderBench::new(model.mesh).map(|inner| BenchRender { inner }).map_err(js_error)
+            let model = crate::model::catalog::by_name(name).ok_or_else(|| {
+                JsError::new(&format!("There is no catalog model named {name:?}."))
+            })?;
+            crate::bench::RenderBench::new(model.mesh)
+                .map(|inner| BenchRender { inner })
+                .map_err(js_error)
         }
         /// The number of views.
         pub fn views(&self) -> usize {
@@ -798,8 +1058,12 @@ mod bench_exports {
         /// The catalog model `name` (e.g. `"lack"`), nothing trained yet.
         #[wasm_bindgen(constructor)]
         pub fn new(name: &str) -> Result<BenchTrain, JsError> {
-            let model = crate::model::catalog::by_name(name).ok_or_else(|| JsError::new(&format!("There is no catalog model named {name:?}.")))?;
-            crate::bench::TrainBench::new(model.mesh).map(|inner| BenchTrain { inner }).map_err(js_error)
+            let model = crate::model::catalog::by_name(name).ok_or_else(|| {
+                JsError::new(&format!("There is no catalog model named {name:?}."))
+            })?;
+            crate::bench::TrainBench::new(model.mesh)
+                .map(|inner| BenchTrain { inner })
+                .map_err(js_error)
         }
         /// The model's triangle count.
         pub fn triangles(&self) -> usize {
@@ -835,12 +1099,17 @@ mod bench_exports {
         #[wasm_bindgen(constructor)]
         pub fn new(bytes: &[u8]) -> Result<BenchFeatures, JsError> {
             let photo = decode_image(bytes, &DecodeLimits::default()).map_err(js_error)?;
-            crate::bench::FeatureBench::new(photo.rgb).map(|inner| BenchFeatures { inner }).map_err(js_error)
+            crate::bench::FeatureBench::new(photo.rgb)
+                .map(|inner| BenchFeatures { inner })
+                .map_err(js_error)
         }
         /// The stage names, in the order [`BenchFeatures::run`] numbers them.
         #[wasm_bindgen(js_name = stageNames)]
         pub fn stage_names() -> Vec<String> {
-            crate::bench::FEATURE_STAGES.iter().map(|s| (*s).to_owned()).collect()
+            crate::bench::FEATURE_STAGES
+                .iter()
+                .map(|s| (*s).to_owned())
+                .collect()
         }
         /// `[width, height]` of the photo, then `[width, height]` of the one-level resize, then of each
         /// pyramid level after level 0: the sizes the OpenCV.js side resizes to.

@@ -14,14 +14,22 @@ use finepose::session::{CONFIDENT_SCORE, Session, SessionOptions};
 const SCENES: u64 = 8;
 
 fn val_photos() -> Vec<image::RgbImage> {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fetched/photos/val");
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fetched/photos/val");
     let mut paths: Vec<_> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e} (the test command's test-data tier fetches the photographs: scripts/fetch_photos.sh)", dir.display()))
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "jpg" || x == "png"))
         .collect();
     paths.sort();
-    paths.iter().map(|p| decode_image(&std::fs::read(p).unwrap(), &DecodeLimits::default()).unwrap().rgb).collect()
+    paths
+        .iter()
+        .map(|p| {
+            decode_image(&std::fs::read(p).unwrap(), &DecodeLimits::default())
+                .unwrap()
+                .rgb
+        })
+        .collect()
 }
 
 /// Top-1 symmetric Eq. 9 errors over the scenes.
@@ -34,18 +42,40 @@ fn top1_errors_with(known_focal: bool, config: &SceneConfig, seed: u64) -> Vec<f
     let photos = val_photos();
     let models = catalog();
     let files: Vec<String> = models.iter().map(|m| format!("{}.glb", m.name)).collect();
-    let scene_models: Vec<SceneModel> = models.iter().zip(&files).map(|(m, f)| SceneModel { name: f, mesh: &m.mesh }).collect();
+    let scene_models: Vec<SceneModel> = models
+        .iter()
+        .zip(&files)
+        .map(|(m, f)| SceneModel {
+            name: f,
+            mesh: &m.mesh,
+        })
+        .collect();
     (0..SCENES)
         .map(|i| {
             let scene = generate(&scene_models, &photos, config, seed, i).expect("scene");
-            let mesh = &models[files.iter().position(|f| *f == scene.object.model).expect("model")].mesh;
+            let mesh = &models[files
+                .iter()
+                .position(|f| *f == scene.object.model)
+                .expect("model")]
+            .mesh;
             let (w, h) = scene.image.dimensions();
-            let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
-            let options = SessionOptions { focal_px: known_focal.then_some(scene.object.focal_px), ..SessionOptions::default() };
+            let photo = Photo {
+                rgb: scene.image.clone(),
+                scale: 1.0,
+                original_width: w,
+                original_height: h,
+                exif_focal: None,
+            };
+            let options = SessionOptions {
+                focal_px: known_focal.then_some(scene.object.focal_px),
+                ..SessionOptions::default()
+            };
             let mut s = Session::new(mesh.clone(), photo, options).expect("session");
             let det = s.run(|_| {}).expect("run");
             let sym = detect_symmetry(mesh);
-            let err = det.detections.first().map_or(f64::INFINITY, |d| symmetric_pose_error(mesh.positions(), &sym, &d.pose, &scene.object.pose));
+            let err = det.detections.first().map_or(f64::INFINITY, |d| {
+                symmetric_pose_error(mesh.positions(), &sym, &d.pose, &scene.object.pose)
+            });
             eprintln!("scene {i} {}: top-1 error {err:.3}", scene.object.model);
             err
         })
@@ -57,7 +87,10 @@ fn known_focal_top_detection_is_correct_in_a_quarter_of_the_scenes() {
     let errs = top1_errors(true);
     let correct = errs.iter().filter(|&&e| e < 0.1).count();
     eprintln!("known f: {correct} of {SCENES} correct at 0.1");
-    assert!(correct >= KNOWN_FLOOR, "only {correct} of {SCENES} top detections within Eq. 9 < 0.1: {errs:?}");
+    assert!(
+        correct >= KNOWN_FLOOR,
+        "only {correct} of {SCENES} top detections within Eq. 9 < 0.1: {errs:?}"
+    );
 }
 
 /// Measured 2 of 8 (2026-12-13, scenes 7001/0..8); 3 of 8 with the screening's refinement
@@ -70,7 +103,10 @@ fn unknown_focal_top_detection_is_near_at_the_measured_rate() {
     let correct = errs.iter().filter(|&&e| e < 0.1).count();
     let near = errs.iter().filter(|&&e| e < 0.3).count();
     eprintln!("unknown f: {correct} of {SCENES} correct at 0.1, {near} below 0.3");
-    assert!(near >= UNKNOWN_NEAR_FLOOR, "unknown f: only {near} of {SCENES} top detections within Eq. 9 < 0.3: {errs:?}");
+    assert!(
+        near >= UNKNOWN_NEAR_FLOOR,
+        "unknown f: only {near} of {SCENES} top detections within Eq. 9 < 0.3: {errs:?}"
+    );
 }
 
 /// Measured 1 of 8 below 0.3 and 0 below 0.1 (2026-12-14, scenes 7001/0..8, f unknown; 2 and 1 on
@@ -82,7 +118,12 @@ const UNKNOWN_NEAR_FLOOR: usize = 1;
 /// Close-ups through a wide lens (f 0.55–0.7 of the width, the object 300–420 px tall, no occluder):
 /// perspective strong enough for the image to tell the focal length (examples/focal_observability.rs).
 fn close_up() -> SceneConfig {
-    SceneConfig { focal_px: (350.0, 450.0), height_px: (300.0, 420.0), occluded_share: 0.0, ..SceneConfig::default() }
+    SceneConfig {
+        focal_px: (350.0, 450.0),
+        height_px: (300.0, 420.0),
+        occluded_share: 0.0,
+        ..SceneConfig::default()
+    }
 }
 
 #[test]
@@ -91,7 +132,10 @@ fn unknown_focal_close_ups_are_found_finely() {
     let fine = errs.iter().filter(|&&e| e < 0.05).count();
     let correct = errs.iter().filter(|&&e| e < 0.1).count();
     eprintln!("unknown f, close-ups: {fine} of {SCENES} below 0.05, {correct} below 0.1");
-    assert!(fine >= CLOSE_UP_FINE_FLOOR, "unknown f, close-ups: only {fine} of {SCENES} within Eq. 9 < 0.05: {errs:?}");
+    assert!(
+        fine >= CLOSE_UP_FINE_FLOOR,
+        "unknown f, close-ups: only {fine} of {SCENES} within Eq. 9 < 0.05: {errs:?}"
+    );
 }
 
 /// Measured 3 of 8, three models (kallax, frosta, lisabo_round; 2026-12-20, with the screening's
@@ -100,7 +144,6 @@ fn unknown_focal_close_ups_are_found_finely() {
 /// trained at a canonical, weaker perspective). The session is deterministic, so the floor is the
 /// measurement.
 const CLOSE_UP_FINE_FLOOR: usize = 3;
-
 
 /// Two models in one photo: two generated scenes through the same camera (fixed focal length),
 /// objects small and apart; the second scene's visible object pixels are pasted into the first
@@ -111,14 +154,33 @@ fn an_image_with_two_models_finds_both() {
     let photos = val_photos();
     let models = catalog();
     let files: Vec<String> = models.iter().map(|m| format!("{}.glb", m.name)).collect();
-    let scene_models: Vec<SceneModel> = models.iter().zip(&files).map(|(m, f)| SceneModel { name: f, mesh: &m.mesh }).collect();
-    let config = SceneConfig { focal_px: (800.0, 800.0), height_px: (130.0, 200.0), occluded_share: 0.0, ..SceneConfig::default() };
-    let scenes: Vec<_> = (0..12).map(|i| generate(&scene_models, &photos, &config, 7201, i).expect("scene")).collect();
+    let scene_models: Vec<SceneModel> = models
+        .iter()
+        .zip(&files)
+        .map(|(m, f)| SceneModel {
+            name: f,
+            mesh: &m.mesh,
+        })
+        .collect();
+    let config = SceneConfig {
+        focal_px: (800.0, 800.0),
+        height_px: (130.0, 200.0),
+        occluded_share: 0.0,
+        ..SceneConfig::default()
+    };
+    let scenes: Vec<_> = (0..12)
+        .map(|i| generate(&scene_models, &photos, &config, 7201, i).expect("scene"))
+        .collect();
     // The first pair of different models whose boxes are 16 px apart or more.
-    let apart = |a: [f64; 4], b: [f64; 4]| a[2] + 16.0 < b[0] || b[2] + 16.0 < a[0] || a[3] + 16.0 < b[1] || b[3] + 16.0 < a[1];
+    let apart = |a: [f64; 4], b: [f64; 4]| {
+        a[2] + 16.0 < b[0] || b[2] + 16.0 < a[0] || a[3] + 16.0 < b[1] || b[3] + 16.0 < a[1]
+    };
     let (i, j) = (0..scenes.len())
         .flat_map(|i| (i + 1..scenes.len()).map(move |j| (i, j)))
-        .find(|&(i, j)| scenes[i].object.model != scenes[j].object.model && apart(scenes[i].object.bbox, scenes[j].object.bbox))
+        .find(|&(i, j)| {
+            scenes[i].object.model != scenes[j].object.model
+                && apart(scenes[i].object.bbox, scenes[j].object.bbox)
+        })
         .expect("a pair of scenes with separate objects");
     let (a, b) = (&scenes[i], &scenes[j]);
     let mut image = a.image.clone();
@@ -131,15 +193,36 @@ fn an_image_with_two_models_finds_both() {
     }
     let (iw, ih) = image.dimensions();
     for object in [&a.object, &b.object] {
-        let mesh = &models[files.iter().position(|f| *f == object.model).expect("model")].mesh;
-        let photo = Photo { rgb: image.clone(), scale: 1.0, original_width: iw, original_height: ih, exif_focal: None };
-        let options = SessionOptions { focal_px: Some(800.0), model_name: object.model.clone(), ..SessionOptions::default() };
+        let mesh = &models[files
+            .iter()
+            .position(|f| *f == object.model)
+            .expect("model")]
+        .mesh;
+        let photo = Photo {
+            rgb: image.clone(),
+            scale: 1.0,
+            original_width: iw,
+            original_height: ih,
+            exif_focal: None,
+        };
+        let options = SessionOptions {
+            focal_px: Some(800.0),
+            model_name: object.model.clone(),
+            ..SessionOptions::default()
+        };
         let mut session = Session::new(mesh.clone(), photo, options).expect("session");
         let det = session.run(|_| {}).expect("run");
         let best = det.detections.first().expect("a detection");
         let overlap = finepose::score::nms::box_iou(&best.bbox.to_array(), &object.bbox);
-        eprintln!("scenes {i}+{j}: {} boxed with IoU {overlap:.2}", object.model);
-        assert!(overlap >= 0.5, "{} in the two-model image: the top detection's box IoU is {overlap:.2}", object.model);
+        eprintln!(
+            "scenes {i}+{j}: {} boxed with IoU {overlap:.2}",
+            object.model
+        );
+        assert!(
+            overlap >= 0.5,
+            "{} in the two-model image: the top detection's box IoU is {overlap:.2}",
+            object.model
+        );
     }
 }
 
@@ -149,27 +232,49 @@ fn an_image_with_two_models_finds_both() {
 /// from the 22 training photographs only (docs/RESULTS.md), so this is a held-out check.
 #[test]
 fn photos_without_the_object_give_no_confident_detection() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fetched/photos/val");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir).expect("validation photos").filter_map(|e| e.ok().map(|e| e.path())).collect();
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fetched/photos/val");
+    let mut paths: Vec<_> = std::fs::read_dir(&dir)
+        .expect("validation photos")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
     paths.retain(|p| p.extension().is_some_and(|x| x == "jpg" || x == "png"));
     paths.sort();
     let models = catalog();
     let mut worst = (f64::NEG_INFINITY, String::new());
     for p in &paths {
-        let photo = decode_image(&std::fs::read(p).expect("photo"), &DecodeLimits::default()).expect("decode");
+        let photo = decode_image(&std::fs::read(p).expect("photo"), &DecodeLimits::default())
+            .expect("decode");
         let focal = 1.2 * f64::from(photo.original_width.max(photo.original_height));
         for m in &models {
-            let options = SessionOptions { focal_px: Some(focal), ..SessionOptions::default() };
+            let options = SessionOptions {
+                focal_px: Some(focal),
+                ..SessionOptions::default()
+            };
             let mut s = Session::new(m.mesh.clone(), photo.clone(), options).expect("session");
-            let score = s.run(|_| {}).expect("run").detections.first().map_or(f64::NEG_INFINITY, |d| d.score);
-            let name = format!("{} in {}", m.name, p.file_name().unwrap_or_default().to_string_lossy());
+            let score = s
+                .run(|_| {})
+                .expect("run")
+                .detections
+                .first()
+                .map_or(f64::NEG_INFINITY, |d| d.score);
+            let name = format!(
+                "{} in {}",
+                m.name,
+                p.file_name().unwrap_or_default().to_string_lossy()
+            );
             eprintln!("{name}: top score {score:.2}");
             if score > worst.0 {
                 worst = (score, name);
             }
         }
     }
-    assert!(worst.0 < CONFIDENT_SCORE, "{}: a photo without the object scored {:.2}, at or above {CONFIDENT_SCORE}", worst.1, worst.0);
+    assert!(
+        worst.0 < CONFIDENT_SCORE,
+        "{}: a photo without the object scored {:.2}, at or above {CONFIDENT_SCORE}",
+        worst.1,
+        worst.0
+    );
 }
 
 /// Top-1 symmetric Eq. 9 errors on one clean, unoccluded scene per catalog model (batch seed 8101,
@@ -177,18 +282,47 @@ fn photos_without_the_object_give_no_confident_detection() {
 /// little, through the photo list and PNG files), with the true focal length.
 fn catalog_scene_errors(known_focal: bool) -> Vec<(String, f64)> {
     let photos = val_photos();
-    let config = SceneConfig { occluded_share: 0.0, degrade: false, ..SceneConfig::default() };
+    let config = SceneConfig {
+        occluded_share: 0.0,
+        degrade: false,
+        ..SceneConfig::default()
+    };
     catalog()
         .iter()
         .map(|m| {
             let file = format!("{}.glb", m.name);
-            let scene = generate(&[SceneModel { name: &file, mesh: &m.mesh }], &photos, &config, 8101, 0).expect("scene");
+            let scene = generate(
+                &[SceneModel {
+                    name: &file,
+                    mesh: &m.mesh,
+                }],
+                &photos,
+                &config,
+                8101,
+                0,
+            )
+            .expect("scene");
             let (w, h) = scene.image.dimensions();
-            let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
-            let options = SessionOptions { focal_px: known_focal.then_some(scene.object.focal_px), ..SessionOptions::default() };
-            let det = Session::new(m.mesh.clone(), photo, options).expect("session").run(|_| {}).expect("run").clone();
+            let photo = Photo {
+                rgb: scene.image.clone(),
+                scale: 1.0,
+                original_width: w,
+                original_height: h,
+                exif_focal: None,
+            };
+            let options = SessionOptions {
+                focal_px: known_focal.then_some(scene.object.focal_px),
+                ..SessionOptions::default()
+            };
+            let det = Session::new(m.mesh.clone(), photo, options)
+                .expect("session")
+                .run(|_| {})
+                .expect("run")
+                .clone();
             let sym = detect_symmetry(&m.mesh);
-            let err = det.detections.first().map_or(f64::INFINITY, |d| symmetric_pose_error(m.mesh.positions(), &sym, &d.pose, &scene.object.pose));
+            let err = det.detections.first().map_or(f64::INFINITY, |d| {
+                symmetric_pose_error(m.mesh.positions(), &sym, &d.pose, &scene.object.pose)
+            });
             eprintln!("{file}: top-1 error {err:.3}");
             (file, err)
         })
@@ -202,9 +336,21 @@ fn catalog_scene_errors(known_focal: bool) -> Vec<(String, f64)> {
 #[test]
 fn clean_catalog_scenes_are_found_finely_for_several_models() {
     let errs = catalog_scene_errors(true);
-    let fine: Vec<&str> = errs.iter().filter(|(_, e)| *e < 0.05).map(|(m, _)| m.as_str()).collect();
-    eprintln!("f known: {} of {} catalog models below 0.05: {fine:?}", fine.len(), errs.len());
-    assert!(fine.len() >= CATALOG_FINE_KNOWN, "only {} catalog models found within Eq. 9 < 0.05: {errs:?}", fine.len());
+    let fine: Vec<&str> = errs
+        .iter()
+        .filter(|(_, e)| *e < 0.05)
+        .map(|(m, _)| m.as_str())
+        .collect();
+    eprintln!(
+        "f known: {} of {} catalog models below 0.05: {fine:?}",
+        fine.len(),
+        errs.len()
+    );
+    assert!(
+        fine.len() >= CATALOG_FINE_KNOWN,
+        "only {} catalog models found within Eq. 9 < 0.05: {errs:?}",
+        fine.len()
+    );
 }
 
 /// Measured 5 of 9 below 0.05 (lack, billy, kallax, frosta, ivar_chair; 2026-12-16, refinement from
@@ -221,15 +367,43 @@ const CATALOG_FINE_KNOWN: usize = 4;
 fn a_turn_of_a_pose_with_the_wrong_front_finds_the_truth() {
     let photos = val_photos();
     let models = catalog();
-    let m = models.iter().find(|m| m.name == "micke").expect("micke in the catalog");
+    let m = models
+        .iter()
+        .find(|m| m.name == "micke")
+        .expect("micke in the catalog");
     let file = format!("{}.glb", m.name);
-    let config = SceneConfig { occluded_share: 0.0, degrade: false, ..SceneConfig::default() };
-    let scene = generate(&[SceneModel { name: &file, mesh: &m.mesh }], &photos, &config, 7301, 0).expect("scene");
+    let config = SceneConfig {
+        occluded_share: 0.0,
+        degrade: false,
+        ..SceneConfig::default()
+    };
+    let scene = generate(
+        &[SceneModel {
+            name: &file,
+            mesh: &m.mesh,
+        }],
+        &photos,
+        &config,
+        7301,
+        0,
+    )
+    .expect("scene");
     let (w, h) = scene.image.dimensions();
-    let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
-    let wrong = scene.object.pose.turned_about_vertical(&m.mesh.bounds().centre(), std::f64::consts::FRAC_PI_2);
+    let photo = Photo {
+        rgb: scene.image.clone(),
+        scale: 1.0,
+        original_width: w,
+        original_height: h,
+        exif_focal: None,
+    };
+    let wrong = scene
+        .object
+        .pose
+        .turned_about_vertical(&m.mesh.bounds().centre(), std::f64::consts::FRAC_PI_2);
     let sym = detect_symmetry(&m.mesh);
-    let err = |d: &finepose::eval::contract::Detection| symmetric_pose_error(m.mesh.positions(), &sym, &d.pose, &scene.object.pose);
+    let err = |d: &finepose::eval::contract::Detection| {
+        symmetric_pose_error(m.mesh.positions(), &sym, &d.pose, &scene.object.pose)
+    };
     let run = |turn_parents: usize| {
         let options = SessionOptions {
             focal_px: Some(scene.object.focal_px),
@@ -240,17 +414,42 @@ fn a_turn_of_a_pose_with_the_wrong_front_finds_the_truth() {
             turn_parents,
             ..SessionOptions::default()
         };
-        let det = Session::new(m.mesh.clone(), photo.clone(), options).expect("session").run(|_| {}).expect("run").clone();
-        det.detections.iter().map(|d| (err(d), d.score)).collect::<Vec<_>>()
+        let det = Session::new(m.mesh.clone(), photo.clone(), options)
+            .expect("session")
+            .run(|_| {})
+            .expect("run")
+            .clone();
+        det.detections
+            .iter()
+            .map(|d| (err(d), d.score))
+            .collect::<Vec<_>>()
     };
     let without = run(0);
     eprintln!("without turns: {without:?}");
-    assert!(without.iter().all(|&(e, _)| e > 0.1), "the control: the refinement alone found the truth from the wrong front: {without:?}");
+    assert!(
+        without.iter().all(|&(e, _)| e > 0.1),
+        "the control: the refinement alone found the truth from the wrong front: {without:?}"
+    );
     let with = run(1);
     eprintln!("with turns: {with:?}");
     let (start_err, start_score) = with[0];
-    assert!(start_err > 0.1, "the user's start comes first and stays wrong: {with:?}");
-    let best = with.iter().skip(1).copied().fold((f64::INFINITY, f64::NEG_INFINITY), |a, b| if b.0 < a.0 { b } else { a });
-    assert!(best.0 < 0.05, "no turn refined to within Eq. 9 0.05 of the truth: {with:?}");
-    assert!(best.1 > start_score, "the truth, found by a turn, verifies below the wrong start: {with:?}");
+    assert!(
+        start_err > 0.1,
+        "the user's start comes first and stays wrong: {with:?}"
+    );
+    let best = with
+        .iter()
+        .skip(1)
+        .copied()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, b| {
+            if b.0 < a.0 { b } else { a }
+        });
+    assert!(
+        best.0 < 0.05,
+        "no turn refined to within Eq. 9 0.05 of the truth: {with:?}"
+    );
+    assert!(
+        best.1 > start_score,
+        "the truth, found by a turn, verifies below the wrong start: {with:?}"
+    );
 }

@@ -10,6 +10,9 @@ fn bundled_models_equal_the_catalog() {
     for m in catalog() {
         let path = format!("{dir}/{}.glb", m.name);
         let bundled = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-        assert!(bundled == write_glb(&m.mesh, m.name), "{path} is stale: run `finepose models --out www/assets/models`");
+        assert!(
+            bundled == write_glb(&m.mesh, m.name),
+            "{path} is stale: run `finepose models --out www/assets/models`"
+        );
     }
 }

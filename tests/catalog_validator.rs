@@ -14,7 +14,11 @@ fn every_catalog_model_passes_the_khronos_validator() {
     std::fs::create_dir_all(&dir).unwrap();
     let models = catalog();
     for m in &models {
-        std::fs::write(dir.join(format!("{}.glb", m.name)), write_glb(&m.mesh, m.name)).unwrap();
+        std::fs::write(
+            dir.join(format!("{}.glb", m.name)),
+            write_glb(&m.mesh, m.name),
+        )
+        .unwrap();
     }
     let out = Command::new("node")
         .arg(format!("{root}/tests/validate_models.mjs"))
@@ -26,6 +30,12 @@ fn every_catalog_model_passes_the_khronos_validator() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     println!("{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
-    assert!(out.status.success(), "the glTF-Validator found errors (or is missing: run npm install):\n{stdout}\n{stderr}");
-    assert!(stdout.contains(&format!("{} files: 0 errors", models.len())), "{stdout}");
+    assert!(
+        out.status.success(),
+        "the glTF-Validator found errors (or is missing: run npm install):\n{stdout}\n{stderr}"
+    );
+    assert!(
+        stdout.contains(&format!("{} files: 0 errors", models.len())),
+        "{stdout}"
+    );
 }

@@ -8,8 +8,8 @@
 #![cfg(not(target_arch = "wasm32"))] // native tests (files, processes); tests/wasm.rs runs in Node
 
 use finepose::eval::{
-    BBox, Detection, Detections, EvalModel, EvalOptions, GroundTruth, GtObject, SymmetryKind, VerticalSymmetry, dataset, evaluate,
-    write_detections, write_ground_truth,
+    BBox, Detection, Detections, EvalModel, EvalOptions, GroundTruth, GtObject, SymmetryKind,
+    VerticalSymmetry, dataset, evaluate, write_detections, write_ground_truth,
 };
 use finepose::geometry::camera::{ModelToCamera, Orbit};
 use finepose::geometry::{Point3, Vector3, exp_so3};
@@ -23,31 +23,62 @@ fn random_model(rng: &mut Pcg32, order: u32) -> EvalModel {
     let (ax, az) = (0.1, -0.05);
     let mut vertices = vec![];
     for _ in 0..12 {
-        let p = Vector3::new(rng.uniform(-0.5, 0.5), rng.uniform(0.0, 0.8), rng.uniform(-0.4, 0.4));
+        let p = Vector3::new(
+            rng.uniform(-0.5, 0.5),
+            rng.uniform(0.0, 0.8),
+            rng.uniform(-0.4, 0.4),
+        );
         for j in 0..order {
-            let r = finepose::geometry::axis_angle(&Vector3::y(), std::f64::consts::TAU * j as f64 / order as f64);
+            let r = finepose::geometry::axis_angle(
+                &Vector3::y(),
+                std::f64::consts::TAU * j as f64 / order as f64,
+            );
             vertices.push(Point3::from(Vector3::new(ax, 0.0, az) + r * p));
         }
     }
-    let kind = if order > 1 { SymmetryKind::Discrete(order) } else { SymmetryKind::None };
-    EvalModel { vertices, symmetry: VerticalSymmetry { kind, axis_x: ax, axis_z: az } }
+    let kind = if order > 1 {
+        SymmetryKind::Discrete(order)
+    } else {
+        SymmetryKind::None
+    };
+    EvalModel {
+        vertices,
+        symmetry: VerticalSymmetry {
+            kind,
+            axis_x: ax,
+            axis_z: az,
+        },
+    }
 }
 
 fn random_box(rng: &mut Pcg32) -> BBox {
     let (x, y) = (rng.uniform(0.0, 500.0), rng.uniform(0.0, 350.0));
-    BBox { x0: x, y0: y, x1: x + rng.uniform(40.0, 140.0), y1: y + rng.uniform(40.0, 130.0) }
+    BBox {
+        x0: x,
+        y0: y,
+        x1: x + rng.uniform(40.0, 140.0),
+        y1: y + rng.uniform(40.0, 130.0),
+    }
 }
 
 fn jitter_box(rng: &mut Pcg32, b: &BBox, px: f64) -> BBox {
     let mut d = || rng.uniform(-px, px);
     let (x0, y0) = (b.x0 + d(), b.y0 + d());
-    BBox { x0, y0, x1: (b.x1 + d()).max(x0), y1: (b.y1 + d()).max(y0) }
+    BBox {
+        x0,
+        y0,
+        x1: (b.x1 + d()).max(x0),
+        y1: (b.y1 + d()).max(y0),
+    }
 }
 
 fn perturbed(rng: &mut Pcg32, pose: &ModelToCamera, scale: f64) -> ModelToCamera {
     let w = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * scale;
     let dt = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * scale * 2.0;
-    ModelToCamera { rotation: exp_so3(&w) * pose.rotation, translation: pose.translation + dt }
+    ModelToCamera {
+        rotation: exp_so3(&w) * pose.rotation,
+        translation: pose.translation + dt,
+    }
 }
 
 fn write_set(dir: &Path, rng: &mut Pcg32, names: &[String]) {
@@ -64,10 +95,25 @@ fn write_set(dir: &Path, rng: &mut Pcg32, names: &[String]) {
                 distance_m: rng.uniform(2.0, 5.0),
                 target: Point3::new(rng.uniform(-0.5, 0.5), 0.3, rng.uniform(-0.5, 0.5)),
             });
-            objects.push(GtObject { model, pose, focal_px: 700.0, bbox: random_box(rng), visible_fraction: rng.uniform(0.4, 1.0) });
+            objects.push(GtObject {
+                model,
+                pose,
+                focal_px: 700.0,
+                bbox: random_box(rng),
+                visible_fraction: rng.uniform(0.4, 1.0),
+            });
         }
-        let gt = GroundTruth { image: format!("{i:04}.png"), width: 640, height: 480, objects };
-        std::fs::write(dir.join("gt").join(format!("{i:04}.json")), write_ground_truth(&gt).unwrap()).unwrap();
+        let gt = GroundTruth {
+            image: format!("{i:04}.png"),
+            width: 640,
+            height: 480,
+            objects,
+        };
+        std::fs::write(
+            dir.join("gt").join(format!("{i:04}.json")),
+            write_ground_truth(&gt).unwrap(),
+        )
+        .unwrap();
         if rng.chance(0.1) {
             continue; // no detection file for this image
         }
@@ -79,23 +125,52 @@ fn write_set(dir: &Path, rng: &mut Pcg32, names: &[String]) {
                 let mut pose = perturbed(rng, &o.pose, scale);
                 if rng.chance(0.3) {
                     // Half a turn about the models' symmetry axis (equivalent for the 2- and 4-fold models).
-                    pose = VerticalSymmetry { kind: SymmetryKind::None, axis_x: 0.1, axis_z: -0.05 }.turned(&pose, std::f64::consts::PI);
+                    pose = VerticalSymmetry {
+                        kind: SymmetryKind::None,
+                        axis_x: 0.1,
+                        axis_z: -0.05,
+                    }
+                    .turned(&pose, std::f64::consts::PI);
                 }
-                let model = if rng.chance(0.15) { names[rng.below(names.len() as u32) as usize].clone() } else { o.model.clone() };
+                let model = if rng.chance(0.15) {
+                    names[rng.below(names.len() as u32) as usize].clone()
+                } else {
+                    o.model.clone()
+                };
                 let px = [2.0, 10.0, 40.0][rng.below(3) as usize];
                 let bbox = jitter_box(rng, &o.bbox, px);
                 // Scores on a coarse grid so that ties happen.
                 let score = (rng.uniform(0.0, 2.0) * 5.0).round() / 5.0;
-                detections.push(Detection { model, score, pose, focal_px: 700.0, bbox });
+                detections.push(Detection {
+                    model,
+                    score,
+                    pose,
+                    focal_px: 700.0,
+                    bbox,
+                });
             }
         }
         if rng.chance(0.3) {
             // A stray detection where nothing is.
             let pose = ModelToCamera::look_at(&Orbit::default());
-            detections.push(Detection { model: names[0].clone(), score: 1.0, pose, focal_px: 700.0, bbox: random_box(rng) });
+            detections.push(Detection {
+                model: names[0].clone(),
+                score: 1.0,
+                pose,
+                focal_px: 700.0,
+                bbox: random_box(rng),
+            });
         }
-        let det = Detections { detections, timings_ms: BTreeMap::new(), focal_source: None };
-        std::fs::write(dir.join("det").join(format!("{i:04}.json")), write_detections(&det).unwrap()).unwrap();
+        let det = Detections {
+            detections,
+            timings_ms: BTreeMap::new(),
+            focal_source: None,
+        };
+        std::fs::write(
+            dir.join("det").join(format!("{i:04}.json")),
+            write_detections(&det).unwrap(),
+        )
+        .unwrap();
     }
 }
 
@@ -120,12 +195,20 @@ fn rust_and_numpy_agree_on_a_random_set() {
     let python = std::env::var("FINEPOSE_PYTHON").unwrap_or_else(|_| "python3".to_owned());
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/crosscheck/eval_check.py");
     for seed in [1u64, 2, 3] {
-        let dir = std::env::temp_dir().join(format!("finepose-eval-crosscheck-{}-{seed}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!(
+            "finepose-eval-crosscheck-{}-{seed}",
+            std::process::id()
+        ));
         let _ = std::fs::remove_dir_all(&dir);
         let mut rng = Pcg32::new(seed, 7);
-        let names: Vec<String> = ["chair.glb", "lack.glb", "stool.glb"].map(String::from).to_vec();
-        let models: BTreeMap<String, EvalModel> =
-            names.iter().zip([1, 4, 2]).map(|(n, k)| (n.clone(), random_model(&mut rng, k))).collect();
+        let names: Vec<String> = ["chair.glb", "lack.glb", "stool.glb"]
+            .map(String::from)
+            .to_vec();
+        let models: BTreeMap<String, EvalModel> = names
+            .iter()
+            .zip([1, 4, 2])
+            .map(|(n, k)| (n.clone(), random_model(&mut rng, k)))
+            .collect();
         write_set(&dir, &mut rng, &names);
         let models_json: serde_json::Map<String, serde_json::Value> = models
             .iter()
@@ -138,7 +221,11 @@ fn rust_and_numpy_agree_on_a_random_set() {
                 (n.clone(), serde_json::json!({"vertices": v, "order": order, "axis": [m.symmetry.axis_x, m.symmetry.axis_z]}))
             })
             .collect();
-        std::fs::write(dir.join("models.json"), serde_json::Value::Object(models_json).to_string()).unwrap();
+        std::fs::write(
+            dir.join("models.json"),
+            serde_json::Value::Object(models_json).to_string(),
+        )
+        .unwrap();
 
         let images = dataset::read_dataset(&dir, &dir.join("det")).unwrap();
         let report = evaluate(&images, &models, EvalOptions { symmetric: true }).unwrap();
@@ -161,10 +248,24 @@ fn rust_and_numpy_agree_on_a_random_set() {
         // The set must exercise something: some but not all detections right at 0.1.
         let m = &rust["mean"];
         let ap = m["AP_pose@0.1"].as_f64().unwrap();
-        assert!(ap > 0.05 && ap < 0.95, "seed {seed}: AP_pose@0.1 = {ap}; the random set is too easy or too hard");
-        assert!(m["AP_pose_sym@0.1"].as_f64().unwrap() > ap, "seed {seed}: symmetry should help on the turned detections");
-        let finite_medians = rust["per_model"].as_object().unwrap().values().filter(|f| f["median_err"].is_number()).count();
-        assert!(finite_medians >= 2, "seed {seed}: too few finite medians to compare");
+        assert!(
+            ap > 0.05 && ap < 0.95,
+            "seed {seed}: AP_pose@0.1 = {ap}; the random set is too easy or too hard"
+        );
+        assert!(
+            m["AP_pose_sym@0.1"].as_f64().unwrap() > ap,
+            "seed {seed}: symmetry should help on the turned detections"
+        );
+        let finite_medians = rust["per_model"]
+            .as_object()
+            .unwrap()
+            .values()
+            .filter(|f| f["median_err"].is_number())
+            .count();
+        assert!(
+            finite_medians >= 2,
+            "seed {seed}: too few finite medians to compare"
+        );
         eprintln!("seed {seed}: {}", serde_json::to_string(m).unwrap());
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -16,7 +16,17 @@ use finepose::render::{MeshEdges, NO_FACE, Render, Renderer, fingerprint};
 use finepose::{Camera, Intrinsics, Mesh, ModelToCamera};
 
 fn view(focal: f64, distance: f64) -> PreviewView {
-    PreviewView { azimuth: 30.0, elevation: 20.0, roll: 0.0, distance, focal, width: 96, height: 72, x: 48.0, y: 36.0 }
+    PreviewView {
+        azimuth: 30.0,
+        elevation: 20.0,
+        roll: 0.0,
+        distance,
+        focal,
+        width: 96,
+        height: 72,
+        x: 48.0,
+        y: 36.0,
+    }
 }
 
 /// Every depth is a positive finite number where a face is drawn, infinity elsewhere; every face id
@@ -24,19 +34,35 @@ fn view(focal: f64, distance: f64) -> PreviewView {
 fn assert_clean(mesh: &Mesh, render: &Render, outline: &[f32], what: &str) {
     for (&d, &f) in render.depth.iter().zip(&render.face) {
         if f == NO_FACE {
-            assert_eq!(d, f32::INFINITY, "{what}: depth {d} where nothing was drawn");
+            assert_eq!(
+                d,
+                f32::INFINITY,
+                "{what}: depth {d} where nothing was drawn"
+            );
         } else {
             assert!(d.is_finite() && d > 0.0, "{what}: depth {d} at face {f}");
             assert!((f as usize) < mesh.triangles().len(), "{what}: face {f}");
         }
     }
-    assert!(render.normals().iter().flatten().all(|v| v.is_finite()), "{what}: a normal is not finite");
-    assert!(outline.iter().all(|v| v.is_finite()), "{what}: an outline coordinate is not finite");
+    assert!(
+        render.normals().iter().flatten().all(|v| v.is_finite()),
+        "{what}: a normal is not finite"
+    );
+    assert!(
+        outline.iter().all(|v| v.is_finite()),
+        "{what}: an outline coordinate is not finite"
+    );
 }
 
 fn render_view(mesh: &Mesh, v: &PreviewView) -> (Render, Vec<f32>) {
     let cam = preview_camera(mesh, v).expect("valid sliders");
-    assert!(cam.pose.translation.iter().chain(cam.pose.rotation.iter()).all(|x| x.is_finite()));
+    assert!(
+        cam.pose
+            .translation
+            .iter()
+            .chain(cam.pose.rotation.iter())
+            .all(|x| x.is_finite())
+    );
     let edges = MeshEdges::new(mesh);
     let mut r = Renderer::new();
     let outline = outline_flat(mesh, &edges, &mut r, &cam);
@@ -61,19 +87,41 @@ fn focal_lengths_of_1e_minus_9_and_1e9_give_finite_renders_and_outlines() {
     // A solid box with its centre on the image centre, magnified 1e6 or 1e9 times: every pixel
     // (ground truth: the ray through any pixel hits the box near its centre).
     let mut b = PartsBuilder::new();
-    b.part("box", [cuboid(Point3::new(0.0, 0.0, 0.0), Point3::new(0.4, 0.3, 0.5))]);
+    b.part(
+        "box",
+        [cuboid(
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.4, 0.3, 0.5),
+        )],
+    );
     let cube = b.build().unwrap();
     for focal in [1e6, 1e9] {
         let (render, outline) = render_view(&cube, &view(focal, 3.0));
         assert_clean(&cube, &render, &outline, &format!("box at focal {focal}"));
         assert_eq!(render.covered(), 96 * 72, "focal {focal}");
-        assert!(outline.is_empty(), "no edge is within the view at focal {focal}");
+        assert!(
+            outline.is_empty(),
+            "no edge is within the view at focal {focal}"
+        );
     }
     // And the sliders read back from such cameras are finite.
     for focal in [1e-9, 1e9] {
         let cam = preview_camera(&mesh, &view(focal, 3.0)).unwrap();
         let v = preview_view_of(&mesh, &cam);
-        assert!([v.azimuth, v.elevation, v.roll, v.distance, v.focal, v.x, v.y].iter().all(|x| x.is_finite()), "{v:?}");
+        assert!(
+            [
+                v.azimuth,
+                v.elevation,
+                v.roll,
+                v.distance,
+                v.focal,
+                v.x,
+                v.y
+            ]
+            .iter()
+            .all(|x| x.is_finite()),
+            "{v:?}"
+        );
     }
 }
 
@@ -86,7 +134,14 @@ fn an_object_behind_or_around_the_camera_is_clipped_not_nan() {
     assert_eq!(render.covered(), 0);
     assert!(outline.is_empty());
     // Explicitly behind: t = (0, 0, −5) with R = I.
-    let cam = Camera { intrinsics: Intrinsics::new(500.0, 64, 48).unwrap(), pose: ModelToCamera::new(nalgebra::Matrix3::identity(), nalgebra::Vector3::new(0.0, 0.0, -5.0)).unwrap() };
+    let cam = Camera {
+        intrinsics: Intrinsics::new(500.0, 64, 48).unwrap(),
+        pose: ModelToCamera::new(
+            nalgebra::Matrix3::identity(),
+            nalgebra::Vector3::new(0.0, 0.0, -5.0),
+        )
+        .unwrap(),
+    };
     let mut r = Renderer::new();
     let outline = outline_flat(&mesh, &MeshEdges::new(&mesh), &mut r, &cam);
     assert_clean(&mesh, r.last(), &outline, "t.z = -5");
@@ -100,7 +155,12 @@ fn an_object_behind_or_around_the_camera_is_clipped_not_nan() {
     // projection; it is put at the principal point).
     let cam = preview_camera(&mesh, &view(500.0, 0.0)).unwrap();
     let v = preview_view_of(&mesh, &cam);
-    assert!([v.azimuth, v.elevation, v.roll, v.distance, v.x, v.y].iter().all(|x| x.is_finite()), "{v:?}");
+    assert!(
+        [v.azimuth, v.elevation, v.roll, v.distance, v.x, v.y]
+            .iter()
+            .all(|x| x.is_finite()),
+        "{v:?}"
+    );
     assert_eq!((v.x, v.y, v.distance), (48.0, 36.0, 0.0));
 }
 
@@ -108,13 +168,34 @@ fn an_object_behind_or_around_the_camera_is_clipped_not_nan() {
 fn overflowing_sliders_are_an_error_not_a_nan_pose() {
     let mesh = by_name("lack").unwrap().mesh;
     // Finite, but distance · (pixel offset) / focal overflows f64.
-    let v = PreviewView { x: 1e300, ..view(1e-9, 1e300) };
+    let v = PreviewView {
+        x: 1e300,
+        ..view(1e-9, 1e300)
+    };
     let e = preview_camera(&mesh, &v).unwrap_err();
     assert!(e.to_string().contains("NaN or infinite"), "{e}");
     // Straight up and straight down (the look-at "up" is degenerate there) and wild angles.
-    for (el, az, roll) in [(90.0, 0.0, 0.0), (-90.0, 45.0, 0.0), (89.999999, 1e6, -720.0), (1e15, -1e15, 1e15)] {
-        let (render, outline) = render_view(&mesh, &PreviewView { elevation: el, azimuth: az, roll, ..view(300.0, 3.0) });
-        assert_clean(&mesh, &render, &outline, &format!("elevation {el} azimuth {az} roll {roll}"));
+    for (el, az, roll) in [
+        (90.0, 0.0, 0.0),
+        (-90.0, 45.0, 0.0),
+        (89.999999, 1e6, -720.0),
+        (1e15, -1e15, 1e15),
+    ] {
+        let (render, outline) = render_view(
+            &mesh,
+            &PreviewView {
+                elevation: el,
+                azimuth: az,
+                roll,
+                ..view(300.0, 3.0)
+            },
+        );
+        assert_clean(
+            &mesh,
+            &render,
+            &outline,
+            &format!("elevation {el} azimuth {az} roll {roll}"),
+        );
     }
 }
 
@@ -123,21 +204,55 @@ fn coincident_vertices_and_degenerate_triangles_render_cleanly() {
     // A unit square (two triangles) plus: a triangle with all three corners on one point, one with
     // two coincident corners, a sliver on a line, and a duplicate of the first vertex.
     let p = |x: f64, y: f64, z: f64| Point3::new(x, y, z);
-    let positions = vec![p(0., 0., 0.), p(1., 0., 0.), p(1., 1., 0.), p(0., 1., 0.), p(0.5, 0.5, 0.), p(0.0, 0.0, 0.0), p(2., 0., 0.)];
-    let triangles = vec![[0, 1, 2], [0, 2, 3], [4, 4, 4], [1, 5, 0], [0, 1, 6], [5, 2, 3]];
+    let positions = vec![
+        p(0., 0., 0.),
+        p(1., 0., 0.),
+        p(1., 1., 0.),
+        p(0., 1., 0.),
+        p(0.5, 0.5, 0.),
+        p(0.0, 0.0, 0.0),
+        p(2., 0., 0.),
+    ];
+    let triangles = vec![
+        [0, 1, 2],
+        [0, 2, 3],
+        [4, 4, 4],
+        [1, 5, 0],
+        [0, 1, 6],
+        [5, 2, 3],
+    ];
     let mesh = Mesh::new(positions, triangles, vec![], vec![]).expect("a mesh with some area");
     let edges = MeshEdges::new(&mesh);
     for (el, az) in [(0.0, 0.0), (30.0, 20.0), (89.0, 0.0), (0.0, 90.0)] {
-        let v = PreviewView { elevation: el, azimuth: az, ..view(200.0, 2.0) };
+        let v = PreviewView {
+            elevation: el,
+            azimuth: az,
+            ..view(200.0, 2.0)
+        };
         let cam = preview_camera(&mesh, &v).unwrap();
         let mut r = Renderer::new();
         let outline = outline_flat(&mesh, &edges, &mut r, &cam);
-        assert_clean(&mesh, r.last(), &outline, &format!("degenerate mesh at {el}/{az}"));
+        assert_clean(
+            &mesh,
+            r.last(),
+            &outline,
+            &format!("degenerate mesh at {el}/{az}"),
+        );
         // Degenerate triangles cover nothing: every covered pixel is one of the square's two.
-        assert!(r.last().face.iter().all(|&f| f == NO_FACE || f <= 1 || f == 5), "{el}/{az}");
+        assert!(
+            r.last()
+                .face
+                .iter()
+                .all(|&f| f == NO_FACE || f <= 1 || f == 5),
+            "{el}/{az}"
+        );
     }
     // Seen exactly edge-on, the square has no area on screen.
-    let v = PreviewView { elevation: 0.0, azimuth: 90.0, ..view(200.0, 2.0) };
+    let v = PreviewView {
+        elevation: 0.0,
+        azimuth: 90.0,
+        ..view(200.0, 2.0)
+    };
     let (render, outline) = render_view(&mesh, &v);
     assert_clean(&mesh, &render, &outline, "edge-on");
 }
@@ -147,13 +262,30 @@ fn huge_translations_from_the_facade_are_clipped_not_nan() {
     // The facade accepts any finite pose: 1e300 m away, sideways or along the axis.
     let mesh = by_name("micke").unwrap().mesh;
     let edges = MeshEdges::new(&mesh);
-    for t in [[1e300, 0.0, 1.0], [0.0, 0.0, 1e300], [1e150, -1e150, 1e150], [0.0, 0.0, 1e-300]] {
+    for t in [
+        [1e300, 0.0, 1.0],
+        [0.0, 0.0, 1e300],
+        [1e150, -1e150, 1e150],
+        [0.0, 0.0, 1e-300],
+    ] {
         for focal in [1e-9, 700.0, 1e9] {
-            let pose = ModelToCamera::new(nalgebra::Matrix3::identity(), nalgebra::Vector3::new(t[0], t[1], t[2])).unwrap();
-            let cam = Camera { intrinsics: Intrinsics::new(focal, 64, 48).unwrap(), pose };
+            let pose = ModelToCamera::new(
+                nalgebra::Matrix3::identity(),
+                nalgebra::Vector3::new(t[0], t[1], t[2]),
+            )
+            .unwrap();
+            let cam = Camera {
+                intrinsics: Intrinsics::new(focal, 64, 48).unwrap(),
+                pose,
+            };
             let mut r = Renderer::new();
             let outline = outline_flat(&mesh, &edges, &mut r, &cam);
-            assert_clean(&mesh, r.last(), &outline, &format!("t = {t:?}, focal {focal}"));
+            assert_clean(
+                &mesh,
+                r.last(),
+                &outline,
+                &format!("t = {t:?}, focal {focal}"),
+            );
         }
     }
 }
@@ -161,7 +293,14 @@ fn huge_translations_from_the_facade_are_clipped_not_nan() {
 #[test]
 fn renders_are_bit_identical_run_after_run() {
     let mesh = by_name("kallax").unwrap().mesh;
-    let cam = preview_camera(&mesh, &PreviewView { azimuth: -35.0, ..view(400.0, 3.5) }).unwrap();
+    let cam = preview_camera(
+        &mesh,
+        &PreviewView {
+            azimuth: -35.0,
+            ..view(400.0, 3.5)
+        },
+    )
+    .unwrap();
     let (mut a, mut b) = (Renderer::new(), Renderer::new());
     let first = fingerprint(a.render(&mesh, &cam));
     // A render of something else in between must not leak into the next one (buffers are reused).
@@ -169,5 +308,8 @@ fn renders_are_bit_identical_run_after_run() {
     assert_eq!(fingerprint(a.render(&mesh, &cam)), first);
     assert_eq!(fingerprint(b.render(&mesh, &cam)), first);
     let edges = MeshEdges::new(&mesh);
-    assert_eq!(outline_flat(&mesh, &edges, &mut a, &cam), outline_flat(&mesh, &edges, &mut b, &cam));
+    assert_eq!(
+        outline_flat(&mesh, &edges, &mut a, &cam),
+        outline_flat(&mesh, &edges, &mut b, &cam)
+    );
 }

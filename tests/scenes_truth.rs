@@ -20,31 +20,65 @@ fn scenes_match_their_ground_truth_for_every_catalog_model() {
     let config = SceneConfig::default();
     for (i, (m, name)) in cat.iter().zip(&names).enumerate() {
         // One model per batch so every model is covered; several seeds per model.
-        let models = [SceneModel { name, mesh: &m.mesh }];
+        let models = [SceneModel {
+            name,
+            mesh: &m.mesh,
+        }];
         for index in 0..3u64 {
             let scene = generate(&models, &bgs, &config, 100 + i as u64, index).expect("scene");
             let o = &scene.object;
             let (w, h) = (scene.image.width(), scene.image.height());
             assert_eq!((w, h), (640, 480));
             // Camera ranges.
-            assert!((500.0..=1200.0).contains(&o.focal_px), "focal {}", o.focal_px);
-            let cam = Camera { intrinsics: Intrinsics::new(o.focal_px, w, h).expect("valid"), pose: o.pose };
+            assert!(
+                (500.0..=1200.0).contains(&o.focal_px),
+                "focal {}",
+                o.focal_px
+            );
+            let cam = Camera {
+                intrinsics: Intrinsics::new(o.focal_px, w, h).expect("valid"),
+                pose: o.pose,
+            };
             let r = finepose::render::render(&m.mesh, &cam);
             let full: Vec<u8> = r.face.iter().map(|&f| u8::from(f != u32::MAX)).collect();
-            let inter = full.iter().zip(&scene.full_mask).filter(|(a, b)| **a == 1 && **b == 1).count();
-            let union = full.iter().zip(&scene.full_mask).filter(|(a, b)| **a == 1 || **b == 1).count();
+            let inter = full
+                .iter()
+                .zip(&scene.full_mask)
+                .filter(|(a, b)| **a == 1 && **b == 1)
+                .count();
+            let union = full
+                .iter()
+                .zip(&scene.full_mask)
+                .filter(|(a, b)| **a == 1 || **b == 1)
+                .count();
             let iou = inter as f64 / union.max(1) as f64;
             assert!(iou >= 0.98, "{name} scene {index}: IoU {iou}");
             // The object is wholly inside the frame, 100-400 px tall (projected box of the mesh).
             let b = mask_bbox(&full, w as usize).expect("visible");
-            assert!(b[0] > 0.0 && b[1] > 0.0 && b[2] < w as f64 && b[3] < h as f64, "{name}: {b:?} touches the border");
-            assert!(b[3] - b[1] <= 400.0 + 1.0, "{name}: {} px tall", b[3] - b[1]);
+            assert!(
+                b[0] > 0.0 && b[1] > 0.0 && b[2] < w as f64 && b[3] < h as f64,
+                "{name}: {b:?} touches the border"
+            );
+            assert!(
+                b[3] - b[1] <= 400.0 + 1.0,
+                "{name}: {} px tall",
+                b[3] - b[1]
+            );
             // Visible mask within the full mask; bbox and visible fraction consistent with it.
-            assert!(scene.visible_mask.iter().zip(&scene.full_mask).all(|(v, f)| v <= f));
+            assert!(
+                scene
+                    .visible_mask
+                    .iter()
+                    .zip(&scene.full_mask)
+                    .all(|(v, f)| v <= f)
+            );
             let vis = scene.visible_mask.iter().filter(|&&v| v == 1).count() as f64;
             let all = scene.full_mask.iter().filter(|&&v| v == 1).count() as f64;
             assert!((o.visible_fraction - vis / all).abs() < 1e-12);
-            assert_eq!(Some([o.bbox[0], o.bbox[1], o.bbox[2], o.bbox[3]]), mask_bbox(&scene.visible_mask, w as usize));
+            assert_eq!(
+                Some([o.bbox[0], o.bbox[1], o.bbox[2], o.bbox[3]]),
+                mask_bbox(&scene.visible_mask, w as usize)
+            );
             if scene.notes.occluder.is_none() {
                 assert_eq!(o.visible_fraction, 1.0);
             }
@@ -56,10 +90,19 @@ fn scenes_match_their_ground_truth_for_every_catalog_model() {
 fn a_scene_is_the_same_alone_or_in_a_batch_and_seeds_differ() {
     let cat = catalog();
     let names: Vec<String> = cat.iter().map(|m| format!("{}.glb", m.name)).collect();
-    let models: Vec<SceneModel<'_>> = cat.iter().zip(&names).map(|(m, name)| SceneModel { name, mesh: &m.mesh }).collect();
+    let models: Vec<SceneModel<'_>> = cat
+        .iter()
+        .zip(&names)
+        .map(|(m, name)| SceneModel {
+            name,
+            mesh: &m.mesh,
+        })
+        .collect();
     let bgs = backgrounds();
     let c = SceneConfig::default();
-    let batch: Vec<_> = (0..3).map(|i| generate(&models, &bgs, &c, 7, i).expect("scene")).collect();
+    let batch: Vec<_> = (0..3)
+        .map(|i| generate(&models, &bgs, &c, 7, i).expect("scene"))
+        .collect();
     let alone = generate(&models, &bgs, &c, 7, 2).expect("scene");
     assert_eq!(alone.image, batch[2].image);
     assert_eq!(alone.object, batch[2].object);
@@ -72,12 +115,31 @@ fn a_scene_is_the_same_alone_or_in_a_batch_and_seeds_differ() {
 fn a_third_of_scenes_are_occluded_hiding_10_to_60_percent() {
     let cat = catalog();
     let names: Vec<String> = cat.iter().map(|m| format!("{}.glb", m.name)).collect();
-    let models: Vec<SceneModel<'_>> = cat.iter().zip(&names).map(|(m, name)| SceneModel { name, mesh: &m.mesh }).collect();
+    let models: Vec<SceneModel<'_>> = cat
+        .iter()
+        .zip(&names)
+        .map(|(m, name)| SceneModel {
+            name,
+            mesh: &m.mesh,
+        })
+        .collect();
     let bgs = backgrounds();
-    let c = SceneConfig { degrade: false, ..SceneConfig::default() };
-    let scenes: Vec<_> = (0..30).map(|i| generate(&models, &bgs, &c, 3, i).expect("scene")).collect();
-    let occluded: Vec<_> = scenes.iter().filter(|s| s.notes.occluder.is_some()).collect();
-    assert!((5..=16).contains(&occluded.len()), "{} of 30 occluded", occluded.len());
+    let c = SceneConfig {
+        degrade: false,
+        ..SceneConfig::default()
+    };
+    let scenes: Vec<_> = (0..30)
+        .map(|i| generate(&models, &bgs, &c, 3, i).expect("scene"))
+        .collect();
+    let occluded: Vec<_> = scenes
+        .iter()
+        .filter(|s| s.notes.occluder.is_some())
+        .collect();
+    assert!(
+        (5..=16).contains(&occluded.len()),
+        "{} of 30 occluded",
+        occluded.len()
+    );
     for s in occluded {
         let hidden = 1.0 - s.object.visible_fraction;
         assert!((0.1..=0.6).contains(&hidden), "hidden {hidden}");

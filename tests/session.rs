@@ -11,8 +11,18 @@ use finepose::session::{Session, SessionOptions, Stage, Units};
 fn run(known_focal: bool) -> (String, Vec<Stage>) {
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
     let (w, h) = scene.image.dimensions();
-    let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
-    let options = SessionOptions { model_name: "lack.glb".into(), focal_px: known_focal.then_some(scene.object.focal_px), ..SessionOptions::default() };
+    let photo = Photo {
+        rgb: scene.image.clone(),
+        scale: 1.0,
+        original_width: w,
+        original_height: h,
+        exif_focal: None,
+    };
+    let options = SessionOptions {
+        model_name: "lack.glb".into(),
+        focal_px: known_focal.then_some(scene.object.focal_px),
+        ..SessionOptions::default()
+    };
     let mut s = Session::new(mesh, photo, options).expect("session");
     // One unit per step (`Units(0)`), so that every stage, even a one-unit one, is seen.
     let mut stages = Vec::new();
@@ -26,7 +36,10 @@ fn run(known_focal: bool) -> (String, Vec<Stage>) {
             break;
         }
     }
-    (write_detections(s.result().expect("finished")).expect("writable"), stages)
+    (
+        write_detections(s.result().expect("finished")).expect("writable"),
+        stages,
+    )
 }
 
 #[test]
@@ -35,30 +48,58 @@ fn a_session_is_deterministic_well_formed_and_matches_the_golden_file() {
     let (again, _) = run(true);
     assert_eq!(json, again, "same input and seed, same detections");
     // Every stage is visited, in order.
-    for s in [Stage::Image, Stage::Model, Stage::Detectors, Stage::Correspondences, Stage::Candidates, Stage::Scoring, Stage::Refinement, Stage::Done] {
+    for s in [
+        Stage::Image,
+        Stage::Model,
+        Stage::Detectors,
+        Stage::Correspondences,
+        Stage::Candidates,
+        Stage::Scoring,
+        Stage::Refinement,
+        Stage::Done,
+    ] {
         assert!(stages.contains(&s), "{s:?} missing from {stages:?}");
     }
     assert!(stages.windows(2).all(|w| w[0] < w[1]), "{stages:?}");
     let det = read_detections(json.as_bytes(), "session").expect("valid detections JSON");
     assert!(!det.detections.is_empty());
-    assert!(det.detections.windows(2).all(|w| w[0].score >= w[1].score), "sorted best first");
+    assert!(
+        det.detections.windows(2).all(|w| w[0].score >= w[1].score),
+        "sorted best first"
+    );
     for d in &det.detections {
         assert_eq!(d.model, "lack.glb");
-        assert!(d.bbox.x0 >= 0.0 && d.bbox.y0 >= 0.0 && d.bbox.x1 <= 640.0 && d.bbox.y1 <= 480.0 && d.bbox.area() > 0.0);
+        assert!(
+            d.bbox.x0 >= 0.0
+                && d.bbox.y0 >= 0.0
+                && d.bbox.x1 <= 640.0
+                && d.bbox.y1 <= 480.0
+                && d.bbox.area() > 0.0
+        );
     }
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/truth/session_lack.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/truth/session_lack.json"
+    );
     if std::env::var_os("REGENERATE").is_some() {
         std::fs::write(path, &json).expect("write golden");
     }
     let golden = std::fs::read_to_string(path).expect("golden file (REGENERATE=1 writes it)");
-    assert_eq!(golden, json, "the pipeline's output changed: if on purpose, REGENERATE=1 cargo test --release --test session");
+    assert_eq!(
+        golden, json,
+        "the pipeline's output changed: if on purpose, REGENERATE=1 cargo test --release --test session"
+    );
 }
 
 #[test]
 fn unknown_focal_runs_and_reports_a_focal_length() {
     let (json, _) = run(false);
     let det = read_detections(json.as_bytes(), "session").expect("valid");
-    assert!(det.detections.iter().all(|d| d.focal_px > 100.0 && d.focal_px < 5000.0));
+    assert!(
+        det.detections
+            .iter()
+            .all(|d| d.focal_px > 100.0 && d.focal_px < 5000.0)
+    );
 }
 
 #[test]
@@ -66,16 +107,31 @@ fn a_session_started_from_a_nearby_pose_returns_a_correct_pose() {
     // The labelling tool's "refine with the detector": a start 2° and 3 cm off the truth.
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
     let (w, h) = scene.image.dimensions();
-    let photo = Photo { rgb: scene.image.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
+    let photo = Photo {
+        rgb: scene.image.clone(),
+        scale: 1.0,
+        original_width: w,
+        original_height: h,
+        exif_focal: None,
+    };
     let truth = scene.object.pose;
     let nudge = finepose::geometry::exp_so3(&finepose::geometry::Vector3::new(0.02, -0.025, 0.01));
-    let start = finepose::ModelToCamera { rotation: nudge * truth.rotation, translation: truth.translation + finepose::geometry::Vector3::new(0.03, -0.02, 0.03) };
+    let start = finepose::ModelToCamera {
+        rotation: nudge * truth.rotation,
+        translation: truth.translation + finepose::geometry::Vector3::new(0.03, -0.02, 0.03),
+    };
     let vertices = mesh.positions().to_vec();
     // LACK's top is square: a quarter turn is the same table (the symmetric Eq. 9).
     let sym = finepose::eval::symmetry::detect_symmetry(&mesh);
-    let err = |p: &finepose::ModelToCamera| finepose::eval::symmetry::symmetric_pose_error(&vertices, &sym, p, &truth);
+    let err = |p: &finepose::ModelToCamera| {
+        finepose::eval::symmetry::symmetric_pose_error(&vertices, &sym, p, &truth)
+    };
     let before = err(&start);
-    let options = SessionOptions { focal_px: Some(scene.object.focal_px), initial: Some((start, scene.object.focal_px)), ..SessionOptions::default() };
+    let options = SessionOptions {
+        focal_px: Some(scene.object.focal_px),
+        initial: Some((start, scene.object.focal_px)),
+        ..SessionOptions::default()
+    };
     let mut s = Session::new(mesh, photo, options).expect("session");
     let det = s.run(|_| {}).expect("run");
     for d in &det.detections {
@@ -83,8 +139,15 @@ fn a_session_started_from_a_nearby_pose_returns_a_correct_pose() {
     }
     let top = det.detections.first().expect("a detection");
     let after = err(&top.pose);
-    eprintln!("Eq. 9: start {before:.4}, top detection {after:.4}; truth up {:.3}, camera height {:.3}", -truth.rotation[(1, 1)], -(truth.rotation.transpose() * truth.translation).y);
+    eprintln!(
+        "Eq. 9: start {before:.4}, top detection {after:.4}; truth up {:.3}, camera height {:.3}",
+        -truth.rotation[(1, 1)],
+        -(truth.rotation.transpose() * truth.translation).y
+    );
     assert!(before > 0.02, "the start must be off ({before})");
     // The start is always refined and verified; the top detection must be a correct pose.
-    assert!(after < 0.05, "top detection from a nearby start: {before:.4} -> {after:.4}");
+    assert!(
+        after < 0.05,
+        "top detection from a nearby start: {before:.4} -> {after:.4}"
+    );
 }

@@ -40,7 +40,8 @@ fn stages_json(photo: &str, n: usize) {
     let bench = std::fs::read(photo)
         .map_err(|e| format!("cannot read {photo}: {e} (run scripts/fetch_photos.sh first)"))
         .and_then(|bytes| {
-            let p = finepose::image::decode::decode_image(&bytes, &Default::default()).map_err(|e| e.to_string())?;
+            let p = finepose::image::decode::decode_image(&bytes, &Default::default())
+                .map_err(|e| e.to_string())?;
             finepose::bench::FeatureBench::new(p.rgb).map_err(|e| e.to_string())
         });
     let bench = match bench {
@@ -63,20 +64,36 @@ fn stages_json(photo: &str, n: usize) {
         }
     }
     let (w, h) = bench.size();
-    let map: serde_json::Map<String, serde_json::Value> =
-        stages.iter().zip(times).map(|(s, t)| ((*s).to_owned(), serde_json::json!(t))).collect();
-    println!("{}", serde_json::json!({"photo": photo, "width": w, "height": h, "runs": n, "stages": map}));
+    let map: serde_json::Map<String, serde_json::Value> = stages
+        .iter()
+        .zip(times)
+        .map(|(s, t)| ((*s).to_owned(), serde_json::json!(t)))
+        .collect();
+    println!(
+        "{}",
+        serde_json::json!({"photo": photo, "width": w, "height": h, "runs": n, "stages": map})
+    );
 }
 
 fn main() {
     let mut args: Vec<String> = std::env::args().collect();
     if args.get(1).map(String::as_str) == Some("--json") {
         args.remove(1);
-        let photo = args.get(1).cloned().unwrap_or_else(|| "tests/data/fetched/photos/stuff.jpg".into());
-        let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(21).max(1);
+        let photo = args
+            .get(1)
+            .cloned()
+            .unwrap_or_else(|| "tests/data/fetched/photos/stuff.jpg".into());
+        let n: usize = args
+            .get(2)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(21)
+            .max(1);
         return stages_json(&photo, n);
     }
-    let photo = args.get(1).cloned().unwrap_or_else(|| "tests/data/fetched/photos/stuff.jpg".into());
+    let photo = args
+        .get(1)
+        .cloned()
+        .unwrap_or_else(|| "tests/data/fetched/photos/stuff.jpg".into());
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(21);
     let rgb = match image::open(&photo) {
         Ok(i) => i.to_rgb8(),
@@ -102,25 +119,66 @@ fn main() {
     rows.push(("gaussian σ=1.4", median_ms(n, || gaussian_blur(&g, 1.4)), n));
     rows.push(("sobel", median_ms(n, || sobel(&g)), n));
     rows.push(("canny 50/150", median_ms(n, || canny(&gq, 50.0, 150.0)), n));
-    rows.push(("canny auto (σ=1.4, q=0.9)", median_ms(n, || canny_auto(&g, &CannyParams::default())), n));
-    rows.push(("distance transform", median_ms(n, || distance_transform(&edges)), n));
-    rows.push(("resize (one level)", median_ms(n, || eg.resize_area(small.0, small.1)), n));
+    rows.push((
+        "canny auto (σ=1.4, q=0.9)",
+        median_ms(n, || canny_auto(&g, &CannyParams::default())),
+        n,
+    ));
+    rows.push((
+        "distance transform",
+        median_ms(n, || distance_transform(&edges)),
+        n,
+    ));
+    rows.push((
+        "resize (one level)",
+        median_ms(n, || eg.resize_area(small.0, small.1)),
+        n,
+    ));
     rows.push(("hog 8 px", median_ms(n, || hog(&eg, 8)), n));
-    rows.push(("hog pyramid (5/octave)", median_ms(few, || hog_pyramid(&eg, &PyramidParams::default())), few));
+    rows.push((
+        "hog pyramid (5/octave)",
+        median_ms(few, || hog_pyramid(&eg, &PyramidParams::default())),
+        few,
+    ));
     rows.push(("fine hog 2 px", median_ms(n, || hog(&eg, 2)), n));
     rows.push(("hough lines", median_ms(n, || hough_lines(&edges, &hp)), n));
-    rows.push(("segments (all lines)", median_ms(n, || lines.iter().map(|l| line_segments(&edges, l, 20.0, 3.0).len()).sum::<usize>()), n));
-    rows.push(("superpixels", median_ms(few, || felzenszwalb_rgb(&rgb, &SuperpixelParams::default())), few));
-    rows.push(("lbp 8,1 uniform", median_ms(few, || local_binary_pattern(&g, 8, 1.0, LbpMethod::Uniform)), few));
+    rows.push((
+        "segments (all lines)",
+        median_ms(n, || {
+            lines
+                .iter()
+                .map(|l| line_segments(&edges, l, 20.0, 3.0).len())
+                .sum::<usize>()
+        }),
+        n,
+    ));
+    rows.push((
+        "superpixels",
+        median_ms(few, || felzenszwalb_rgb(&rgb, &SuperpixelParams::default())),
+        few,
+    ));
+    rows.push((
+        "lbp 8,1 uniform",
+        median_ms(few, || local_binary_pattern(&g, 8, 1.0, LbpMethod::Uniform)),
+        few,
+    ));
 
     let python = std::env::var("FINEPOSE_PYTHON").ok().or_else(|| {
-        std::path::Path::new(".venv/bin/python").exists().then(|| ".venv/bin/python".to_string())
+        std::path::Path::new(".venv/bin/python")
+            .exists()
+            .then(|| ".venv/bin/python".to_string())
     });
     let reference: BTreeMap<String, f64> = python
         .and_then(|py| {
-            let out = std::process::Command::new(py).args(["scripts/bench_opencv.py", &photo, &n.to_string()]).output().ok()?;
+            let out = std::process::Command::new(py)
+                .args(["scripts/bench_opencv.py", &photo, &n.to_string()])
+                .output()
+                .ok()?;
             if !out.status.success() {
-                eprintln!("bench_opencv.py failed: {}", String::from_utf8_lossy(&out.stderr));
+                eprintln!(
+                    "bench_opencv.py failed: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
                 return None;
             }
             serde_json::from_slice(&out.stdout).ok()
@@ -134,12 +192,22 @@ fn main() {
         })
     };
     println!("image features on {photo} ({w}×{h}), one thread, median of N runs");
-    println!("{:<28} {:>4} {:>11} {:>13} {:>9}", "stage", "N", "finepose ms", "reference ms", "ratio");
+    println!(
+        "{:<28} {:>4} {:>11} {:>13} {:>9}",
+        "stage", "N", "finepose ms", "reference ms", "ratio"
+    );
     for (name, ms, runs) in rows {
         match alias(name) {
             Some(r) => println!("{name:<28} {runs:>4} {ms:>11.3} {r:>13.3} {:>8.2}×", ms / r),
             None => println!("{name:<28} {runs:>4} {ms:>11.3} {:>13} {:>9}", "–", ""),
         }
     }
-    println!("reference: OpenCV {} one thread (cv2.setNumThreads(1)); superpixels and LBP: scikit-image", if reference.is_empty() { "(not run)" } else { "" });
+    println!(
+        "reference: OpenCV {} one thread (cv2.setNumThreads(1)); superpixels and LBP: scikit-image",
+        if reference.is_empty() {
+            "(not run)"
+        } else {
+            ""
+        }
+    );
 }

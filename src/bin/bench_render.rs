@@ -25,7 +25,14 @@ fn add_box(pos: &mut Vec<Point3>, tris: &mut Vec<[u32; 3]>, min: [f64; 3], max: 
             if i & 4 == 0 { min[2] } else { max[2] },
         ));
     }
-    for q in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3]] {
+    for q in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+    ] {
         tris.push([o + q[0], o + q[1], o + q[2]]);
         tris.push([o + q[0], o + q[2], o + q[3]]);
     }
@@ -35,13 +42,23 @@ fn add_box(pos: &mut Vec<Point3>, tris: &mut Vec<[u32; 3]>, min: [f64; 3], max: 
 fn boxes(n: usize) -> Mesh {
     let (mut pos, mut tris) = (Vec::new(), Vec::new());
     if n == 1 {
-        add_box(&mut pos, &mut tris, [-0.275, 0.0, -0.275], [0.275, 0.45, 0.275]);
+        add_box(
+            &mut pos,
+            &mut tris,
+            [-0.275, 0.0, -0.275],
+            [0.275, 0.45, 0.275],
+        );
     } else {
         let (w, h) = (0.8 / n as f64, 2.0 / n as f64);
         for i in 0..n {
             for j in 0..n {
                 let (x, y) = (-0.4 + i as f64 * w, j as f64 * h);
-                add_box(&mut pos, &mut tris, [x, y, -0.15], [x + w * 0.9, y + h * 0.9, 0.15]);
+                add_box(
+                    &mut pos,
+                    &mut tris,
+                    [x, y, -0.15],
+                    [x + w * 0.9, y + h * 0.9, 0.15],
+                );
             }
         }
     }
@@ -52,15 +69,43 @@ fn boxes(n: usize) -> Mesh {
 fn icosphere(levels: u32) -> Mesh {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut pos: Vec<Vector3> = [
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0], [0.0, -1.0, t], [0.0, 1.0, t],
-        [0.0, -1.0, -t], [0.0, 1.0, -t], [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
     ]
     .iter()
     .map(|p| Vector3::new(p[0], p[1], p[2]).normalize())
     .collect();
     let mut tris: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..levels {
         let mut mid = std::collections::BTreeMap::new();
@@ -72,12 +117,19 @@ fn icosphere(levels: u32) -> Mesh {
             })
         };
         for [a, b, c] in tris {
-            let (ab, bc, ca) = (midpoint(a, b, &mut pos), midpoint(b, c, &mut pos), midpoint(c, a, &mut pos));
+            let (ab, bc, ca) = (
+                midpoint(a, b, &mut pos),
+                midpoint(b, c, &mut pos),
+                midpoint(c, a, &mut pos),
+            );
             next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
         }
         tris = next;
     }
-    let pos = pos.iter().map(|p| Point3::new(p.x * 0.4, p.y * 0.4 + 0.4, p.z * 0.4)).collect();
+    let pos = pos
+        .iter()
+        .map(|p| Point3::new(p.x * 0.4, p.y * 0.4 + 0.4, p.z * 0.4))
+        .collect();
     Mesh::new(pos, tris, vec![], vec![]).expect("a valid mesh")
 }
 
@@ -132,10 +184,18 @@ fn catalog_json(passes: usize) {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("--json") {
-        let passes = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(5usize).max(1);
+        let passes = args
+            .get(1)
+            .and_then(|a| a.parse().ok())
+            .unwrap_or(5usize)
+            .max(1);
         return catalog_json(passes);
     }
-    let runs: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(50).max(1);
+    let runs: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(50)
+        .max(1);
     let meshes = [
         ("box", boxes(1)),
         ("9×9 boxes", boxes(9)),
@@ -146,8 +206,13 @@ fn main() {
         ("icosphere 7", icosphere(7)),
     ];
     let k = Intrinsics::new(600.0, 640, 480).expect("valid intrinsics");
-    println!("640 × 480, ms per call: median (minimum) of {runs} runs; poses orbit the model at 2.5 m");
-    println!("{:<14} {:>9} {:>9} {:>17} {:>17} {:>17}", "mesh", "triangles", "covered", "render", "edge map", "outline");
+    println!(
+        "640 × 480, ms per call: median (minimum) of {runs} runs; poses orbit the model at 2.5 m"
+    );
+    println!(
+        "{:<14} {:>9} {:>9} {:>17} {:>17} {:>17}",
+        "mesh", "triangles", "covered", "render", "edge map", "outline"
+    );
     let mut renderer = Renderer::new();
     for (name, mesh) in &meshes {
         let edges = MeshEdges::new(mesh);
@@ -161,7 +226,10 @@ fn main() {
                 distance_m: 2.5,
                 target: Point3::new(0.0, 0.5, 0.0),
             });
-            let cam = Camera { intrinsics: k, pose };
+            let cam = Camera {
+                intrinsics: k,
+                pose,
+            };
             let t0 = Instant::now();
             let r = renderer.render(mesh, &cam);
             tr.push(t0.elapsed().as_secs_f64() * 1e3);

@@ -14,14 +14,29 @@ use finepose::search::{Correspondence, FocalMode, Search, SearchCamera, SearchCo
 fn scene(rng: &mut Pcg32, n: usize) -> (ModelToCamera, Vec<PointMatch>) {
     let pose = ModelToCamera {
         rotation: exp_so3(&Vector3::new(rng.normal(), rng.normal(), rng.normal())),
-        translation: Vector3::new(rng.uniform(-0.4, 0.4), rng.uniform(-0.3, 0.3), rng.uniform(2.5, 6.0)),
+        translation: Vector3::new(
+            rng.uniform(-0.4, 0.4),
+            rng.uniform(-0.3, 0.3),
+            rng.uniform(2.5, 6.0),
+        ),
     };
-    let k = Intrinsics { focal_px: 800.0, width: 640, height: 480 };
+    let k = Intrinsics {
+        focal_px: 800.0,
+        width: 640,
+        height: 480,
+    };
     let m = (0..n)
         .map(|_| {
-            let x = Point3::new(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
+            let x = Point3::new(
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(-0.5, 0.5),
+            );
             let p = k.project_unchecked(&pose.apply(&x));
-            PointMatch { model_xyz: x, pixel: Point2::new(p.x + 0.5 * rng.normal(), p.y + 0.5 * rng.normal()) }
+            PointMatch {
+                model_xyz: x,
+                pixel: Point2::new(p.x + 0.5 * rng.normal(), p.y + 0.5 * rng.normal()),
+            }
         })
         .collect();
     (pose, m)
@@ -32,12 +47,19 @@ fn time<F: FnMut()>(label: &str, reps: usize, mut f: F) {
     for _ in 0..reps {
         f();
     }
-    println!("{label:<44} {:>10.2} µs", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
+    println!(
+        "{label:<44} {:>10.2} µs",
+        t.elapsed().as_secs_f64() * 1e6 / reps as f64
+    );
 }
 
 fn main() {
     let mut rng = Pcg32::new(1, 1);
-    let k = Intrinsics { focal_px: 800.0, width: 640, height: 480 };
+    let k = Intrinsics {
+        focal_px: 800.0,
+        width: 640,
+        height: 480,
+    };
     let scenes: Vec<_> = (0..200).map(|_| scene(&mut rng, 30)).collect();
     let mut i = 0;
     let mut next = || {
@@ -57,31 +79,85 @@ fn main() {
     let range = FocalRange::for_image(640, 480);
     time("PnP unknown f, 6 points (sweep + LM)", 500, || {
         let (_, m) = next();
-        let _ = std::hint::black_box(solve_pnp_unknown_focal(&m[..6], 640, 480, &range, Robust::None));
+        let _ = std::hint::black_box(solve_pnp_unknown_focal(
+            &m[..6],
+            640,
+            480,
+            &range,
+            Robust::None,
+        ));
     });
     time("LM known f, 30 points, Huber", 5_000, || {
         let (pose, m) = next();
-        let start = ModelToCamera { rotation: exp_so3(&Vector3::new(0.02, -0.01, 0.03)) * pose.rotation, translation: pose.translation * 1.02 };
-        std::hint::black_box(refine(m, &[], &start, &k, &LmOptions::default().robust(Robust::Huber { scale_px: 2.0 })));
+        let start = ModelToCamera {
+            rotation: exp_so3(&Vector3::new(0.02, -0.01, 0.03)) * pose.rotation,
+            translation: pose.translation * 1.02,
+        };
+        std::hint::black_box(refine(
+            m,
+            &[],
+            &start,
+            &k,
+            &LmOptions::default().robust(Robust::Huber { scale_px: 2.0 }),
+        ));
     });
     time("LM free f, 30 points, Huber", 5_000, || {
         let (pose, m) = next();
-        let start = ModelToCamera { rotation: exp_so3(&Vector3::new(0.02, -0.01, 0.03)) * pose.rotation, translation: pose.translation * 1.02 };
-        std::hint::black_box(refine(m, &[], &start, &k, &LmOptions::default().free_focal(true).robust(Robust::Huber { scale_px: 2.0 })));
+        let start = ModelToCamera {
+            rotation: exp_so3(&Vector3::new(0.02, -0.01, 0.03)) * pose.rotation,
+            translation: pose.translation * 1.02,
+        };
+        std::hint::black_box(refine(
+            m,
+            &[],
+            &start,
+            &k,
+            &LmOptions::default()
+                .free_focal(true)
+                .robust(Robust::Huber { scale_px: 2.0 }),
+        ));
     });
     // RANSAC: 30 points × 10 detections each (1 true, 9 clutter), as from top-10 detectors (Fig. 6).
-    for (label, focal) in [("known f", FocalMode::Known(800.0)), ("unknown f", FocalMode::Unknown(range))] {
+    for (label, focal) in [
+        ("known f", FocalMode::Known(800.0)),
+        ("unknown f", FocalMode::Unknown(range)),
+    ] {
         let mut corr = Vec::new();
         let (_, m) = &scenes[0];
         for (id, pm) in m.iter().enumerate() {
             for d in 0..10 {
-                let pixel = if d == 0 { pm.pixel } else { Point2::new(rng.uniform(0.0, 640.0), rng.uniform(0.0, 480.0)) };
-                corr.push(Correspondence { point: id, model_xyz: pm.model_xyz, pixel, score: 1.0 });
+                let pixel = if d == 0 {
+                    pm.pixel
+                } else {
+                    Point2::new(rng.uniform(0.0, 640.0), rng.uniform(0.0, 480.0))
+                };
+                corr.push(Correspondence {
+                    point: id,
+                    model_xyz: pm.model_xyz,
+                    pixel,
+                    score: 1.0,
+                });
             }
         }
-        let camera = SearchCamera { width: 640, height: 480, focal };
-        let config = SearchConfig::default().max_candidates(2000).max_iterations(3000).min_inliers(4);
-        let mut search = Search::new(corr, Vec::new(), None, camera, Vec::new(), config, Pcg32::new(3, 3)).expect("valid search");
+        let camera = SearchCamera {
+            width: 640,
+            height: 480,
+            focal,
+        };
+        let config = SearchConfig::default()
+            .max_candidates(2000)
+            .max_iterations(3000)
+            .min_inliers(4);
+        let mut search = Search::new(
+            corr,
+            Vec::new(),
+            None,
+            camera,
+            Vec::new(),
+            config,
+            Pcg32::new(3, 3),
+        )
+        .expect("valid search");
         let t = Instant::now();
         while !search.step(256) {}
         let s = t.elapsed().as_secs_f64();

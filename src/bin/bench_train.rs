@@ -50,7 +50,11 @@ fn run(passes: usize) -> Result<Vec<serde_json::Value>, finepose::Error> {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let json = args.first().map(String::as_str) == Some("--json");
-    let passes = args.get(usize::from(json)).and_then(|a| a.parse().ok()).unwrap_or(5usize).max(1);
+    let passes = args
+        .get(usize::from(json))
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(5usize)
+        .max(1);
     let models = match run(passes) {
         Ok(m) => m,
         Err(e) => {
@@ -59,13 +63,31 @@ fn main() {
         }
     };
     if json {
-        println!("{}", serde_json::json!({ "passes": passes, "models": models }));
+        println!(
+            "{}",
+            serde_json::json!({ "passes": passes, "models": models })
+        );
         return;
     }
     println!("detector training at model load, ms: median of {passes} passes, one thread");
-    println!("{:<12} {:>9} {:>6} {:>8} {:>9} {:>8} {:>8} {:>10} {:>8}", "model", "triangles", "points", "clusters", "templates", "setup", "factor", "templates", "total");
+    println!(
+        "{:<12} {:>9} {:>6} {:>8} {:>9} {:>8} {:>8} {:>10} {:>8}",
+        "model",
+        "triangles",
+        "points",
+        "clusters",
+        "templates",
+        "setup",
+        "factor",
+        "templates",
+        "total"
+    );
     for m in &models {
-        let list = |k: &str| m[k].as_array().map(|a| a.iter().filter_map(|v| v.as_f64()).collect::<Vec<_>>()).unwrap_or_default();
+        let list = |k: &str| {
+            m[k].as_array()
+                .map(|a| a.iter().filter_map(|v| v.as_f64()).collect::<Vec<_>>())
+                .unwrap_or_default()
+        };
         let (s, f, t) = (list("setup_ms"), list("factor_ms"), list("templates_ms"));
         let total: Vec<f64> = (0..s.len()).map(|i| s[i] + f[i] + t[i]).collect();
         println!(

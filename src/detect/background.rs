@@ -47,7 +47,9 @@ pub enum BackgroundError {
         expected: u64,
     },
     /// The file is shorter or longer than its header says.
-    #[error("the background-statistics file is {found} bytes long, but its header calls for {expected}")]
+    #[error(
+        "the background-statistics file is {found} bytes long, but its header calls for {expected}"
+    )]
     BadLength {
         /// Bytes present.
         found: usize,
@@ -61,7 +63,9 @@ pub enum BackgroundError {
     #[error("no HOG cells to average: the photographs are too small or there are none")]
     NoCells,
     /// A template larger than the stored offsets allow.
-    #[error("a template of {w}×{h} cells needs offsets up to {need}, but the statistics stop at {have}")]
+    #[error(
+        "a template of {w}×{h} cells needs offsets up to {need}, but the statistics stop at {have}"
+    )]
     TemplateTooLarge {
         /// Template width in cells.
         w: u32,
@@ -99,7 +103,11 @@ fn offset_index(dx: i32, dy: i32, d: i32) -> Option<usize> {
         return None;
     }
     let w = (2 * d + 1) as usize;
-    Some(if dy == 0 { dx as usize } else { (d as usize + 1) + (dy as usize - 1) * w + (dx + d) as usize })
+    Some(if dy == 0 {
+        dx as usize
+    } else {
+        (d as usize + 1) + (dy as usize - 1) * w + (dx + d) as usize
+    })
 }
 
 fn stored_offsets(d: u32) -> usize {
@@ -124,7 +132,9 @@ impl BackgroundStats {
             Some(i) => (i, a, b),
             None => (offset_index(-dx, -dy, d)?, b, a),
         };
-        self.gamma.get(i * HOG_DIMS * HOG_DIMS + a * HOG_DIMS + b).copied()
+        self.gamma
+            .get(i * HOG_DIMS * HOG_DIMS + a * HOG_DIMS + b)
+            .copied()
     }
 
     /// The 31 × 31 block Γ(dx, dy) row-major, any sign of the offset.
@@ -142,7 +152,14 @@ impl BackgroundStats {
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(HEADER + 4 * (self.mean.len() + self.gamma.len()));
         out.extend_from_slice(MAGIC);
-        for v in [VERSION, HOG_DIMS as u32, self.max_offset, self.sbin, self.levels_per_octave, self.photos] {
+        for v in [
+            VERSION,
+            HOG_DIMS as u32,
+            self.max_offset,
+            self.sbin,
+            self.levels_per_octave,
+            self.photos,
+        ] {
             out.extend_from_slice(&v.to_le_bytes());
         }
         out.extend_from_slice(&self.cells.to_le_bytes());
@@ -155,30 +172,58 @@ impl BackgroundStats {
     /// Reads and validates the file format (module docs).
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, BackgroundError> {
         if bytes.len() < HEADER {
-            return Err(BackgroundError::BadLength { found: bytes.len(), expected: HEADER });
+            return Err(BackgroundError::BadLength {
+                found: bytes.len(),
+                expected: HEADER,
+            });
         }
         if &bytes[0..4] != MAGIC {
             return Err(BackgroundError::BadMagic);
         }
-        let u = |i: usize| u32::from_le_bytes([bytes[4 + 4 * i], bytes[5 + 4 * i], bytes[6 + 4 * i], bytes[7 + 4 * i]]);
+        let u = |i: usize| {
+            u32::from_le_bytes([
+                bytes[4 + 4 * i],
+                bytes[5 + 4 * i],
+                bytes[6 + 4 * i],
+                bytes[7 + 4 * i],
+            ])
+        };
         let (version, dims, max_offset, sbin, lpo, photos) = (u(0), u(1), u(2), u(3), u(4), u(5));
         let mut c = [0u8; 8];
         c.copy_from_slice(&bytes[28..36]);
         let cells = u64::from_le_bytes(c);
-        for (what, found, expected) in [("version", version, VERSION), ("cell dimension", dims, HOG_DIMS as u32), ("cell size", sbin, SBIN)] {
+        for (what, found, expected) in [
+            ("version", version, VERSION),
+            ("cell dimension", dims, HOG_DIMS as u32),
+            ("cell size", sbin, SBIN),
+        ] {
             if found != expected {
-                return Err(BackgroundError::Unsupported { what, found: found as u64, expected: expected as u64 });
+                return Err(BackgroundError::Unsupported {
+                    what,
+                    found: found as u64,
+                    expected: expected as u64,
+                });
             }
         }
         if max_offset > 16 {
-            return Err(BackgroundError::Unsupported { what: "largest offset", found: max_offset as u64, expected: 16 });
+            return Err(BackgroundError::Unsupported {
+                what: "largest offset",
+                found: max_offset as u64,
+                expected: 16,
+            });
         }
         let n = HOG_DIMS + stored_offsets(max_offset) * HOG_DIMS * HOG_DIMS;
         let expected = HEADER + 4 * n;
         if bytes.len() != expected {
-            return Err(BackgroundError::BadLength { found: bytes.len(), expected });
+            return Err(BackgroundError::BadLength {
+                found: bytes.len(),
+                expected,
+            });
         }
-        let values: Vec<f32> = bytes[HEADER..].chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        let values: Vec<f32> = bytes[HEADER..]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
         if values.iter().any(|v| !v.is_finite()) {
             return Err(BackgroundError::BadValue("NaN or infinity"));
         }
@@ -189,11 +234,22 @@ impl BackgroundStats {
         if cells == 0 {
             return Err(BackgroundError::NoCells);
         }
-        Ok(Self { max_offset, sbin, levels_per_octave: lpo, photos, cells, mean, gamma })
+        Ok(Self {
+            max_offset,
+            sbin,
+            levels_per_octave: lpo,
+            photos,
+            cells,
+            mean,
+            gamma,
+        })
     }
 
     /// Statistics over the pyramids of some photographs (each from [`super::photo_pyramid`]).
-    pub fn from_pyramids(pyramids: &[HogPyramid], max_offset: u32) -> Result<Self, BackgroundError> {
+    pub fn from_pyramids(
+        pyramids: &[HogPyramid],
+        max_offset: u32,
+    ) -> Result<Self, BackgroundError> {
         let mut acc = Accumulator::new(max_offset);
         for p in pyramids {
             acc.add(p);
@@ -240,7 +296,9 @@ impl Accumulator {
         for level in &pyramid.levels {
             let m = &level.map;
             let (w, h) = (m.cells_x as i32, m.cells_y as i32);
-            let cell = |x: i32, y: i32| &m.data[((y * w + x) as usize) * HOG_DIMS..((y * w + x) as usize + 1) * HOG_DIMS];
+            let cell = |x: i32, y: i32| {
+                &m.data[((y * w + x) as usize) * HOG_DIMS..((y * w + x) as usize + 1) * HOG_DIMS]
+            };
             for y in 0..h {
                 for x in 0..w {
                     let c = cell(x, y);
@@ -252,8 +310,11 @@ impl Accumulator {
             }
             for dy in 0..=d {
                 for dx in -d..=d {
-                    let Some(k) = offset_index(dx, dy, d) else { continue };
-                    let cross = &mut self.cross[k * HOG_DIMS * HOG_DIMS..(k + 1) * HOG_DIMS * HOG_DIMS];
+                    let Some(k) = offset_index(dx, dy, d) else {
+                        continue;
+                    };
+                    let cross =
+                        &mut self.cross[k * HOG_DIMS * HOG_DIMS..(k + 1) * HOG_DIMS * HOG_DIMS];
                     let mut local = [0.0f32; HOG_DIMS * HOG_DIMS];
                     let mut n = 0u64;
                     for y in 0..h - dy {
@@ -293,14 +354,21 @@ impl Accumulator {
         if self.cells == 0 || self.pairs.contains(&0) {
             return Err(BackgroundError::NoCells);
         }
-        let mean: Vec<f32> = self.sum.iter().map(|s| (s / self.cells as f64) as f32).collect();
+        let mean: Vec<f32> = self
+            .sum
+            .iter()
+            .map(|s| (s / self.cells as f64) as f32)
+            .collect();
         let mut gamma = vec![0.0f32; self.cross.len()];
         for (k, &n) in self.pairs.iter().enumerate() {
             let n = n as f64;
             for a in 0..HOG_DIMS {
                 for b in 0..HOG_DIMS {
                     let i = k * HOG_DIMS * HOG_DIMS + a * HOG_DIMS + b;
-                    let (ea, eb) = (self.first[k * HOG_DIMS + a] / n, self.second[k * HOG_DIMS + b] / n);
+                    let (ea, eb) = (
+                        self.first[k * HOG_DIMS + a] / n,
+                        self.second[k * HOG_DIMS + b] / n,
+                    );
                     gamma[i] = (self.cross[i] / n - ea * eb) as f32;
                 }
             }
@@ -327,8 +395,21 @@ mod tests {
 
     fn random_pyramid(seed: u64, w: u32, h: u32) -> HogPyramid {
         let mut rng = crate::rng::Pcg32::new(seed, 2);
-        let data = (0..w * h * 31).map(|_| rng.uniform(0.0, 0.4) as f32).collect();
-        HogPyramid { levels: vec![HogLevel { scale: 1.0, size: (w * 8, h * 8), map: HogMap { cells_x: w, cells_y: h, sbin: 8, data } }] }
+        let data = (0..w * h * 31)
+            .map(|_| rng.uniform(0.0, 0.4) as f32)
+            .collect();
+        HogPyramid {
+            levels: vec![HogLevel {
+                scale: 1.0,
+                size: (w * 8, h * 8),
+                map: HogMap {
+                    cells_x: w,
+                    cells_y: h,
+                    sbin: 8,
+                    data,
+                },
+            }],
+        }
     }
 
     #[test]
@@ -346,7 +427,10 @@ mod tests {
             }
         }
         let n = v.len() as f64;
-        let (ma, mb) = (v.iter().map(|p| p.0).sum::<f64>() / n, v.iter().map(|p| p.1).sum::<f64>() / n);
+        let (ma, mb) = (
+            v.iter().map(|p| p.0).sum::<f64>() / n,
+            v.iter().map(|p| p.1).sum::<f64>() / n,
+        );
         let cov = v.iter().map(|p| (p.0 - ma) * (p.1 - mb)).sum::<f64>() / n;
         assert!((s.gamma(dx, dy, a, b).unwrap() as f64 - cov).abs() < 1e-6);
         assert_eq!(s.gamma(dx, dy, a, b), s.gamma(-dx, -dy, b, a));
@@ -359,17 +443,32 @@ mod tests {
     fn loader_rejects_corrupt_files() {
         let s = BackgroundStats::from_pyramids(&[random_pyramid(2, 8, 8)], 1).unwrap();
         let good = s.to_bytes();
-        assert_eq!(BackgroundStats::from_bytes(&good[..good.len() - 1]), Err(BackgroundError::BadLength { found: good.len() - 1, expected: good.len() }));
+        assert_eq!(
+            BackgroundStats::from_bytes(&good[..good.len() - 1]),
+            Err(BackgroundError::BadLength {
+                found: good.len() - 1,
+                expected: good.len()
+            })
+        );
         let mut bad = good.clone();
         bad[0] = b'X';
-        assert_eq!(BackgroundStats::from_bytes(&bad), Err(BackgroundError::BadMagic));
+        assert_eq!(
+            BackgroundStats::from_bytes(&bad),
+            Err(BackgroundError::BadMagic)
+        );
         let mut nan = good.clone();
         let i = good.len() - 4;
         nan[i..].copy_from_slice(&f32::NAN.to_le_bytes());
-        assert!(matches!(BackgroundStats::from_bytes(&nan), Err(BackgroundError::BadValue(_))));
+        assert!(matches!(
+            BackgroundStats::from_bytes(&nan),
+            Err(BackgroundError::BadValue(_))
+        ));
         let mut v = good;
         v[8] = 30; // dims
-        assert!(matches!(BackgroundStats::from_bytes(&v), Err(BackgroundError::Unsupported { .. })));
+        assert!(matches!(
+            BackgroundStats::from_bytes(&v),
+            Err(BackgroundError::Unsupported { .. })
+        ));
         assert!(BackgroundStats::from_bytes(&[]).is_err());
     }
 

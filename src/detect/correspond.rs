@@ -60,7 +60,12 @@ pub struct DetectOptions {
 
 impl Default for DetectOptions {
     fn default() -> Self {
-        Self { keep: 10, alpha: 1.0, nms_fraction: 0.5, keep_per_level: 0 }
+        Self {
+            keep: 10,
+            alpha: 1.0,
+            nms_fraction: 0.5,
+            keep_per_level: 0,
+        }
     }
 }
 
@@ -125,14 +130,24 @@ pub fn template_cost(bank: &TemplateBank, pyramid: &HogPyramid) -> u64 {
     pyramid
         .levels
         .iter()
-        .map(|l| (l.map.cells_x as u64).saturating_sub(c - 1) * (l.map.cells_y as u64).saturating_sub(c - 1) * c * c * HOG_DIMS as u64)
+        .map(|l| {
+            (l.map.cells_x as u64).saturating_sub(c - 1)
+                * (l.map.cells_y as u64).saturating_sub(c - 1)
+                * c
+                * c
+                * HOG_DIMS as u64
+        })
         .sum()
 }
 
 impl Matcher {
     /// A matcher at the first template.
     pub fn new(options: DetectOptions) -> Self {
-        Self { options, next: 0, found: Vec::new() }
+        Self {
+            options,
+            next: 0,
+            found: Vec::new(),
+        }
     }
 
     /// Runs whole templates until about `budget` multiply-adds are spent (at least one template).
@@ -140,7 +155,8 @@ impl Matcher {
         let cost = template_cost(bank, pyramid).max(1);
         let mut spent = 0u64;
         while self.next < bank.templates.len() && (spent == 0 || spent + cost <= budget) {
-            self.found.extend(detect_template(bank, self.next, pyramid, &self.options));
+            self.found
+                .extend(detect_template(bank, self.next, pyramid, &self.options));
             self.next += 1;
             spent += cost;
         }
@@ -150,7 +166,11 @@ impl Matcher {
     /// How far it has got.
     pub fn progress(&self, bank: &TemplateBank) -> Progress {
         let total = bank.templates.len();
-        Progress { done: self.next.min(total), total, finished: self.next >= total }
+        Progress {
+            done: self.next.min(total),
+            total,
+            finished: self.next >= total,
+        }
     }
 
     /// The correspondences so far, template by template, best first within each.
@@ -165,22 +185,38 @@ impl Matcher {
 }
 
 /// Every template over the pyramid at once ([`Matcher`] run to the end).
-pub fn detect(bank: &TemplateBank, pyramid: &HogPyramid, options: &DetectOptions) -> Vec<Correspondence> {
+pub fn detect(
+    bank: &TemplateBank,
+    pyramid: &HogPyramid,
+    options: &DetectOptions,
+) -> Vec<Correspondence> {
     let mut m = Matcher::new(*options);
     m.step(bank, pyramid, u64::MAX);
     m.into_correspondences()
 }
 
 /// One template over every level: local maxima ≥ α, NMS, the best `keep`.
-pub fn detect_template(bank: &TemplateBank, index: usize, pyramid: &HogPyramid, o: &DetectOptions) -> Vec<Correspondence> {
-    let Some(t) = bank.templates.get(index) else { return Vec::new() };
-    let Some(base) = pyramid.levels.first() else { return Vec::new() };
+pub fn detect_template(
+    bank: &TemplateBank,
+    index: usize,
+    pyramid: &HogPyramid,
+    o: &DetectOptions,
+) -> Vec<Correspondence> {
+    let Some(t) = bank.templates.get(index) else {
+        return Vec::new();
+    };
+    let Some(base) = pyramid.levels.first() else {
+        return Vec::new();
+    };
     let c = t.cells as usize;
     let row_len = c * HOG_DIMS;
     let mut cands: Vec<Correspondence> = Vec::new();
     let mut kept: Vec<Correspondence> = Vec::new();
     let mut scores: Vec<f32> = Vec::new();
-    let per_level = DetectOptions { keep: o.keep_per_level, ..*o };
+    let per_level = DetectOptions {
+        keep: o.keep_per_level,
+        ..*o
+    };
     for level in &pyramid.levels {
         if o.keep_per_level > 0 && !cands.is_empty() {
             kept.extend(nms(std::mem::take(&mut cands), c as f32 * 8.0, &per_level));
@@ -212,8 +248,10 @@ pub fn detect_template(bank: &TemplateBank, index: usize, pyramid: &HogPyramid, 
                 if s.is_nan() || s < o.alpha {
                     continue;
                 }
-                let is_max = (cy.saturating_sub(1)..(cy + 2).min(wy))
-                    .all(|y| (cx.saturating_sub(1)..(cx + 2).min(wx)).all(|x| scores[y * wx + x] <= s || (x == cx && y == cy)));
+                let is_max = (cy.saturating_sub(1)..(cy + 2).min(wy)).all(|y| {
+                    (cx.saturating_sub(1)..(cx + 2).min(wx))
+                        .all(|x| scores[y * wx + x] <= s || (x == cx && y == cy))
+                });
                 if !is_max {
                     continue;
                 }
@@ -222,12 +260,22 @@ pub fn detect_template(bank: &TemplateBank, index: usize, pyramid: &HogPyramid, 
                 let sub = |l: Option<f32>, r: Option<f32>| match (l, r) {
                     (Some(l), Some(r)) => {
                         let den = l - 2.0 * s + r;
-                        if den < 0.0 { (0.5 * (l - r) / den).clamp(-0.5, 0.5) as f64 } else { 0.0 }
+                        if den < 0.0 {
+                            (0.5 * (l - r) / den).clamp(-0.5, 0.5) as f64
+                        } else {
+                            0.0
+                        }
                     }
                     _ => 0.0,
                 };
-                let dx = sub((cx > 0).then(|| at(cx - 1, cy)), (cx + 1 < wx).then(|| at(cx + 1, cy)));
-                let dy = sub((cy > 0).then(|| at(cx, cy - 1)), (cy + 1 < wy).then(|| at(cx, cy + 1)));
+                let dx = sub(
+                    (cx > 0).then(|| at(cx - 1, cy)),
+                    (cx + 1 < wx).then(|| at(cx + 1, cy)),
+                );
+                let dy = sub(
+                    (cy > 0).then(|| at(cx, cy - 1)),
+                    (cy + 1 < wy).then(|| at(cx, cy + 1)),
+                );
                 let centre = |k: f64, r: f64| ((k + 1.0) * sbin + c as f64 * sbin / 2.0) * r;
                 cands.push(Correspondence {
                     point: t.point,
@@ -249,8 +297,17 @@ pub fn detect_template(bank: &TemplateBank, index: usize, pyramid: &HogPyramid, 
 }
 
 /// Greedy NMS (module docs), best first, at most `o.keep`.
-pub fn nms(mut cands: Vec<Correspondence>, window_px: f32, o: &DetectOptions) -> Vec<Correspondence> {
-    cands.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.pixel.x.total_cmp(&b.pixel.x)).then(a.pixel.y.total_cmp(&b.pixel.y)));
+pub fn nms(
+    mut cands: Vec<Correspondence>,
+    window_px: f32,
+    o: &DetectOptions,
+) -> Vec<Correspondence> {
+    cands.sort_by(|a, b| {
+        b.score
+            .total_cmp(&a.score)
+            .then(a.pixel.x.total_cmp(&b.pixel.x))
+            .then(a.pixel.y.total_cmp(&b.pixel.y))
+    });
     let mut kept: Vec<Correspondence> = Vec::new();
     for d in cands {
         if kept.len() >= o.keep {
@@ -270,15 +327,29 @@ pub fn nms(mut cands: Vec<Correspondence>, window_px: f32, o: &DetectOptions) ->
 /// The detections of each 3D point over all its templates (clusters), merged by NMS with the
 /// template window `window_px` (level-0 side at scale 1) and cut to the best `keep`: entry `i` is
 /// point `i`'s ranked list (what Fig. 6 counts "per 3D point").
-pub fn per_point(found: &[Correspondence], n_points: usize, window_px: f32, keep: usize, nms_fraction: f32) -> Vec<Vec<Correspondence>> {
+pub fn per_point(
+    found: &[Correspondence],
+    n_points: usize,
+    window_px: f32,
+    keep: usize,
+    nms_fraction: f32,
+) -> Vec<Vec<Correspondence>> {
     let mut by_point: Vec<Vec<Correspondence>> = vec![Vec::new(); n_points];
     for c in found {
         if let Some(v) = by_point.get_mut(c.point) {
             v.push(*c);
         }
     }
-    let o = DetectOptions { keep, alpha: f32::NEG_INFINITY, nms_fraction, keep_per_level: 0 };
-    by_point.into_iter().map(|v| nms(v, window_px, &o)).collect()
+    let o = DetectOptions {
+        keep,
+        alpha: f32::NEG_INFINITY,
+        nms_fraction,
+        keep_per_level: 0,
+    };
+    by_point
+        .into_iter()
+        .map(|v| nms(v, window_px, &o))
+        .collect()
 }
 
 #[cfg(test)]
@@ -293,7 +364,11 @@ mod tests {
     fn dot_matches_a_plain_sum() {
         let a: Vec<f32> = (0..93).map(|i| (i as f32 * 0.37).sin()).collect();
         let b: Vec<f32> = (0..93).map(|i| (i as f32 * 0.11).cos()).collect();
-        let plain: f64 = a.iter().zip(&b).map(|(x, y)| (*x as f64) * (*y as f64)).sum();
+        let plain: f64 = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (*x as f64) * (*y as f64))
+            .sum();
         assert!((dot(&a, &b) as f64 - plain).abs() < 1e-4);
     }
 
@@ -315,9 +390,22 @@ mod tests {
             let v = (60 + x / 8 + y / 12) as u8 + rng.below(6) as u8;
             image::Rgb([v, v.saturating_add(20), v.saturating_sub(10)])
         });
-        let config = SceneConfig { occluded_share: 0.0, degrade: false, ..SceneConfig::default() };
-        let models = [SceneModel { name: "lack.glb", mesh: &mesh }];
-        let bank = train_for_mesh(&mesh, &stats, &ViewpointOptions::default(), &LdaOptions::default()).unwrap();
+        let config = SceneConfig {
+            occluded_share: 0.0,
+            degrade: false,
+            ..SceneConfig::default()
+        };
+        let models = [SceneModel {
+            name: "lack.glb",
+            mesh: &mesh,
+        }];
+        let bank = train_for_mesh(
+            &mesh,
+            &stats,
+            &ViewpointOptions::default(),
+            &LdaOptions::default(),
+        )
+        .unwrap();
         let mut total = (0usize, 0usize);
         for index in 0..SCENES {
             let scene = generate(&models, std::slice::from_ref(&bg), &config, 21, index).unwrap();
@@ -326,20 +414,29 @@ mod tests {
             let all = detect(&bank, &pyramid, &DetectOptions::default());
             let mut m = Matcher::new(DetectOptions::default());
             let mut steps = 0;
-            while !m.step(&bank, &pyramid, 40 * template_cost(&bank, &pyramid)).finished {
+            while !m
+                .step(&bank, &pyramid, 40 * template_cost(&bank, &pyramid))
+                .finished
+            {
                 steps += 1;
             }
             assert!(steps >= 2);
             assert_eq!(m.correspondences(), &all[..]);
             let lists = per_point(&all, bank.points.len(), 24.0, 10, 0.5);
             let o = &scene.object;
-            let cam = crate::Camera { intrinsics: crate::Intrinsics::new(o.focal_px, 640, 480).unwrap(), pose: o.pose };
+            let cam = crate::Camera {
+                intrinsics: crate::Intrinsics::new(o.focal_px, 640, 480).unwrap(),
+                pose: o.pose,
+            };
             let mut correct = 0;
             for (p, list) in bank.points.iter().zip(&lists) {
                 let t = cam.project(&p.position).unwrap();
                 correct += list.iter().any(|c| (c.pixel - t).norm() <= 10.0) as usize;
             }
-            eprintln!("scene {index}: {correct} of {} points with a correct detection in their top 10", bank.points.len());
+            eprintln!(
+                "scene {index}: {correct} of {} points with a correct detection in their top 10",
+                bank.points.len()
+            );
             assert!(correct >= 5, "scene {index}: only {correct} points");
             total.0 += correct;
             total.1 += bank.points.len();
@@ -366,20 +463,40 @@ mod location_tests {
     fn templates_peak_at_their_own_point_in_their_own_render() {
         let stats = BackgroundStats::embedded().unwrap();
         let mesh = crate::model::catalog::by_name("micke").unwrap().mesh;
-        let views = ViewpointOptions::default().azimuth_steps(2).elevations_deg(vec![25.0]);
+        let views = ViewpointOptions::default()
+            .azimuth_steps(2)
+            .elevations_deg(vec![25.0]);
         let bank = train_for_mesh(&mesh, &stats, &views, &LdaOptions::default()).unwrap();
         let c = &bank.clusters[0];
         let r = render(&mesh, &c.camera);
         let em = r.edge_map(&EdgeOptions::default());
-        let img = crate::image::gray::GrayF32 { width: em.width, height: em.height, data: em.weights().iter().map(|v| v * 255.0).collect() };
+        let img = crate::image::gray::GrayF32 {
+            width: em.width,
+            height: em.height,
+            data: em.weights().iter().map(|v| v * 255.0).collect(),
+        };
         let pyr = hog_pyramid(&img, &crate::detect::pyramid_params()).unwrap();
         let mut errs = Vec::new();
-        for (i, t) in bank.templates.iter().enumerate().filter(|(_, t)| t.cluster == 0) {
-            let d = detect_template(&bank, i, &pyr, &DetectOptions::default().keep(1).alpha(f32::NEG_INFINITY));
+        for (i, t) in bank
+            .templates
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.cluster == 0)
+        {
+            let d = detect_template(
+                &bank,
+                i,
+                &pyr,
+                &DetectOptions::default().keep(1).alpha(f32::NEG_INFINITY),
+            );
             errs.push(((d[0].pixel - t.seed_pixel).norm(), d[0].scale));
         }
         eprintln!("{errs:?}");
         let good = errs.iter().filter(|e| e.0 <= 5.0).count();
-        assert!(good * 10 >= errs.len() * 8, "{good} of {} within 5 px", errs.len());
+        assert!(
+            good * 10 >= errs.len() * 8,
+            "{good} of {} within 5 px",
+            errs.len()
+        );
     }
 }

@@ -13,11 +13,21 @@ use crate::image::gray::{FeatureError, GrayF32};
 pub fn harris_corners(img: &GrayF32, max: usize) -> Result<Vec<(Point2, f32)>, FeatureError> {
     let g = sobel(img);
     let (w, h) = (img.width, img.height);
-    let prod = |f: &dyn Fn(f32, f32) -> f32| GrayF32 { width: w, height: h, data: g.gx.iter().zip(&g.gy).map(|(&x, &y)| f(x, y)).collect() };
+    let prod = |f: &dyn Fn(f32, f32) -> f32| GrayF32 {
+        width: w,
+        height: h,
+        data: g.gx.iter().zip(&g.gy).map(|(&x, &y)| f(x, y)).collect(),
+    };
     let xx = gaussian_blur(&prod(&|x, _| x * x), 1.5)?;
     let yy = gaussian_blur(&prod(&|_, y| y * y), 1.5)?;
     let xy = gaussian_blur(&prod(&|x, y| x * y), 1.5)?;
-    let r: Vec<f32> = (0..xx.data.len()).map(|i| xx.data[i] * yy.data[i] - xy.data[i] * xy.data[i] - 0.04 * (xx.data[i] + yy.data[i]).powi(2)).collect();
+    let r: Vec<f32> = (0..xx.data.len())
+        .map(|i| {
+            xx.data[i] * yy.data[i]
+                - xy.data[i] * xy.data[i]
+                - 0.04 * (xx.data[i] + yy.data[i]).powi(2)
+        })
+        .collect();
     let (wu, hu) = (w as usize, h as usize);
     let mut out = Vec::new();
     for y in 1..hu.saturating_sub(1) {
@@ -26,7 +36,13 @@ pub fn harris_corners(img: &GrayF32, max: usize) -> Result<Vec<(Point2, f32)>, F
             if v <= 0.0 {
                 continue;
             }
-            let is_max = (y - 1..=y + 1).all(|yy| (x - 1..=x + 1).all(|xx| (xx == x && yy == y) || r[yy * wu + xx] < v || (r[yy * wu + xx] == v && (yy, xx) > (y, x))));
+            let is_max = (y - 1..=y + 1).all(|yy| {
+                (x - 1..=x + 1).all(|xx| {
+                    (xx == x && yy == y)
+                        || r[yy * wu + xx] < v
+                        || (r[yy * wu + xx] == v && (yy, xx) > (y, x))
+                })
+            });
             if is_max {
                 out.push((Point2::new(x as f64 + 0.5, y as f64 + 0.5), v));
             }
@@ -52,7 +68,9 @@ mod tests {
         let c = harris_corners(&img, 4).unwrap();
         assert_eq!(c.len(), 4);
         for (p, _) in c {
-            let near = [(20.0, 20.0), (44.0, 20.0), (20.0, 44.0), (44.0, 44.0)].iter().any(|&(x, y)| (p.x - x).abs() < 3.0 && (p.y - y).abs() < 3.0);
+            let near = [(20.0, 20.0), (44.0, 20.0), (20.0, 44.0), (44.0, 44.0)]
+                .iter()
+                .any(|&(x, y)| (p.x - x).abs() < 3.0 && (p.y - y).abs() < 3.0);
             assert!(near, "{p:?}");
         }
     }

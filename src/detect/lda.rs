@@ -17,9 +17,9 @@
 //!   background standard deviations: α of Eq. 2 reads the same for every template, and a template
 //!   scores exactly `s` on its own training patch.
 
+use super::SBIN;
 use super::background::{BackgroundError, BackgroundStats};
 use super::viewpoints::ViewpointCluster;
-use super::SBIN;
 use crate::geometry::{Point2, Point3};
 use crate::image::gray::GrayF32;
 use crate::image::hog::{HOG_DIMS, hog};
@@ -47,7 +47,13 @@ pub struct LdaOptions {
 
 impl Default for LdaOptions {
     fn default() -> Self {
-        Self { cells: 3, lambda: 0.01, visibility_tol: 0.02, min_edge_pixels: 6, dedupe_cosine: 0.8 }
+        Self {
+            cells: 3,
+            lambda: 0.01,
+            visibility_tol: 0.02,
+            min_edge_pixels: 6,
+            dedupe_cosine: 0.8,
+        }
     }
 }
 
@@ -97,18 +103,34 @@ pub struct TemplateBank {
 }
 
 /// Σ for a `w × h`-cell template (module docs), without the ridge.
-pub fn assemble_sigma(stats: &BackgroundStats, w: u32, h: u32) -> Result<DMatrix<f64>, BackgroundError> {
+pub fn assemble_sigma(
+    stats: &BackgroundStats,
+    w: u32,
+    h: u32,
+) -> Result<DMatrix<f64>, BackgroundError> {
     let need = w.max(h).saturating_sub(1);
     if need > stats.max_offset || w == 0 || h == 0 {
-        return Err(BackgroundError::TemplateTooLarge { w, h, need, have: stats.max_offset });
+        return Err(BackgroundError::TemplateTooLarge {
+            w,
+            h,
+            need,
+            have: stats.max_offset,
+        });
     }
-    let cells: Vec<(i32, i32)> = (0..h as i32).flat_map(|y| (0..w as i32).map(move |x| (x, y))).collect();
+    let cells: Vec<(i32, i32)> = (0..h as i32)
+        .flat_map(|y| (0..w as i32).map(move |x| (x, y)))
+        .collect();
     let n = cells.len() * HOG_DIMS;
     let mut s = DMatrix::<f64>::zeros(n, n);
     for (i, &(xi, yi)) in cells.iter().enumerate() {
         for (j, &(xj, yj)) in cells.iter().enumerate() {
             let Some(block) = stats.gamma_block(xj - xi, yj - yi) else {
-                return Err(BackgroundError::TemplateTooLarge { w, h, need, have: stats.max_offset });
+                return Err(BackgroundError::TemplateTooLarge {
+                    w,
+                    h,
+                    need,
+                    have: stats.max_offset,
+                });
             };
             for (a, row) in block.iter().enumerate() {
                 for (b, &v) in row.iter().enumerate() {
@@ -147,7 +169,11 @@ impl LdaSolver {
             s[(i, i)] += lambda;
         }
         let chol = s.cholesky().ok_or(LdaError::NotPositiveDefinite(lambda))?;
-        Ok(Self { chol, mean: stats.mean.clone(), cells: (cells * cells) as usize })
+        Ok(Self {
+            chol,
+            mean: stats.mean.clone(),
+            cells: (cells * cells) as usize,
+        })
     }
 
     /// The standardised template `(w, b, s)` of module docs for a patch feature Φ (`cells² · 31`
@@ -156,15 +182,28 @@ impl LdaSolver {
         if phi.len() != self.cells * HOG_DIMS {
             return None;
         }
-        let centred = DVector::from_iterator(phi.len(), phi.iter().enumerate().map(|(i, &v)| (v - self.mean[i % HOG_DIMS]) as f64));
+        let centred = DVector::from_iterator(
+            phi.len(),
+            phi.iter()
+                .enumerate()
+                .map(|(i, &v)| (v - self.mean[i % HOG_DIMS]) as f64),
+        );
         let beta = self.chol.solve(&centred);
         let s2 = beta.dot(&centred);
         if !(s2 > 0.0 && s2.is_finite()) {
             return None;
         }
         let s = s2.sqrt();
-        let bmu: f64 = beta.iter().enumerate().map(|(i, &b)| b * self.mean[i % HOG_DIMS] as f64).sum();
-        Some((beta.iter().map(|&b| (b / s) as f32).collect(), (-bmu / s) as f32, s as f32))
+        let bmu: f64 = beta
+            .iter()
+            .enumerate()
+            .map(|(i, &b)| b * self.mean[i % HOG_DIMS] as f64)
+            .sum();
+        Some((
+            beta.iter().map(|&b| (b / s) as f32).collect(),
+            (-bmu / s) as f32,
+            s as f32,
+        ))
     }
 }
 
@@ -175,12 +214,21 @@ fn crop_padded(edges: &[u8], w: u32, h: u32, x0: i64, y0: i64, side: u32) -> Gra
     for y in 0..side as i64 {
         for x in 0..side as i64 {
             let (sx, sy) = (x0 + x, y0 + y);
-            if sx >= 0 && sy >= 0 && sx < w as i64 && sy < h as i64 && edges[(sy * w as i64 + sx) as usize] != 0 {
+            if sx >= 0
+                && sy >= 0
+                && sx < w as i64
+                && sy < h as i64
+                && edges[(sy * w as i64 + sx) as usize] != 0
+            {
                 data[(y * side as i64 + x) as usize] = 255.0;
             }
         }
     }
-    GrayF32 { width: side, height: side, data }
+    GrayF32 {
+        width: side,
+        height: side,
+        data,
+    }
 }
 
 /// Trains every template of a model: renders each cluster once, and for each interest point
@@ -197,9 +245,22 @@ pub fn train(
     let mut renderer = Renderer::new();
     let mut templates = Vec::new();
     for c in clusters {
-        train_cluster(mesh, points, c, &solver, options, &mut renderer, &mut templates);
+        train_cluster(
+            mesh,
+            points,
+            c,
+            &solver,
+            options,
+            &mut renderer,
+            &mut templates,
+        );
     }
-    Ok(TemplateBank { points: points.to_vec(), clusters: clusters.to_vec(), templates, options: *options })
+    Ok(TemplateBank {
+        points: points.to_vec(),
+        clusters: clusters.to_vec(),
+        templates,
+        options: *options,
+    })
 }
 
 /// The templates of one cluster (the resumable unit of [`train`]): appended to `templates`, which
@@ -223,24 +284,37 @@ pub fn train_cluster(
         if !vis[pi] {
             continue;
         }
-        let Some(uv) = c.camera.project(&p.position) else { continue };
+        let Some(uv) = c.camera.project(&p.position) else {
+            continue;
+        };
         let (ox, oy) = ((uv.x - half).round() as i64, (uv.y - half).round() as i64);
-        let img = crop_padded(&em.data, em.width, em.height, ox - SBIN as i64, oy - SBIN as i64, side + 2 * SBIN);
+        let img = crop_padded(
+            &em.data,
+            em.width,
+            em.height,
+            ox - SBIN as i64,
+            oy - SBIN as i64,
+            side + 2 * SBIN,
+        );
         let patch: Vec<u8> = (0..side)
             .flat_map(|y| (0..side).map(move |x| (y, x)))
-            .map(|(y, x)| (img.data[((y + SBIN) * (side + 2 * SBIN) + x + SBIN) as usize] > 0.0) as u8)
+            .map(|(y, x)| {
+                (img.data[((y + SBIN) * (side + 2 * SBIN) + x + SBIN) as usize] > 0.0) as u8
+            })
             .collect();
         if patch.iter().map(|&v| v as usize).sum::<usize>() < options.min_edge_pixels {
             continue;
         }
         let Ok(map) = hog(&img, SBIN) else { continue };
-        let duplicate = templates
-            .iter()
-            .any(|t: &Template| t.point == pi && crate::image::hog::cosine(&t.phi, &map.data) >= options.dedupe_cosine);
+        let duplicate = templates.iter().any(|t: &Template| {
+            t.point == pi && crate::image::hog::cosine(&t.phi, &map.data) >= options.dedupe_cosine
+        });
         if duplicate {
             continue;
         }
-        let Some((weights, bias, s)) = solver.solve(&map.data) else { continue };
+        let Some((weights, bias, s)) = solver.solve(&map.data) else {
+            continue;
+        };
         templates.push(Template {
             point: pi,
             model_xyz: p.position,
@@ -265,7 +339,11 @@ pub fn train_for_mesh(
     options: &LdaOptions,
 ) -> Result<TemplateBank, LdaError> {
     let edges = crate::render::MeshEdges::new(mesh);
-    let points = crate::model::interest::interest_points(mesh, &edges, &crate::model::interest::InterestOptions::default());
+    let points = crate::model::interest::interest_points(
+        mesh,
+        &edges,
+        &crate::model::interest::InterestOptions::default(),
+    );
     let clusters = super::viewpoints::viewpoint_clusters(mesh, views);
     train(mesh, &points, &clusters, stats, options)
 }
@@ -287,8 +365,13 @@ mod tests {
         // dependent: the 9 contrast-insensitive bins are sums of the 18 sensitive ones); with λ it is
         // positive definite, its smallest eigenvalue at least λ.
         let eig = s.clone().symmetric_eigen().eigenvalues;
-        let (min, max) = eig.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &e| (a.min(e), b.max(e)));
-        eprintln!("Σ eigenvalues: min {min:e}, max {max:e}, mean diagonal {:e}", s.trace() / 279.0);
+        let (min, max) = eig
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &e| (a.min(e), b.max(e)));
+        eprintln!(
+            "Σ eigenvalues: min {min:e}, max {max:e}, mean diagonal {:e}",
+            s.trace() / 279.0
+        );
         assert!(min > -1e-6 * max, "smallest eigenvalue {min}");
         let lambda = LdaOptions::default().lambda;
         let mut r = s.clone();
@@ -314,9 +397,18 @@ mod tests {
         let stats = BackgroundStats::embedded().unwrap();
         let mesh = crate::model::catalog::by_name("lack").unwrap().mesh;
         let pts = interest_points(&mesh, &MeshEdges::new(&mesh), &InterestOptions::default());
-        let clusters = viewpoint_clusters(&mesh, &ViewpointOptions::default().azimuth_steps(2).elevations_deg(vec![25.0]));
+        let clusters = viewpoint_clusters(
+            &mesh,
+            &ViewpointOptions::default()
+                .azimuth_steps(2)
+                .elevations_deg(vec![25.0]),
+        );
         let bank = train(&mesh, &pts, &clusters, &stats, &LdaOptions::default()).unwrap();
-        assert!(bank.templates.len() >= 8, "{} templates", bank.templates.len());
+        assert!(
+            bank.templates.len() >= 8,
+            "{} templates",
+            bank.templates.len()
+        );
         // Background windows: every 3×3 window of the HOG of a cluttered synthetic edge image
         // (random rectangles' outlines, the statistics' kind of structure).
         let mut rng = crate::rng::Pcg32::new(11, 3);
@@ -324,7 +416,10 @@ mod tests {
         let mut e = vec![0u8; (w * h) as usize];
         for _ in 0..60 {
             let (x0, y0) = (rng.below(w - 20), rng.below(h - 20));
-            let (x1, y1) = ((x0 + 4 + rng.below(60)).min(w - 1), (y0 + 4 + rng.below(60)).min(h - 1));
+            let (x1, y1) = (
+                (x0 + 4 + rng.below(60)).min(w - 1),
+                (y0 + 4 + rng.below(60)).min(h - 1),
+            );
             for x in x0..=x1 {
                 e[(y0 * w + x) as usize] = 1;
                 e[(y1 * w + x) as usize] = 1;
@@ -334,7 +429,11 @@ mod tests {
                 e[(y * w + x1) as usize] = 1;
             }
         }
-        let img = GrayF32 { width: w, height: h, data: e.iter().map(|&v| v as f32 * 255.0).collect() };
+        let img = GrayF32 {
+            width: w,
+            height: h,
+            data: e.iter().map(|&v| v as f32 * 255.0).collect(),
+        };
         let map = hog(&img, 8).unwrap();
         let n = (map.cells_x as usize, map.cells_y as usize);
         let mut beaten = 0usize;
@@ -344,12 +443,21 @@ mod tests {
             let mut best = f32::NEG_INFINITY;
             for cy in 0..n.1 - 2 {
                 for cx in 0..n.0 - 2 {
-                    let x: Vec<f32> = (0..3).flat_map(|j| map.data[((cy + j) * n.0 + cx) * 31..((cy + j) * n.0 + cx + 3) * 31].to_vec()).collect();
+                    let x: Vec<f32> = (0..3)
+                        .flat_map(|j| {
+                            map.data[((cy + j) * n.0 + cx) * 31..((cy + j) * n.0 + cx + 3) * 31]
+                                .to_vec()
+                        })
+                        .collect();
                     best = best.max(t.score(&x));
                 }
             }
             beaten += (t.self_score > best) as usize;
         }
-        assert_eq!(beaten, bank.templates.len(), "templates beaten by a background window");
+        assert_eq!(
+            beaten,
+            bank.templates.len(),
+            "templates beaten by a background window"
+        );
     }
 }

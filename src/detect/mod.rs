@@ -26,7 +26,7 @@ pub mod lda;
 pub mod viewpoints;
 pub mod views;
 
-pub use background::{BackgroundStats, BackgroundError};
+pub use background::{BackgroundError, BackgroundStats};
 pub use correspond::{Correspondence, DetectOptions, Matcher};
 pub use lda::{LdaOptions, Template, TemplateBank};
 pub use viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
@@ -41,7 +41,11 @@ pub const SBIN: u32 = 8;
 /// The pyramid parameters the detectors and the background statistics share (8-px cells, 5 levels
 /// per octave, at least 3 cells a side).
 pub fn pyramid_params() -> PyramidParams {
-    PyramidParams { sbin: SBIN, levels_per_octave: 5, min_cells: 3 }
+    PyramidParams {
+        sbin: SBIN,
+        levels_per_octave: 5,
+        min_cells: 3,
+    }
 }
 
 /// The photo's edge map for the detectors (module docs): [`canny_auto`] with [`CannyParams::inhibited`].

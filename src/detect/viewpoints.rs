@@ -97,14 +97,26 @@ pub fn viewpoint_clusters(mesh: &Mesh, o: &ViewpointOptions) -> Vec<ViewpointClu
     let b = mesh.bounds();
     let centre = Point3::from((b.min.coords + b.max.coords) * 0.5);
     let diameter_m = b.size().norm().max(1e-6);
-    let diameter_px = if o.diameter_px.is_finite() { o.diameter_px.max(16.0) } else { 120.0 };
-    let focal = if o.focal_px.is_finite() && o.focal_px > 0.0 { o.focal_px } else { 800.0 };
+    let diameter_px = if o.diameter_px.is_finite() {
+        o.diameter_px.max(16.0)
+    } else {
+        120.0
+    };
+    let focal = if o.focal_px.is_finite() && o.focal_px > 0.0 {
+        o.focal_px
+    } else {
+        800.0
+    };
     // A sphere of radius ρ at distance d subtends 2·f·ρ/sqrt(d² − ρ²) pixels; solve for d.
     let rho = diameter_m / 2.0;
     let half_px = diameter_px / 2.0;
     let distance = rho * (1.0 + (focal / half_px) * (focal / half_px)).sqrt();
     let side = (diameter_px.ceil() as u32 + 2 * o.margin_px).max(16);
-    let rolls: &[Real] = if o.rolls_deg.is_empty() { &[0.0] } else { &o.rolls_deg };
+    let rolls: &[Real] = if o.rolls_deg.is_empty() {
+        &[0.0]
+    } else {
+        &o.rolls_deg
+    };
     let steps = o.azimuth_steps.max(1);
     let mut out = Vec::with_capacity(o.count());
     for &e in &o.elevations_deg {
@@ -118,8 +130,17 @@ pub fn viewpoint_clusters(mesh: &Mesh, o: &ViewpointOptions) -> Vec<ViewpointClu
                     target: centre,
                 };
                 let pose = ModelToCamera::look_at(&orbit);
-                let intrinsics = Intrinsics { focal_px: focal, width: side, height: side };
-                out.push(ViewpointCluster { id: out.len(), orbit, pose, camera: Camera { intrinsics, pose } });
+                let intrinsics = Intrinsics {
+                    focal_px: focal,
+                    width: side,
+                    height: side,
+                };
+                out.push(ViewpointCluster {
+                    id: out.len(),
+                    orbit,
+                    pose,
+                    camera: Camera { intrinsics, pose },
+                });
             }
         }
     }
@@ -142,7 +163,10 @@ mod tests {
             // The centre projects to the image centre; the sphere's silhouette radius is 60 px.
             let pc = c.pose.apply(&centre);
             let uv = c.camera.intrinsics.project(&pc).unwrap();
-            assert!((uv.x - 92.0).abs() < 1e-9 && (uv.y - 92.0).abs() < 1e-9, "{uv:?}");
+            assert!(
+                (uv.x - 92.0).abs() < 1e-9 && (uv.y - 92.0).abs() < 1e-9,
+                "{uv:?}"
+            );
             let d = pc.z;
             let r_px = 800.0 * rho / (d * d - rho * rho).sqrt();
             assert!((r_px - 60.0).abs() < 1e-9);
@@ -153,8 +177,14 @@ mod tests {
             }
         }
         // Cluster 1 is 45° round from cluster 0 at the same elevation.
-        let (a, b2) = (v[0].pose.camera_centre() - centre, v[1].pose.camera_centre() - centre);
-        let (ha, hb) = (crate::geometry::Vector3::new(a.x, 0.0, a.z), crate::geometry::Vector3::new(b2.x, 0.0, b2.z));
+        let (a, b2) = (
+            v[0].pose.camera_centre() - centre,
+            v[1].pose.camera_centre() - centre,
+        );
+        let (ha, hb) = (
+            crate::geometry::Vector3::new(a.x, 0.0, a.z),
+            crate::geometry::Vector3::new(b2.x, 0.0, b2.z),
+        );
         assert!((ha.angle(&hb).to_degrees() - 45.0).abs() < 1e-9);
         assert!(a.y > 0.0 && (a.y / a.norm() - 10f64.to_radians().sin()).abs() < 1e-9);
     }

@@ -3,9 +3,9 @@
 //! as a picture (the rendered edge patch it was trained on above the glyphs of its positive
 //! weights β⁺, [`crate::image::views::filter_glyphs_rgba`]).
 
+use super::SBIN;
 use super::correspond::{Correspondence, DetectOptions, per_point};
 use super::lda::{Template, TemplateBank};
-use super::SBIN;
 use crate::geometry::camera::{Camera, CameraError, Intrinsics, ModelToCamera, Orbit};
 use crate::image::views::filter_glyphs_rgba;
 use crate::model::interest::{InterestPoint, visible_in};
@@ -15,18 +15,43 @@ use crate::render::Render;
 /// Each point's best `k` detections over all its templates (clusters), merged by the NMS that
 /// Fig. 6 counts with ([`per_point`], the template window, [`DetectOptions::default`]'s
 /// fraction): point by point, best first within a point.
-pub fn hits_per_point(bank: &TemplateBank, found: &[Correspondence], k: usize) -> Vec<Correspondence> {
+pub fn hits_per_point(
+    bank: &TemplateBank,
+    found: &[Correspondence],
+    k: usize,
+) -> Vec<Correspondence> {
     let window_px = (bank.options.cells * SBIN) as f32;
-    per_point(found, bank.points.len(), window_px, k, DetectOptions::default().nms_fraction).into_iter().flatten().collect()
+    per_point(
+        found,
+        bank.points.len(),
+        window_px,
+        k,
+        DetectOptions::default().nms_fraction,
+    )
+    .into_iter()
+    .flatten()
+    .collect()
 }
 
 /// The template that stands for point `point` on the page: the one behind the point's
 /// best-scoring detection in `found` (its best viewpoint cluster in this photo), else the point's
 /// template that scores highest on its own patch; `None` when the point has no template.
-pub fn point_template(bank: &TemplateBank, found: &[Correspondence], point: usize) -> Option<usize> {
-    let best_hit = found.iter().filter(|c| c.point == point && c.template < bank.templates.len()).max_by(|a, b| a.score.total_cmp(&b.score));
+pub fn point_template(
+    bank: &TemplateBank,
+    found: &[Correspondence],
+    point: usize,
+) -> Option<usize> {
+    let best_hit = found
+        .iter()
+        .filter(|c| c.point == point && c.template < bank.templates.len())
+        .max_by(|a, b| a.score.total_cmp(&b.score));
     best_hit.map(|c| c.template).or_else(|| {
-        bank.templates.iter().enumerate().filter(|(_, t)| t.point == point).max_by(|a, b| a.1.self_score.total_cmp(&b.1.self_score)).map(|(i, _)| i)
+        bank.templates
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.point == point)
+            .max_by(|a, b| a.1.self_score.total_cmp(&b.1.self_score))
+            .map(|(i, _)| i)
     })
 }
 
@@ -46,7 +71,10 @@ pub fn template_picture_rgba(t: &Template, cell_px: u32) -> (u32, u32, Vec<u8>) 
     for y in 0..side {
         for x in 0..side {
             let (px, py) = (x * SBIN / cell_px, y * SBIN / cell_px);
-            let on = t.patch.get((py * patch_side + px) as usize).is_some_and(|&v| v != 0);
+            let on = t
+                .patch
+                .get((py * patch_side + px) as usize)
+                .is_some_and(|&v| v != 0);
             let l = if on { 255 } else { 0 };
             out.extend_from_slice(&[l, l, l, 255]);
         }
@@ -74,9 +102,19 @@ pub fn overview_camera(mesh: &Mesh, width: u32, height: u32) -> Result<Camera, C
     let target = b.centre();
     let radius = 0.5 * b.size().norm();
     // A sphere of radius r at distance d spans about 2·f·r/d pixels; solve for d.
-    let distance_m = (2.0 * intrinsics.focal_px * radius / (OVERVIEW_FILL * width.min(height) as f64)).max(1e-6);
-    let orbit = Orbit { elevation_deg: OVERVIEW_ELEVATION_DEG, azimuth_deg: OVERVIEW_AZIMUTH_DEG, roll_deg: 0.0, distance_m, target };
-    Ok(Camera { intrinsics, pose: ModelToCamera::look_at(&orbit) })
+    let distance_m =
+        (2.0 * intrinsics.focal_px * radius / (OVERVIEW_FILL * width.min(height) as f64)).max(1e-6);
+    let orbit = Orbit {
+        elevation_deg: OVERVIEW_ELEVATION_DEG,
+        azimuth_deg: OVERVIEW_AZIMUTH_DEG,
+        roll_deg: 0.0,
+        distance_m,
+        target,
+    };
+    Ok(Camera {
+        intrinsics,
+        pose: ModelToCamera::look_at(&orbit),
+    })
 }
 
 /// Where each point lands in `render` and whether the model hides it there (relative depth
@@ -104,7 +142,13 @@ mod tests {
     fn lack_bank() -> TemplateBank {
         let mesh = crate::model::catalog::by_name("lack").unwrap().mesh;
         let stats = BackgroundStats::embedded().unwrap();
-        train_for_mesh(&mesh, &stats, &ViewpointOptions::default(), &LdaOptions::default()).unwrap()
+        train_for_mesh(
+            &mesh,
+            &stats,
+            &ViewpointOptions::default(),
+            &LdaOptions::default(),
+        )
+        .unwrap()
     }
 
     #[test]
@@ -114,7 +158,11 @@ mod tests {
         let (w, h, rgba) = template_picture_rgba(t, 12);
         assert_eq!((w, h), (36, 74));
         assert_eq!(rgba.len(), (4 * w * h) as usize);
-        let lit = |rows: std::ops::Range<u32>| rows.flat_map(|y| (0..w).map(move |x| (y * w + x) as usize)).filter(|&i| rgba[4 * i] > 40).count();
+        let lit = |rows: std::ops::Range<u32>| {
+            rows.flat_map(|y| (0..w).map(move |x| (y * w + x) as usize))
+                .filter(|&i| rgba[4 * i] > 40)
+                .count()
+        };
         // The patch has at least the template's minimum of edge pixels (scaled up 1.5²).
         assert!(lit(0..36) >= LdaOptions::default().min_edge_pixels, "patch");
         assert!(lit(38..74) > 20, "glyphs");
@@ -140,14 +188,20 @@ mod tests {
                 })
             })
             .collect();
-        let points_with_hits = (0..bank.points.len()).filter(|&p| found.iter().any(|c| c.point == p)).count();
+        let points_with_hits = (0..bank.points.len())
+            .filter(|&p| found.iter().any(|c| c.point == p))
+            .count();
         let one = hits_per_point(&bank, &found, 1);
         let ten = hits_per_point(&bank, &found, 10);
         assert_eq!(one.len(), points_with_hits);
         assert!(ten.len() > one.len() && ten.len() <= 10 * points_with_hits);
         // The one kept per point is that point's best.
         for c in &one {
-            let best = found.iter().filter(|d| d.point == c.point).map(|d| d.score).fold(f32::MIN, f32::max);
+            let best = found
+                .iter()
+                .filter(|d| d.point == c.point)
+                .map(|d| d.score)
+                .fold(f32::MIN, f32::max);
             assert_eq!(c.score, best);
             assert_eq!(point_template(&bank, &found, c.point), Some(c.template));
         }
@@ -161,7 +215,10 @@ mod tests {
         let render = crate::render::render(&mesh, &cam);
         let uv = points_in_view(&bank.points, &render);
         assert_eq!(uv.len(), 3 * bank.points.len());
-        assert!(uv.chunks_exact(3).all(|p| p[0] > 0.0 && p[0] < 240.0 && p[1] > 0.0 && p[1] < 180.0));
+        assert!(
+            uv.chunks_exact(3)
+                .all(|p| p[0] > 0.0 && p[0] < 240.0 && p[1] > 0.0 && p[1] < 180.0)
+        );
         // From above a front corner, most of a table's corners are in sight.
         assert!(uv.chunks_exact(3).filter(|p| p[2] == 1.0).count() * 2 > bank.points.len());
     }

@@ -60,7 +60,12 @@ impl Criterion {
 
 /// Sorts detections into the ranking order of the module docs.
 pub fn rank(detections: &mut [Ranked]) {
-    detections.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.image.cmp(&b.image)).then(a.index.cmp(&b.index)));
+    detections.sort_by(|a, b| {
+        b.score
+            .total_cmp(&a.score)
+            .then(a.image.cmp(&b.image))
+            .then(a.index.cmp(&b.index))
+    });
 }
 
 /// True (`true`) or false positive for each detection, in ranking order (the input is ranked
@@ -103,7 +108,11 @@ pub fn ap_from_matches(tp: &[bool], objects: usize) -> Option<Real> {
     let mut recall = vec![0.0];
     let mut precision = vec![0.0];
     for &t in tp {
-        if t { tps += 1.0 } else { fps += 1.0 }
+        if t {
+            tps += 1.0
+        } else {
+            fps += 1.0
+        }
         recall.push(tps / n);
         precision.push(tps / (tps + fps));
     }
@@ -112,11 +121,19 @@ pub fn ap_from_matches(tp: &[bool], objects: usize) -> Option<Real> {
     for i in (0..precision.len() - 1).rev() {
         precision[i] = precision[i].max(precision[i + 1]);
     }
-    Some((1..recall.len()).map(|i| (recall[i] - recall[i - 1]) * precision[i]).sum())
+    Some(
+        (1..recall.len())
+            .map(|i| (recall[i] - recall[i - 1]) * precision[i])
+            .sum(),
+    )
 }
 
 /// AP of `detections` against `objects` ground-truth objects under `criterion`.
-pub fn average_precision(detections: &[Ranked], objects: usize, criterion: Criterion) -> Option<Real> {
+pub fn average_precision(
+    detections: &[Ranked],
+    objects: usize,
+    criterion: Criterion,
+) -> Option<Real> {
     ap_from_matches(&match_detections(detections, objects, criterion), objects)
 }
 
@@ -125,7 +142,12 @@ mod tests {
     use super::*;
 
     fn det(score: Real, image: usize, index: usize, candidates: Vec<(usize, Real)>) -> Ranked {
-        Ranked { score, image, index, candidates }
+        Ranked {
+            score,
+            image,
+            index,
+            candidates,
+        }
     }
 
     #[test]
@@ -133,7 +155,9 @@ mod tests {
         // Ranking: TP, FP, TP, FP with 3 objects (one never found).
         // Recall 1/3, 1/3, 2/3, 2/3; precision 1, 1/2, 2/3, 1/2.
         // Monotone precision at the recall steps: 1 (to 1/3), 2/3 (to 2/3): AP = 1/3 + 2/9 = 5/9.
-        assert!((ap_from_matches(&[true, false, true, false], 3).unwrap() - 5.0 / 9.0).abs() < 1e-15);
+        assert!(
+            (ap_from_matches(&[true, false, true, false], 3).unwrap() - 5.0 / 9.0).abs() < 1e-15
+        );
         assert_eq!(ap_from_matches(&[], 2), Some(0.0));
         assert_eq!(ap_from_matches(&[true], 0), None);
         assert_eq!(ap_from_matches(&[true, true], 2), Some(1.0));
@@ -171,10 +195,22 @@ mod tests {
 
     #[test]
     fn iou_matching_takes_the_largest_overlap() {
-        let dets = vec![det(1.0, 0, 0, vec![(0, 0.55), (1, 0.85)]), det(0.5, 0, 1, vec![(0, 0.6), (1, 0.9)])];
+        let dets = vec![
+            det(1.0, 0, 0, vec![(0, 0.55), (1, 0.85)]),
+            det(0.5, 0, 1, vec![(0, 0.6), (1, 0.9)]),
+        ];
         // Both pick object 1 (largest IoU); the second is a duplicate even though object 0 passes 0.5.
-        assert_eq!(match_detections(&dets, 2, Criterion::IouAtLeast(0.5)), [true, false]);
-        assert_eq!(average_precision(&dets, 2, Criterion::IouAtLeast(0.5)), Some(0.5));
-        assert_eq!(match_detections(&dets, 2, Criterion::IouAtLeast(0.95)), [false, false]);
+        assert_eq!(
+            match_detections(&dets, 2, Criterion::IouAtLeast(0.5)),
+            [true, false]
+        );
+        assert_eq!(
+            average_precision(&dets, 2, Criterion::IouAtLeast(0.5)),
+            Some(0.5)
+        );
+        assert_eq!(
+            match_detections(&dets, 2, Criterion::IouAtLeast(0.95)),
+            [false, false]
+        );
     }
 }

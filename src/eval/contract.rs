@@ -101,10 +101,18 @@ impl BBox {
     /// A box from `[x0, y0, x1, y1]`, or `None` when a number is not finite, too large, or the box is
     /// inverted.
     pub fn from_array(b: [Real; 4]) -> Option<Self> {
-        if !b.iter().all(|v| v.is_finite() && v.abs() <= MAX_MAGNITUDE) || b[2] < b[0] || b[3] < b[1] {
+        if !b.iter().all(|v| v.is_finite() && v.abs() <= MAX_MAGNITUDE)
+            || b[2] < b[0]
+            || b[3] < b[1]
+        {
             return None;
         }
-        Some(Self { x0: b[0], y0: b[1], x1: b[2], y1: b[3] })
+        Some(Self {
+            x0: b[0],
+            y0: b[1],
+            x1: b[2],
+            y1: b[3],
+        })
     }
     /// `[x0, y0, x1, y1]`.
     pub fn to_array(&self) -> [Real; 4] {
@@ -219,16 +227,27 @@ struct RawDetection {
 }
 
 /// Checks the parts shared by objects and detections; the message completes "object 3 ...".
-fn check_pose(r: [[Real; 3]; 3], t: [Real; 3], f: Real, bbox: [Real; 4]) -> Result<(ModelToCamera, BBox), String> {
+fn check_pose(
+    r: [[Real; 3]; 3],
+    t: [Real; 3],
+    f: Real,
+    bbox: [Real; 4],
+) -> Result<(ModelToCamera, BBox), String> {
     if !r.iter().flatten().chain(&t).all(|v| v.is_finite()) {
         return Err("has a NaN or infinite number in R or t".into());
     }
     if let Some(v) = t.iter().find(|v| v.abs() > MAX_MAGNITUDE) {
-        return Err(format!("has a translation component of {v} m, beyond the limit of {MAX_MAGNITUDE} m"));
+        return Err(format!(
+            "has a translation component of {v} m, beyond the limit of {MAX_MAGNITUDE} m"
+        ));
     }
-    let pose = ModelToCamera::from_rows(r, t).map_err(|_| "has an R that is not a rotation matrix (orthonormal rows, determinant +1)".to_owned())?;
+    let pose = ModelToCamera::from_rows(r, t).map_err(|_| {
+        "has an R that is not a rotation matrix (orthonormal rows, determinant +1)".to_owned()
+    })?;
     if !(f.is_finite() && f > 0.0 && f <= MAX_MAGNITUDE) {
-        return Err(format!("has a focal length f = {f}, which must be a positive number of pixels up to {MAX_MAGNITUDE}"));
+        return Err(format!(
+            "has a focal length f = {f}, which must be a positive number of pixels up to {MAX_MAGNITUDE}"
+        ));
     }
     let bbox = BBox::from_array(bbox)
         .ok_or_else(|| format!("has a bbox {bbox:?} that is not [x0, y0, x1, y1] with x0 ≤ x1, y0 ≤ y1 and finite coordinates"))?;
@@ -237,41 +256,90 @@ fn check_pose(r: [[Real; 3]; 3], t: [Real; 3], f: Real, bbox: [Real; 4]) -> Resu
 
 /// Parses a ground-truth file. `file_name` only labels errors.
 pub fn read_ground_truth(bytes: &[u8], file_name: &str) -> Result<GroundTruth, EvalError> {
-    let raw: RawGroundTruth = serde_json::from_slice(bytes)
-        .map_err(|e| EvalError::Parse { file: file_name.to_owned(), what: "ground truth", message: e.to_string() })?;
+    let raw: RawGroundTruth = serde_json::from_slice(bytes).map_err(|e| EvalError::Parse {
+        file: file_name.to_owned(),
+        what: "ground truth",
+        message: e.to_string(),
+    })?;
     if raw.width == 0 || raw.height == 0 {
         return Err(EvalError::Parse {
             file: file_name.to_owned(),
             what: "ground truth",
-            message: format!("the image size {} × {} has a zero side", raw.width, raw.height),
+            message: format!(
+                "the image size {} × {} has a zero side",
+                raw.width, raw.height
+            ),
         });
     }
-    let invalid = |index, message| EvalError::Invalid { file: file_name.to_owned(), entry: "object", index, message };
+    let invalid = |index, message| EvalError::Invalid {
+        file: file_name.to_owned(),
+        entry: "object",
+        index,
+        message,
+    };
     let mut objects = Vec::with_capacity(raw.objects.len());
     for (i, o) in raw.objects.into_iter().enumerate() {
         let (pose, bbox) = check_pose(o.r, o.t, o.f, o.bbox).map_err(|m| invalid(i, m))?;
         if !(0.0..=1.0).contains(&o.visible_fraction) {
-            return Err(invalid(i, format!("has visible_fraction {}, which must be between 0 and 1", o.visible_fraction)));
+            return Err(invalid(
+                i,
+                format!(
+                    "has visible_fraction {}, which must be between 0 and 1",
+                    o.visible_fraction
+                ),
+            ));
         }
-        objects.push(GtObject { model: o.model, pose, focal_px: o.f, bbox, visible_fraction: o.visible_fraction });
+        objects.push(GtObject {
+            model: o.model,
+            pose,
+            focal_px: o.f,
+            bbox,
+            visible_fraction: o.visible_fraction,
+        });
     }
-    Ok(GroundTruth { image: raw.image, width: raw.width, height: raw.height, objects })
+    Ok(GroundTruth {
+        image: raw.image,
+        width: raw.width,
+        height: raw.height,
+        objects,
+    })
 }
 
 /// Parses a detections file. `file_name` only labels errors.
 pub fn read_detections(bytes: &[u8], file_name: &str) -> Result<Detections, EvalError> {
-    let raw: RawDetections = serde_json::from_slice(bytes)
-        .map_err(|e| EvalError::Parse { file: file_name.to_owned(), what: "detections", message: e.to_string() })?;
-    let invalid = |index, message| EvalError::Invalid { file: file_name.to_owned(), entry: "detection", index, message };
+    let raw: RawDetections = serde_json::from_slice(bytes).map_err(|e| EvalError::Parse {
+        file: file_name.to_owned(),
+        what: "detections",
+        message: e.to_string(),
+    })?;
+    let invalid = |index, message| EvalError::Invalid {
+        file: file_name.to_owned(),
+        entry: "detection",
+        index,
+        message,
+    };
     let mut detections = Vec::with_capacity(raw.detections.len());
     for (i, d) in raw.detections.into_iter().enumerate() {
         if !d.score.is_finite() {
-            return Err(invalid(i, format!("has score {}, which must be a finite number", d.score)));
+            return Err(invalid(
+                i,
+                format!("has score {}, which must be a finite number", d.score),
+            ));
         }
         let (pose, bbox) = check_pose(d.r, d.t, d.f, d.bbox).map_err(|m| invalid(i, m))?;
-        detections.push(Detection { model: d.model, score: d.score, pose, focal_px: d.f, bbox });
+        detections.push(Detection {
+            model: d.model,
+            score: d.score,
+            pose,
+            focal_px: d.f,
+            bbox,
+        });
     }
-    Ok(Detections { detections, timings_ms: raw.timings_ms, focal_source: raw.focal_source })
+    Ok(Detections {
+        detections,
+        timings_ms: raw.timings_ms,
+        focal_source: raw.focal_source,
+    })
 }
 
 /// The ground-truth JSON of DESIGN.md (pretty-printed, keys as the contract spells them).
@@ -280,25 +348,56 @@ pub fn read_detections(bytes: &[u8], file_name: &str) -> Result<Detections, Eval
 /// and of sane size, boxes ordered, `visible_fraction` in [0, 1]), so a NaN never reaches a file
 /// (serde_json would write it as `null`) and whatever is written reads back.
 pub fn write_ground_truth(gt: &GroundTruth) -> Result<String, EvalError> {
-    let unwritable = |index, message| EvalError::Unwritable { what: "ground truth", entry: "object", index, message };
+    let unwritable = |index, message| EvalError::Unwritable {
+        what: "ground truth",
+        entry: "object",
+        index,
+        message,
+    };
     if gt.width == 0 || gt.height == 0 {
         return Err(EvalError::Unwritable {
             what: "ground truth",
             entry: "image",
             index: 0,
-            message: format!("has the size {} × {}, with a zero side", gt.width, gt.height),
+            message: format!(
+                "has the size {} × {}, with a zero side",
+                gt.width, gt.height
+            ),
         });
     }
     let mut objects = Vec::with_capacity(gt.objects.len());
     for (i, o) in gt.objects.iter().enumerate() {
-        let (r, t, f, bbox) = (o.pose.rows(), o.pose.t_array(), o.focal_px, o.bbox.to_array());
+        let (r, t, f, bbox) = (
+            o.pose.rows(),
+            o.pose.t_array(),
+            o.focal_px,
+            o.bbox.to_array(),
+        );
         check_pose(r, t, f, bbox).map_err(|m| unwritable(i, m))?;
         if !(0.0..=1.0).contains(&o.visible_fraction) {
-            return Err(unwritable(i, format!("has visible_fraction {}, which must be between 0 and 1", o.visible_fraction)));
+            return Err(unwritable(
+                i,
+                format!(
+                    "has visible_fraction {}, which must be between 0 and 1",
+                    o.visible_fraction
+                ),
+            ));
         }
-        objects.push(RawGtObject { model: o.model.clone(), r, t, f, bbox, visible_fraction: o.visible_fraction });
+        objects.push(RawGtObject {
+            model: o.model.clone(),
+            r,
+            t,
+            f,
+            bbox,
+            visible_fraction: o.visible_fraction,
+        });
     }
-    let raw = RawGroundTruth { image: gt.image.clone(), width: gt.width, height: gt.height, objects };
+    let raw = RawGroundTruth {
+        image: gt.image.clone(),
+        width: gt.width,
+        height: gt.height,
+        objects,
+    };
     serde_json::to_string_pretty(&raw).map_err(|e| unwritable(0, e.to_string()))
 }
 
@@ -307,20 +406,54 @@ pub fn write_ground_truth(gt: &GroundTruth) -> Result<String, EvalError> {
 /// Every value is checked first, as [`read_detections`] checks it, and every timing must be finite:
 /// a NaN score, pose or timing is an error here instead of a `null` in the file.
 pub fn write_detections(det: &Detections) -> Result<String, EvalError> {
-    let unwritable = |entry, index, message| EvalError::Unwritable { what: "detections", entry, index, message };
+    let unwritable = |entry, index, message| EvalError::Unwritable {
+        what: "detections",
+        entry,
+        index,
+        message,
+    };
     let mut detections = Vec::with_capacity(det.detections.len());
     for (i, d) in det.detections.iter().enumerate() {
         if !d.score.is_finite() {
-            return Err(unwritable("detection", i, format!("has score {}, which must be a finite number", d.score)));
+            return Err(unwritable(
+                "detection",
+                i,
+                format!("has score {}, which must be a finite number", d.score),
+            ));
         }
-        let (r, t, f, bbox) = (d.pose.rows(), d.pose.t_array(), d.focal_px, d.bbox.to_array());
+        let (r, t, f, bbox) = (
+            d.pose.rows(),
+            d.pose.t_array(),
+            d.focal_px,
+            d.bbox.to_array(),
+        );
         check_pose(r, t, f, bbox).map_err(|m| unwritable("detection", i, m))?;
-        detections.push(RawDetection { model: d.model.clone(), score: d.score, r, t, f, bbox });
+        detections.push(RawDetection {
+            model: d.model.clone(),
+            score: d.score,
+            r,
+            t,
+            f,
+            bbox,
+        });
     }
-    if let Some((i, (stage, ms))) = det.timings_ms.iter().enumerate().find(|(_, (_, ms))| !ms.is_finite()) {
-        return Err(unwritable("timing", i, format!("(stage \"{stage}\") is {ms} ms, which must be a finite number")));
+    if let Some((i, (stage, ms))) = det
+        .timings_ms
+        .iter()
+        .enumerate()
+        .find(|(_, (_, ms))| !ms.is_finite())
+    {
+        return Err(unwritable(
+            "timing",
+            i,
+            format!("(stage \"{stage}\") is {ms} ms, which must be a finite number"),
+        ));
     }
-    let raw = RawDetections { detections, timings_ms: det.timings_ms.clone(), focal_source: det.focal_source.clone() };
+    let raw = RawDetections {
+        detections,
+        timings_ms: det.timings_ms.clone(),
+        focal_source: det.focal_source.clone(),
+    };
     serde_json::to_string_pretty(&raw).map_err(|e| unwritable("detection", 0, e.to_string()))
 }
 
@@ -340,27 +473,63 @@ mod tests {
         assert_eq!((gt.width, gt.height), (640, 480));
         let o = &gt.objects[0];
         assert_eq!(o.pose.translation, Vector3::new(0.0, 0.1, 3.0));
-        assert_eq!(o.bbox, BBox { x0: 10.0, y0: 20.0, x1: 110.0, y1: 220.0 });
-        assert_eq!(read_ground_truth(write_ground_truth(&gt).unwrap().as_bytes(), "x").unwrap(), gt);
+        assert_eq!(
+            o.bbox,
+            BBox {
+                x0: 10.0,
+                y0: 20.0,
+                x1: 110.0,
+                y1: 220.0
+            }
+        );
+        assert_eq!(
+            read_ground_truth(write_ground_truth(&gt).unwrap().as_bytes(), "x").unwrap(),
+            gt
+        );
         // The writer uses the contract's key names.
         let v: serde_json::Value = serde_json::from_str(&write_ground_truth(&gt).unwrap()).unwrap();
-        let keys: Vec<_> = v["objects"][0].as_object().unwrap().keys().cloned().collect();
+        let keys: Vec<_> = v["objects"][0]
+            .as_object()
+            .unwrap()
+            .keys()
+            .cloned()
+            .collect();
         assert_eq!(keys, ["R", "bbox", "f", "model", "t", "visible_fraction"]);
     }
 
     #[test]
     fn detections_round_trip_and_timings_are_optional() {
-        let pose = ModelToCamera::new(exp_so3(&Vector3::new(0.2, -0.4, 0.1)), Vector3::new(0.1, 0.0, 4.0)).unwrap();
+        let pose = ModelToCamera::new(
+            exp_so3(&Vector3::new(0.2, -0.4, 0.1)),
+            Vector3::new(0.1, 0.0, 4.0),
+        )
+        .unwrap();
         let mut timings = BTreeMap::new();
         timings.insert("edges".to_owned(), 12.5);
         let d = Detections {
-            detections: vec![Detection { model: "a.glb".into(), score: 1.5, pose, focal_px: 800.0, bbox: BBox { x0: 1.0, y0: 2.0, x1: 3.0, y1: 4.0 } }],
+            detections: vec![Detection {
+                model: "a.glb".into(),
+                score: 1.5,
+                pose,
+                focal_px: 800.0,
+                bbox: BBox {
+                    x0: 1.0,
+                    y0: 2.0,
+                    x1: 3.0,
+                    y1: 4.0,
+                },
+            }],
             timings_ms: timings,
             focal_source: Some("exif".into()),
         };
         let back = read_detections(write_detections(&d).unwrap().as_bytes(), "d.json").unwrap();
         assert_eq!(back.timings_ms, d.timings_ms);
-        assert!((back.detections[0].pose.rotation - pose.rotation).abs().max() < 1e-12);
+        assert!(
+            (back.detections[0].pose.rotation - pose.rotation)
+                .abs()
+                .max()
+                < 1e-12
+        );
         let none = read_detections(br#"{"detections": []}"#, "e.json").unwrap();
         assert!(none.detections.is_empty() && none.timings_ms.is_empty());
     }
@@ -368,25 +537,51 @@ mod tests {
     #[test]
     fn errors_name_the_file_and_the_problem() {
         let missing = GT.replace("\"R\"", "\"Q\"");
-        let e = read_ground_truth(missing.as_bytes(), "0007.json").unwrap_err().to_string();
-        assert!(e.contains("0007.json") && e.contains("missing field `R`"), "{e}");
+        let e = read_ground_truth(missing.as_bytes(), "0007.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("0007.json") && e.contains("missing field `R`"),
+            "{e}"
+        );
         let wrong = GT.replace("\"f\": 700.0", "\"f\": \"seven hundred\"");
-        let e = read_ground_truth(wrong.as_bytes(), "0008.json").unwrap_err().to_string();
+        let e = read_ground_truth(wrong.as_bytes(), "0008.json")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("0008.json") && e.contains("invalid type"), "{e}");
         let not_rot = GT.replace("[[1,0,0]", "[[2,0,0]");
-        let e = read_ground_truth(not_rot.as_bytes(), "0009.json").unwrap_err().to_string();
-        assert!(e.contains("0009.json") && e.contains("object 0") && e.contains("not a rotation"), "{e}");
+        let e = read_ground_truth(not_rot.as_bytes(), "0009.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("0009.json") && e.contains("object 0") && e.contains("not a rotation"),
+            "{e}"
+        );
         let huge = GT.replace("3.0]", "3e9]");
-        let e = read_ground_truth(huge.as_bytes(), "a.json").unwrap_err().to_string();
+        let e = read_ground_truth(huge.as_bytes(), "a.json")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("translation"), "{e}");
         let overflow = GT.replace("3.0]", "1e400]");
         assert!(read_ground_truth(overflow.as_bytes(), "b.json").is_err());
         let inverted = GT.replace("[10, 20, 110, 220]", "[110, 20, 10, 220]");
-        assert!(read_ground_truth(inverted.as_bytes(), "c.json").unwrap_err().to_string().contains("bbox"));
-        let e = read_detections(b"{\"detections\": [", "0003.json").unwrap_err().to_string();
+        assert!(
+            read_ground_truth(inverted.as_bytes(), "c.json")
+                .unwrap_err()
+                .to_string()
+                .contains("bbox")
+        );
+        let e = read_detections(b"{\"detections\": [", "0003.json")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("0003.json") && e.contains("detections"), "{e}");
         let nan_score = r#"{"detections": [{"model": "a", "score": null, "R": [[1,0,0],[0,1,0],[0,0,1]], "t": [0,0,1], "f": 1, "bbox": [0,0,1,1]}]}"#;
-        assert!(read_detections(nan_score.as_bytes(), "n.json").unwrap_err().to_string().contains("n.json"));
+        assert!(
+            read_detections(nan_score.as_bytes(), "n.json")
+                .unwrap_err()
+                .to_string()
+                .contains("n.json")
+        );
     }
 
     #[test]
@@ -394,7 +589,13 @@ mod tests {
         let gt = read_ground_truth(GT.as_bytes(), "0001.json").unwrap();
         let det = |f: &dyn Fn(&mut Detections)| {
             let mut d = Detections {
-                detections: vec![Detection { model: "a.glb".into(), score: 1.0, pose: gt.objects[0].pose, focal_px: 700.0, bbox: gt.objects[0].bbox }],
+                detections: vec![Detection {
+                    model: "a.glb".into(),
+                    score: 1.0,
+                    pose: gt.objects[0].pose,
+                    focal_px: 700.0,
+                    bbox: gt.objects[0].bbox,
+                }],
                 timings_ms: BTreeMap::new(),
                 focal_source: None,
             };
@@ -404,37 +605,106 @@ mod tests {
         assert!(det(&|_| {}).is_ok());
         // The pose's fields are public: a NaN can get in there, and must not get out as `null`.
         let e = det(&|d| d.detections[0].pose.translation.x = f64::NAN).unwrap_err();
-        assert!(matches!(&e, EvalError::Unwritable { entry: "detection", index: 0, .. }), "{e}");
-        assert!(e.to_string().contains("NaN or infinite number in R or t"), "{e}");
+        assert!(
+            matches!(
+                &e,
+                EvalError::Unwritable {
+                    entry: "detection",
+                    index: 0,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(
+            e.to_string().contains("NaN or infinite number in R or t"),
+            "{e}"
+        );
         assert!(det(&|d| d.detections[0].pose.rotation[(0, 0)] = f64::NAN).is_err());
-        assert!(det(&|d| d.detections[0].pose.rotation[(0, 0)] = 2.0).unwrap_err().to_string().contains("not a rotation"));
-        assert!(det(&|d| d.detections[0].score = f64::NAN).unwrap_err().to_string().contains("score NaN"));
-        assert!(det(&|d| d.detections[0].focal_px = f64::INFINITY).unwrap_err().to_string().contains("focal length"));
-        assert!(det(&|d| d.detections[0].bbox.x1 = f64::NAN).unwrap_err().to_string().contains("bbox"));
+        assert!(
+            det(&|d| d.detections[0].pose.rotation[(0, 0)] = 2.0)
+                .unwrap_err()
+                .to_string()
+                .contains("not a rotation")
+        );
+        assert!(
+            det(&|d| d.detections[0].score = f64::NAN)
+                .unwrap_err()
+                .to_string()
+                .contains("score NaN")
+        );
+        assert!(
+            det(&|d| d.detections[0].focal_px = f64::INFINITY)
+                .unwrap_err()
+                .to_string()
+                .contains("focal length")
+        );
+        assert!(
+            det(&|d| d.detections[0].bbox.x1 = f64::NAN)
+                .unwrap_err()
+                .to_string()
+                .contains("bbox")
+        );
         let e = det(&|d| {
             d.timings_ms.insert("hog".into(), f64::NAN);
         })
         .unwrap_err();
-        assert!(e.to_string().contains("timing 0 (stage \"hog\") is NaN ms"), "{e}");
+        assert!(
+            e.to_string().contains("timing 0 (stage \"hog\") is NaN ms"),
+            "{e}"
+        );
         let mut bad = gt.clone();
         bad.objects[0].visible_fraction = f64::NAN;
-        assert!(write_ground_truth(&bad).unwrap_err().to_string().contains("visible_fraction NaN"));
+        assert!(
+            write_ground_truth(&bad)
+                .unwrap_err()
+                .to_string()
+                .contains("visible_fraction NaN")
+        );
         let mut bad = gt.clone();
         bad.objects[0].pose.translation.z = 1e7;
-        assert!(write_ground_truth(&bad).unwrap_err().to_string().contains("beyond the limit"));
+        assert!(
+            write_ground_truth(&bad)
+                .unwrap_err()
+                .to_string()
+                .contains("beyond the limit")
+        );
         let mut bad = gt.clone();
         bad.width = 0;
-        assert!(write_ground_truth(&bad).unwrap_err().to_string().contains("zero side"));
+        assert!(
+            write_ground_truth(&bad)
+                .unwrap_err()
+                .to_string()
+                .contains("zero side")
+        );
         // No output of a writer ever holds `null` or a non-number.
         assert!(!write_ground_truth(&gt).unwrap().contains("null"));
     }
 
     #[test]
     fn iou_by_hand() {
-        let a = BBox { x0: 0.0, y0: 0.0, x1: 10.0, y1: 10.0 };
-        let b = BBox { x0: 5.0, y0: 0.0, x1: 15.0, y1: 10.0 };
+        let a = BBox {
+            x0: 0.0,
+            y0: 0.0,
+            x1: 10.0,
+            y1: 10.0,
+        };
+        let b = BBox {
+            x0: 5.0,
+            y0: 0.0,
+            x1: 15.0,
+            y1: 10.0,
+        };
         assert!((a.iou(&b) - 50.0 / 150.0).abs() < 1e-15);
         assert_eq!(a.iou(&a), 1.0);
-        assert_eq!(a.iou(&BBox { x0: 20.0, y0: 20.0, x1: 30.0, y1: 30.0 }), 0.0);
+        assert_eq!(
+            a.iou(&BBox {
+                x0: 20.0,
+                y0: 20.0,
+                x1: 30.0,
+                y1: 30.0
+            }),
+            0.0
+        );
     }
 }

@@ -15,12 +15,19 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 fn io(path: &Path, e: std::io::Error) -> EvalError {
-    EvalError::Io { path: path.display().to_string(), message: e.to_string() }
+    EvalError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
 }
 
 /// The ground-truth files of `gt_dir` (see the module docs), sorted by file name.
 pub fn ground_truth_files(gt_dir: &Path) -> Result<Vec<PathBuf>, EvalError> {
-    let dir = if gt_dir.join("gt").is_dir() { gt_dir.join("gt") } else { gt_dir.to_path_buf() };
+    let dir = if gt_dir.join("gt").is_dir() {
+        gt_dir.join("gt")
+    } else {
+        gt_dir.to_path_buf()
+    };
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .map_err(|e| io(&dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -69,11 +76,20 @@ pub fn read_models(
                 continue;
             }
             let path = models_dir.join(&o.model);
-            let mesh = load(&path).map_err(|message| EvalError::Model { model: o.model.clone(), message })?;
-            let stem = Path::new(&o.model).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let mesh = load(&path).map_err(|message| EvalError::Model {
+                model: o.model.clone(),
+                message,
+            })?;
+            let stem = Path::new(&o.model)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
             let sidecar = models_dir.join(format!("{stem}.symmetry.json"));
             let declared = match std::fs::read(&sidecar) {
-                Ok(bytes) => Some(read_symmetry_sidecar(&bytes, &sidecar.display().to_string())?),
+                Ok(bytes) => Some(read_symmetry_sidecar(
+                    &bytes,
+                    &sidecar.display().to_string(),
+                )?),
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
                 Err(e) => return Err(io(&sidecar, e)),
             };

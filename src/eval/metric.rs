@@ -4,8 +4,8 @@
 //! displacement of the vertices relative to their mean distance from the camera: a unitless number,
 //! close to an average viewing-angle error (radians) when small. The focal length plays no part.
 
-use crate::geometry::{Point3, Real};
 use crate::geometry::camera::ModelToCamera;
+use crate::geometry::{Point3, Real};
 
 /// Eq. 9 over `vertices` (model frame, after node transforms).
 ///
@@ -19,7 +19,11 @@ pub fn pose_error(vertices: &[Point3], estimate: &ModelToCamera, truth: &ModelTo
         displacement += (estimate.apply(x) - gt).norm();
         distance += gt.coords.norm();
     }
-    if distance > 0.0 { displacement / distance } else { Real::INFINITY }
+    if distance > 0.0 {
+        displacement / distance
+    } else {
+        Real::INFINITY
+    }
 }
 
 #[cfg(test)]
@@ -47,11 +51,19 @@ mod tests {
     #[test]
     fn a_rotation_by_hand() {
         // 90° about the camera z axis: (±1, 0, 0) → (0, ±1, 0), each displaced by √2; err = √2/√26.
-        let est = ModelToCamera::new(axis_angle(&Vector3::z(), std::f64::consts::FRAC_PI_2), Vector3::new(0.0, 0.0, 5.0)).unwrap();
+        let est = ModelToCamera::new(
+            axis_angle(&Vector3::z(), std::f64::consts::FRAC_PI_2),
+            Vector3::new(0.0, 0.0, 5.0),
+        )
+        .unwrap();
         let e = pose_error(&two_points(), &est, &truth());
         assert!((e - (2.0f64 / 26.0).sqrt()).abs() < 1e-12, "{e}");
         // 180° about y swaps the two points: displacement 2 each, err = 2/√26.
-        let flip = ModelToCamera::new(axis_angle(&Vector3::y(), std::f64::consts::PI), Vector3::new(0.0, 0.0, 5.0)).unwrap();
+        let flip = ModelToCamera::new(
+            axis_angle(&Vector3::y(), std::f64::consts::PI),
+            Vector3::new(0.0, 0.0, 5.0),
+        )
+        .unwrap();
         let e = pose_error(&two_points(), &flip, &truth());
         assert!((e - 2.0 / 26f64.sqrt()).abs() < 1e-12, "{e}");
     }

@@ -29,11 +29,13 @@ pub mod scenes;
 pub mod symmetry;
 
 pub use contract::{
-    BBox, Detection, Detections, EvalError, GroundTruth, GtObject, read_detections, read_ground_truth, write_detections,
-    write_ground_truth,
+    BBox, Detection, Detections, EvalError, GroundTruth, GtObject, read_detections,
+    read_ground_truth, write_detections, write_ground_truth,
 };
 pub use metric::pose_error;
-pub use symmetry::{SymmetryKind, VerticalSymmetry, detect_symmetry, read_symmetry_sidecar, symmetric_pose_error};
+pub use symmetry::{
+    SymmetryKind, VerticalSymmetry, detect_symmetry, read_symmetry_sidecar, symmetric_pose_error,
+};
 
 use crate::geometry::{Point3, Real};
 use crate::model::mesh::Mesh;
@@ -75,7 +77,10 @@ impl EvalModel {
             Some(kind) => VerticalSymmetry::about_centre_of(mesh, kind),
             None => detect_symmetry(mesh),
         };
-        Self { vertices: mesh.positions().to_vec(), symmetry }
+        Self {
+            vertices: mesh.positions().to_vec(),
+            symmetry,
+        }
     }
 }
 
@@ -117,14 +122,23 @@ pub struct Report {
 
 /// All figures of the module docs for `images`. `models` must hold every model named in the
 /// ground truth.
-pub fn evaluate(images: &[EvalImage], models: &BTreeMap<String, EvalModel>, options: EvalOptions) -> Result<Report, EvalError> {
-    let mut names: Vec<&str> = images.iter().flat_map(|im| im.truth.objects.iter().map(|o| o.model.as_str())).collect();
+pub fn evaluate(
+    images: &[EvalImage],
+    models: &BTreeMap<String, EvalModel>,
+    options: EvalOptions,
+) -> Result<Report, EvalError> {
+    let mut names: Vec<&str> = images
+        .iter()
+        .flat_map(|im| im.truth.objects.iter().map(|o| o.model.as_str()))
+        .collect();
     names.sort_unstable();
     names.dedup();
     let mut per_model = BTreeMap::new();
     let mut counts = BTreeMap::new();
     for name in &names {
-        let model = models.get(*name).ok_or_else(|| EvalError::MissingModel((*name).to_owned()))?;
+        let model = models
+            .get(*name)
+            .ok_or_else(|| EvalError::MissingModel((*name).to_owned()))?;
         let (figures, objects, dets) = evaluate_model(images, name, model, options);
         per_model.insert((*name).to_owned(), figures);
         counts.insert((*name).to_owned(), (objects, dets, model.symmetry.kind));
@@ -135,10 +149,20 @@ pub fn evaluate(images: &[EvalImage], models: &BTreeMap<String, EvalModel>, opti
         .filter(|d| names.binary_search(&d.model.as_str()).is_err())
         .count();
     let mean = mean_figures(per_model.values(), options.symmetric);
-    Ok(Report { per_model, mean, counts, unknown_model_detections })
+    Ok(Report {
+        per_model,
+        mean,
+        counts,
+        unknown_model_detections,
+    })
 }
 
-fn evaluate_model(images: &[EvalImage], name: &str, model: &EvalModel, options: EvalOptions) -> (Figures, usize, usize) {
+fn evaluate_model(
+    images: &[EvalImage],
+    name: &str,
+    model: &EvalModel,
+    options: EvalOptions,
+) -> (Figures, usize, usize) {
     let v = &model.vertices;
     // Global object ids for this model.
     let mut first_id = Vec::with_capacity(images.len());
@@ -152,24 +176,54 @@ fn evaluate_model(images: &[EvalImage], name: &str, model: &EvalModel, options: 
     let mut boxes = Vec::new();
     let mut top1 = Vec::new();
     for (i, im) in images.iter().enumerate() {
-        let gts: Vec<(usize, &GtObject)> =
-            im.truth.objects.iter().filter(|o| o.model == name).enumerate().map(|(k, o)| (first_id[i] + k, o)).collect();
+        let gts: Vec<(usize, &GtObject)> = im
+            .truth
+            .objects
+            .iter()
+            .filter(|o| o.model == name)
+            .enumerate()
+            .map(|(k, o)| (first_id[i] + k, o))
+            .collect();
         let mut best_in_image: Option<(Real, Real)> = None; // (score, top-1 error)
-        for (index, d) in im.detections.detections.iter().enumerate().filter(|(_, d)| d.model == name) {
-            let e_plain: Vec<(usize, Real)> = gts.iter().map(|&(id, g)| (id, pose_error(v, &d.pose, &g.pose))).collect();
+        for (index, d) in im
+            .detections
+            .detections
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.model == name)
+        {
+            let e_plain: Vec<(usize, Real)> = gts
+                .iter()
+                .map(|&(id, g)| (id, pose_error(v, &d.pose, &g.pose)))
+                .collect();
             let e_sym: Vec<(usize, Real)> = if options.symmetric {
-                gts.iter().map(|&(id, g)| (id, symmetric_pose_error(v, &model.symmetry, &d.pose, &g.pose))).collect()
+                gts.iter()
+                    .map(|&(id, g)| {
+                        (
+                            id,
+                            symmetric_pose_error(v, &model.symmetry, &d.pose, &g.pose),
+                        )
+                    })
+                    .collect()
             } else {
                 vec![]
             };
-            let ious: Vec<(usize, Real)> = gts.iter().map(|&(id, g)| (id, d.bbox.iou(&g.bbox))).collect();
+            let ious: Vec<(usize, Real)> = gts
+                .iter()
+                .map(|&(id, g)| (id, d.bbox.iou(&g.bbox)))
+                .collect();
             let err = if options.symmetric { &e_sym } else { &e_plain };
             let nearest = err.iter().map(|&(_, e)| e).fold(Real::INFINITY, Real::min);
             // Best score first; ties keep the earlier detection of the file.
             if best_in_image.is_none_or(|(s, _)| d.score > s) {
                 best_in_image = Some((d.score, nearest));
             }
-            let r = |candidates| Ranked { score: d.score, image: i, index, candidates };
+            let r = |candidates| Ranked {
+                score: d.score,
+                image: i,
+                index,
+                candidates,
+            };
             plain.push(r(e_plain));
             sym.push(r(e_sym));
             boxes.push(r(ious));
@@ -181,10 +235,16 @@ fn evaluate_model(images: &[EvalImage], name: &str, model: &EvalModel, options: 
     let ap = |dets: &[Ranked], c| average_precision(dets, objects, c).unwrap_or(0.0);
     let figures = Figures {
         ap_pose: POSE_THRESHOLDS.map(|t| ap(&plain, Criterion::ErrorBelow(t))),
-        ap_pose_sym: options.symmetric.then(|| SYM_THRESHOLDS.map(|t| ap(&sym, Criterion::ErrorBelow(t)))),
+        ap_pose_sym: options
+            .symmetric
+            .then(|| SYM_THRESHOLDS.map(|t| ap(&sym, Criterion::ErrorBelow(t)))),
         ap_bbox: IOU_THRESHOLDS.map(|t| ap(&boxes, Criterion::IouAtLeast(t))),
         median_err: median(&mut top1),
-        top1: if top1.is_empty() { 0.0 } else { top1.iter().filter(|&&e| e < TOP1_THRESHOLD).count() as Real / top1.len() as Real },
+        top1: if top1.is_empty() {
+            0.0
+        } else {
+            top1.iter().filter(|&&e| e < TOP1_THRESHOLD).count() as Real / top1.len() as Real
+        },
     };
     (figures, objects, plain.len())
 }
@@ -196,7 +256,11 @@ pub fn median(values: &mut [Real]) -> Real {
     }
     values.sort_by(|a, b| a.total_cmp(b));
     let n = values.len();
-    if n % 2 == 1 { values[n / 2] } else { (values[n / 2 - 1] + values[n / 2]) * 0.5 }
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        (values[n / 2 - 1] + values[n / 2]) * 0.5
+    }
 }
 
 fn mean_figures<'a>(all: impl Iterator<Item = &'a Figures> + Clone, symmetric: bool) -> Figures {
@@ -223,7 +287,11 @@ impl Figures {
             o.insert(format!("AP_pose@{t}"), number(v));
         }
         for (i, t) in SYM_THRESHOLDS.iter().enumerate() {
-            o.insert(format!("AP_pose_sym@{t}"), self.ap_pose_sym.map_or(serde_json::Value::Null, |s| number(s[i])));
+            o.insert(
+                format!("AP_pose_sym@{t}"),
+                self.ap_pose_sym
+                    .map_or(serde_json::Value::Null, |s| number(s[i])),
+            );
         }
         for (t, v) in IOU_THRESHOLDS.iter().zip(self.ap_bbox) {
             o.insert(format!("AP_bbox@{t}"), number(v));
@@ -237,35 +305,84 @@ impl Figures {
 impl Report {
     /// `{"mean": {...}, "per_model": {"lack.glb": {...}}, "symmetry": {"lack.glb": "4-fold"}}`.
     pub fn to_json(&self) -> serde_json::Value {
-        let per_model: serde_json::Map<String, serde_json::Value> = self.per_model.iter().map(|(k, f)| (k.clone(), f.to_json())).collect();
-        let symmetry: serde_json::Map<String, serde_json::Value> =
-            self.counts.iter().map(|(k, c)| (k.clone(), serde_json::Value::String(c.2.to_string()))).collect();
+        let per_model: serde_json::Map<String, serde_json::Value> = self
+            .per_model
+            .iter()
+            .map(|(k, f)| (k.clone(), f.to_json()))
+            .collect();
+        let symmetry: serde_json::Map<String, serde_json::Value> = self
+            .counts
+            .iter()
+            .map(|(k, c)| (k.clone(), serde_json::Value::String(c.2.to_string())))
+            .collect();
         serde_json::json!({"mean": self.mean.to_json(), "per_model": per_model, "symmetry": symmetry})
     }
 
     /// A readable table: one row per model and a mean row.
     pub fn table(&self) -> String {
-        let fmt = |x: Real| if x.is_finite() { format!("{x:.4}") } else { "inf".to_owned() };
+        let fmt = |x: Real| {
+            if x.is_finite() {
+                format!("{x:.4}")
+            } else {
+                "inf".to_owned()
+            }
+        };
         let sym = |f: &Figures, i: usize| f.ap_pose_sym.map_or("-".to_owned(), |s| fmt(s[i]));
         let mut out = format!(
             "{:<24} {:>5} {:>5} {:>11} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>7}\n",
-            "model", "objs", "dets", "symmetry", "P@0.05", "P@0.1", "P@0.2", "S@0.05", "S@0.1", "B@0.5", "B@0.8", "med_err", "top1"
+            "model",
+            "objs",
+            "dets",
+            "symmetry",
+            "P@0.05",
+            "P@0.1",
+            "P@0.2",
+            "S@0.05",
+            "S@0.1",
+            "B@0.5",
+            "B@0.8",
+            "med_err",
+            "top1"
         );
         let row = |name: &str, objs: String, dets: String, s: String, f: &Figures| {
             format!(
                 "{:<24} {:>5} {:>5} {:>11} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>7}\n",
-                name, objs, dets, s, fmt(f.ap_pose[0]), fmt(f.ap_pose[1]), fmt(f.ap_pose[2]), sym(f, 0), sym(f, 1),
-                fmt(f.ap_bbox[0]), fmt(f.ap_bbox[1]), fmt(f.median_err), fmt(f.top1)
+                name,
+                objs,
+                dets,
+                s,
+                fmt(f.ap_pose[0]),
+                fmt(f.ap_pose[1]),
+                fmt(f.ap_pose[2]),
+                sym(f, 0),
+                sym(f, 1),
+                fmt(f.ap_bbox[0]),
+                fmt(f.ap_bbox[1]),
+                fmt(f.median_err),
+                fmt(f.top1)
             )
         };
         for (name, f) in &self.per_model {
-            let (o, d, s) = self.counts.get(name).copied().unwrap_or((0, 0, SymmetryKind::None));
+            let (o, d, s) = self
+                .counts
+                .get(name)
+                .copied()
+                .unwrap_or((0, 0, SymmetryKind::None));
             out += &row(name, o.to_string(), d.to_string(), s.to_string(), f);
         }
-        out += &row("mean over models", String::new(), String::new(), String::new(), &self.mean);
+        out += &row(
+            "mean over models",
+            String::new(),
+            String::new(),
+            String::new(),
+            &self.mean,
+        );
         out += "P = pose AP (Eq. 9 below the threshold), S = the same with symmetry, B = box AP at IoU; med_err and top1@0.1 use the top detection per image.\n";
         if self.unknown_model_detections > 0 {
-            out += &format!("{} detections name models that are in no ground truth; they count in no AP.\n", self.unknown_model_detections);
+            out += &format!(
+                "{} detections name models that are in no ground truth; they count in no AP.\n",
+                self.unknown_model_detections
+            );
         }
         out
     }

@@ -10,7 +10,9 @@
 //! - **Degrees of freedom**: rotation (3), translation (3) and the focal length f (1).
 //! - JSON carries R row-major as `[[r00, r01, r02], [r10, ...], ...]`.
 
-use super::{Matrix3, Point2, Point3, Real, Vector3, axis_angle, det, is_rotation, nearest_rotation};
+use super::{
+    Matrix3, Point2, Point3, Real, Vector3, axis_angle, det, is_rotation, nearest_rotation,
+};
 
 /// Errors in building a camera or a pose from user-supplied numbers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -41,7 +43,10 @@ pub struct ModelToCamera {
 impl ModelToCamera {
     /// The identity pose (model frame = camera frame).
     pub fn identity() -> Self {
-        Self { rotation: Matrix3::identity(), translation: Vector3::zeros() }
+        Self {
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+        }
     }
 
     /// A pose from R and t, checked: R must be a rotation within 1e-6, everything finite.
@@ -53,7 +58,10 @@ impl ModelToCamera {
             return Err(CameraError::NotARotation);
         }
         // Re-orthonormalise so that downstream maths sees an exact rotation.
-        Ok(Self { rotation: nearest_rotation(&rotation), translation })
+        Ok(Self {
+            rotation: nearest_rotation(&rotation),
+            translation,
+        })
     }
 
     /// A pose from the JSON form: R row-major and t.
@@ -103,7 +111,10 @@ impl ModelToCamera {
     pub fn turned_about_vertical(&self, pivot: &Point3, angle: Real) -> Self {
         let (s, c) = (det::sin(angle), det::cos(angle));
         let d = Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c);
-        Self { rotation: self.rotation * d, translation: self.translation + self.rotation * (pivot.coords - d * pivot.coords) }
+        Self {
+            rotation: self.rotation * d,
+            translation: self.translation + self.rotation * (pivot.coords - d * pivot.coords),
+        }
     }
 
     /// The camera centre in model coordinates: `-Rᵀ t`.
@@ -118,8 +129,15 @@ impl ModelToCamera {
     /// +Y, then turns by `roll` about its optical axis (positive roll turns the image content
     /// clockwise on screen). Angles in degrees. Azimuth 0 looks along −Z at the model's +Z face.
     pub fn look_at(view: &Orbit) -> Self {
-        let (e, a) = (view.elevation_deg.to_radians(), view.azimuth_deg.to_radians());
-        let dir = Vector3::new(det::cos(e) * det::sin(a), det::sin(e), det::cos(e) * det::cos(a));
+        let (e, a) = (
+            view.elevation_deg.to_radians(),
+            view.azimuth_deg.to_radians(),
+        );
+        let dir = Vector3::new(
+            det::cos(e) * det::sin(a),
+            det::sin(e),
+            det::cos(e) * det::cos(a),
+        );
         let centre = view.target.coords + dir * view.distance_m;
         let z = -dir; // forward
         let down = Vector3::new(0.0, -1.0, 0.0);
@@ -134,7 +152,10 @@ impl ModelToCamera {
         let roll = axis_angle(&Vector3::z(), view.roll_deg.to_radians());
         let rotation = roll * r0;
         let translation = -(rotation * centre);
-        Self { rotation, translation }
+        Self {
+            rotation,
+            translation,
+        }
     }
 
     /// The orbit that gives this pose's rotation: the inverse of [`look_at`](Self::look_at) followed
@@ -147,11 +168,23 @@ impl ModelToCamera {
         let elevation = det::atan2(dir.y, (dir.x * dir.x + dir.z * dir.z).sqrt()).to_degrees();
         let azimuth = det::atan2(dir.x, dir.z).to_degrees();
         let distance_m = self.apply(target).z;
-        let no_roll = Self::look_at(&Orbit { elevation_deg: elevation, azimuth_deg: azimuth, roll_deg: 0.0, distance_m, target: *target });
+        let no_roll = Self::look_at(&Orbit {
+            elevation_deg: elevation,
+            azimuth_deg: azimuth,
+            roll_deg: 0.0,
+            distance_m,
+            target: *target,
+        });
         // R = Rz(roll) · R0, so Rz(roll) = R · R0ᵀ, whose first column gives the angle.
         let rz = self.rotation * no_roll.rotation.transpose();
         let roll_deg = det::atan2(rz[(1, 0)], rz[(0, 0)]).to_degrees();
-        Orbit { elevation_deg: elevation, azimuth_deg: azimuth, roll_deg, distance_m, target: *target }
+        Orbit {
+            elevation_deg: elevation,
+            azimuth_deg: azimuth,
+            roll_deg,
+            distance_m,
+            target: *target,
+        }
     }
 
     /// The same rotation, translated so that `anchor` (model frame) projects to `pixel` at the same
@@ -159,7 +192,10 @@ impl ModelToCamera {
     pub fn shifted_to_pixel(&self, k: &Intrinsics, anchor: &Point3, pixel: &Point2) -> Self {
         let p = self.apply(anchor);
         let wanted = k.back_project(pixel, p.z);
-        Self { rotation: self.rotation, translation: self.translation + (wanted - p) }
+        Self {
+            rotation: self.rotation,
+            translation: self.translation + (wanted - p),
+        }
     }
 }
 
@@ -180,7 +216,13 @@ pub struct Orbit {
 
 impl Default for Orbit {
     fn default() -> Self {
-        Self { elevation_deg: 20.0, azimuth_deg: 30.0, roll_deg: 0.0, distance_m: 3.0, target: Point3::origin() }
+        Self {
+            elevation_deg: 20.0,
+            azimuth_deg: 30.0,
+            roll_deg: 0.0,
+            distance_m: 3.0,
+            target: Point3::origin(),
+        }
     }
 }
 
@@ -204,7 +246,11 @@ impl Intrinsics {
         if width == 0 || height == 0 {
             return Err(CameraError::EmptyImage(width, height));
         }
-        Ok(Self { focal_px, width, height })
+        Ok(Self {
+            focal_px,
+            width,
+            height,
+        })
     }
 
     /// The principal point (W/2, H/2).
@@ -226,14 +272,21 @@ impl Intrinsics {
     #[inline]
     pub fn project_unchecked(&self, x_cam: &Point3) -> Point2 {
         let c = self.principal();
-        Point2::new(self.focal_px * x_cam.x / x_cam.z + c.x, self.focal_px * x_cam.y / x_cam.z + c.y)
+        Point2::new(
+            self.focal_px * x_cam.x / x_cam.z + c.x,
+            self.focal_px * x_cam.y / x_cam.z + c.y,
+        )
     }
 
     /// The camera-frame point at depth `z` (along the optical axis) that projects to `pixel`.
     #[inline]
     pub fn back_project(&self, pixel: &Point2, z: Real) -> Point3 {
         let c = self.principal();
-        Point3::new((pixel.x - c.x) * z / self.focal_px, (pixel.y - c.y) * z / self.focal_px, z)
+        Point3::new(
+            (pixel.x - c.x) * z / self.focal_px,
+            (pixel.y - c.y) * z / self.focal_px,
+            z,
+        )
     }
 
     /// The camera-frame ray direction (z = 1) through `pixel`.
@@ -283,7 +336,12 @@ mod tests {
     #[test]
     fn project_back_project_round_trip() {
         let k = k();
-        for (x, y, z) in [(0.3, -0.2, 2.5), (-1.0, 0.7, 10.0), (0.0, 0.0, 0.1), (5.0, 3.0, 4.0)] {
+        for (x, y, z) in [
+            (0.3, -0.2, 2.5),
+            (-1.0, 0.7, 10.0),
+            (0.0, 0.0, 0.1),
+            (5.0, 3.0, 4.0),
+        ] {
             let p = Point3::new(x, y, z);
             let uv = k.project(&p).expect("in front");
             let back = k.back_project(&uv, z);
@@ -312,11 +370,27 @@ mod tests {
     #[test]
     fn look_at_target_lands_on_the_image_centre() {
         let k = k();
-        for (e, a, r, d) in [(20.0, 30.0, 0.0, 3.0), (45.0, -170.0, 4.0, 1.5), (5.0, 91.0, -3.0, 8.0), (89.0, 0.0, 0.0, 2.0)] {
+        for (e, a, r, d) in [
+            (20.0, 30.0, 0.0, 3.0),
+            (45.0, -170.0, 4.0, 1.5),
+            (5.0, 91.0, -3.0, 8.0),
+            (89.0, 0.0, 0.0, 2.0),
+        ] {
             let target = Point3::new(0.1, 0.4, -0.2);
-            let pose = ModelToCamera::look_at(&Orbit { elevation_deg: e, azimuth_deg: a, roll_deg: r, distance_m: d, target });
+            let pose = ModelToCamera::look_at(&Orbit {
+                elevation_deg: e,
+                azimuth_deg: a,
+                roll_deg: r,
+                distance_m: d,
+                target,
+            });
             assert!(is_rotation(&pose.rotation, 1e-12));
-            let uv = Camera { intrinsics: k, pose }.project(&target).expect("in front");
+            let uv = Camera {
+                intrinsics: k,
+                pose,
+            }
+            .project(&target)
+            .expect("in front");
             assert!((uv - k.principal()).norm() < 1e-9, "{uv:?}");
             assert!((pose.apply(&target).z - d).abs() < 1e-12);
             assert!((pose.camera_centre() - target).norm() - d < 1e-12);
@@ -326,33 +400,80 @@ mod tests {
     #[test]
     fn look_at_keeps_up_up_and_right_right() {
         let k = k();
-        let pose = ModelToCamera::look_at(&Orbit { elevation_deg: 10.0, azimuth_deg: 0.0, roll_deg: 0.0, distance_m: 3.0, target: Point3::origin() });
-        let cam = Camera { intrinsics: k, pose };
+        let pose = ModelToCamera::look_at(&Orbit {
+            elevation_deg: 10.0,
+            azimuth_deg: 0.0,
+            roll_deg: 0.0,
+            distance_m: 3.0,
+            target: Point3::origin(),
+        });
+        let cam = Camera {
+            intrinsics: k,
+            pose,
+        };
         let up = cam.project(&Point3::new(0.0, 0.5, 0.0)).expect("in front");
         let right = cam.project(&Point3::new(0.5, 0.0, 0.0)).expect("in front");
         assert!(up.y < 240.0, "model +Y must be up in the image (smaller v)");
-        assert!(right.x > 320.0, "model +X must be on the right at azimuth 0");
+        assert!(
+            right.x > 320.0,
+            "model +X must be on the right at azimuth 0"
+        );
     }
 
     #[test]
     fn pose_json_round_trip_and_validation() {
-        let pose = ModelToCamera::new(exp_so3(&Vector3::new(0.1, 0.2, 0.3)), Vector3::new(0.1, 0.2, 3.0)).expect("valid");
+        let pose = ModelToCamera::new(
+            exp_so3(&Vector3::new(0.1, 0.2, 0.3)),
+            Vector3::new(0.1, 0.2, 3.0),
+        )
+        .expect("valid");
         let back = ModelToCamera::from_rows(pose.rows(), pose.t_array()).expect("valid");
         assert!((back.rotation - pose.rotation).abs().max() < 1e-12);
-        assert_eq!(ModelToCamera::from_rows([[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.0; 3]), Err(CameraError::NotARotation));
-        assert_eq!(ModelToCamera::from_rows([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [f64::NAN, 0.0, 0.0]), Err(CameraError::NotFinite));
-        assert!(Intrinsics::new(0.0, 10, 10).is_err() && Intrinsics::new(f64::INFINITY, 10, 10).is_err());
+        assert_eq!(
+            ModelToCamera::from_rows(
+                [[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                [0.0; 3]
+            ),
+            Err(CameraError::NotARotation)
+        );
+        assert_eq!(
+            ModelToCamera::from_rows(
+                [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                [f64::NAN, 0.0, 0.0]
+            ),
+            Err(CameraError::NotFinite)
+        );
+        assert!(
+            Intrinsics::new(0.0, 10, 10).is_err()
+                && Intrinsics::new(f64::INFINITY, 10, 10).is_err()
+        );
         assert!(Intrinsics::new(10.0, 0, 10).is_err());
     }
 
     #[test]
     fn orbit_about_inverts_look_at() {
-        for (e, a, r, d) in [(20.0, 30.0, 0.0, 3.0), (45.0, -170.0, 4.0, 1.5), (5.0, 91.0, -3.0, 8.0)] {
+        for (e, a, r, d) in [
+            (20.0, 30.0, 0.0, 3.0),
+            (45.0, -170.0, 4.0, 1.5),
+            (5.0, 91.0, -3.0, 8.0),
+        ] {
             let target = Point3::new(0.1, 0.4, -0.2);
-            let pose = ModelToCamera::look_at(&Orbit { elevation_deg: e, azimuth_deg: a, roll_deg: r, distance_m: d, target });
+            let pose = ModelToCamera::look_at(&Orbit {
+                elevation_deg: e,
+                azimuth_deg: a,
+                roll_deg: r,
+                distance_m: d,
+                target,
+            });
             let o = pose.orbit_about(&target);
-            assert!((o.elevation_deg - e).abs() < 1e-9 && (o.azimuth_deg - a).abs() < 1e-9, "{o:?}");
-            assert!((o.roll_deg - r).abs() < 1e-9 && (o.distance_m - d).abs() < 1e-12, "{o:?}");
+            assert!(
+                (o.elevation_deg - e).abs() < 1e-9 && (o.azimuth_deg - a).abs() < 1e-9,
+                "{o:?}"
+            );
+            assert!(
+                (o.roll_deg - r).abs() < 1e-9 && (o.distance_m - d).abs() < 1e-12,
+                "{o:?}"
+            );
             // A shifted pose comes back exactly after look_at + shift.
             let k = k();
             let shifted = pose.shifted_to_pixel(&k, &target, &Point2::new(100.0, 300.0));
@@ -370,28 +491,52 @@ mod tests {
         let pose = ModelToCamera::look_at(&Orbit::default());
         let anchor = Point3::new(0.0, 0.2, 0.0);
         let moved = pose.shifted_to_pixel(&k, &anchor, &Point2::new(100.0, 400.0));
-        let uv = Camera { intrinsics: k, pose: moved }.project(&anchor).expect("in front");
+        let uv = Camera {
+            intrinsics: k,
+            pose: moved,
+        }
+        .project(&anchor)
+        .expect("in front");
         assert!((uv - Point2::new(100.0, 400.0)).norm() < 1e-9);
         assert!((moved.apply(&anchor).z - pose.apply(&anchor).z).abs() < 1e-12);
     }
 
     #[test]
     fn a_turn_about_the_vertical_keeps_the_pivot_and_the_up_axis_and_twelve_make_a_circle() {
-        let pose = ModelToCamera::look_at(&Orbit { target: Point3::new(0.1, 0.4, -0.2), distance_m: 3.0, elevation_deg: 25.0, azimuth_deg: 40.0, roll_deg: 5.0 });
+        let pose = ModelToCamera::look_at(&Orbit {
+            target: Point3::new(0.1, 0.4, -0.2),
+            distance_m: 3.0,
+            elevation_deg: 25.0,
+            azimuth_deg: 40.0,
+            roll_deg: 5.0,
+        });
         let pivot = Point3::new(0.3, 0.5, -0.1);
         let turned = pose.turned_about_vertical(&pivot, std::f64::consts::FRAC_PI_2);
-        assert!((turned.apply(&pivot) - pose.apply(&pivot)).norm() < 1e-12, "the pivot moved");
+        assert!(
+            (turned.apply(&pivot) - pose.apply(&pivot)).norm() < 1e-12,
+            "the pivot moved"
+        );
         let up = Vector3::y();
-        assert!((turned.apply_vector(&up) - pose.apply_vector(&up)).norm() < 1e-12, "the up axis moved");
+        assert!(
+            (turned.apply_vector(&up) - pose.apply_vector(&up)).norm() < 1e-12,
+            "the up axis moved"
+        );
         assert!(is_rotation(&turned.rotation, 1e-12));
         // A quarter turn moves a point off the axis: +X of the model goes where −Z was (D·x = −z).
         let x = Point3::new(pivot.x + 1.0, pivot.y, pivot.z);
         let minus_z = Point3::new(pivot.x, pivot.y, pivot.z - 1.0);
-        assert!((turned.apply(&x) - pose.apply(&minus_z)).norm() < 1e-12, "{:?}", turned.apply(&x));
+        assert!(
+            (turned.apply(&x) - pose.apply(&minus_z)).norm() < 1e-12,
+            "{:?}",
+            turned.apply(&x)
+        );
         let mut p = pose;
         for _ in 0..12 {
             p = p.turned_about_vertical(&pivot, std::f64::consts::TAU / 12.0);
         }
-        assert!((p.rotation - pose.rotation).norm() < 1e-12 && (p.translation - pose.translation).norm() < 1e-12);
+        assert!(
+            (p.rotation - pose.rotation).norm() < 1e-12
+                && (p.translation - pose.translation).norm() < 1e-12
+        );
     }
 }

@@ -111,7 +111,11 @@ pub struct LmOptions {
 
 impl Default for LmOptions {
     fn default() -> Self {
-        Self { free_focal: false, robust: Robust::None, patience: 50 }
+        Self {
+            free_focal: false,
+            robust: Robust::None,
+            patience: 50,
+        }
     }
 }
 
@@ -179,27 +183,58 @@ impl LmOutcome {
 /// Minimise Eq. 4 (squared, optionally robustified) over the pose (and f) from `start`.
 ///
 /// `k` gives the image size (principal point at its centre) and the start focal length.
-pub fn refine(points: &[PointMatch], lines: &[LineMatch], start: &ModelToCamera, k: &Intrinsics, options: &LmOptions) -> LmOutcome {
+pub fn refine(
+    points: &[PointMatch],
+    lines: &[LineMatch],
+    start: &ModelToCamera,
+    k: &Intrinsics,
+    options: &LmOptions,
+) -> LmOutcome {
     let problem = PoseProblem::new(points, lines, start, k, options);
     let n_params = problem.n_params();
     let n_res = 2 * (points.len() + lines.len());
     let fallback = |termination| {
         let (cost, behind) = d_cost(points, lines, start, k.focal_px, &k.principal());
-        LmOutcome { pose: *start, focal_px: k.focal_px, cost, iterations: 0, termination, behind_camera: behind }
+        LmOutcome {
+            pose: *start,
+            focal_px: k.focal_px,
+            cost,
+            iterations: 0,
+            termination,
+            behind_camera: behind,
+        }
     };
     if n_res < n_params {
         return fallback(Termination::Underdetermined);
     }
     // The budget of the MINPACK convention: `patience · (n + 1)` residual evaluations.
     let budget = options.patience.max(1) * (n_params + 1);
-    let (x, evaluations, termination) = if options.free_focal { minimise::<7>(&problem, budget) } else { minimise::<6>(&problem, budget) };
+    let (x, evaluations, termination) = if options.free_focal {
+        minimise::<7>(&problem, budget)
+    } else {
+        minimise::<6>(&problem, budget)
+    };
     let (pose, focal_px) = problem.pose_at(&x);
-    if termination == Termination::Numerical || !focal_px.is_finite() || !pose.translation.iter().all(|x| x.is_finite()) {
+    if termination == Termination::Numerical
+        || !focal_px.is_finite()
+        || !pose.translation.iter().all(|x| x.is_finite())
+    {
         return fallback(Termination::Numerical);
     }
     let (cost, behind) = d_cost(points, lines, &pose, focal_px, &k.principal());
-    let termination = if behind > 0 { Termination::BehindCamera } else { termination };
-    LmOutcome { pose, focal_px, cost, iterations: evaluations, termination, behind_camera: behind }
+    let termination = if behind > 0 {
+        Termination::BehindCamera
+    } else {
+        termination
+    };
+    LmOutcome {
+        pose,
+        focal_px,
+        cost,
+        iterations: evaluations,
+        termination,
+        behind_camera: behind,
+    }
 }
 
 /// Relative decrease of the cost `F = ½‖r‖²` below which an accepted step ends the minimisation:
@@ -219,7 +254,11 @@ const ZERO_COST: Real = 1e-26;
 const MAX_DAMPING: Real = 1e32;
 
 /// The normal equations `JᵀJ`, `Jᵀr` and the cost `½‖r‖²` at `x` (only the cost if not `want_jacobian`).
-fn normal_equations<const N: usize>(problem: &PoseProblem<'_>, x: &Params, want_jacobian: bool) -> (SMatrix<Real, N, N>, SVector<Real, N>, Real) {
+fn normal_equations<const N: usize>(
+    problem: &PoseProblem<'_>,
+    x: &Params,
+    want_jacobian: bool,
+) -> (SMatrix<Real, N, N>, SVector<Real, N>, Real) {
     let mut jtj = SMatrix::<Real, N, N>::zeros();
     let mut jtr = SVector::<Real, N>::zeros();
     let mut cost = 0.0;
@@ -249,14 +288,18 @@ fn normal_equations<const N: usize>(problem: &PoseProblem<'_>, x: &Params, want_
 /// ρ (actual / predicted decrease) as `max(1/3, 1 − (2ρ − 1)³)`, and grows by ν = 2, 4, 8, … on
 /// rejection (Madsen, Nielsen & Tingleff, *Methods for non-linear least squares problems*, 2004,
 /// §3.2). Returns the parameters, the residual evaluations used and why it stopped.
-fn minimise<const N: usize>(problem: &PoseProblem<'_>, budget: usize) -> (Params, usize, Termination) {
+fn minimise<const N: usize>(
+    problem: &PoseProblem<'_>,
+    budget: usize,
+) -> (Params, usize, Termination) {
     let mut x = problem.start_params();
     let (mut jtj, mut jtr, mut cost) = normal_equations::<N>(problem, &x, true);
     let mut evaluations = 1;
     if !cost.is_finite() || !jtj.iter().chain(jtr.iter()).all(|v| v.is_finite()) {
         return (x, evaluations, Termination::Numerical);
     }
-    let mut scale = SVector::<Real, N>::from_fn(|i, _| if jtj[(i, i)] > 0.0 { jtj[(i, i)] } else { 1.0 });
+    let mut scale =
+        SVector::<Real, N>::from_fn(|i, _| if jtj[(i, i)] > 0.0 { jtj[(i, i)] } else { 1.0 });
     let mut lambda: Real = 1e-3;
     let mut nu: Real = 2.0;
     loop {
@@ -264,7 +307,15 @@ fn minimise<const N: usize>(problem: &PoseProblem<'_>, budget: usize) -> (Params
             return (x, evaluations, Termination::Converged);
         }
         // The gradient criterion: every Jacobian column (nearly) orthogonal to the residuals.
-        let gradient_cosine = (0..N).map(|i| if jtj[(i, i)] > 0.0 { jtr[i].abs() / (jtj[(i, i)] * 2.0 * cost).sqrt() } else { 0.0 }).fold(0.0, Real::max);
+        let gradient_cosine = (0..N)
+            .map(|i| {
+                if jtj[(i, i)] > 0.0 {
+                    jtr[i].abs() / (jtj[(i, i)] * 2.0 * cost).sqrt()
+                } else {
+                    0.0
+                }
+            })
+            .fold(0.0, Real::max);
         if gradient_cosine <= GRADIENT_TOL {
             return (x, evaluations, Termination::Converged);
         }
@@ -294,8 +345,12 @@ fn minimise<const N: usize>(problem: &PoseProblem<'_>, budget: usize) -> (Params
             let (t_jtj, t_jtr, t_cost) = normal_equations::<N>(problem, &trial, true);
             evaluations += 1;
             // The decrease the damped linear model predicts: ½·hᵀ(λ·D·h − Jᵀr).
-            let predicted = 0.5 * (0..N).map(|i| h[i] * (lambda * scale[i] * h[i] - jtr[i])).sum::<Real>();
-            let finite = t_cost.is_finite() && t_jtj.iter().chain(t_jtr.iter()).all(|v| v.is_finite());
+            let predicted = 0.5
+                * (0..N)
+                    .map(|i| h[i] * (lambda * scale[i] * h[i] - jtr[i]))
+                    .sum::<Real>();
+            let finite =
+                t_cost.is_finite() && t_jtj.iter().chain(t_jtr.iter()).all(|v| v.is_finite());
             let actual = cost - t_cost;
             if finite && actual > 0.0 && predicted > 0.0 {
                 let rho = actual / predicted;
@@ -327,7 +382,13 @@ fn minimise<const N: usize>(problem: &PoseProblem<'_>, budget: usize) -> (Params
 
 /// D of Eq. 4 (pixels) at a pose, and how many matched points / line end points are behind the
 /// camera (their depth is clamped at [`MIN_DEPTH_M`] in the sum).
-pub fn d_cost(points: &[PointMatch], lines: &[LineMatch], pose: &ModelToCamera, focal_px: Real, principal: &Point2) -> (Real, usize) {
+pub fn d_cost(
+    points: &[PointMatch],
+    lines: &[LineMatch],
+    pose: &ModelToCamera,
+    focal_px: Real,
+    principal: &Point2,
+) -> (Real, usize) {
     let mut cost = 0.0;
     let mut behind = 0;
     for p in points {
@@ -368,7 +429,9 @@ fn left_jacobian(w: &Vector3) -> Matrix3 {
         return Matrix3::identity() + k * 0.5 + k * k * (1.0 / 6.0);
     }
     let t2 = theta * theta;
-    Matrix3::identity() + k * ((1.0 - det::cos(theta)) / t2) + k * k * ((theta - det::sin(theta)) / (t2 * theta))
+    Matrix3::identity()
+        + k * ((1.0 - det::cos(theta)) / t2)
+        + k * k * ((theta - det::sin(theta)) / (t2 * theta))
 }
 
 /// The robust weight w(s) with `w(s)·s = √(2ρ(s))`, and its derivative dw/ds.
@@ -414,7 +477,13 @@ pub(crate) struct PoseProblem<'a> {
 }
 
 impl<'a> PoseProblem<'a> {
-    pub(crate) fn new(points: &'a [PointMatch], lines: &'a [LineMatch], start: &ModelToCamera, k: &Intrinsics, options: &LmOptions) -> Self {
+    pub(crate) fn new(
+        points: &'a [PointMatch],
+        lines: &'a [LineMatch],
+        start: &ModelToCamera,
+        k: &Intrinsics,
+        options: &LmOptions,
+    ) -> Self {
         Self {
             points,
             lines,
@@ -441,15 +510,30 @@ impl<'a> PoseProblem<'a> {
     pub(crate) fn pose_at(&self, x: &Params) -> (ModelToCamera, Real) {
         let rotation = exp_so3(&Vector3::new(x[0], x[1], x[2])) * self.r0;
         let translation = Vector3::new(x[3], x[4], x[5]);
-        let f = if self.free_focal { self.f0 * det::exp(x[6]) } else { self.f0 };
-        (ModelToCamera { rotation, translation }, f)
+        let f = if self.free_focal {
+            self.f0 * det::exp(x[6])
+        } else {
+            self.f0
+        };
+        (
+            ModelToCamera {
+                rotation,
+                translation,
+            },
+            f,
+        )
     }
 
     /// Visit each residual at x, robustified block by block, with its Jacobian row (∂/∂ω, ∂/∂t,
     /// ∂/∂δ; all zero unless `want_jacobian`; entry 6 is meaningful only with a free focal length):
     /// two rows per point, then two per line.
     #[inline]
-    pub(crate) fn rows(&self, x: &Params, want_jacobian: bool, mut visit: impl FnMut(Real, &[Real; 7])) {
+    pub(crate) fn rows(
+        &self,
+        x: &Params,
+        want_jacobian: bool,
+        mut visit: impl FnMut(Real, &[Real; 7]),
+    ) {
         let (pose, f) = self.pose_at(x);
         let jl = left_jacobian(&Vector3::new(x[0], x[1], x[2]));
         let n = self.n_params();
@@ -464,13 +548,19 @@ impl<'a> PoseProblem<'a> {
             let mut j = [[0.0; 7]; 2];
             if want_jacobian {
                 // d(proj)/d(Xc)
-                let dz = if clamped { (0.0, 0.0) } else { (-f * xc.x / (z * z), -f * xc.y / (z * z)) };
+                let dz = if clamped {
+                    (0.0, 0.0)
+                } else {
+                    (-f * xc.x / (z * z), -f * xc.y / (z * z))
+                };
                 let dp = [[f / z, 0.0, dz.0], [0.0, f / z, dz.1]];
                 // d(Xc)/dω = −[R X]× J_l(ω); d(Xc)/dt = I.
                 let dw = -skew(&rx) * jl;
                 for row in 0..2 {
                     for col in 0..3 {
-                        j[row][col] = dp[row][0] * dw[(0, col)] + dp[row][1] * dw[(1, col)] + dp[row][2] * dw[(2, col)];
+                        j[row][col] = dp[row][0] * dw[(0, col)]
+                            + dp[row][1] * dw[(1, col)]
+                            + dp[row][2] * dw[(2, col)];
                         j[row][3 + col] = dp[row][col];
                     }
                     // d(proj)/dδ with f = f₀·e^δ.
@@ -488,7 +578,11 @@ impl<'a> PoseProblem<'a> {
             let mut jr = [[0.0; 7]; 2];
             if want_jacobian {
                 for col in 0..n {
-                    let ds = if s > 0.0 { (e[0] * j[0][col] + e[1] * j[1][col]) / s } else { 0.0 };
+                    let ds = if s > 0.0 {
+                        (e[0] * j[0][col] + e[1] * j[1][col]) / s
+                    } else {
+                        0.0
+                    };
                     jr[0][col] = w * j[0][col] + e[0] * dw * ds;
                     jr[1][col] = w * j[1][col] + e[1] * dw * ds;
                 }
@@ -518,7 +612,11 @@ impl<'a> PoseProblem<'a> {
 
     /// The residual vector and (optionally) the m × n Jacobian at x, for the tests.
     #[cfg(test)]
-    fn evaluate(&self, x: &Params, want_jacobian: bool) -> (nalgebra::DVector<Real>, Option<nalgebra::DMatrix<Real>>) {
+    fn evaluate(
+        &self,
+        x: &Params,
+        want_jacobian: bool,
+    ) -> (nalgebra::DVector<Real>, Option<nalgebra::DMatrix<Real>>) {
         let n = self.n_params();
         let m = 2 * (self.points.len() + self.lines.len());
         let mut r = nalgebra::DVector::zeros(m);
@@ -546,11 +644,22 @@ mod tests {
     }
 
     fn truth() -> ModelToCamera {
-        ModelToCamera { rotation: exp_so3(&Vector3::new(0.3, -0.5, 0.2)), translation: Vector3::new(0.1, -0.2, 4.0) }
+        ModelToCamera {
+            rotation: exp_so3(&Vector3::new(0.3, -0.5, 0.2)),
+            translation: Vector3::new(0.1, -0.2, 4.0),
+        }
     }
 
     fn random_points(rng: &mut Pcg32, n: usize) -> Vec<Point3> {
-        (0..n).map(|_| Point3::new(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5))).collect()
+        (0..n)
+            .map(|_| {
+                Point3::new(
+                    rng.uniform(-0.5, 0.5),
+                    rng.uniform(-0.5, 0.5),
+                    rng.uniform(-0.5, 0.5),
+                )
+            })
+            .collect()
     }
 
     fn project(pose: &ModelToCamera, f: Real, x: &Point3) -> Point2 {
@@ -563,7 +672,12 @@ mod tests {
         let (pa, pb) = (project(pose, f, &a), project(pose, f, &b));
         let (theta, rho) = LineMatch::polar_through(&pa, &pb).unwrap();
         let d = b - a;
-        LineMatch { model_a: a - d * slide, model_b: b + d * slide, theta, rho }
+        LineMatch {
+            model_a: a - d * slide,
+            model_b: b + d * slide,
+            theta,
+            rho,
+        }
     }
 
     fn perturbed(p: &ModelToCamera, rot: Real, trans: Real) -> ModelToCamera {
@@ -574,7 +688,8 @@ mod tests {
     }
 
     fn close(a: &ModelToCamera, b: &ModelToCamera, tol: Real) -> bool {
-        rotation_angle_between(&a.rotation, &b.rotation) < tol && (a.translation - b.translation).norm() / b.translation.norm() < tol
+        rotation_angle_between(&a.rotation, &b.rotation) < tol
+            && (a.translation - b.translation).norm() / b.translation.norm() < tol
     }
 
     #[test]
@@ -583,14 +698,32 @@ mod tests {
         let pose = truth();
         let pts: Vec<PointMatch> = random_points(&mut rng, 6)
             .into_iter()
-            .map(|x| PointMatch { model_xyz: x, pixel: project(&pose, 800.0, &x) + Point2::new(rng.uniform(-9.0, 9.0), rng.uniform(-9.0, 9.0)).coords })
+            .map(|x| PointMatch {
+                model_xyz: x,
+                pixel: project(&pose, 800.0, &x)
+                    + Point2::new(rng.uniform(-9.0, 9.0), rng.uniform(-9.0, 9.0)).coords,
+            })
             .collect();
         let lines = vec![
-            LineMatch { model_a: Point3::new(-0.5, 0.0, 0.0), model_b: Point3::new(0.5, 0.1, 0.0), theta: 0.4, rho: 300.0 },
-            LineMatch { model_a: Point3::new(0.0, -0.5, 0.2), model_b: Point3::new(0.1, 0.5, 0.3), theta: 2.0, rho: -50.0 },
+            LineMatch {
+                model_a: Point3::new(-0.5, 0.0, 0.0),
+                model_b: Point3::new(0.5, 0.1, 0.0),
+                theta: 0.4,
+                rho: 300.0,
+            },
+            LineMatch {
+                model_a: Point3::new(0.0, -0.5, 0.2),
+                model_b: Point3::new(0.1, 0.5, 0.3),
+                theta: 2.0,
+                rho: -50.0,
+            },
         ];
         let start = perturbed(&pose, 0.05, 0.1);
-        for robust in [Robust::None, Robust::Huber { scale_px: 2.0 }, Robust::Cauchy { scale_px: 3.0 }] {
+        for robust in [
+            Robust::None,
+            Robust::Huber { scale_px: 2.0 },
+            Robust::Cauchy { scale_px: 3.0 },
+        ] {
             for free_focal in [false, true] {
                 let opts = LmOptions::default().free_focal(free_focal).robust(robust);
                 let prob = PoseProblem::new(&pts, &lines, &start, &k(), &opts);
@@ -615,7 +748,10 @@ mod tests {
                     let num = (rp - rm) / (2.0 * h);
                     let ana = j.column(col);
                     let err = (&num - &ana).norm() / ana.norm().max(1e-3);
-                    assert!(err < 1e-6, "{robust:?} free_focal={free_focal} column {col}: relative error {err}");
+                    assert!(
+                        err < 1e-6,
+                        "{robust:?} free_focal={free_focal} column {col}: relative error {err}"
+                    );
                 }
             }
         }
@@ -625,8 +761,20 @@ mod tests {
     fn points_only_converges_from_a_perturbed_start() {
         let mut rng = Pcg32::new(5, 5);
         let pose = truth();
-        let pts: Vec<PointMatch> = random_points(&mut rng, 8).into_iter().map(|x| PointMatch { model_xyz: x, pixel: project(&pose, 800.0, &x) }).collect();
-        let out = refine(&pts, &[], &perturbed(&pose, 0.1, 0.2), &k(), &LmOptions::default());
+        let pts: Vec<PointMatch> = random_points(&mut rng, 8)
+            .into_iter()
+            .map(|x| PointMatch {
+                model_xyz: x,
+                pixel: project(&pose, 800.0, &x),
+            })
+            .collect();
+        let out = refine(
+            &pts,
+            &[],
+            &perturbed(&pose, 0.1, 0.2),
+            &k(),
+            &LmOptions::default(),
+        );
         assert!(out.was_successful(), "{out:?}");
         assert!(close(&out.pose, &pose, 1e-8), "{out:?}");
         assert!(out.cost < 1e-6);
@@ -637,8 +785,20 @@ mod tests {
         let mut rng = Pcg32::new(6, 6);
         let pose = truth();
         let f_true = 950.0;
-        let pts: Vec<PointMatch> = random_points(&mut rng, 10).into_iter().map(|x| PointMatch { model_xyz: x, pixel: project(&pose, f_true, &x) }).collect();
-        let out = refine(&pts, &[], &perturbed(&pose, 0.03, 0.1), &k(), &LmOptions::default().free_focal(true));
+        let pts: Vec<PointMatch> = random_points(&mut rng, 10)
+            .into_iter()
+            .map(|x| PointMatch {
+                model_xyz: x,
+                pixel: project(&pose, f_true, &x),
+            })
+            .collect();
+        let out = refine(
+            &pts,
+            &[],
+            &perturbed(&pose, 0.03, 0.1),
+            &k(),
+            &LmOptions::default().free_focal(true),
+        );
         assert!(out.was_successful(), "{out:?}");
         assert!((out.focal_px - f_true).abs() < 1e-4, "{out:?}");
         assert!(close(&out.pose, &pose, 1e-7));
@@ -656,14 +816,32 @@ mod tests {
             (Point3::new(-0.5, -0.5, -0.5), Point3::new(-0.5, -0.5, 0.5)),
             (Point3::new(0.5, 0.5, -0.5), Point3::new(0.5, 0.5, 0.5)),
         ];
-        let lines: Vec<LineMatch> = c.iter().map(|&(a, b)| line_match(&pose, 800.0, a, b, 0.2)).collect();
-        let out = refine(&[], &lines, &perturbed(&pose, 0.05, 0.1), &k(), &LmOptions::default());
+        let lines: Vec<LineMatch> = c
+            .iter()
+            .map(|&(a, b)| line_match(&pose, 800.0, a, b, 0.2))
+            .collect();
+        let out = refine(
+            &[],
+            &lines,
+            &perturbed(&pose, 0.05, 0.1),
+            &k(),
+            &LmOptions::default(),
+        );
         assert!(out.was_successful(), "{out:?}");
         assert!(close(&out.pose, &pose, 1e-7), "{out:?}");
         // Three non-parallel lines and one point.
-        let one = [PointMatch { model_xyz: Point3::new(0.5, -0.5, -0.5), pixel: project(&pose, 800.0, &Point3::new(0.5, -0.5, -0.5)) }];
+        let one = [PointMatch {
+            model_xyz: Point3::new(0.5, -0.5, -0.5),
+            pixel: project(&pose, 800.0, &Point3::new(0.5, -0.5, -0.5)),
+        }];
         let three = [lines[0], lines[2], lines[4]];
-        let out = refine(&one, &three, &perturbed(&pose, 0.03, 0.05), &k(), &LmOptions::default());
+        let out = refine(
+            &one,
+            &three,
+            &perturbed(&pose, 0.03, 0.05),
+            &k(),
+            &LmOptions::default(),
+        );
         assert!(out.was_successful(), "{out:?}");
         assert!(close(&out.pose, &pose, 1e-6), "{out:?}");
     }
@@ -674,28 +852,64 @@ mod tests {
         let pose = truth();
         let mut pts: Vec<PointMatch> = random_points(&mut rng, 12)
             .into_iter()
-            .map(|x| PointMatch { model_xyz: x, pixel: project(&pose, 800.0, &x) + Vector3::new(rng.normal(), rng.normal(), 0.0).xy() * 0.5 })
+            .map(|x| PointMatch {
+                model_xyz: x,
+                pixel: project(&pose, 800.0, &x)
+                    + Vector3::new(rng.normal(), rng.normal(), 0.0).xy() * 0.5,
+            })
             .collect();
         pts[0].pixel += nalgebra::Vector2::new(60.0, -40.0); // one gross outlier
         let lines = vec![
-            line_match(&pose, 800.0, Point3::new(-0.5, -0.5, -0.5), Point3::new(0.5, -0.5, -0.5), 0.0),
-            line_match(&pose, 800.0, Point3::new(-0.5, -0.5, -0.5), Point3::new(-0.5, 0.5, -0.5), 0.1),
+            line_match(
+                &pose,
+                800.0,
+                Point3::new(-0.5, -0.5, -0.5),
+                Point3::new(0.5, -0.5, -0.5),
+                0.0,
+            ),
+            line_match(
+                &pose,
+                800.0,
+                Point3::new(-0.5, -0.5, -0.5),
+                Point3::new(-0.5, 0.5, -0.5),
+                0.1,
+            ),
         ];
         let opts = LmOptions::default().robust(Robust::Huber { scale_px: 2.0 });
         let out = refine(&pts, &lines, &perturbed(&pose, 0.1, 0.3), &k(), &opts);
         assert!(out.was_successful(), "{out:?}");
         assert!(close(&out.pose, &pose, 1e-2), "{out:?}");
-        let plain = refine(&pts, &lines, &perturbed(&pose, 0.1, 0.3), &k(), &LmOptions::default());
+        let plain = refine(
+            &pts,
+            &lines,
+            &perturbed(&pose, 0.1, 0.3),
+            &k(),
+            &LmOptions::default(),
+        );
         let err = |o: &LmOutcome| rotation_angle_between(&o.pose.rotation, &pose.rotation);
-        assert!(err(&out) < err(&plain), "Huber must resist the outlier better: {} vs {}", err(&out), err(&plain));
+        assert!(
+            err(&out) < err(&plain),
+            "Huber must resist the outlier better: {} vs {}",
+            err(&out),
+            err(&plain)
+        );
     }
 
     #[test]
     fn start_behind_the_camera_stays_finite_and_says_so() {
         let mut rng = Pcg32::new(9, 9);
         let pose = truth();
-        let pts: Vec<PointMatch> = random_points(&mut rng, 8).into_iter().map(|x| PointMatch { model_xyz: x, pixel: project(&pose, 800.0, &x) }).collect();
-        let behind = ModelToCamera { rotation: pose.rotation, translation: Vector3::new(0.0, 0.0, -3.0) };
+        let pts: Vec<PointMatch> = random_points(&mut rng, 8)
+            .into_iter()
+            .map(|x| PointMatch {
+                model_xyz: x,
+                pixel: project(&pose, 800.0, &x),
+            })
+            .collect();
+        let behind = ModelToCamera {
+            rotation: pose.rotation,
+            translation: Vector3::new(0.0, 0.0, -3.0),
+        };
         let out = refine(&pts, &[], &behind, &k(), &LmOptions::default());
         assert!(out.cost.is_finite() && out.pose.translation.iter().all(|x| x.is_finite()));
         if out.behind_camera > 0 {
@@ -708,9 +922,11 @@ mod tests {
 
     #[test]
     fn too_few_residuals_is_underdetermined() {
-        let p = [PointMatch { model_xyz: Point3::origin(), pixel: Point2::new(1.0, 2.0) }; 2];
+        let p = [PointMatch {
+            model_xyz: Point3::origin(),
+            pixel: Point2::new(1.0, 2.0),
+        }; 2];
         let out = refine(&p, &[], &truth(), &k(), &LmOptions::default());
         assert_eq!(out.termination, Termination::Underdetermined);
     }
 }
-

@@ -93,14 +93,20 @@ pub fn exp_so3(w: &Vector3) -> Matrix3 {
 pub fn log_so3(r: &Matrix3) -> Vector3 {
     let cos_angle = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
     let angle = det::acos(cos_angle);
-    let v = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
     if angle < 1e-7 {
         return v * 0.5;
     }
     if std::f64::consts::PI - angle < 1e-6 {
         // Near π the antisymmetric part vanishes: read the axis off the symmetric part.
         let b = (r + Matrix3::identity()) * 0.5;
-        let (i, _) = (0..3).map(|i| (i, b[(i, i)])).fold((0, f64::MIN), |a, x| if x.1 > a.1 { x } else { a });
+        let (i, _) = (0..3)
+            .map(|i| (i, b[(i, i)]))
+            .fold((0, f64::MIN), |a, x| if x.1 > a.1 { x } else { a });
         let mut axis = b.column(i).into_owned();
         axis /= axis.norm();
         return axis * angle;
@@ -133,7 +139,9 @@ pub fn nearest_rotation(m: &Matrix3) -> Matrix3 {
         x = -x;
     }
     for _ in 0..30 {
-        let Some(inv) = x.try_inverse() else { return Matrix3::identity() };
+        let Some(inv) = x.try_inverse() else {
+            return Matrix3::identity();
+        };
         let next = (x + inv.transpose()) * 0.5;
         let change = (next - x).abs().max();
         x = next;
@@ -144,7 +152,11 @@ pub fn nearest_rotation(m: &Matrix3) -> Matrix3 {
             break;
         }
     }
-    if x.iter().all(|v| v.is_finite()) { x } else { Matrix3::identity() }
+    if x.iter().all(|v| v.is_finite()) {
+        x
+    } else {
+        Matrix3::identity()
+    }
 }
 
 #[cfg(test)]

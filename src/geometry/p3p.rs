@@ -60,7 +60,8 @@ pub(crate) fn real_cubic_roots(c3: Real, c2: Real, c1: Real, c0: Real) -> Vec<Re
             let arg = (3.0 * q / (p * m)).clamp(-1.0, 1.0);
             let phi = det::acos(arg) / 3.0;
             for k in 0..3 {
-                roots.push(m * det::cos(phi - 2.0 * std::f64::consts::PI * k as Real / 3.0) + shift);
+                roots
+                    .push(m * det::cos(phi - 2.0 * std::f64::consts::PI * k as Real / 3.0) + shift);
             }
         }
     }
@@ -96,7 +97,9 @@ pub fn p3p(world: &[Point3; 3], bearings: &[Vector3; 3]) -> Vec<ModelToCamera> {
     let a12 = (world[0] - world[1]).norm_squared();
     let a13 = (world[0] - world[2]).norm_squared();
     let a23 = (world[1] - world[2]).norm_squared();
-    let area2 = (world[1] - world[0]).cross(&(world[2] - world[0])).norm_squared();
+    let area2 = (world[1] - world[0])
+        .cross(&(world[2] - world[0]))
+        .norm_squared();
     let amax = a12.max(a13).max(a23);
     if !(amax > 0.0) || area2 <= 1e-18 * amax * amax || !area2.is_finite() {
         return Vec::new();
@@ -122,7 +125,11 @@ pub fn p3p(world: &[Point3; 3], bearings: &[Vector3; 3]) -> Vec<ModelToCamera> {
         let d0 = d1 + d2 * gamma;
         let eig = nalgebra::SymmetricEigen::new(d0);
         let mut order = [0usize, 1, 2];
-        order.sort_by(|&i, &j| eig.eigenvalues[i].abs().total_cmp(&eig.eigenvalues[j].abs()));
+        order.sort_by(|&i, &j| {
+            eig.eigenvalues[i]
+                .abs()
+                .total_cmp(&eig.eigenvalues[j].abs())
+        });
         let (sa, sb) = (eig.eigenvalues[order[2]], eig.eigenvalues[order[1]]);
         if !(sa * sb < 0.0) {
             continue;
@@ -144,7 +151,9 @@ pub fn p3p(world: &[Point3; 3], bearings: &[Vector3; 3]) -> Vec<ModelToCamera> {
                     continue;
                 }
                 let l = refine_depths(l, [c12, c13, c23], [a12, a13, a23]);
-                let residual = depth_residuals(&l, [c12, c13, c23], [a12, a13, a23]).abs().max();
+                let residual = depth_residuals(&l, [c12, c13, c23], [a12, a13, a23])
+                    .abs()
+                    .max();
                 if !(residual <= 1e-6 * amax) || !(l.x > 0.0 && l.y > 0.0 && l.z > 0.0) {
                     continue;
                 }
@@ -157,7 +166,11 @@ pub fn p3p(world: &[Point3; 3], bearings: &[Vector3; 3]) -> Vec<ModelToCamera> {
     depths
         .iter()
         .filter_map(|l| {
-            let cam = [Point3::from(y[0] * l.x), Point3::from(y[1] * l.y), Point3::from(y[2] * l.z)];
+            let cam = [
+                Point3::from(y[0] * l.x),
+                Point3::from(y[1] * l.y),
+                Point3::from(y[2] * l.z),
+            ];
             pose_from_three(world, &cam)
         })
         .collect()
@@ -259,10 +272,17 @@ pub(crate) fn pose_from_three(world: &[Point3; 3], cam: &[Point3; 3]) -> Option<
     let centroid_w = (world[0].coords + world[1].coords + world[2].coords) / 3.0;
     let centroid_c = (cam[0].coords + cam[1].coords + cam[2].coords) / 3.0;
     let translation = centroid_c - rotation * centroid_w;
-    if !rotation.iter().chain(translation.iter()).all(|x| x.is_finite()) {
+    if !rotation
+        .iter()
+        .chain(translation.iter())
+        .all(|x| x.is_finite())
+    {
         return None;
     }
-    Some(ModelToCamera { rotation, translation })
+    Some(ModelToCamera {
+        rotation,
+        translation,
+    })
 }
 
 #[cfg(test)]
@@ -294,15 +314,28 @@ mod tests {
             let w = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 1.5;
             let pose = ModelToCamera {
                 rotation: exp_so3(&w),
-                translation: Vector3::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(3.0, 8.0)),
+                translation: Vector3::new(
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(3.0, 8.0),
+                ),
             };
-            let world = [0, 1, 2].map(|_| Point3::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)));
+            let world = [0, 1, 2].map(|_| {
+                Point3::new(
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                )
+            });
             let bearings = world.map(|x| pose.apply(&x).coords);
             let sols = p3p(&world, &bearings);
             assert!(sols.len() <= 4);
             let best = sols
                 .iter()
-                .map(|s| rotation_angle_between(&s.rotation, &pose.rotation) + (s.translation - pose.translation).norm())
+                .map(|s| {
+                    rotation_angle_between(&s.rotation, &pose.rotation)
+                        + (s.translation - pose.translation).norm()
+                })
                 .fold(f64::INFINITY, f64::min);
             if best < 1e-6 {
                 found += 1;
@@ -316,13 +349,24 @@ mod tests {
                 }
             }
         }
-        assert!(found >= 495, "true pose among the solutions in only {found} of 500");
+        assert!(
+            found >= 495,
+            "true pose among the solutions in only {found} of 500"
+        );
     }
 
     #[test]
     fn collinear_points_give_no_solution() {
-        let world = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(2.0, 0.0, 0.0)];
-        let b = [Vector3::new(0.0, 0.0, 1.0), Vector3::new(0.1, 0.0, 1.0), Vector3::new(0.2, 0.0, 1.0)];
+        let world = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(2.0, 0.0, 0.0),
+        ];
+        let b = [
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(0.1, 0.0, 1.0),
+            Vector3::new(0.2, 0.0, 1.0),
+        ];
         assert!(p3p(&world, &b).is_empty());
     }
 }

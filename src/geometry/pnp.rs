@@ -79,14 +79,22 @@ impl FocalRange {
         if !(min_px > 0.0 && max_px >= min_px && max_px.is_finite()) {
             return Err(PoseError::BadFocalRange { min_px, max_px });
         }
-        Ok(Self { min_px, max_px, step_ratio: 1.08 })
+        Ok(Self {
+            min_px,
+            max_px,
+            step_ratio: 1.08,
+        })
     }
 
     /// The range for an image of `width` × `height` covering horizontal fields of view from about
     /// 20° to 100°: f from 0.42·W to 2.8·W.
     pub fn for_image(width: u32, height: u32) -> Self {
         let w = width.max(height).max(1) as Real;
-        Self { min_px: 0.42 * w, max_px: 2.8 * w, step_ratio: 1.08 }
+        Self {
+            min_px: 0.42 * w,
+            max_px: 2.8 * w,
+            step_ratio: 1.08,
+        }
     }
 
     /// Whether a solved focal length is plausible: within half the minimum to twice the maximum
@@ -97,29 +105,50 @@ impl FocalRange {
 
     /// The sweep's focal lengths, log-spaced from min to max inclusive.
     pub fn samples(&self) -> Vec<Real> {
-        let ratio = if self.step_ratio > 1.0 { self.step_ratio } else { 1.08 };
+        let ratio = if self.step_ratio > 1.0 {
+            self.step_ratio
+        } else {
+            1.08
+        };
         let span = det::ln(self.max_px / self.min_px);
         let steps = ((span / det::ln(ratio)).ceil() as usize).clamp(1, 400);
-        (0..=steps).map(|i| self.min_px * det::exp(span * i as Real / steps as Real)).collect()
+        (0..=steps)
+            .map(|i| self.min_px * det::exp(span * i as Real / steps as Real))
+            .collect()
     }
 }
 
 /// Checks shared by both solvers: count, finiteness, collinearity.
 fn check(matches: &[PointMatch]) -> Result<(), PoseError> {
     if matches.len() < 4 {
-        return Err(PoseError::TooFewPoints { got: matches.len(), need: 4 });
+        return Err(PoseError::TooFewPoints {
+            got: matches.len(),
+            need: 4,
+        });
     }
-    if !matches.iter().all(|m| m.model_xyz.iter().chain(m.pixel.iter()).all(|x| x.is_finite())) {
+    if !matches.iter().all(|m| {
+        m.model_xyz
+            .iter()
+            .chain(m.pixel.iter())
+            .all(|x| x.is_finite())
+    }) {
         return Err(PoseError::NotFinite);
     }
     // Scatter of the model points: collinear when the second principal axis has (almost) no spread.
     let n = matches.len() as Real;
-    let mean = matches.iter().fold(Vector3::zeros(), |a, m| a + m.model_xyz.coords) / n;
+    let mean = matches
+        .iter()
+        .fold(Vector3::zeros(), |a, m| a + m.model_xyz.coords)
+        / n;
     let scatter = matches.iter().fold(super::Matrix3::zeros(), |a, m| {
         let d = m.model_xyz.coords - mean;
         a + d * d.transpose()
     });
-    let mut ev: Vec<Real> = nalgebra::SymmetricEigen::new(scatter).eigenvalues.iter().copied().collect();
+    let mut ev: Vec<Real> = nalgebra::SymmetricEigen::new(scatter)
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
     ev.sort_by(|a, b| b.total_cmp(a));
     if !(ev[0] > 0.0) || ev[1] <= 1e-10 * ev[0] {
         return Err(PoseError::Degenerate);
@@ -131,7 +160,10 @@ fn check(matches: &[PointMatch]) -> Result<(), PoseError> {
 /// farthest from it, and the point making the largest triangle with those two.
 fn spread_triplet(matches: &[PointMatch]) -> [usize; 3] {
     let n = matches.len() as Real;
-    let c = matches.iter().fold(Vector3::zeros().xy(), |a, m| a + m.pixel.coords) / n;
+    let c = matches
+        .iter()
+        .fold(Vector3::zeros().xy(), |a, m| a + m.pixel.coords)
+        / n;
     let argmax = |score: &dyn Fn(&PointMatch) -> Real, skip: &[usize]| -> usize {
         let mut best = (0, Real::NEG_INFINITY);
         for (i, m) in matches.iter().enumerate() {
@@ -170,32 +202,57 @@ fn sum_sq_reprojection(matches: &[PointMatch], pose: &ModelToCamera, k: &Intrins
 }
 
 /// The P3P hypotheses on the spread triplet, best first by summed squared reprojection error.
-fn hypotheses(matches: &[PointMatch], k: &Intrinsics, triplet: [usize; 3]) -> Vec<(Real, ModelToCamera)> {
+fn hypotheses(
+    matches: &[PointMatch],
+    k: &Intrinsics,
+    triplet: [usize; 3],
+) -> Vec<(Real, ModelToCamera)> {
     let world = triplet.map(|i| matches[i].model_xyz);
     let rays = triplet.map(|i| k.ray(&matches[i].pixel));
-    let mut out: Vec<(Real, ModelToCamera)> = p3p(&world, &rays).into_iter().map(|p| (sum_sq_reprojection(matches, &p, k), p)).collect();
+    let mut out: Vec<(Real, ModelToCamera)> = p3p(&world, &rays)
+        .into_iter()
+        .map(|p| (sum_sq_reprojection(matches, &p, k), p))
+        .collect();
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
     out
 }
 
-fn finish(matches: &[PointMatch], start: &ModelToCamera, k: &Intrinsics, options: &LmOptions) -> Result<PnpSolution, PoseError> {
+fn finish(
+    matches: &[PointMatch],
+    start: &ModelToCamera,
+    k: &Intrinsics,
+    options: &LmOptions,
+) -> Result<PnpSolution, PoseError> {
     let out = refine(matches, &[], start, k, options);
     match out.termination {
-        Termination::Numerical | Termination::Underdetermined => return Err(PoseError::DidNotConverge),
+        Termination::Numerical | Termination::Underdetermined => {
+            return Err(PoseError::DidNotConverge);
+        }
         Termination::BehindCamera => return Err(PoseError::NoSolution),
         Termination::Converged | Termination::MaxIterations => {}
     }
-    let kk = Intrinsics { focal_px: out.focal_px, ..*k };
+    let kk = Intrinsics {
+        focal_px: out.focal_px,
+        ..*k
+    };
     let rms = (sum_sq_reprojection(matches, &out.pose, &kk) / matches.len() as Real).sqrt();
     if !rms.is_finite() {
         return Err(PoseError::DidNotConverge);
     }
-    Ok(PnpSolution { pose: out.pose, focal_px: out.focal_px, rms_px: rms })
+    Ok(PnpSolution {
+        pose: out.pose,
+        focal_px: out.focal_px,
+        rms_px: rms,
+    })
 }
 
 /// The pose from ≥ 4 point matches with known intrinsics: P3P on a spread triplet, the hypothesis
 /// that best explains all matches, then LM on all matches (plain least squares, or `robust`).
-pub fn solve_pnp(matches: &[PointMatch], k: &Intrinsics, robust: Robust) -> Result<PnpSolution, PoseError> {
+pub fn solve_pnp(
+    matches: &[PointMatch],
+    k: &Intrinsics,
+    robust: Robust,
+) -> Result<PnpSolution, PoseError> {
     check(matches)?;
     let hyps = hypotheses(matches, k, spread_triplet(matches));
     let Some((_, start)) = hyps.first() else {
@@ -206,14 +263,24 @@ pub fn solve_pnp(matches: &[PointMatch], k: &Intrinsics, robust: Robust) -> Resu
 
 /// The pose and focal length from ≥ 4 point matches in an image of `width` × `height` (principal
 /// point at the centre), f searched in `range` by a sweep, then LM over pose and ln f.
-pub fn solve_pnp_unknown_focal(matches: &[PointMatch], width: u32, height: u32, range: &FocalRange, robust: Robust) -> Result<PnpSolution, PoseError> {
+pub fn solve_pnp_unknown_focal(
+    matches: &[PointMatch],
+    width: u32,
+    height: u32,
+    range: &FocalRange,
+    robust: Robust,
+) -> Result<PnpSolution, PoseError> {
     let (sweep, minima) = focal_sweep(matches, width, height, range)?;
     let options = LmOptions::default().free_focal(true).robust(robust);
     let mut best: Option<PnpSolution> = None;
     let mut first_err = PoseError::NoSolution;
     for i in minima {
         let (_, f, pose) = sweep[i];
-        let k = Intrinsics { focal_px: f, width: width.max(1), height: height.max(1) };
+        let k = Intrinsics {
+            focal_px: f,
+            width: width.max(1),
+            height: height.max(1),
+        };
         match finish(matches, &pose, &k, &options) {
             Ok(s) if range.admits(s.focal_px) => {
                 if best.as_ref().is_none_or(|b| s.rms_px < b.rms_px) {
@@ -230,21 +297,38 @@ pub fn solve_pnp_unknown_focal(matches: &[PointMatch], width: u32, height: u32, 
 /// The sweep of [`solve_pnp_unknown_focal`] without its final LM: the best P3P hypothesis at the
 /// best sampled focal length (within one [`FocalRange::step_ratio`] of the least-squares focal
 /// length). A start for callers that polish anyway (RANSAC's first solve).
-pub fn focal_sweep_start(matches: &[PointMatch], width: u32, height: u32, range: &FocalRange) -> Result<(ModelToCamera, Real), PoseError> {
+pub fn focal_sweep_start(
+    matches: &[PointMatch],
+    width: u32,
+    height: u32,
+    range: &FocalRange,
+) -> Result<(ModelToCamera, Real), PoseError> {
     let (sweep, minima) = focal_sweep(matches, width, height, range)?;
-    let best = minima.first().map(|&i| sweep[i]).ok_or(PoseError::NoSolution)?;
+    let best = minima
+        .first()
+        .map(|&i| sweep[i])
+        .ok_or(PoseError::NoSolution)?;
     Ok((best.2, best.1))
 }
 
 /// The focal sweep: (error, f, pose) of the best P3P hypothesis at each sampled focal length, and
 /// the indices of the best two local minima of the error along the sweep.
-fn focal_sweep(matches: &[PointMatch], width: u32, height: u32, range: &FocalRange) -> Result<(Vec<(Real, Real, ModelToCamera)>, Vec<usize>), PoseError> {
+fn focal_sweep(
+    matches: &[PointMatch],
+    width: u32,
+    height: u32,
+    range: &FocalRange,
+) -> Result<(Vec<(Real, Real, ModelToCamera)>, Vec<usize>), PoseError> {
     check(matches)?;
     FocalRange::new(range.min_px, range.max_px)?;
     let triplet = spread_triplet(matches);
     let mut sweep: Vec<(Real, Real, ModelToCamera)> = Vec::new();
     for f in range.samples() {
-        let k = Intrinsics { focal_px: f, width: width.max(1), height: height.max(1) };
+        let k = Intrinsics {
+            focal_px: f,
+            width: width.max(1),
+            height: height.max(1),
+        };
         if let Some(&(e, p)) = hypotheses(matches, &k, triplet).first() {
             sweep.push((e, f, p));
         }
@@ -253,7 +337,10 @@ fn focal_sweep(matches: &[PointMatch], width: u32, height: u32, range: &FocalRan
         return Err(PoseError::NoSolution);
     }
     let mut minima: Vec<usize> = (0..sweep.len())
-        .filter(|&i| (i == 0 || sweep[i].0 <= sweep[i - 1].0) && (i + 1 == sweep.len() || sweep[i].0 <= sweep[i + 1].0))
+        .filter(|&i| {
+            (i == 0 || sweep[i].0 <= sweep[i - 1].0)
+                && (i + 1 == sweep.len() || sweep[i].0 <= sweep[i + 1].0)
+        })
         .collect();
     minima.sort_by(|&a, &b| sweep[a].0.total_cmp(&sweep[b].0));
     minima.truncate(2);
@@ -275,13 +362,24 @@ mod tests {
     fn scene(rng: &mut Pcg32, n: usize, f: Real, planar: bool) -> (ModelToCamera, Vec<PointMatch>) {
         let pose = ModelToCamera {
             rotation: exp_so3(&Vector3::new(rng.normal(), rng.normal(), rng.normal())),
-            translation: Vector3::new(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(2.5, 6.0)),
+            translation: Vector3::new(
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(2.5, 6.0),
+            ),
         };
         let k = Intrinsics::new(f, 640, 480).unwrap();
         let m = (0..n)
             .map(|_| {
-                let x = Point3::new(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), if planar { 0.0 } else { rng.uniform(-0.5, 0.5) });
-                PointMatch { model_xyz: x, pixel: k.project_unchecked(&pose.apply(&x)) }
+                let x = Point3::new(
+                    rng.uniform(-0.5, 0.5),
+                    rng.uniform(-0.5, 0.5),
+                    if planar { 0.0 } else { rng.uniform(-0.5, 0.5) },
+                );
+                PointMatch {
+                    model_xyz: x,
+                    pixel: k.project_unchecked(&pose.apply(&x)),
+                }
             })
             .collect();
         (pose, m)
@@ -294,8 +392,14 @@ mod tests {
         for trial in 0..200 {
             let (pose, m) = scene(&mut rng, 4 + trial % 8, 800.0, trial % 3 == 0);
             let s = solve_pnp(&m, &k, Robust::None).unwrap();
-            assert!(rotation_angle_between(&s.pose.rotation, &pose.rotation) < 1e-6, "trial {trial}");
-            assert!((s.pose.translation - pose.translation).norm() < 1e-6, "trial {trial}");
+            assert!(
+                rotation_angle_between(&s.pose.rotation, &pose.rotation) < 1e-6,
+                "trial {trial}"
+            );
+            assert!(
+                (s.pose.translation - pose.translation).norm() < 1e-6,
+                "trial {trial}"
+            );
         }
     }
 
@@ -308,7 +412,9 @@ mod tests {
             let f = rng.uniform(400.0, 1500.0);
             let (pose, m) = scene(&mut rng, 8, f, false);
             if let Ok(s) = solve_pnp_unknown_focal(&m, 640, 480, &range, Robust::None) {
-                if (s.focal_px - f).abs() / f < 1e-6 && rotation_angle_between(&s.pose.rotation, &pose.rotation) < 1e-6 {
+                if (s.focal_px - f).abs() / f < 1e-6
+                    && rotation_angle_between(&s.pose.rotation, &pose.rotation) < 1e-6
+                {
                     ok += 1;
                 }
             }
@@ -321,14 +427,45 @@ mod tests {
     #[test]
     fn degenerate_inputs_fail_with_a_type() {
         let k = Intrinsics::new(800.0, 640, 480).unwrap();
-        let pm = |x: Real, y: Real, z: Real, u: Real| PointMatch { model_xyz: Point3::new(x, y, z), pixel: Point2::new(u, 2.0 * u) };
-        let three = [pm(0.0, 0.0, 0.0, 1.0), pm(1.0, 0.0, 0.0, 2.0), pm(0.0, 1.0, 0.0, 3.0)];
-        assert_eq!(solve_pnp(&three, &k, Robust::None), Err(PoseError::TooFewPoints { got: 3, need: 4 }));
-        let collinear = [pm(0.0, 0.0, 0.0, 1.0), pm(1.0, 1.0, 1.0, 2.0), pm(2.0, 2.0, 2.0, 3.0), pm(3.0, 3.0, 3.0, 4.0), pm(-1.0, -1.0, -1.0, 5.0)];
-        assert_eq!(solve_pnp(&collinear, &k, Robust::None), Err(PoseError::Degenerate));
-        assert_eq!(solve_pnp_unknown_focal(&collinear, 640, 480, &FocalRange::for_image(640, 480), Robust::None), Err(PoseError::Degenerate));
+        let pm = |x: Real, y: Real, z: Real, u: Real| PointMatch {
+            model_xyz: Point3::new(x, y, z),
+            pixel: Point2::new(u, 2.0 * u),
+        };
+        let three = [
+            pm(0.0, 0.0, 0.0, 1.0),
+            pm(1.0, 0.0, 0.0, 2.0),
+            pm(0.0, 1.0, 0.0, 3.0),
+        ];
+        assert_eq!(
+            solve_pnp(&three, &k, Robust::None),
+            Err(PoseError::TooFewPoints { got: 3, need: 4 })
+        );
+        let collinear = [
+            pm(0.0, 0.0, 0.0, 1.0),
+            pm(1.0, 1.0, 1.0, 2.0),
+            pm(2.0, 2.0, 2.0, 3.0),
+            pm(3.0, 3.0, 3.0, 4.0),
+            pm(-1.0, -1.0, -1.0, 5.0),
+        ];
+        assert_eq!(
+            solve_pnp(&collinear, &k, Robust::None),
+            Err(PoseError::Degenerate)
+        );
+        assert_eq!(
+            solve_pnp_unknown_focal(
+                &collinear,
+                640,
+                480,
+                &FocalRange::for_image(640, 480),
+                Robust::None
+            ),
+            Err(PoseError::Degenerate)
+        );
         let same = [pm(1.0, 1.0, 1.0, 1.0); 5];
-        assert_eq!(solve_pnp(&same, &k, Robust::None), Err(PoseError::Degenerate));
+        assert_eq!(
+            solve_pnp(&same, &k, Robust::None),
+            Err(PoseError::Degenerate)
+        );
         let mut nan = collinear;
         nan[0].pixel.x = Real::NAN;
         assert_eq!(solve_pnp(&nan, &k, Robust::None), Err(PoseError::NotFinite));

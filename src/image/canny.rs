@@ -37,15 +37,25 @@ impl EdgeMap {
     pub fn from_raw(width: u32, height: u32, data: Vec<u8>) -> Result<Self, FeatureError> {
         super::gray::check_size(width, height)?;
         if data.len() != width as usize * height as usize {
-            return Err(FeatureError::BadLength { width, height, len: data.len() });
+            return Err(FeatureError::BadLength {
+                width,
+                height,
+                len: data.len(),
+            });
         }
-        Ok(Self { width, height, data: data.into_iter().map(|v| (v != 0) as u8).collect() })
+        Ok(Self {
+            width,
+            height,
+            data: data.into_iter().map(|v| (v != 0) as u8).collect(),
+        })
     }
 
     /// Whether `(x, y)` is an edge (false outside the image).
     #[inline]
     pub fn is_edge(&self, x: u32, y: u32) -> bool {
-        x < self.width && y < self.height && self.data.get(y as usize * self.width as usize + x as usize) == Some(&1)
+        x < self.width
+            && y < self.height
+            && self.data.get(y as usize * self.width as usize + x as usize) == Some(&1)
     }
 
     /// Number of edge pixels.
@@ -56,12 +66,21 @@ impl EdgeMap {
     /// The edge pixels as `(x, y)`, row by row.
     pub fn points(&self) -> Vec<(u32, u32)> {
         let w = self.width as usize;
-        self.data.iter().enumerate().filter(|(_, v)| **v != 0).map(|(i, _)| ((i % w) as u32, (i / w) as u32)).collect()
+        self.data
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v != 0)
+            .map(|(i, _)| ((i % w) as u32, (i / w) as u32))
+            .collect()
     }
 
     /// The map as an image: 255 on edges, 0 elsewhere (the input HOG of edge maps reads).
     pub fn to_gray(&self) -> GrayF32 {
-        GrayF32 { width: self.width, height: self.height, data: self.data.iter().map(|&v| v as f32 * 255.0).collect() }
+        GrayF32 {
+            width: self.width,
+            height: self.height,
+            data: self.data.iter().map(|&v| v as f32 * 255.0).collect(),
+        }
     }
 }
 
@@ -90,7 +109,15 @@ pub struct CannyParams {
 
 impl Default for CannyParams {
     fn default() -> Self {
-        Self { sigma: 1.4, high_quantile: 0.9, low_ratio: 0.4, min_high_fraction: 0.05, noise_factor: 2.5, surround: 0.0, surround_sigma: 6.0 }
+        Self {
+            sigma: 1.4,
+            high_quantile: 0.9,
+            low_ratio: 0.4,
+            min_high_fraction: 0.05,
+            noise_factor: 2.5,
+            surround: 0.0,
+            surround_sigma: 6.0,
+        }
     }
 }
 
@@ -112,7 +139,11 @@ impl CannyParams {
     /// pattern (a thin leg before a checked floor) fades with the pattern, so a start already close
     /// to the truth is refined on the plain map instead ([`crate::session::SessionOptions::initial`]).
     pub fn inhibited() -> Self {
-        Self { surround: SURROUND_ALPHA, surround_sigma: SURROUND_SIGMA_PX, ..Self::default() }
+        Self {
+            surround: SURROUND_ALPHA,
+            surround_sigma: SURROUND_SIGMA_PX,
+            ..Self::default()
+        }
     }
 }
 
@@ -144,7 +175,10 @@ pub fn canny(img: &GrayF32, low: f32, high: f32) -> Result<EdgeMap, FeatureError
 /// `high = max(quantile_q(|∇I|), min_high_fraction · max |∇I|)`,
 /// `low = max(low_ratio · high, noise_factor · median |∇I|)`, `high ≥ low`.
 /// Returns the edge map and the thresholds it chose.
-pub fn canny_auto(img: &GrayF32, params: &CannyParams) -> Result<(EdgeMap, CannyThresholds), FeatureError> {
+pub fn canny_auto(
+    img: &GrayF32,
+    params: &CannyParams,
+) -> Result<(EdgeMap, CannyThresholds), FeatureError> {
     check_auto(params)?;
     let smooth = gaussian_blur(img, params.sigma)?;
     canny_auto_from_gradients(&sobel(&smooth), params)
@@ -153,7 +187,10 @@ pub fn canny_auto(img: &GrayF32, params: &CannyParams) -> Result<(EdgeMap, Canny
 /// The second half of [`canny_auto`]: thresholds, NMS and hysteresis on `g`, the Sobel gradients
 /// of the image smoothed with `params.sigma` (so that a caller who needs those gradients anyway, or
 /// who runs the two halves in separate slices of work, computes them once).
-pub fn canny_auto_from_gradients(g: &Gradients, params: &CannyParams) -> Result<(EdgeMap, CannyThresholds), FeatureError> {
+pub fn canny_auto_from_gradients(
+    g: &Gradients,
+    params: &CannyParams,
+) -> Result<(EdgeMap, CannyThresholds), FeatureError> {
     check_auto(params)?;
     let inhibited;
     let g = if params.surround > 0.0 {
@@ -167,7 +204,10 @@ pub fn canny_auto_from_gradients(g: &Gradients, params: &CannyParams) -> Result<
     let max = mag.iter().fold(0.0f32, |a, &b| a.max(b));
     let high = quantile(&mag, max, q).max(params.min_high_fraction * max);
     let low = (params.low_ratio * high).max(params.noise_factor * quantile(&mag, max, 0.5));
-    let t = CannyThresholds { low, high: high.max(low) };
+    let t = CannyThresholds {
+        low,
+        high: high.max(low),
+    };
     Ok((nms_hysteresis(g, t.low, t.high), t))
 }
 
@@ -177,22 +217,37 @@ pub fn canny_auto_from_gradients(g: &Gradients, params: &CannyParams) -> Result<
 /// S around it, t = max(0, m − α S), and the gradient is scaled to t (its direction kept). In wood
 /// grain or a patterned fabric every pixel is surrounded by gradients and fades; an object's outline
 /// against a plainer background keeps most of its strength. Written here: no wasm crate has it.
-pub fn surround_inhibited(g: &Gradients, alpha: f32, sigma: f32) -> Result<Gradients, FeatureError> {
+pub fn surround_inhibited(
+    g: &Gradients,
+    alpha: f32,
+    sigma: f32,
+) -> Result<Gradients, FeatureError> {
     let mag = g.magnitude();
     let surround = gaussian_blur(&GrayF32::from_raw(g.width, g.height, mag.clone())?, sigma)?;
     let (mut gx, mut gy) = (g.gx.clone(), g.gy.clone());
     for (i, (x, y)) in gx.iter_mut().zip(gy.iter_mut()).enumerate() {
         let m = mag[i];
-        let scale = if m > 0.0 { (m - alpha * surround.data[i]).max(0.0) / m } else { 0.0 };
+        let scale = if m > 0.0 {
+            (m - alpha * surround.data[i]).max(0.0) / m
+        } else {
+            0.0
+        };
         *x *= scale;
         *y *= scale;
     }
-    Ok(Gradients { width: g.width, height: g.height, gx, gy })
+    Ok(Gradients {
+        width: g.width,
+        height: g.height,
+        gx,
+        gy,
+    })
 }
 
 fn check_auto(params: &CannyParams) -> Result<(), FeatureError> {
     let q = params.high_quantile;
-    if !(0.0..=1.0).contains(&q) || !(0.0..=1.0).contains(&params.low_ratio) || !(0.0..=1.0).contains(&params.min_high_fraction)
+    if !(0.0..=1.0).contains(&q)
+        || !(0.0..=1.0).contains(&params.low_ratio)
+        || !(0.0..=1.0).contains(&params.min_high_fraction)
         || !(params.noise_factor >= 0.0 && params.noise_factor.is_finite())
         || !(params.surround >= 0.0 && params.surround.is_finite())
         || !(params.surround_sigma >= 0.0 && params.surround_sigma.is_finite())
@@ -287,7 +342,16 @@ fn nms_hysteresis(g: &Gradients, low: f32, high: f32) -> EdgeMap {
     }
     // 8-connected growth from the strong pixels; the padding ring is 1, so no bounds checks needed.
     while let Some(i) = stack.pop() {
-        for n in [i - pw - 1, i - pw, i - pw + 1, i - 1, i + 1, i + pw - 1, i + pw, i + pw + 1] {
+        for n in [
+            i - pw - 1,
+            i - pw,
+            i - pw + 1,
+            i - 1,
+            i + 1,
+            i + pw - 1,
+            i + pw,
+            i + pw + 1,
+        ] {
             if map[n] == 0 {
                 map[n] = 2;
                 stack.push(n);
@@ -301,7 +365,11 @@ fn nms_hysteresis(g: &Gradients, low: f32, high: f32) -> EdgeMap {
             *d = (s == 2) as u8;
         }
     }
-    EdgeMap { width: g.width, height: g.height, data }
+    EdgeMap {
+        width: g.width,
+        height: g.height,
+        data,
+    }
 }
 
 #[cfg(test)]
@@ -309,7 +377,9 @@ mod tests {
     use super::*;
 
     fn step_image(w: u32, h: u32, x0: u32) -> GrayF32 {
-        let data = (0..w * h).map(|i| if i % w >= x0 { 200.0 } else { 10.0 }).collect();
+        let data = (0..w * h)
+            .map(|i| if i % w >= x0 { 200.0 } else { 10.0 })
+            .collect();
         GrayF32::from_raw(w, h, data).unwrap()
     }
 
@@ -334,21 +404,64 @@ mod tests {
     #[test]
     fn surround_inhibition_removes_the_stripes_and_keeps_the_square() {
         let img = square_and_stripes();
-        let count = |e: &EdgeMap, x: std::ops::Range<u32>, y: std::ops::Range<u32>| y.clone().flat_map(|y| x.clone().map(move |x| (x, y))).filter(|&(x, y)| e.is_edge(x, y)).count();
+        let count = |e: &EdgeMap, x: std::ops::Range<u32>, y: std::ops::Range<u32>| {
+            y.clone()
+                .flat_map(|y| x.clone().map(move |x| (x, y)))
+                .filter(|&(x, y)| e.is_edge(x, y))
+                .count()
+        };
         let plain = canny_auto(&img, &CannyParams::default()).unwrap().0;
-        let params = CannyParams { surround: 2.0, surround_sigma: 6.0, ..CannyParams::default() };
+        let params = CannyParams {
+            surround: 2.0,
+            surround_sigma: 6.0,
+            ..CannyParams::default()
+        };
         let inhibited = canny_auto(&img, &params).unwrap().0;
         // Inside the striped patch (away from its border): plain Canny marks the stripes, the
         // inhibited map almost none of them.
-        let (stripes_plain, stripes_inhibited) = (count(&plain, 96..144, 16..64), count(&inhibited, 96..144, 16..64));
-        assert!(stripes_plain > 500, "plain Canny finds the stripes: {stripes_plain}");
-        assert!(stripes_inhibited * 20 < stripes_plain, "inhibited: {stripes_inhibited} of {stripes_plain}");
+        let (stripes_plain, stripes_inhibited) = (
+            count(&plain, 96..144, 16..64),
+            count(&inhibited, 96..144, 16..64),
+        );
+        assert!(
+            stripes_plain > 500,
+            "plain Canny finds the stripes: {stripes_plain}"
+        );
+        assert!(
+            stripes_inhibited * 20 < stripes_plain,
+            "inhibited: {stripes_inhibited} of {stripes_plain}"
+        );
         // The square's outline (its 160-pixel perimeter, within a pixel) survives.
         let outline = |e: &EdgeMap| count(e, 17..63, 17..63) - count(e, 22..58, 22..58);
-        assert!(outline(&plain) >= 150 && outline(&inhibited) * 10 >= outline(&plain) * 9, "outline {} → {}", outline(&plain), outline(&inhibited));
+        assert!(
+            outline(&plain) >= 150 && outline(&inhibited) * 10 >= outline(&plain) * 9,
+            "outline {} → {}",
+            outline(&plain),
+            outline(&inhibited)
+        );
         // α = 0 is plain Canny.
-        assert_eq!(canny_auto(&img, &CannyParams { surround: 0.0, ..params }).unwrap().0, plain);
-        assert!(canny_auto(&img, &CannyParams { surround: f32::NAN, ..params }).is_err());
+        assert_eq!(
+            canny_auto(
+                &img,
+                &CannyParams {
+                    surround: 0.0,
+                    ..params
+                }
+            )
+            .unwrap()
+            .0,
+            plain
+        );
+        assert!(
+            canny_auto(
+                &img,
+                &CannyParams {
+                    surround: f32::NAN,
+                    ..params
+                }
+            )
+            .is_err()
+        );
     }
 
     #[test]
@@ -367,10 +480,12 @@ mod tests {
     fn hysteresis_keeps_weak_pixels_only_when_connected_to_strong_ones() {
         // Two separate vertical steps: one strong (contrast 100), one weak (contrast 20).
         let w = 20;
-        let data = (0..w * 5).map(|i| {
-            let x = i % w;
-            (if x >= 5 { 100.0 } else { 0.0 }) + (if x >= 15 { 20.0 } else { 0.0 })
-        }).collect();
+        let data = (0..w * 5)
+            .map(|i| {
+                let x = i % w;
+                (if x >= 5 { 100.0 } else { 0.0 }) + (if x >= 15 { 20.0 } else { 0.0 })
+            })
+            .collect();
         let img = GrayF32::from_raw(w, 5, data).unwrap();
         // Sobel magnitude: 400 at the strong step, 80 at the weak one.
         let e = canny(&img, 50.0, 300.0).unwrap();
@@ -380,10 +495,12 @@ mod tests {
         assert!(e.is_edge(14, 2));
         // Weak pixels joined to strong ones survive: a column whose contrast fades from 100 to 28
         // (Sobel |gx| from 400, strong, down to 112, weak).
-        let data = (0..w * 10).map(|i| {
-            let (x, y) = (i % w, i / w);
-            if x >= 5 { 100.0 } else { 8.0 * y as f32 }
-        }).collect();
+        let data = (0..w * 10)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                if x >= 5 { 100.0 } else { 8.0 * y as f32 }
+            })
+            .collect();
         let e = canny(&GrayF32::from_raw(w, 10, data).unwrap(), 50.0, 300.0).unwrap();
         for y in 0..10 {
             assert!(e.is_edge(4, y), "row {y}");
@@ -407,8 +524,16 @@ mod tests {
         // the same operator must put edges on its outline, within a pixel, and nowhere else.
         let (w, h) = (40u32, 28u32);
         let inside = |i: u32| (10..30).contains(&(i % w)) && (8..20).contains(&(i / w));
-        let depth = GrayF32::from_raw(w, h, (0..w * h).map(|i| if inside(i) { 2.0 } else { 5.0 }).collect()).unwrap();
-        let mask = GrayF32::from_raw(w, h, (0..w * h).map(|i| inside(i) as u8 as f32).collect()).unwrap();
+        let depth = GrayF32::from_raw(
+            w,
+            h,
+            (0..w * h)
+                .map(|i| if inside(i) { 2.0 } else { 5.0 })
+                .collect(),
+        )
+        .unwrap();
+        let mask =
+            GrayF32::from_raw(w, h, (0..w * h).map(|i| inside(i) as u8 as f32).collect()).unwrap();
         for img in [depth, mask] {
             let (e, _) = canny_auto(&img, &CannyParams::default()).unwrap();
             let pts = e.points();

@@ -38,7 +38,11 @@ pub struct DecodeLimits {
 
 impl Default for DecodeLimits {
     fn default() -> Self {
-        Self { max_pixels: 40_000_000, max_long_side: 1024, max_alloc: 512 << 20 }
+        Self {
+            max_pixels: 40_000_000,
+            max_long_side: 1024,
+            max_alloc: 512 << 20,
+        }
     }
 }
 
@@ -71,7 +75,9 @@ pub enum ImageLoadError {
     #[error("the image is {0} × {1} pixels: it has no pixels")]
     NoPixels(u32, u32),
     /// Over [`DecodeLimits::max_pixels`].
-    #[error("the image is {width} × {height} pixels ({megapixels:.0} megapixels), more than the limit of {limit_mp:.0} megapixels")]
+    #[error(
+        "the image is {width} × {height} pixels ({megapixels:.0} megapixels), more than the limit of {limit_mp:.0} megapixels"
+    )]
     TooManyPixels {
         /// Width from the header.
         width: u32,
@@ -99,7 +105,9 @@ pub enum ImageLoadError {
         reason: String,
     },
     /// RGBA pixels whose length does not match their size.
-    #[error("{len} bytes of RGBA pixels do not make a {width} × {height} image (which needs {expected})")]
+    #[error(
+        "{len} bytes of RGBA pixels do not make a {width} × {height} image (which needs {expected})"
+    )]
     BadRgba {
         /// Bytes given.
         len: usize,
@@ -134,7 +142,9 @@ pub fn decode_image(bytes: &[u8], limits: &DecodeLimits) -> Result<Photo, ImageL
             check_size(w, h, limits)?;
         }
         let err = |e: image::ImageError| decode_error("PNG", e);
-        let decoder = image::codecs::png::PngDecoder::with_limits(Cursor::new(bytes), budget.clone()).map_err(err)?;
+        let decoder =
+            image::codecs::png::PngDecoder::with_limits(Cursor::new(bytes), budget.clone())
+                .map_err(err)?;
         decode_with(decoder, "PNG", limits, budget)
     } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
         let err = |e: image::ImageError| decode_error("JPEG", e);
@@ -151,14 +161,24 @@ pub fn decode_image(bytes: &[u8], limits: &DecodeLimits) -> Result<Photo, ImageL
 
 /// RGBA pixels (row-major, 4 bytes per pixel, unpremultiplied, e.g. a canvas `ImageData`) as a
 /// [`Photo`]: alpha over white, downscaled like [`decode_image`].
-pub fn rgba_to_photo(rgba: &[u8], width: u32, height: u32, limits: &DecodeLimits) -> Result<Photo, ImageLoadError> {
+pub fn rgba_to_photo(
+    rgba: &[u8],
+    width: u32,
+    height: u32,
+    limits: &DecodeLimits,
+) -> Result<Photo, ImageLoadError> {
     if limits.max_long_side == 0 {
         return Err(ImageLoadError::BadLimits);
     }
     // Saturating: u32::MAX² · 4 does not fit in u64 (it wrapped, and panicked in debug builds).
     let expected = (u64::from(width) * u64::from(height)).saturating_mul(4);
     if rgba.len() as u64 != expected {
-        return Err(ImageLoadError::BadRgba { len: rgba.len(), width, height, expected });
+        return Err(ImageLoadError::BadRgba {
+            len: rgba.len(),
+            width,
+            height,
+            expected,
+        });
     }
     check_size(width, height, limits)?;
     let row_bytes = width as usize * 4;
@@ -198,22 +218,42 @@ fn check_size(width: u32, height: u32, limits: &DecodeLimits) -> Result<(), Imag
 
 fn decode_error(format: &'static str, e: image::ImageError) -> ImageLoadError {
     match e {
-        image::ImageError::Limits(_) => ImageLoadError::Decode { format, reason: format!("it needs more memory than allowed ({e})") },
+        image::ImageError::Limits(_) => ImageLoadError::Decode {
+            format,
+            reason: format!("it needs more memory than allowed ({e})"),
+        },
         // Trimmed: zune-jpeg's messages end with a newline, which a one-line message must not.
-        _ => ImageLoadError::Decode { format, reason: e.to_string().trim().to_owned() },
+        _ => ImageLoadError::Decode {
+            format,
+            reason: e.to_string().trim().to_owned(),
+        },
     }
 }
 
-fn decode_with(mut decoder: impl ImageDecoder, format: &'static str, limits: &DecodeLimits, budget: image::Limits) -> Result<Photo, ImageLoadError> {
+fn decode_with(
+    mut decoder: impl ImageDecoder,
+    format: &'static str,
+    limits: &DecodeLimits,
+    budget: image::Limits,
+) -> Result<Photo, ImageLoadError> {
     let (w, h) = decoder.dimensions();
     check_size(w, h, limits)?;
     let needed = decoder.total_bytes();
     if needed > limits.max_alloc {
-        return Err(ImageLoadError::TooMuchMemory { needed, limit: limits.max_alloc });
+        return Err(ImageLoadError::TooMuchMemory {
+            needed,
+            limit: limits.max_alloc,
+        });
     }
     let err = |e: image::ImageError| decode_error(format, e);
-    let exif_focal = decoder.exif_metadata().ok().flatten().and_then(|tiff| super::exif::focal_from_exif(&tiff, w, h));
-    let orientation = decoder.orientation().unwrap_or(image::metadata::Orientation::NoTransforms);
+    let exif_focal = decoder
+        .exif_metadata()
+        .ok()
+        .flatten()
+        .and_then(|tiff| super::exif::focal_from_exif(&tiff, w, h));
+    let orientation = decoder
+        .orientation()
+        .unwrap_or(image::metadata::Orientation::NoTransforms);
     decoder.set_limits(budget).map_err(err)?;
     let img = DynamicImage::from_decoder(decoder).map_err(err)?;
     let mut photo = shrink(w, h, limits.max_long_side, |y, out| rgb_row(&img, y, out));
@@ -223,7 +263,10 @@ fn decode_with(mut decoder: impl ImageDecoder, format: &'static str, limits: &De
         d.apply_orientation(orientation);
         photo.rgb = d.into_rgb8();
         use image::metadata::Orientation::{Rotate90, Rotate90FlipH, Rotate270, Rotate270FlipH};
-        if matches!(orientation, Rotate90 | Rotate90FlipH | Rotate270 | Rotate270FlipH) {
+        if matches!(
+            orientation,
+            Rotate90 | Rotate90FlipH | Rotate270 | Rotate270FlipH
+        ) {
             std::mem::swap(&mut photo.original_width, &mut photo.original_height);
         }
     }
@@ -256,46 +299,80 @@ fn rgb_row(img: &DynamicImage, y: u32, out: &mut [u8]) {
     let y = y as usize;
     match img {
         DynamicImage::ImageLuma8(b) => {
-            for (o, &l) in out.chunks_exact_mut(3).zip(b.as_raw().get(y * w..(y + 1) * w).unwrap_or(&[])) {
+            for (o, &l) in out
+                .chunks_exact_mut(3)
+                .zip(b.as_raw().get(y * w..(y + 1) * w).unwrap_or(&[]))
+            {
                 o.fill(l);
             }
         }
         DynamicImage::ImageLumaA8(b) => {
-            for (o, p) in out.chunks_exact_mut(3).zip(b.as_raw().get(y * w * 2..(y + 1) * w * 2).unwrap_or(&[]).chunks_exact(2)) {
+            for (o, p) in out.chunks_exact_mut(3).zip(
+                b.as_raw()
+                    .get(y * w * 2..(y + 1) * w * 2)
+                    .unwrap_or(&[])
+                    .chunks_exact(2),
+            ) {
                 o.fill(over_white_8(p[0], p[1]));
             }
         }
         DynamicImage::ImageRgb8(b) => {
-            if let (Some(src), Some(dst)) = (b.as_raw().get(y * w * 3..(y + 1) * w * 3), out.get_mut(..w * 3)) {
+            if let (Some(src), Some(dst)) = (
+                b.as_raw().get(y * w * 3..(y + 1) * w * 3),
+                out.get_mut(..w * 3),
+            ) {
                 dst.copy_from_slice(src);
             }
         }
         DynamicImage::ImageRgba8(b) => {
-            for (o, p) in out.chunks_exact_mut(3).zip(b.as_raw().get(y * w * 4..(y + 1) * w * 4).unwrap_or(&[]).chunks_exact(4)) {
+            for (o, p) in out.chunks_exact_mut(3).zip(
+                b.as_raw()
+                    .get(y * w * 4..(y + 1) * w * 4)
+                    .unwrap_or(&[])
+                    .chunks_exact(4),
+            ) {
                 for c in 0..3 {
                     o[c] = over_white_8(p[c], p[3]);
                 }
             }
         }
         DynamicImage::ImageLuma16(b) => {
-            for (o, &l) in out.chunks_exact_mut(3).zip(b.as_raw().get(y * w..(y + 1) * w).unwrap_or(&[])) {
+            for (o, &l) in out
+                .chunks_exact_mut(3)
+                .zip(b.as_raw().get(y * w..(y + 1) * w).unwrap_or(&[]))
+            {
                 o.fill(to_8(l));
             }
         }
         DynamicImage::ImageLumaA16(b) => {
-            for (o, p) in out.chunks_exact_mut(3).zip(b.as_raw().get(y * w * 2..(y + 1) * w * 2).unwrap_or(&[]).chunks_exact(2)) {
+            for (o, p) in out.chunks_exact_mut(3).zip(
+                b.as_raw()
+                    .get(y * w * 2..(y + 1) * w * 2)
+                    .unwrap_or(&[])
+                    .chunks_exact(2),
+            ) {
                 o.fill(over_white_16(p[0], p[1]));
             }
         }
         DynamicImage::ImageRgb16(b) => {
-            for (o, p) in out.chunks_exact_mut(3).zip(b.as_raw().get(y * w * 3..(y + 1) * w * 3).unwrap_or(&[]).chunks_exact(3)) {
+            for (o, p) in out.chunks_exact_mut(3).zip(
+                b.as_raw()
+                    .get(y * w * 3..(y + 1) * w * 3)
+                    .unwrap_or(&[])
+                    .chunks_exact(3),
+            ) {
                 for c in 0..3 {
                     o[c] = to_8(p[c]);
                 }
             }
         }
         DynamicImage::ImageRgba16(b) => {
-            for (o, p) in out.chunks_exact_mut(3).zip(b.as_raw().get(y * w * 4..(y + 1) * w * 4).unwrap_or(&[]).chunks_exact(4)) {
+            for (o, p) in out.chunks_exact_mut(3).zip(
+                b.as_raw()
+                    .get(y * w * 4..(y + 1) * w * 4)
+                    .unwrap_or(&[])
+                    .chunks_exact(4),
+            ) {
                 for c in 0..3 {
                     o[c] = over_white_16(p[c], p[3]);
                 }
@@ -320,7 +397,11 @@ fn split(i: u64, l: u64, long: u64) -> (usize, u64, u64) {
     let (start, end) = (i * l, (i + 1) * l);
     let o = start / long;
     let boundary = (o + 1) * long;
-    if end <= boundary { (o as usize, l, 0) } else { (o as usize, boundary - start, end - boundary) }
+    if end <= boundary {
+        (o as usize, l, 0)
+    } else {
+        (o as usize, boundary - start, end - boundary)
+    }
 }
 
 /// The exact area average of a `width × height` source read row by row through `row(y, out)`
@@ -334,7 +415,13 @@ fn shrink(width: u32, height: u32, max_long: u32, mut row: impl FnMut(u32, &mut 
         for (y, dst) in rgb.chunks_exact_mut(w * 3).enumerate() {
             row(y as u32, dst);
         }
-        return Photo { rgb, scale: 1.0, original_width: width, original_height: height, exif_focal: None };
+        return Photo {
+            rgb,
+            scale: 1.0,
+            original_width: width,
+            original_height: height,
+            exif_focal: None,
+        };
     }
     let (l, long) = (u64::from(max_long), u64::from(long));
     // Working size: ceil(side · L / long), so the whole source is covered.
@@ -390,7 +477,13 @@ fn shrink(width: u32, height: u32, max_long: u32, mut row: impl FnMut(u32, &mut 
     if cur + 1 < oh {
         finish(cur + 1, &acc1, &mut rgb);
     }
-    Photo { rgb, scale: l as f64 / long as f64, original_width: width, original_height: height, exif_focal: None }
+    Photo {
+        rgb,
+        scale: l as f64 / long as f64,
+        original_width: width,
+        original_height: height,
+        exif_focal: None,
+    }
 }
 
 #[cfg(test)]
@@ -402,7 +495,10 @@ mod tests {
     /// [i/scale, (i+1)/scale), clipped to the image.
     fn reference(src: &[u8], w: usize, h: usize, max_long: u32) -> (usize, usize, Vec<f64>) {
         let scale = f64::from(max_long) / w.max(h) as f64;
-        let (ow, oh) = ((w as f64 * scale).ceil() as usize, (h as f64 * scale).ceil() as usize);
+        let (ow, oh) = (
+            (w as f64 * scale).ceil() as usize,
+            (h as f64 * scale).ceil() as usize,
+        );
         let overlap = |a0: f64, a1: f64, b0: f64, b1: f64| (a1.min(b1) - a0.max(b0)).max(0.0);
         let mut out = vec![0.0; ow * oh * 3];
         for oy in 0..oh {
@@ -413,7 +509,9 @@ mod tests {
                     let mut s = 0.0;
                     for y in 0..h {
                         for x in 0..w {
-                            s += overlap(x0, x1, x as f64, x as f64 + 1.0) * overlap(y0, y1, y as f64, y as f64 + 1.0) * f64::from(src[(y * w + x) * 3 + c]);
+                            s += overlap(x0, x1, x as f64, x as f64 + 1.0)
+                                * overlap(y0, y1, y as f64, y as f64 + 1.0)
+                                * f64::from(src[(y * w + x) * 3 + c]);
                         }
                     }
                     out[(oy * ow + ox) * 3 + c] = s / ((x1 - x0) * (y1 - y0));
@@ -430,38 +528,69 @@ mod tests {
         let mut encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 90);
         encoder.set_exif_metadata(exif).expect("JPEG takes Exif");
         let pixels: Vec<u8> = (0..w * h * 3).map(|i| (i % 251) as u8).collect();
-        encoder.write_image(&pixels, w, h, image::ExtendedColorType::Rgb8).expect("encodes");
+        encoder
+            .write_image(&pixels, w, h, image::ExtendedColorType::Rgb8)
+            .expect("encodes");
         out
     }
 
     #[test]
     fn a_jpeg_brings_its_exif_focal_length_through_rotation_and_downscaling() {
         use exif::{Tag, Value};
-        let block = super::super::exif::tests::exif_block(&[(Tag::FocalLengthIn35mmFilm, Value::Short(vec![28])), (Tag::Orientation, Value::Short(vec![6]))]);
-        let photo = decode_image(&jpeg_with_exif(1200, 900, block), &DecodeLimits::default()).expect("decodes");
+        let block = super::super::exif::tests::exif_block(&[
+            (Tag::FocalLengthIn35mmFilm, Value::Short(vec![28])),
+            (Tag::Orientation, Value::Short(vec![6])),
+        ]);
+        let photo = decode_image(&jpeg_with_exif(1200, 900, block), &DecodeLimits::default())
+            .expect("decodes");
         // Orientation 6 turns the 1200 × 900 frame upright to 900 × 1200; the working copy is
         // 768 × 1024. The focal length is in original pixels: 28 mm · 1500 / 43.27.
         assert_eq!((photo.original_width, photo.original_height), (900, 1200));
         assert_eq!(photo.rgb.dimensions(), (768, 1024));
         let f = photo.exif_focal.expect("the focal length was read");
-        assert!((f.focal_px - 28.0 * 1500.0 / 36f64.hypot(24.0)).abs() < 1e-6, "{f:?}");
+        assert!(
+            (f.focal_px - 28.0 * 1500.0 / 36f64.hypot(24.0)).abs() < 1e-6,
+            "{f:?}"
+        );
         // Without Exif there is none.
         let mut plain = Vec::new();
-        image::codecs::jpeg::JpegEncoder::new(&mut plain).encode(&[128u8; 16 * 16 * 3], 16, 16, image::ExtendedColorType::Rgb8).expect("encodes");
-        assert_eq!(decode_image(&plain, &DecodeLimits::default()).expect("decodes").exif_focal, None);
+        image::codecs::jpeg::JpegEncoder::new(&mut plain)
+            .encode(
+                &[128u8; 16 * 16 * 3],
+                16,
+                16,
+                image::ExtendedColorType::Rgb8,
+            )
+            .expect("encodes");
+        assert_eq!(
+            decode_image(&plain, &DecodeLimits::default())
+                .expect("decodes")
+                .exif_focal,
+            None
+        );
     }
 
     #[test]
     fn integer_area_average_matches_a_floating_point_reference() {
         let mut rng = Pcg32::new(7, 1);
-        for (w, h, l) in [(37usize, 23usize, 10u32), (23, 37, 7), (100, 3, 9), (64, 64, 16)] {
+        for (w, h, l) in [
+            (37usize, 23usize, 10u32),
+            (23, 37, 7),
+            (100, 3, 9),
+            (64, 64, 16),
+        ] {
             let src: Vec<u8> = (0..w * h * 3).map(|_| rng.below(256) as u8).collect();
-            let p = shrink(w as u32, h as u32, l, |y, out| out.copy_from_slice(&src[y as usize * w * 3..(y as usize + 1) * w * 3]));
+            let p = shrink(w as u32, h as u32, l, |y, out| {
+                out.copy_from_slice(&src[y as usize * w * 3..(y as usize + 1) * w * 3])
+            });
             let (ow, oh, want) = reference(&src, w, h, l);
             assert_eq!(p.rgb.dimensions(), (ow as u32, oh as u32));
             assert_eq!(p.scale, f64::from(l) / w.max(h) as f64);
             for (got, want) in p.rgb.as_raw().iter().zip(&want) {
-                assert!((f64::from(*got) - want).abs() <= 0.5 + 1e-9, "{w}×{h}→{l}: {got} vs {want}");
+                assert!(
+                    (f64::from(*got) - want).abs() <= 0.5 + 1e-9,
+                    "{w}×{h}→{l}: {got} vs {want}"
+                );
             }
         }
     }
@@ -470,7 +599,10 @@ mod tests {
     fn compositing_and_bit_depth_rounding_are_exact() {
         assert_eq!(over_white_8(0, 0), 255);
         assert_eq!(over_white_8(0, 255), 0);
-        assert_eq!(over_white_8(100, 128), ((100 * 128 + 255 * 127 + 127) / 255) as u8);
+        assert_eq!(
+            over_white_8(100, 128),
+            ((100 * 128 + 255 * 127 + 127) / 255) as u8
+        );
         assert_eq!(to_8(65535), 255);
         assert_eq!(to_8(257 * 77), 77);
         assert_eq!(over_white_16(65535, 0), 255);

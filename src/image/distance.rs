@@ -38,7 +38,9 @@ impl DistanceMap {
         if x >= self.width || y >= self.height {
             return f32::INFINITY;
         }
-        self.sq_dist.get(y as usize * self.width as usize + x as usize).map_or(f32::INFINITY, |d| d.sqrt())
+        self.sq_dist
+            .get(y as usize * self.width as usize + x as usize)
+            .map_or(f32::INFINITY, |d| d.sqrt())
     }
 
     /// The nearest edge pixel `(x, y)` to `(x, y)`, or `None` outside the image or without edges.
@@ -46,7 +48,9 @@ impl DistanceMap {
         if x >= self.width || y >= self.height {
             return None;
         }
-        let n = *self.nearest.get(y as usize * self.width as usize + x as usize)?;
+        let n = *self
+            .nearest
+            .get(y as usize * self.width as usize + x as usize)?;
         (n != u32::MAX).then(|| (n % self.width, n / self.width))
     }
 
@@ -61,7 +65,10 @@ impl DistanceMap {
         if points.is_empty() {
             return 0.0;
         }
-        let s: f64 = points.iter().map(|&(x, y)| self.dist(x, y).min(tau) as f64).sum();
+        let s: f64 = points
+            .iter()
+            .map(|&(x, y)| self.dist(x, y).min(tau) as f64)
+            .sum();
         (s / points.len() as f64) as f32
     }
 }
@@ -132,7 +139,12 @@ pub fn distance_transform(edges: &EdgeMap) -> DistanceMap {
             nearest[y * w + x] = col_arg[y * w + sx] * w as u32 + sx as u32;
         }
     }
-    DistanceMap { width: edges.width, height: edges.height, sq_dist, nearest }
+    DistanceMap {
+        width: edges.width,
+        height: edges.height,
+        sq_dist,
+        nearest,
+    }
 }
 
 /// 1-D squared distance transform `d(p) = min_q (p − q)² + f(q)` with its argmin, over sample
@@ -186,12 +198,23 @@ fn lower_envelope(f: &[f32], d: &mut [f32], arg: &mut [usize], v: &mut [usize], 
 /// The truncated symmetric chamfer distance of Eq. 8 for one τ:
 /// `1/|A| Σ_{a∈A} min(d_B(a), τ) + 1/|B| Σ_{b∈B} min(d_A(b), τ)`, with `dt_a`, `dt_b` the distance
 /// maps of the edge sets `a`, `b` (same image size).
-pub fn symmetric_chamfer(a: &[(u32, u32)], dt_a: &DistanceMap, b: &[(u32, u32)], dt_b: &DistanceMap, tau: f32) -> f32 {
+pub fn symmetric_chamfer(
+    a: &[(u32, u32)],
+    dt_a: &DistanceMap,
+    b: &[(u32, u32)],
+    dt_b: &DistanceMap,
+    tau: f32,
+) -> f32 {
     dt_b.truncated_mean(a, tau) + dt_a.truncated_mean(b, tau)
 }
 
 /// The four chamfer features of Eq. 8, one per τ in [`CHAMFER_TAUS`].
-pub fn chamfer_features(a: &[(u32, u32)], dt_a: &DistanceMap, b: &[(u32, u32)], dt_b: &DistanceMap) -> [f32; 4] {
+pub fn chamfer_features(
+    a: &[(u32, u32)],
+    dt_a: &DistanceMap,
+    b: &[(u32, u32)],
+    dt_b: &DistanceMap,
+) -> [f32; 4] {
     CHAMFER_TAUS.map(|t| symmetric_chamfer(a, dt_a, b, dt_b, t))
 }
 
@@ -205,7 +228,9 @@ mod tests {
         (0..edges.width * edges.height)
             .map(|i| {
                 let (x, y) = ((i % w) as f32, (i / w) as f32);
-                pts.iter().map(|&(px, py)| (px as f32 - x).powi(2) + (py as f32 - y).powi(2)).fold(f32::INFINITY, f32::min)
+                pts.iter()
+                    .map(|&(px, py)| (px as f32 - x).powi(2) + (py as f32 - y).powi(2))
+                    .fold(f32::INFINITY, f32::min)
             })
             .collect()
     }
@@ -214,7 +239,9 @@ mod tests {
     fn matches_brute_force_on_a_seeded_random_map() {
         let mut rng = crate::rng::Pcg32::new(7, 1);
         let (w, h) = (23u32, 17u32);
-        let data: Vec<u8> = (0..w * h).map(|_| (rng.next_u32() % 29 == 0) as u8).collect();
+        let data: Vec<u8> = (0..w * h)
+            .map(|_| (rng.next_u32() % 29 == 0) as u8)
+            .collect();
         let e = EdgeMap::from_raw(w, h, data).unwrap();
         let dt = distance_transform(&e);
         assert_eq!(dt.sq_dist, brute(&e));
@@ -249,7 +276,10 @@ mod tests {
         a[0] = 1;
         let mut b = vec![0u8; 40];
         b[30] = 1;
-        let (ea, eb) = (EdgeMap::from_raw(40, 1, a).unwrap(), EdgeMap::from_raw(40, 1, b).unwrap());
+        let (ea, eb) = (
+            EdgeMap::from_raw(40, 1, a).unwrap(),
+            EdgeMap::from_raw(40, 1, b).unwrap(),
+        );
         let (da, db) = (distance_transform(&ea), distance_transform(&eb));
         let f = chamfer_features(&ea.points(), &da, &eb.points(), &db);
         assert_eq!(f, [20.0, 50.0, 60.0, 60.0]);

@@ -51,8 +51,14 @@ impl ExifFocal {
     /// A short sentence for logs and the page, e.g. "26 mm (35 mm equivalent) in Exif".
     pub fn describe(&self) -> String {
         match self.source {
-            ExifFocalSource::Equivalent35mm { mm } => format!("{mm:.0} mm (35 mm equivalent) in Exif → {:.0} px", self.focal_px),
-            ExifFocalSource::FocalPlane { mm, px_per_mm } => format!("{mm:.1} mm at {px_per_mm:.0} px/mm on the sensor in Exif → {:.0} px", self.focal_px),
+            ExifFocalSource::Equivalent35mm { mm } => format!(
+                "{mm:.0} mm (35 mm equivalent) in Exif → {:.0} px",
+                self.focal_px
+            ),
+            ExifFocalSource::FocalPlane { mm, px_per_mm } => format!(
+                "{mm:.1} mm at {px_per_mm:.0} px/mm on the sensor in Exif → {:.0} px",
+                self.focal_px
+            ),
         }
     }
 }
@@ -77,12 +83,18 @@ pub fn focal_from_exif(tiff: &[u8], stored_width: u32, stored_height: u32) -> Op
         // √ is correctly rounded everywhere (hypot is the platform's: native and wasm could differ).
         let f = mm * (w * w + h * h).sqrt() / (36.0f64 * 36.0 + 24.0 * 24.0).sqrt();
         if sane(f) {
-            return Some(ExifFocal { focal_px: f, source: ExifFocalSource::Equivalent35mm { mm } });
+            return Some(ExifFocal {
+                focal_px: f,
+                source: ExifFocalSource::Equivalent35mm { mm },
+            });
         }
     }
     let mm = number(Tag::FocalLength).filter(|&mm| mm > 0.0)?;
     let resolution = number(Tag::FocalPlaneXResolution).filter(|&r| r > 0.0)?;
-    let unit_mm = match number(Tag::FocalPlaneResolutionUnit).map(|u| u as u32).unwrap_or(2) {
+    let unit_mm = match number(Tag::FocalPlaneResolutionUnit)
+        .map(|u| u as u32)
+        .unwrap_or(2)
+    {
         2 => 25.4,
         3 => 10.0,
         4 => 1.0,
@@ -93,7 +105,10 @@ pub fn focal_from_exif(tiff: &[u8], stored_width: u32, stored_height: u32) -> Op
         px_per_mm *= w / sensor_width;
     }
     let f = mm * px_per_mm;
-    sane(f).then_some(ExifFocal { focal_px: f, source: ExifFocalSource::FocalPlane { mm, px_per_mm } })
+    sane(f).then_some(ExifFocal {
+        focal_px: f,
+        source: ExifFocalSource::FocalPlane { mm, px_per_mm },
+    })
 }
 
 #[cfg(test)]
@@ -104,13 +119,22 @@ pub(crate) mod tests {
 
     /// A raw Exif block (little-endian TIFF) holding the given fields.
     pub(crate) fn exif_block(fields: &[(Tag, Value)]) -> Vec<u8> {
-        let fields: Vec<Field> = fields.iter().map(|(tag, value)| Field { tag: *tag, ifd_num: In::PRIMARY, value: value.clone() }).collect();
+        let fields: Vec<Field> = fields
+            .iter()
+            .map(|(tag, value)| Field {
+                tag: *tag,
+                ifd_num: In::PRIMARY,
+                value: value.clone(),
+            })
+            .collect();
         let mut writer = Writer::new();
         for f in &fields {
             writer.push_field(f);
         }
         let mut out = std::io::Cursor::new(Vec::new());
-        writer.write(&mut out, true).expect("the Exif writer accepts these fields");
+        writer
+            .write(&mut out, true)
+            .expect("the Exif writer accepts these fields");
         out.into_inner()
     }
 
@@ -119,7 +143,10 @@ pub(crate) mod tests {
         let block = exif_block(&[(Tag::FocalLengthIn35mmFilm, Value::Short(vec![26]))]);
         let f = focal_from_exif(&block, 4032, 3024).expect("a focal length");
         // 26 mm on a 43.27 mm diagonal; the photo's diagonal is 5040 px.
-        assert!((f.focal_px - 26.0 * 5040.0 / 43.266_615).abs() < 0.05, "{f:?}");
+        assert!(
+            (f.focal_px - 26.0 * 5040.0 / 43.266_615).abs() < 0.05,
+            "{f:?}"
+        );
         assert_eq!(f.source, ExifFocalSource::Equivalent35mm { mm: 26.0 });
         // A 3:2 photo: the diagonal ratio equals the width ratio, f = 50 mm ↔ W · 50 / 36.
         let block = exif_block(&[(Tag::FocalLengthIn35mmFilm, Value::Short(vec![50]))]);
@@ -141,7 +168,10 @@ pub(crate) mod tests {
         let f = focal_from_exif(&block, 3000, 2000).expect("a focal length");
         assert!((f.focal_px - 2150.0).abs() < 1e-6, "{f:?}");
         // Inches (the default unit): 25400 px per inch is 1000 px/mm.
-        let block = exif_block(&[(Tag::FocalLength, r(43, 10)), (Tag::FocalPlaneXResolution, r(25400, 1))]);
+        let block = exif_block(&[
+            (Tag::FocalLength, r(43, 10)),
+            (Tag::FocalPlaneXResolution, r(25400, 1)),
+        ]);
         let f = focal_from_exif(&block, 6000, 4000).expect("a focal length");
         assert!((f.focal_px - 4300.0).abs() < 1e-6, "{f:?}");
     }
@@ -149,14 +179,29 @@ pub(crate) mod tests {
     #[test]
     fn absent_broken_or_insane_tags_give_none() {
         assert_eq!(focal_from_exif(&[], 640, 480), None);
-        assert_eq!(focal_from_exif(b"II*\0\xff\xff\xff\xff garbage", 640, 480), None);
+        assert_eq!(
+            focal_from_exif(b"II*\0\xff\xff\xff\xff garbage", 640, 480),
+            None
+        );
         let block = exif_block(&[(Tag::Orientation, Value::Short(vec![6]))]);
         assert_eq!(focal_from_exif(&block, 640, 480), None, "no focal tag");
         // A 35 mm equivalent of 2000 mm on a 640 px photo is a 1° field of view: a broken tag.
         let block = exif_block(&[(Tag::FocalLengthIn35mmFilm, Value::Short(vec![2000]))]);
         assert_eq!(focal_from_exif(&block, 640, 480), None);
         // A zero denominator.
-        let block = exif_block(&[(Tag::FocalLength, Value::Rational(vec![Rational { num: 4, denom: 0 }])), (Tag::FocalPlaneXResolution, Value::Rational(vec![Rational { num: 1000, denom: 1 }]))]);
+        let block = exif_block(&[
+            (
+                Tag::FocalLength,
+                Value::Rational(vec![Rational { num: 4, denom: 0 }]),
+            ),
+            (
+                Tag::FocalPlaneXResolution,
+                Value::Rational(vec![Rational {
+                    num: 1000,
+                    denom: 1,
+                }]),
+            ),
+        ]);
         assert_eq!(focal_from_exif(&block, 640, 480), None);
         // Truncations of a good block never panic.
         let good = exif_block(&[(Tag::FocalLengthIn35mmFilm, Value::Short(vec![26]))]);

@@ -16,7 +16,9 @@ pub fn gaussian_kernel(sigma: f32) -> Vec<f32> {
     }
     let s = sigma as f64;
     let radius = (4.0 * s + 0.5) as i64;
-    let w: Vec<f64> = (-radius..=radius).map(|i| det::exp(-0.5 * (i * i) as f64 / (s * s))).collect();
+    let w: Vec<f64> = (-radius..=radius)
+        .map(|i| det::exp(-0.5 * (i * i) as f64 / (s * s)))
+        .collect();
     let sum: f64 = w.iter().sum();
     w.iter().map(|v| (v / sum) as f32).collect()
 }
@@ -29,13 +31,21 @@ fn reflect(mut i: i64, n: i64) -> usize {
     }
     let period = 2 * n;
     i = i.rem_euclid(period);
-    if i >= n { (period - 1 - i) as usize } else { i as usize }
+    if i >= n {
+        (period - 1 - i) as usize
+    } else {
+        i as usize
+    }
 }
 
 /// Smooths `img` with a Gaussian of standard deviation `sigma` pixels (σ = 0 returns a copy).
 pub fn gaussian_blur(img: &GrayF32, sigma: f32) -> Result<GrayF32, FeatureError> {
     if !(sigma >= 0.0) || !sigma.is_finite() {
-        return Err(FeatureError::BadParameter { name: "sigma", value: sigma.to_string(), rule: "finite and ≥ 0" });
+        return Err(FeatureError::BadParameter {
+            name: "sigma",
+            value: sigma.to_string(),
+            rule: "finite and ≥ 0",
+        });
     }
     let k = gaussian_kernel(sigma);
     if k.len() == 1 {

@@ -58,17 +58,29 @@ pub struct Gradients {
 impl Gradients {
     /// Euclidean magnitude `sqrt(gx² + gy²)` per pixel.
     pub fn magnitude(&self) -> Vec<f32> {
-        self.gx.iter().zip(&self.gy).map(|(a, b)| (a * a + b * b).sqrt()).collect()
+        self.gx
+            .iter()
+            .zip(&self.gy)
+            .map(|(a, b)| (a * a + b * b).sqrt())
+            .collect()
     }
 
     /// L1 magnitude `|gx| + |gy|` per pixel (OpenCV Canny's default norm).
     pub fn magnitude_l1(&self) -> Vec<f32> {
-        self.gx.iter().zip(&self.gy).map(|(a, b)| a.abs() + b.abs()).collect()
+        self.gx
+            .iter()
+            .zip(&self.gy)
+            .map(|(a, b)| a.abs() + b.abs())
+            .collect()
     }
 
     /// The 18-bin contrast-sensitive orientation per pixel ([`orientation_bin18`]).
     pub fn orientation_bins18(&self) -> Vec<u8> {
-        self.gx.iter().zip(&self.gy).map(|(&a, &b)| orientation_bin18(a, b) as u8).collect()
+        self.gx
+            .iter()
+            .zip(&self.gy)
+            .map(|(&a, &b)| orientation_bin18(a, b) as u8)
+            .collect()
     }
 }
 
@@ -106,7 +118,12 @@ pub fn sobel(img: &GrayF32) -> Gradients {
         rx[w - 1] = s[w - 1] - s[w - 2];
         ry[w - 1] = d[w - 2] + 3.0 * d[w - 1];
     }
-    Gradients { width: img.width, height: img.height, gx, gy }
+    Gradients {
+        width: img.width,
+        height: img.height,
+        gx,
+        gy,
+    }
 }
 
 #[cfg(test)]
@@ -116,7 +133,14 @@ mod tests {
     #[test]
     fn sobel_of_a_ramp_is_eight_times_the_slope() {
         // I = 2x + 3y: Sobel gx = 8 * 2 inside, gy = 8 * 3 inside.
-        let img = GrayF32::from_raw(5, 4, (0..20).map(|i| (2 * (i % 5) + 3 * (i / 5)) as f32).collect()).unwrap();
+        let img = GrayF32::from_raw(
+            5,
+            4,
+            (0..20)
+                .map(|i| (2 * (i % 5) + 3 * (i / 5)) as f32)
+                .collect(),
+        )
+        .unwrap();
         let g = sobel(&img);
         for y in 1..3 {
             for x in 1..4 {

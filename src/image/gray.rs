@@ -31,7 +31,9 @@ pub enum FeatureError {
         len: usize,
     },
     /// Two images that must match in size do not.
-    #[error("the images are {a_width}×{a_height} and {b_width}×{b_height} pixels; they must be the same size")]
+    #[error(
+        "the images are {a_width}×{a_height} and {b_width}×{b_height} pixels; they must be the same size"
+    )]
     SizeMismatch {
         /// Width of the first.
         a_width: u32,
@@ -81,26 +83,45 @@ impl GrayF32 {
     /// An image of `width × height` zeros; both sides must be at least 1.
     pub fn new(width: u32, height: u32) -> Result<Self, FeatureError> {
         check_size(width, height)?;
-        Ok(Self { width, height, data: vec![0.0; width as usize * height as usize] })
+        Ok(Self {
+            width,
+            height,
+            data: vec![0.0; width as usize * height as usize],
+        })
     }
 
     /// Wraps a buffer after checking its length and that every value is finite.
     pub fn from_raw(width: u32, height: u32, data: Vec<f32>) -> Result<Self, FeatureError> {
         check_size(width, height)?;
         if data.len() != width as usize * height as usize {
-            return Err(FeatureError::BadLength { width, height, len: data.len() });
+            return Err(FeatureError::BadLength {
+                width,
+                height,
+                len: data.len(),
+            });
         }
         if let Some(i) = data.iter().position(|v| !v.is_finite()) {
-            return Err(FeatureError::NotFinite { x: (i % width as usize) as u32, y: (i / width as usize) as u32 });
+            return Err(FeatureError::NotFinite {
+                x: (i % width as usize) as u32,
+                y: (i / width as usize) as u32,
+            });
         }
-        Ok(Self { width, height, data })
+        Ok(Self {
+            width,
+            height,
+            data,
+        })
     }
 
     /// Converts 8-bit grey values (0–255) to `f32`.
     pub fn from_luma8(img: &image::GrayImage) -> Result<Self, FeatureError> {
         let (w, h) = img.dimensions();
         check_size(w, h)?;
-        Ok(Self { width: w, height: h, data: img.as_raw().iter().map(|&v| v as f32).collect() })
+        Ok(Self {
+            width: w,
+            height: h,
+            data: img.as_raw().iter().map(|&v| v as f32).collect(),
+        })
     }
 
     /// Width as `usize`.
@@ -142,7 +163,11 @@ impl GrayF32 {
         for y in y0..y1 {
             data.extend_from_slice(&self.row(y as usize)[x0 as usize..x1 as usize]);
         }
-        Ok(Self { width: cw, height: ch, data })
+        Ok(Self {
+            width: cw,
+            height: ch,
+            data,
+        })
     }
 
     /// Resizes by area averaging (each output pixel is the mean of the input area it covers), the
@@ -158,7 +183,10 @@ impl GrayF32 {
             let src = self.row(y);
             let dst = &mut tmp[y * nw..(y + 1) * nw];
             for (d, ws) in dst.iter_mut().zip(&wx) {
-                *d = ws.iter().map(|&(i, wt)| src.get(i).copied().unwrap_or(0.0) * wt).sum();
+                *d = ws
+                    .iter()
+                    .map(|&(i, wt)| src.get(i).copied().unwrap_or(0.0) * wt)
+                    .sum();
             }
         }
         let mut out = vec![0.0f32; nw * nh];
@@ -171,7 +199,11 @@ impl GrayF32 {
                 }
             }
         }
-        Ok(Self { width: new_w, height: new_h, data: out })
+        Ok(Self {
+            width: new_w,
+            height: new_h,
+            data: out,
+        })
     }
 }
 
@@ -197,7 +229,11 @@ fn area_weights(n: usize, m: usize) -> Vec<Vec<(usize, f32)>> {
 }
 
 pub(crate) fn check_size(width: u32, height: u32) -> Result<(), FeatureError> {
-    if width == 0 || height == 0 { Err(FeatureError::Empty { width, height }) } else { Ok(()) }
+    if width == 0 || height == 0 {
+        Err(FeatureError::Empty { width, height })
+    } else {
+        Ok(())
+    }
 }
 
 /// RGB → grey with BT.601 weights (0.299 R + 0.587 G + 0.114 B), on the 0–255 scale, not rounded.
@@ -211,7 +247,11 @@ pub fn rgb_to_gray(img: &RgbImage) -> Result<GrayF32, FeatureError> {
         .chunks_exact(3)
         .map(|p| 0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32)
         .collect();
-    Ok(GrayF32 { width: w, height: h, data })
+    Ok(GrayF32 {
+        width: w,
+        height: h,
+        data,
+    })
 }
 
 #[cfg(test)]
@@ -229,8 +269,14 @@ mod tests {
 
     #[test]
     fn from_raw_rejects_bad_input() {
-        assert!(matches!(GrayF32::from_raw(2, 2, vec![0.0; 3]), Err(FeatureError::BadLength { .. })));
-        assert!(matches!(GrayF32::from_raw(0, 2, vec![]), Err(FeatureError::Empty { .. })));
+        assert!(matches!(
+            GrayF32::from_raw(2, 2, vec![0.0; 3]),
+            Err(FeatureError::BadLength { .. })
+        ));
+        assert!(matches!(
+            GrayF32::from_raw(0, 2, vec![]),
+            Err(FeatureError::Empty { .. })
+        ));
         assert!(matches!(
             GrayF32::from_raw(2, 1, vec![0.0, f32::NAN]),
             Err(FeatureError::NotFinite { x: 1, y: 0 })
@@ -254,7 +300,10 @@ mod tests {
     fn crop_clips() {
         let g = GrayF32::from_raw(3, 3, (0..9).map(|v| v as f32).collect()).unwrap();
         let c = g.crop(1, 1, 5, 5).unwrap();
-        assert_eq!((c.width, c.height, c.data.clone()), (2, 2, vec![4., 5., 7., 8.]));
+        assert_eq!(
+            (c.width, c.height, c.data.clone()),
+            (2, 2, vec![4., 5., 7., 8.])
+        );
         assert!(g.crop(3, 0, 1, 1).is_err());
     }
 }

@@ -75,10 +75,20 @@ pub struct HogCellMask {
 impl HogCellMask {
     /// Keeps each `sbin × sbin` histogram cell whose pixels are at least `min_fraction` inside the
     /// pixel mask (`mask[y * width + x] != 0`; e.g. the rendered object's silhouette).
-    pub fn from_pixels(mask: &[u8], width: u32, height: u32, sbin: u32, min_fraction: f32) -> Result<Self, FeatureError> {
+    pub fn from_pixels(
+        mask: &[u8],
+        width: u32,
+        height: u32,
+        sbin: u32,
+        min_fraction: f32,
+    ) -> Result<Self, FeatureError> {
         super::gray::check_size(width, height)?;
         if mask.len() != width as usize * height as usize {
-            return Err(FeatureError::BadLength { width, height, len: mask.len() });
+            return Err(FeatureError::BadLength {
+                width,
+                height,
+                len: mask.len(),
+            });
         }
         check_sbin(sbin)?;
         let (bx, by) = blocks(width, height, sbin);
@@ -96,13 +106,21 @@ impl HogCellMask {
                 keep[cy * bx + cx] = total > 0 && inside as f32 >= min_fraction * total as f32;
             }
         }
-        Ok(Self { blocks_x: bx as u32, blocks_y: by as u32, keep })
+        Ok(Self {
+            blocks_x: bx as u32,
+            blocks_y: by as u32,
+            keep,
+        })
     }
 }
 
 fn check_sbin(sbin: u32) -> Result<(), FeatureError> {
     if sbin < 2 {
-        return Err(FeatureError::BadParameter { name: "sbin", value: sbin.to_string(), rule: "at least 2 pixels" });
+        return Err(FeatureError::BadParameter {
+            name: "sbin",
+            value: sbin.to_string(),
+            rule: "at least 2 pixels",
+        });
     }
     Ok(())
 }
@@ -182,17 +200,47 @@ impl HogBuilder {
                 (ix as isize, (xp - ix) as f32)
             })
             .collect();
-        let hist = if empty { Vec::new() } else { vec![0.0f32; bx * by * 18] };
-        Ok(Self { sbin, w, h, bx, by, ox, oy, vis_x, vis_y, y: 1, hist, mag: vec![0.0; vis_x], bin: vec![0; vis_x], wx })
+        let hist = if empty {
+            Vec::new()
+        } else {
+            vec![0.0f32; bx * by * 18]
+        };
+        Ok(Self {
+            sbin,
+            w,
+            h,
+            bx,
+            by,
+            ox,
+            oy,
+            vis_x,
+            vis_y,
+            y: 1,
+            hist,
+            mag: vec![0.0; vis_x],
+            bin: vec![0; vis_x],
+            wx,
+        })
     }
 
     /// The histograms of the next `n` rows of `img` (the image [`Self::new`] was given); true when
     /// every row is done.
     pub fn rows(&mut self, img: &GrayF32, n: usize) -> Result<bool, FeatureError> {
         if (img.w(), img.h()) != (self.w, self.h) {
-            return Err(FeatureError::BadParameter { name: "image", value: format!("{} × {}", img.width, img.height), rule: "the size the HOG was started with" });
+            return Err(FeatureError::BadParameter {
+                name: "image",
+                value: format!("{} × {}", img.width, img.height),
+                rule: "the size the HOG was started with",
+            });
         }
-        let (s, w, h, bx, by, vis_x) = (self.sbin as usize, self.w, self.h, self.bx, self.by, self.vis_x);
+        let (s, w, h, bx, by, vis_x) = (
+            self.sbin as usize,
+            self.w,
+            self.h,
+            self.bx,
+            self.by,
+            self.vis_x,
+        );
         let (hist, mag, bin, wx) = (&mut self.hist, &mut self.mag, &mut self.bin, &self.wx);
         let stop = self.y.saturating_add(n).min(self.vis_y.saturating_sub(1));
         for y in self.y..stop {
@@ -258,7 +306,12 @@ impl HogBuilder {
     /// (2-px cells) takes about 40 ms in wasm for a 640 × 480 photo in one go.
     pub fn finisher(self, mask: Option<&HogCellMask>) -> HogFinisher {
         let (bx, ox, oy, sbin) = (self.bx, self.ox, self.oy, self.sbin);
-        let out = HogMap { cells_x: ox as u32, cells_y: oy as u32, sbin, data: vec![0.0; ox * oy * HOG_DIMS] };
+        let out = HogMap {
+            cells_x: ox as u32,
+            cells_y: oy as u32,
+            sbin,
+            data: vec![0.0; ox * oy * HOG_DIMS],
+        };
         let mut hist = self.hist;
         let keep = mask.map(|m| m.keep.clone());
         if let Some(keep) = keep.as_ref().filter(|_| !hist.is_empty()) {
@@ -273,7 +326,14 @@ impl HogBuilder {
             .chunks_exact(18)
             .map(|c| (0..9).map(|o| (c[o] + c[o + 9]) * (c[o] + c[o + 9])).sum())
             .collect();
-        HogFinisher { bx, hist, norm, keep, out, cy: 0 }
+        HogFinisher {
+            bx,
+            hist,
+            norm,
+            keep,
+            out,
+            cy: 0,
+        }
     }
 }
 
@@ -293,7 +353,11 @@ pub struct HogFinisher {
 impl HogFinisher {
     /// Normalises the next `n` rows of cells; true when every row is done.
     pub fn rows(&mut self, n: usize) -> bool {
-        let (bx, ox, oy) = (self.bx, self.out.cells_x as usize, self.out.cells_y as usize);
+        let (bx, ox, oy) = (
+            self.bx,
+            self.out.cells_x as usize,
+            self.out.cells_y as usize,
+        );
         if self.hist.is_empty() {
             self.cy = oy;
             return true;
@@ -307,7 +371,8 @@ impl HogFinisher {
         for cy in self.cy..stop {
             for cx in 0..ox {
                 let c = (cy + 1) * bx + cx + 1;
-                let dst = &mut self.out.data[(cy * ox + cx) * HOG_DIMS..(cy * ox + cx + 1) * HOG_DIMS];
+                let dst =
+                    &mut self.out.data[(cy * ox + cx) * HOG_DIMS..(cy * ox + cx + 1) * HOG_DIMS];
                 if keep.is_some_and(|k| !k[c]) {
                     continue;
                 }
@@ -364,7 +429,11 @@ pub fn cosine(a: &[f32], b: &[f32]) -> f32 {
         aa += (x * x) as f64;
         bb += (y * y) as f64;
     }
-    if aa == 0.0 || bb == 0.0 { 0.0 } else { (ab / (aa.sqrt() * bb.sqrt())) as f32 }
+    if aa == 0.0 || bb == 0.0 {
+        0.0
+    } else {
+        (ab / (aa.sqrt() * bb.sqrt())) as f32
+    }
 }
 
 /// Parameters of a HOG pyramid.
@@ -380,7 +449,11 @@ pub struct PyramidParams {
 
 impl Default for PyramidParams {
     fn default() -> Self {
-        Self { sbin: 8, levels_per_octave: 5, min_cells: 3 }
+        Self {
+            sbin: 8,
+            levels_per_octave: 5,
+            min_cells: 3,
+        }
     }
 }
 
@@ -415,20 +488,39 @@ pub fn hog_pyramid(img: &GrayF32, params: &PyramidParams) -> Result<HogPyramid, 
 
 /// Level `i` of [`hog_pyramid`], or `None` past the last level (so that a pyramid can be built a
 /// level per slice of work).
-pub fn hog_pyramid_level(img: &GrayF32, params: &PyramidParams, i: usize) -> Result<Option<HogLevel>, FeatureError> {
+pub fn hog_pyramid_level(
+    img: &GrayF32,
+    params: &PyramidParams,
+    i: usize,
+) -> Result<Option<HogLevel>, FeatureError> {
     check_sbin(params.sbin)?;
     if params.levels_per_octave == 0 {
-        return Err(FeatureError::BadParameter { name: "levels_per_octave", value: "0".into(), rule: "at least 1" });
+        return Err(FeatureError::BadParameter {
+            name: "levels_per_octave",
+            value: "0".into(),
+            rule: "at least 1",
+        });
     }
     let min = (params.min_cells.max(1) + 2) as f64 * params.sbin as f64;
     let scale = det::pow(2.0, -(i as f64) / params.levels_per_octave as f64);
-    let (lw, lh) = ((img.width as f64 * scale).round(), (img.height as f64 * scale).round());
+    let (lw, lh) = (
+        (img.width as f64 * scale).round(),
+        (img.height as f64 * scale).round(),
+    );
     if lw < min || lh < min {
         return Ok(None);
     }
     let (lw, lh) = (lw as u32, lh as u32);
-    let map = if i == 0 { hog(img, params.sbin)? } else { hog(&img.resize_area(lw, lh)?, params.sbin)? };
-    Ok(Some(HogLevel { scale: scale as f32, size: (lw, lh), map }))
+    let map = if i == 0 {
+        hog(img, params.sbin)?
+    } else {
+        hog(&img.resize_area(lw, lh)?, params.sbin)?
+    };
+    Ok(Some(HogLevel {
+        scale: scale as f32,
+        size: (lw, lh),
+        map,
+    }))
 }
 
 /// `min(v, 0.2)`, Felzenszwalb's truncation, written as a branch: `f32::min` compiles to an out-of-line
@@ -447,7 +539,12 @@ mod tests {
     fn hand_computed_cell_of_a_horizontal_ramp() {
         // 32×32, I = 3x: every gradient is dx = 6 (central difference), dy = 0 → bin 0, |g| = 6,
         // except that features.cc clamps x to w − 2, where dx is still 6. blocks = 4×4, output 2×2.
-        let img = GrayF32::from_raw(32, 32, (0..32 * 32).map(|i| 3.0 * (i % 32) as f32).collect()).unwrap();
+        let img = GrayF32::from_raw(
+            32,
+            32,
+            (0..32 * 32).map(|i| 3.0 * (i % 32) as f32).collect(),
+        )
+        .unwrap();
         let m = hog(&img, 8).unwrap();
         assert_eq!((m.cells_x, m.cells_y), (2, 2));
         // Interior histogram cells (1..3) each receive exactly 64 · 6 = 384 in bin 0 (the bilinear
@@ -478,7 +575,9 @@ mod tests {
         // The pixel left of the spot, (2, 4), has dx = +10, dy = 0: bin 0. The one right of it, (4, 4),
         // has dx = −10: bin 9. Above, (3, 3): dy = +10: bin 4 (80° and 100° tie, the lower wins).
         // Below, (3, 5): dy = −10: bin 13 (260° and 280° tie → 260°, bin 13).
-        let sum: Vec<f32> = (0..18).map(|o| (0..4).map(|c| m.data[c * 31 + o]).sum()).collect();
+        let sum: Vec<f32> = (0..18)
+            .map(|o| (0..4).map(|c| m.data[c * 31 + o]).sum())
+            .collect();
         for o in [0, 9, 4, 13] {
             assert!(sum[o] > 0.0, "bin {o} empty");
         }
@@ -493,7 +592,9 @@ mod tests {
         let (w, h) = (48u32, 40u32);
         let data: Vec<f32> = (0..w * h).map(|_| rng.uniform(0.0, 255.0) as f32).collect();
         let img = GrayF32::from_raw(w, h, data.clone()).unwrap();
-        let flipped: Vec<f32> = (0..w * h).map(|i| data[((i / w) * w + (w - 1 - i % w)) as usize]).collect();
+        let flipped: Vec<f32> = (0..w * h)
+            .map(|i| data[((i / w) * w + (w - 1 - i % w)) as usize])
+            .collect();
         let flip = GrayF32::from_raw(w, h, flipped).unwrap();
         let (a, b) = (hog(&img, 8).unwrap(), hog(&flip, 8).unwrap());
         for cy in 0..a.cells_y {
@@ -501,7 +602,10 @@ mod tests {
                 let ca = a.cell(cx, cy).unwrap();
                 let cb = b.cell(a.cells_x - 1 - cx, cy).unwrap();
                 for o in 0..18 {
-                    assert!((ca[o] - cb[(27 - o) % 18]).abs() < 1e-5, "cell ({cx},{cy}) bin {o}");
+                    assert!(
+                        (ca[o] - cb[(27 - o) % 18]).abs() < 1e-5,
+                        "cell ({cx},{cy}) bin {o}"
+                    );
                 }
                 for o in 0..9 {
                     assert!((ca[18 + o] - cb[18 + (9 - o) % 9]).abs() < 1e-5);
@@ -515,7 +619,9 @@ mod tests {
     #[test]
     fn mask_restricts_normalisation() {
         let mut rng = crate::rng::Pcg32::new(5, 1);
-        let data: Vec<f32> = (0..32 * 32).map(|_| rng.uniform(0.0, 255.0) as f32).collect();
+        let data: Vec<f32> = (0..32 * 32)
+            .map(|_| rng.uniform(0.0, 255.0) as f32)
+            .collect();
         let img = GrayF32::from_raw(32, 32, data).unwrap();
         let full = vec![1u8; 32 * 32];
         let mfull = HogCellMask::from_pixels(&full, 32, 32, 4, 0.5).unwrap();
@@ -534,11 +640,19 @@ mod tests {
     fn the_normalisation_in_steps_equals_it_in_one_go() {
         let mut rng = crate::rng::Pcg32::new(7, 2);
         let (w, h) = (50u32, 38u32);
-        let img = GrayF32::from_raw(w, h, (0..w * h).map(|_| rng.uniform(0.0, 255.0) as f32).collect()).unwrap();
+        let img = GrayF32::from_raw(
+            w,
+            h,
+            (0..w * h).map(|_| rng.uniform(0.0, 255.0) as f32).collect(),
+        )
+        .unwrap();
         let whole = hog(&img, 2).unwrap();
         let half: Vec<u8> = (0..w * h).map(|i| (i % w < w / 2) as u8).collect();
         let mask = HogCellMask::from_pixels(&half, w, h, 2, 0.5).unwrap();
-        for (m, expected) in [(None, whole.clone()), (Some(&mask), hog_masked(&img, 2, &mask).unwrap())] {
+        for (m, expected) in [
+            (None, whole.clone()),
+            (Some(&mask), hog_masked(&img, 2, &mask).unwrap()),
+        ] {
             let mut b = HogBuilder::new(&img, 2).unwrap();
             while !b.is_done() {
                 b.rows(&img, 5).unwrap();
@@ -561,6 +675,10 @@ mod tests {
         assert!(p.levels.len() >= 6);
         assert_eq!(p.levels[0].size, (160, 120));
         assert_eq!(p.levels[5].size, (80, 60));
-        assert!(p.levels.iter().all(|l| l.map.cells_x >= 3 && l.map.cells_y >= 3));
+        assert!(
+            p.levels
+                .iter()
+                .all(|l| l.map.cells_x >= 3 && l.map.cells_y >= 3)
+        );
     }
 }

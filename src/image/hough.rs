@@ -50,13 +50,24 @@ pub struct HoughParams {
 
 impl Default for HoughParams {
     fn default() -> Self {
-        Self { theta_step_deg: 1.0, rho_step: 1.0, threshold: 60, max_lines: 100, suppress_theta_deg: 2.0, suppress_rho_px: 5.0 }
+        Self {
+            theta_step_deg: 1.0,
+            rho_step: 1.0,
+            threshold: 60,
+            max_lines: 100,
+            suppress_theta_deg: 2.0,
+            suppress_rho_px: 5.0,
+        }
     }
 }
 
 /// The lines of `edges`, strongest first (ties: smaller θ, then smaller ρ, as OpenCV orders them).
 pub fn hough_lines(edges: &EdgeMap, params: &HoughParams) -> Result<Vec<PolarLine>, FeatureError> {
-    let bad = |name, v: f64| FeatureError::BadParameter { name, value: v.to_string(), rule: "finite and > 0" };
+    let bad = |name, v: f64| FeatureError::BadParameter {
+        name,
+        value: v.to_string(),
+        rule: "finite and > 0",
+    };
     if !(params.theta_step_deg > 0.0 && params.theta_step_deg.is_finite()) {
         return Err(bad("theta_step_deg", params.theta_step_deg));
     }
@@ -112,14 +123,22 @@ pub fn hough_lines(edges: &EdgeMap, params: &HoughParams) -> Result<Vec<PolarLin
         for n in 0..numangle {
             let b = (n + 1) * stride + r + 1;
             let v = acc[b];
-            if v > params.threshold && v > acc[b - 1] && v >= acc[b + 1] && v > acc[b - stride] && v >= acc[b + stride] {
+            if v > params.threshold
+                && v > acc[b - 1]
+                && v >= acc[b + 1]
+                && v > acc[b - stride]
+                && v >= acc[b + stride]
+            {
                 peaks.push(b);
             }
         }
     }
     peaks.sort_by(|&a, &b| acc[b].cmp(&acc[a]).then(a.cmp(&b)));
     let mut out: Vec<PolarLine> = Vec::new();
-    let (st, sr) = (params.suppress_theta_deg.to_radians(), params.suppress_rho_px);
+    let (st, sr) = (
+        params.suppress_theta_deg.to_radians(),
+        params.suppress_rho_px,
+    );
     for b in peaks {
         if out.len() >= params.max_lines {
             break;
@@ -130,7 +149,11 @@ pub fn hough_lines(edges: &EdgeMap, params: &HoughParams) -> Result<Vec<PolarLin
         let th = (n as f32 * theta as f32) as f64;
         // To the camera contract's pixel centres.
         let rho = rho_idx as f64 + 0.5 * (det::cos(th) + det::sin(th));
-        let line = PolarLine { theta: th, rho, votes: acc[b] };
+        let line = PolarLine {
+            theta: th,
+            rho,
+            votes: acc[b],
+        };
         if (st > 0.0 || sr > 0.0) && out.iter().any(|k| close(k, &line, st, sr)) {
             continue;
         }
@@ -143,7 +166,8 @@ pub fn hough_lines(edges: &EdgeMap, params: &HoughParams) -> Result<Vec<PolarLin
 fn close(a: &PolarLine, b: &PolarLine, dt: f64, dr: f64) -> bool {
     let pi = std::f64::consts::PI;
     let d = (a.theta - b.theta).abs();
-    (d <= dt && (a.rho - b.rho).abs() <= dr) || ((pi - d).abs() <= dt && (a.rho + b.rho).abs() <= dr)
+    (d <= dt && (a.rho - b.rho).abs() <= dr)
+        || ((pi - d).abs() <= dt && (a.rho + b.rho).abs() <= dr)
 }
 
 /// An edge segment along a line, end points in image coordinates (pixel centres at k + 0.5).
@@ -165,7 +189,12 @@ impl LineSegment {
 /// The runs of edge pixels along `line`: walks the line through the image in 1-px steps, counts a
 /// step as on an edge when an edge pixel lies within 1 px of the line there, joins runs across gaps
 /// of at most `max_gap_px`, and keeps runs at least `min_length_px` long.
-pub fn line_segments(edges: &EdgeMap, line: &PolarLine, min_length_px: f64, max_gap_px: f64) -> Vec<LineSegment> {
+pub fn line_segments(
+    edges: &EdgeMap,
+    line: &PolarLine,
+    min_length_px: f64,
+    max_gap_px: f64,
+) -> Vec<LineSegment> {
     let (w, h) = (edges.width as f64, edges.height as f64);
     let (c, s) = (det::cos(line.theta), det::sin(line.theta));
     // Foot of the perpendicular and the direction along the line.
@@ -217,9 +246,19 @@ pub fn line_segments(edges: &EdgeMap, line: &PolarLine, min_length_px: f64, max_
     out
 }
 
-fn push_run(out: &mut Vec<LineSegment>, p: (f64, f64), d: (f64, f64), a: f64, b: f64, min_len: f64) {
+fn push_run(
+    out: &mut Vec<LineSegment>,
+    p: (f64, f64),
+    d: (f64, f64),
+    a: f64,
+    b: f64,
+    min_len: f64,
+) {
     if b - a >= min_len {
-        out.push(LineSegment { p0: (p.0 + a * d.0, p.1 + a * d.1), p1: (p.0 + b * d.0, p.1 + b * d.1) });
+        out.push(LineSegment {
+            p0: (p.0 + a * d.0, p.1 + a * d.1),
+            p1: (p.0 + b * d.0, p.1 + b * d.1),
+        });
     }
 }
 
@@ -231,26 +270,47 @@ mod tests {
     fn finds_a_vertical_and_a_horizontal_line() {
         // Column x = 10 (centre 10.5) and row y = 20 (centre 20.5) in a 40×30 map.
         let (w, h) = (40u32, 30u32);
-        let data = (0..w * h).map(|i| (i % w == 10 || (i / w == 20 && i % w >= 5)) as u8).collect();
+        let data = (0..w * h)
+            .map(|i| (i % w == 10 || (i / w == 20 && i % w >= 5)) as u8)
+            .collect();
         let e = EdgeMap::from_raw(w, h, data).unwrap();
-        let lines = hough_lines(&e, &HoughParams { threshold: 27, ..Default::default() }).unwrap();
+        let lines = hough_lines(
+            &e,
+            &HoughParams {
+                threshold: 27,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         assert_eq!(lines.len(), 2, "{lines:?}");
         assert_eq!(lines[0].votes, 35); // the row: 35 pixels (x = 5..40)
-        assert!((lines[0].theta - std::f64::consts::FRAC_PI_2).abs() < 1e-6 && (lines[0].rho - 20.5).abs() < 1e-5);
+        assert!(
+            (lines[0].theta - std::f64::consts::FRAC_PI_2).abs() < 1e-6
+                && (lines[0].rho - 20.5).abs() < 1e-5
+        );
         assert_eq!(lines[1].votes, 30);
         assert!(lines[1].theta.abs() < 1e-9 && (lines[1].rho - 10.5).abs() < 1e-9);
         let segs = line_segments(&e, &lines[0], 10.0, 2.0);
         assert_eq!(segs.len(), 1);
         let s = segs[0];
-        assert!((s.p0.0.min(s.p1.0) - 5.0).abs() <= 1.0 && (s.p0.0.max(s.p1.0) - 40.0).abs() <= 1.0, "{s:?}");
+        assert!(
+            (s.p0.0.min(s.p1.0) - 5.0).abs() <= 1.0 && (s.p0.0.max(s.p1.0) - 40.0).abs() <= 1.0,
+            "{s:?}"
+        );
     }
 
     #[test]
     fn gaps_split_segments() {
         let (w, h) = (60u32, 5u32);
-        let data = (0..w * h).map(|i| (i / w == 2 && (i % w < 20 || i % w >= 30)) as u8).collect();
+        let data = (0..w * h)
+            .map(|i| (i / w == 2 && (i % w < 20 || i % w >= 30)) as u8)
+            .collect();
         let e = EdgeMap::from_raw(w, h, data).unwrap();
-        let line = PolarLine { theta: std::f64::consts::FRAC_PI_2, rho: 2.5, votes: 0 };
+        let line = PolarLine {
+            theta: std::f64::consts::FRAC_PI_2,
+            rho: 2.5,
+            votes: 0,
+        };
         assert_eq!(line_segments(&e, &line, 5.0, 3.0).len(), 2);
         assert_eq!(line_segments(&e, &line, 5.0, 12.0).len(), 1);
     }
@@ -259,13 +319,30 @@ mod tests {
     fn suppression_merges_near_duplicates() {
         // Two columns 3 px apart: two accumulator peaks, one line after a 5-px suppression.
         let (w, h) = (30u32, 40u32);
-        let data = (0..w * h).map(|i| (i % w == 10 || i % w == 13) as u8).collect();
+        let data = (0..w * h)
+            .map(|i| (i % w == 10 || i % w == 13) as u8)
+            .collect();
         let e = EdgeMap::from_raw(w, h, data).unwrap();
-        let p = HoughParams { threshold: 30, ..Default::default() };
-        let raw = hough_lines(&e, &HoughParams { suppress_theta_deg: 0.0, suppress_rho_px: 0.0, ..p }).unwrap();
+        let p = HoughParams {
+            threshold: 30,
+            ..Default::default()
+        };
+        let raw = hough_lines(
+            &e,
+            &HoughParams {
+                suppress_theta_deg: 0.0,
+                suppress_rho_px: 0.0,
+                ..p
+            },
+        )
+        .unwrap();
         let sup = hough_lines(&e, &p).unwrap();
         assert_eq!(raw.len(), 2, "{raw:?}");
         assert_eq!(sup.len(), 1);
-        assert!(sup[0].theta.abs() < 1e-9 && (sup[0].rho - 10.5).abs() < 1e-9, "{:?}", sup[0]);
+        assert!(
+            sup[0].theta.abs() < 1e-9 && (sup[0].rho - 10.5).abs() < 1e-9,
+            "{:?}",
+            sup[0]
+        );
     }
 }

@@ -59,25 +59,55 @@ fn pixel(img: &GrayF32, r: i64, c: i64) -> f64 {
 }
 
 /// LBP codes of `img` with `p` neighbours (1..=16) on a circle of radius `r` pixels.
-pub fn local_binary_pattern(img: &GrayF32, p: u32, r: f64, method: LbpMethod) -> Result<LbpCodes, FeatureError> {
+pub fn local_binary_pattern(
+    img: &GrayF32,
+    p: u32,
+    r: f64,
+    method: LbpMethod,
+) -> Result<LbpCodes, FeatureError> {
     let mut codes = vec![0u16; img.w() * img.h()];
     local_binary_pattern_rows(img, p, r, method, 0..img.h(), &mut codes)?;
-    Ok(LbpCodes { width: img.width, height: img.height, p, method, codes })
+    Ok(LbpCodes {
+        width: img.width,
+        height: img.height,
+        p,
+        method,
+        codes,
+    })
 }
 
 /// The rows `rows` of [`local_binary_pattern`] written into `codes` (image-sized, row-major), so
 /// that the codes can be computed a band of rows per slice of work; rows outside the image are
 /// skipped.
-pub fn local_binary_pattern_rows(img: &GrayF32, p: u32, r: f64, method: LbpMethod, rows: std::ops::Range<usize>, codes: &mut [u16]) -> Result<(), FeatureError> {
+pub fn local_binary_pattern_rows(
+    img: &GrayF32,
+    p: u32,
+    r: f64,
+    method: LbpMethod,
+    rows: std::ops::Range<usize>,
+    codes: &mut [u16],
+) -> Result<(), FeatureError> {
     if !(1..=16).contains(&p) {
-        return Err(FeatureError::BadParameter { name: "P", value: p.to_string(), rule: "between 1 and 16" });
+        return Err(FeatureError::BadParameter {
+            name: "P",
+            value: p.to_string(),
+            rule: "between 1 and 16",
+        });
     }
     if !(r > 0.0 && r.is_finite()) {
-        return Err(FeatureError::BadParameter { name: "R", value: r.to_string(), rule: "finite and > 0" });
+        return Err(FeatureError::BadParameter {
+            name: "R",
+            value: r.to_string(),
+            rule: "finite and > 0",
+        });
     }
     let (w, h) = (img.w(), img.h());
     if codes.len() != w * h {
-        return Err(FeatureError::BadParameter { name: "codes", value: codes.len().to_string(), rule: "one code per pixel" });
+        return Err(FeatureError::BadParameter {
+            name: "codes",
+            value: codes.len().to_string(),
+            rule: "one code per pixel",
+        });
     }
     let round5 = |v: f64| (v * 1e5).round_ties_even() / 1e5;
     let offs: Vec<(f64, f64)> = (0..p)
@@ -90,7 +120,10 @@ pub fn local_binary_pattern_rows(img: &GrayF32, p: u32, r: f64, method: LbpMetho
     // `floor(row + dr) = row + floor(dr)` for an integer row) decide whether a pixel's samples all lie
     // inside the image; inside, they are read without bounds checks. The arithmetic of each sample is
     // skimage's (`rr = row + dr`, then floor, ceil and the bilinear weights), so codes stay identical.
-    let reach = offs.iter().flat_map(|&(dr, dc)| [dr.abs().ceil(), dc.abs().ceil()]).fold(0.0, f64::max) as usize;
+    let reach = offs
+        .iter()
+        .flat_map(|&(dr, dc)| [dr.abs().ceil(), dc.abs().ceil()])
+        .fold(0.0, f64::max) as usize;
     // floor and ceil of (row + dr, col + dc) as offsets from (row, col), shifted by `reach` to stay
     // unsigned: exact, as row + dr is never an integer unless dr is.
     let cells: Vec<(usize, usize, usize, usize)> = offs
@@ -112,14 +145,37 @@ pub fn local_binary_pattern_rows(img: &GrayF32, p: u32, r: f64, method: LbpMetho
                 // The fractional offsets and the four samples (top left, top right, bottom left,
                 // bottom right), then skimage's bilinear interpolation.
                 let (fr, fc, [s00, s01, s10, s11]) = if inside {
-                    let (minr, maxr, minc, maxc) = (row + r0 - reach, row + r1 - reach, col + c0 - reach, col + c1 - reach);
+                    let (minr, maxr, minc, maxc) = (
+                        row + r0 - reach,
+                        row + r1 - reach,
+                        col + c0 - reach,
+                        col + c1 - reach,
+                    );
                     let at = |r: usize, c: usize| img.data[r * w + c] as f64;
-                    (rr - minr as f64, cc - minc as f64, [at(minr, minc), at(minr, maxc), at(maxr, minc), at(maxr, maxc)])
+                    (
+                        rr - minr as f64,
+                        cc - minc as f64,
+                        [
+                            at(minr, minc),
+                            at(minr, maxc),
+                            at(maxr, minc),
+                            at(maxr, maxc),
+                        ],
+                    )
                 } else {
                     let (minr, minc) = (rr.floor(), cc.floor());
                     let (maxr, maxc) = (rr.ceil() as i64, cc.ceil() as i64);
                     let (r, c) = (minr as i64, minc as i64);
-                    (rr - minr, cc - minc, [pixel(img, r, c), pixel(img, r, maxc), pixel(img, maxr, c), pixel(img, maxr, maxc)])
+                    (
+                        rr - minr,
+                        cc - minc,
+                        [
+                            pixel(img, r, c),
+                            pixel(img, r, maxc),
+                            pixel(img, maxr, c),
+                            pixel(img, maxr, maxc),
+                        ],
+                    )
                 };
                 let top = (1.0 - fc) * s00 + fc * s01;
                 let bottom = (1.0 - fc) * s10 + fc * s11;
@@ -129,7 +185,11 @@ pub fn local_binary_pattern_rows(img: &GrayF32, p: u32, r: f64, method: LbpMetho
             let code = match method {
                 LbpMethod::Uniform => {
                     let changes: u32 = bits.windows(2).map(|w| (w[0] != w[1]) as u32).sum();
-                    if changes <= 2 { bits.iter().sum::<u32>() } else { p + 1 }
+                    if changes <= 2 {
+                        bits.iter().sum::<u32>()
+                    } else {
+                        p + 1
+                    }
                 }
                 LbpMethod::Default | LbpMethod::RotationInvariant => {
                     let v: u32 = bits.iter().enumerate().map(|(i, &b)| b << i).sum();
@@ -157,7 +217,11 @@ impl LbpCodes {
     /// where `mask[i] != 0`; `mask` has one entry per pixel.
     pub fn histogram(&self, mask: &[u8]) -> Result<Vec<f32>, FeatureError> {
         if mask.len() != self.codes.len() {
-            return Err(FeatureError::BadLength { width: self.width, height: self.height, len: mask.len() });
+            return Err(FeatureError::BadLength {
+                width: self.width,
+                height: self.height,
+                len: mask.len(),
+            });
         }
         let mut hist = vec![0u32; self.method.bins(self.p)];
         for (&c, &m) in self.codes.iter().zip(mask) {
@@ -168,13 +232,32 @@ impl LbpCodes {
             }
         }
         let total: u32 = hist.iter().sum();
-        Ok(hist.iter().map(|&v| if total == 0 { 0.0 } else { v as f32 / total as f32 }).collect())
+        Ok(hist
+            .iter()
+            .map(|&v| {
+                if total == 0 {
+                    0.0
+                } else {
+                    v as f32 / total as f32
+                }
+            })
+            .collect())
     }
 }
 
 /// The χ² distance `½ Σ (a − b)² / (a + b)` of two histograms (bins with a + b = 0 skipped).
 pub fn chi2(a: &[f32], b: &[f32]) -> f32 {
-    0.5 * a.iter().zip(b).map(|(&x, &y)| if x + y > 0.0 { (x - y) * (x - y) / (x + y) } else { 0.0 }).sum::<f32>()
+    0.5 * a
+        .iter()
+        .zip(b)
+        .map(|(&x, &y)| {
+            if x + y > 0.0 {
+                (x - y) * (x - y) / (x + y)
+            } else {
+                0.0
+            }
+        })
+        .sum::<f32>()
 }
 
 /// The bands along a silhouette: `(inside, outside)`, the mask pixels within `width_px` (Euclidean)
@@ -187,18 +270,36 @@ pub fn chi2(a: &[f32], b: &[f32]) -> f32 {
 /// neighbours (else one of its neighbours would be nearer), so stamping a disk of radius
 /// `width_px` around every such pixel reaches exactly the pixels the transform would; the same
 /// the other way round. Identical output (tested against the transforms).
-pub fn silhouette_bands(mask: &[u8], width: u32, height: u32, width_px: f32) -> Result<(Vec<u8>, Vec<u8>), FeatureError> {
+pub fn silhouette_bands(
+    mask: &[u8],
+    width: u32,
+    height: u32,
+    width_px: f32,
+) -> Result<(Vec<u8>, Vec<u8>), FeatureError> {
     let (w, h) = (width as usize, height as usize);
     if width == 0 || height == 0 {
         return Err(FeatureError::Empty { width, height });
     }
     if mask.len() != w * h {
-        return Err(FeatureError::BadLength { width, height, len: mask.len() });
+        return Err(FeatureError::BadLength {
+            width,
+            height,
+            len: mask.len(),
+        });
     }
     let r = width_px.max(0.0).floor() as i64;
     let r2 = width_px * width_px;
-    let disk: Vec<(i64, i64)> = (-r..=r).flat_map(|dy| (-r..=r).map(move |dx| (dx, dy))).filter(|&(dx, dy)| ((dx * dx + dy * dy) as f32) <= r2).collect();
-    let inside = |x: i64, y: i64| x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && mask[y as usize * w + x as usize] != 0;
+    let disk: Vec<(i64, i64)> = (-r..=r)
+        .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+        .filter(|&(dx, dy)| ((dx * dx + dy * dy) as f32) <= r2)
+        .collect();
+    let inside = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && (x as usize) < w
+            && (y as usize) < h
+            && mask[y as usize * w + x as usize] != 0
+    };
     let (mut band_in, mut band_out) = (vec![0u8; w * h], vec![0u8; w * h]);
     for y in 0..h as i64 {
         for x in 0..w as i64 {
@@ -207,7 +308,11 @@ pub fn silhouette_bands(mask: &[u8], width: u32, height: u32, width_px: f32) -> 
             let boundary = (-1..=1).any(|dy| {
                 (-1..=1).any(|dx| {
                     let (qx, qy) = (x + dx, y + dy);
-                    qx >= 0 && qy >= 0 && (qx as usize) < w && (qy as usize) < h && inside(qx, qy) != m
+                    qx >= 0
+                        && qy >= 0
+                        && (qx as usize) < w
+                        && (qy as usize) < h
+                        && inside(qx, qy) != m
                 })
             });
             if !boundary {
@@ -217,7 +322,12 @@ pub fn silhouette_bands(mask: &[u8], width: u32, height: u32, width_px: f32) -> 
             let target = if m { &mut band_out } else { &mut band_in };
             for &(dx, dy) in &disk {
                 let (qx, qy) = (x + dx, y + dy);
-                if qx >= 0 && qy >= 0 && (qx as usize) < w && (qy as usize) < h && inside(qx, qy) != m {
+                if qx >= 0
+                    && qy >= 0
+                    && (qx as usize) < w
+                    && (qy as usize) < h
+                    && inside(qx, qy) != m
+                {
                     target[qy as usize * w + qx as usize] = 1;
                 }
             }
@@ -233,13 +343,33 @@ mod tests {
     use crate::image::distance::distance_transform;
 
     /// The bands through two exact distance transforms (the definition).
-    fn bands_by_distance_transforms(mask: &[u8], width: u32, height: u32, width_px: f32) -> (Vec<u8>, Vec<u8>) {
+    fn bands_by_distance_transforms(
+        mask: &[u8],
+        width: u32,
+        height: u32,
+        width_px: f32,
+    ) -> (Vec<u8>, Vec<u8>) {
         let inside = EdgeMap::from_raw(width, height, mask.to_vec()).unwrap();
-        let outside = EdgeMap::from_raw(width, height, mask.iter().map(|&m| (m == 0) as u8).collect()).unwrap();
+        let outside = EdgeMap::from_raw(
+            width,
+            height,
+            mask.iter().map(|&m| (m == 0) as u8).collect(),
+        )
+        .unwrap();
         let (d_in, d_out) = (distance_transform(&inside), distance_transform(&outside));
         let w2 = width_px * width_px;
-        let band_in = inside.data.iter().zip(&d_out.sq_dist).map(|(&m, &d)| (m != 0 && d <= w2) as u8).collect();
-        let band_out = outside.data.iter().zip(&d_in.sq_dist).map(|(&m, &d)| (m != 0 && d <= w2) as u8).collect();
+        let band_in = inside
+            .data
+            .iter()
+            .zip(&d_out.sq_dist)
+            .map(|(&m, &d)| (m != 0 && d <= w2) as u8)
+            .collect();
+        let band_out = outside
+            .data
+            .iter()
+            .zip(&d_in.sq_dist)
+            .map(|(&m, &d)| (m != 0 && d <= w2) as u8)
+            .collect();
         (band_in, band_out)
     }
 
@@ -254,17 +384,27 @@ mod tests {
                 mask.fill(1);
             }
             for _ in 0..(case % 5) {
-                let (cx, cy, r) = (rng.below(w) as i64, rng.below(h) as i64, 1 + rng.below(8) as i64);
+                let (cx, cy, r) = (
+                    rng.below(w) as i64,
+                    rng.below(h) as i64,
+                    1 + rng.below(8) as i64,
+                );
                 for y in 0..h as i64 {
                     for x in 0..w as i64 {
-                        if (x - cx).pow(2) + (y - cy).pow(2) <= r * r || (rng.below(50) == 0 && (x - cx).abs() < r) {
+                        if (x - cx).pow(2) + (y - cy).pow(2) <= r * r
+                            || (rng.below(50) == 0 && (x - cx).abs() < r)
+                        {
                             mask[(y * w as i64 + x) as usize] = 1;
                         }
                     }
                 }
             }
             for width_px in [1.0f32, 2.5, 3.0, 4.0] {
-                assert_eq!(silhouette_bands(&mask, w, h, width_px).unwrap(), bands_by_distance_transforms(&mask, w, h, width_px), "case {case}, {w}×{h}, width {width_px}");
+                assert_eq!(
+                    silhouette_bands(&mask, w, h, width_px).unwrap(),
+                    bands_by_distance_transforms(&mask, w, h, width_px),
+                    "case {case}, {w}×{h}, width {width_px}"
+                );
             }
         }
         assert!(silhouette_bands(&[1, 0], 3, 1, 3.0).is_err());
@@ -281,7 +421,7 @@ mod tests {
             1.0, 1.0, 1.0,
         ]).unwrap();
         let c = local_binary_pattern(&img, 8, 1.0, LbpMethod::Default).unwrap();
-        // right 9 ≥ 5 → 1; up-right (9, 9, 5, 9 mix) → 1; up 9 → 1; up-left mix of 9, 9, 1, 5: 
+        // right 9 ≥ 5 → 1; up-right (9, 9, 5, 9 mix) → 1; up 9 → 1; up-left mix of 9, 9, 1, 5:
         // 0.29289·… let the code below decide the diagonal from its interpolation; the axes are fixed:
         let code = c.codes[4];
         assert_eq!(code & 0b0000_0101, 0b0000_0101); // p0 (right) and p2 (up) set
@@ -300,24 +440,39 @@ mod tests {
         // ror of a single set bit is 1.
         let mut d = vec![0.0f32; 25];
         d[2 * 5 + 3] = 10.0; // right of centre (2, 2)
-        let r = local_binary_pattern(&GrayF32::from_raw(5, 5, d).unwrap(), 8, 1.0, LbpMethod::RotationInvariant).unwrap();
+        let r = local_binary_pattern(
+            &GrayF32::from_raw(5, 5, d).unwrap(),
+            8,
+            1.0,
+            LbpMethod::RotationInvariant,
+        )
+        .unwrap();
         // Centre 0: every neighbour ≥ 0 → 255, rotation-invariant 255.
         assert_eq!(r.codes[12], 255);
         // Pixel (4, 2) = right of the bright one: centre 0 … left neighbour 10 → bits set everywhere.
         let d2: Vec<f32> = (0..25).map(|i| if i == 12 { 1.0 } else { 0.0 }).collect();
-        let r = local_binary_pattern(&GrayF32::from_raw(5, 5, d2).unwrap(), 8, 1.0, LbpMethod::RotationInvariant).unwrap();
+        let r = local_binary_pattern(
+            &GrayF32::from_raw(5, 5, d2).unwrap(),
+            8,
+            1.0,
+            LbpMethod::RotationInvariant,
+        )
+        .unwrap();
         assert_eq!(r.codes[12], 0); // centre 1 above all neighbours 0 → 0
     }
 
     #[test]
     fn histograms_and_bands() {
         let (w, h) = (10u32, 10u32);
-        let mask: Vec<u8> = (0..100).map(|i| ((3..7).contains(&(i % 10)) && (3..7).contains(&(i / 10))) as u8).collect();
+        let mask: Vec<u8> = (0..100)
+            .map(|i| ((3..7).contains(&(i % 10)) && (3..7).contains(&(i / 10))) as u8)
+            .collect();
         let (inb, outb) = silhouette_bands(&mask, w, h, 1.0).unwrap();
         // Inside band: the 12 boundary pixels of the 4×4 square; outside: the 16 pixels next to its sides.
         assert_eq!(inb.iter().map(|&v| v as u32).sum::<u32>(), 12);
         assert_eq!(outb.iter().map(|&v| v as u32).sum::<u32>(), 16);
-        let img = GrayF32::from_raw(w, h, (0..100).map(|i| (i * 37 % 11) as f32).collect()).unwrap();
+        let img =
+            GrayF32::from_raw(w, h, (0..100).map(|i| (i * 37 % 11) as f32).collect()).unwrap();
         let c = local_binary_pattern(&img, 8, 1.0, LbpMethod::Uniform).unwrap();
         let hi = c.histogram(&inb).unwrap();
         assert_eq!(hi.len(), 10);

@@ -29,7 +29,11 @@ pub struct SuperpixelParams {
 
 impl Default for SuperpixelParams {
     fn default() -> Self {
-        Self { scale: 100.0, sigma: 0.8, min_size: 50 }
+        Self {
+            scale: 100.0,
+            sigma: 0.8,
+            min_size: 50,
+        }
     }
 }
 
@@ -49,7 +53,10 @@ pub struct Superpixels {
 }
 
 /// Superpixels of an RGB photo (channels as 8-bit / 255).
-pub fn felzenszwalb_rgb(img: &RgbImage, params: &SuperpixelParams) -> Result<Superpixels, FeatureError> {
+pub fn felzenszwalb_rgb(
+    img: &RgbImage,
+    params: &SuperpixelParams,
+) -> Result<Superpixels, FeatureError> {
     let mut s = Segmenter::rgb(img, params)?;
     loop {
         if let Some(out) = s.step()? {
@@ -59,8 +66,15 @@ pub fn felzenszwalb_rgb(img: &RgbImage, params: &SuperpixelParams) -> Result<Sup
 }
 
 /// Superpixels of a grey image on the 0–255 scale (divided by 255 first, as for 8-bit input).
-pub fn felzenszwalb_gray(img: &GrayF32, params: &SuperpixelParams) -> Result<Superpixels, FeatureError> {
-    let g = GrayF32::from_raw(img.width, img.height, img.data.iter().map(|v| v / 255.0).collect())?;
+pub fn felzenszwalb_gray(
+    img: &GrayF32,
+    params: &SuperpixelParams,
+) -> Result<Superpixels, FeatureError> {
+    let g = GrayF32::from_raw(
+        img.width,
+        img.height,
+        img.data.iter().map(|v| v / 255.0).collect(),
+    )?;
     let mut s = Segmenter::new(vec![g], params)?;
     loop {
         if let Some(out) = s.step()? {
@@ -140,9 +154,15 @@ enum Phase {
     /// Direction k of the graph.
     Graph(usize),
     /// Radix pass `pass` (byte `pass`, lowest first), counting from edge `at`.
-    Count { pass: u32, at: usize },
+    Count {
+        pass: u32,
+        at: usize,
+    },
     /// Radix pass `pass`, scattering from edge `at`.
-    Scatter { pass: u32, at: usize },
+    Scatter {
+        pass: u32,
+        at: usize,
+    },
     Merge(usize),
     MinSize(usize),
     Labels(usize),
@@ -155,7 +175,17 @@ impl Segmenter {
         let (w, h) = img.dimensions();
         let raw = img.as_raw();
         let chans = (0..3)
-            .map(|c| GrayF32::from_raw(w, h, raw.iter().skip(c).step_by(3).map(|&v| v as f32 / 255.0).collect()))
+            .map(|c| {
+                GrayF32::from_raw(
+                    w,
+                    h,
+                    raw.iter()
+                        .skip(c)
+                        .step_by(3)
+                        .map(|&v| v as f32 / 255.0)
+                        .collect(),
+                )
+            })
             .collect::<Result<Vec<_>, _>>()?;
         Self::new(chans, params)
     }
@@ -163,7 +193,11 @@ impl Segmenter {
     /// A segmentation of channels on [0, 1].
     pub fn new(chans: Vec<GrayF32>, params: &SuperpixelParams) -> Result<Self, FeatureError> {
         if !(params.scale >= 0.0 && params.scale.is_finite()) {
-            return Err(FeatureError::BadParameter { name: "scale", value: params.scale.to_string(), rule: "finite and ≥ 0" });
+            return Err(FeatureError::BadParameter {
+                name: "scale",
+                value: params.scale.to_string(),
+                rule: "finite and ≥ 0",
+            });
         }
         Ok(Self {
             params: *params,
@@ -203,7 +237,11 @@ impl Segmenter {
                     let smooth = gaussian_blur(ch, self.params.sigma)?;
                     self.chans[c] = smooth;
                 }
-                if c + 1 < self.chans.len() { Phase::Blur(c + 1) } else { Phase::Graph(0) }
+                if c + 1 < self.chans.len() {
+                    Phase::Blur(c + 1)
+                } else {
+                    Phase::Graph(0)
+                }
             }
             Phase::Graph(k) => {
                 self.graph(k);
@@ -246,10 +284,15 @@ impl Segmenter {
                     std::mem::swap(&mut self.keys, &mut self.scratch_keys);
                     self.count = [0; 257];
                     if pass < 3 {
-                        Phase::Count { pass: pass + 1, at: 0 }
+                        Phase::Count {
+                            pass: pass + 1,
+                            at: 0,
+                        }
                     } else {
                         let n = self.width * self.height;
-                        self.forest = Forest { parent: (0..n as u32).collect() };
+                        self.forest = Forest {
+                            parent: (0..n as u32).collect(),
+                        };
                         self.size = vec![1u32; n];
                         self.inner = vec![0.0f32; n];
                         self.scratch = Vec::new();
@@ -262,7 +305,11 @@ impl Segmenter {
             Phase::Merge(at) => {
                 let stop = (at + EDGE_CHUNK).min(edges);
                 self.merge(at, stop);
-                if stop < edges { Phase::Merge(stop) } else { Phase::MinSize(0) }
+                if stop < edges {
+                    Phase::Merge(stop)
+                } else {
+                    Phase::MinSize(0)
+                }
             }
             Phase::MinSize(at) => {
                 let stop = (at + EDGE_CHUNK).min(edges);
@@ -280,7 +327,11 @@ impl Segmenter {
                 let n = self.width * self.height;
                 let stop = (at + EDGE_CHUNK).min(n);
                 self.label(at, stop);
-                if stop < n { Phase::Labels(stop) } else { Phase::Done }
+                if stop < n {
+                    Phase::Labels(stop)
+                } else {
+                    Phase::Done
+                }
             }
             Phase::Done => Phase::Done,
         };
@@ -288,13 +339,21 @@ impl Segmenter {
             return Ok(None);
         }
         let sizes = std::mem::take(&mut self.sizes);
-        Ok(Some(Superpixels { width: self.width as u32, height: self.height as u32, labels: std::mem::take(&mut self.labels), count: sizes.len() as u32, sizes }))
+        Ok(Some(Superpixels {
+            width: self.width as u32,
+            height: self.height as u32,
+            labels: std::mem::take(&mut self.labels),
+            count: sizes.len() as u32,
+            sizes,
+        }))
     }
 
     /// Direction `k` (0 right, 1 down, 2 up-left, 3 down-left; scikit-image's order) of the
     /// 8-connected grid graph of the smoothed channels.
     fn graph(&mut self, k: usize) {
-        let Some(first) = self.chans.first() else { return };
+        let Some(first) = self.chans.first() else {
+            return;
+        };
         let (w, h) = (first.w(), first.h());
         (self.width, self.height) = (w, h);
         let n = w * h;
@@ -383,7 +442,10 @@ impl Segmenter {
         for &e in &self.order[at..stop] {
             let (a, b) = self.ends[e as usize];
             let (ra, rb) = (f.find(a), f.find(b));
-            if ra != rb && (size[ra as usize] < self.params.min_size || size[rb as usize] < self.params.min_size) {
+            if ra != rb
+                && (size[ra as usize] < self.params.min_size
+                    || size[rb as usize] < self.params.min_size)
+            {
                 let r = f.join(ra, rb);
                 size[r as usize] = size[ra as usize] + size[rb as usize];
             }
@@ -412,8 +474,23 @@ mod tests {
     #[test]
     fn two_flat_halves_give_two_regions() {
         let (w, h) = (20u32, 10u32);
-        let img = GrayF32::from_raw(w, h, (0..w * h).map(|i| if i % w < 8 { 20.0 } else { 220.0 }).collect()).unwrap();
-        let s = felzenszwalb_gray(&img, &SuperpixelParams { scale: 255.0, sigma: 0.0, min_size: 5 }).unwrap();
+        let img = GrayF32::from_raw(
+            w,
+            h,
+            (0..w * h)
+                .map(|i| if i % w < 8 { 20.0 } else { 220.0 })
+                .collect(),
+        )
+        .unwrap();
+        let s = felzenszwalb_gray(
+            &img,
+            &SuperpixelParams {
+                scale: 255.0,
+                sigma: 0.0,
+                min_size: 5,
+            },
+        )
+        .unwrap();
         assert_eq!(s.count, 2);
         assert_eq!(s.sizes, vec![80, 120]);
         assert_eq!(s.labels[7], 0);
@@ -424,12 +501,32 @@ mod tests {
     fn min_size_merges_small_regions() {
         // A 2×2 bright square in a flat field: its own region unless min_size > 4.
         let (w, h) = (12u32, 12u32);
-        let img = GrayF32::from_raw(w, h, (0..w * h).map(|i| {
-            let (x, y) = (i % w, i / w);
-            if (5..7).contains(&x) && (5..7).contains(&y) { 250.0 } else { 0.0 }
-        }).collect()).unwrap();
-        let p = SuperpixelParams { scale: 127.5, sigma: 0.0, min_size: 1 };
+        let img = GrayF32::from_raw(
+            w,
+            h,
+            (0..w * h)
+                .map(|i| {
+                    let (x, y) = (i % w, i / w);
+                    if (5..7).contains(&x) && (5..7).contains(&y) {
+                        250.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        )
+        .unwrap();
+        let p = SuperpixelParams {
+            scale: 127.5,
+            sigma: 0.0,
+            min_size: 1,
+        };
         assert_eq!(felzenszwalb_gray(&img, &p).unwrap().count, 2);
-        assert_eq!(felzenszwalb_gray(&img, &SuperpixelParams { min_size: 5, ..p }).unwrap().count, 1);
+        assert_eq!(
+            felzenszwalb_gray(&img, &SuperpixelParams { min_size: 5, ..p })
+                .unwrap()
+                .count,
+            1
+        );
     }
 }

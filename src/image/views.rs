@@ -22,16 +22,30 @@ use super::superpixels::Superpixels;
 pub fn hog_glyphs_rgba(map: &HogMap, width: u32, height: u32) -> Vec<u8> {
     let (w, h) = (width as usize, height as usize);
     let mut lum = vec![0u8; w * h];
-    let max = map.data.chunks_exact(HOG_DIMS).flat_map(|c| c[18..27].iter().copied()).fold(0.0f32, f32::max);
+    let max = map
+        .data
+        .chunks_exact(HOG_DIMS)
+        .flat_map(|c| c[18..27].iter().copied())
+        .fold(0.0f32, f32::max);
     if max > 0.0 {
         let s = map.sbin as f32;
         for cy in 0..map.cells_y {
             for cx in 0..map.cells_x {
-                let Some(cell) = map.cell(cx, cy) else { continue };
+                let Some(cell) = map.cell(cx, cy) else {
+                    continue;
+                };
                 let (x0, y0) = map.cell_origin_px(cx, cy);
                 let mut bins = [0.0f32; 9];
                 bins.copy_from_slice(&cell[18..27]);
-                draw_glyph(&mut lum, w, h, (x0 as f32 + 0.5 * s, y0 as f32 + 0.5 * s), s, &bins, max);
+                draw_glyph(
+                    &mut lum,
+                    w,
+                    h,
+                    (x0 as f32 + 0.5 * s, y0 as f32 + 0.5 * s),
+                    s,
+                    &bins,
+                    max,
+                );
             }
         }
     }
@@ -41,7 +55,15 @@ pub fn hog_glyphs_rgba(map: &HogMap, width: u32, height: u32) -> Vec<u8> {
 /// One cell's glyph into the luminance image `lum` (`w × h`): for each orientation `o` of
 /// [`UNIT_20DEG`], a stroke of length `side` through `centre` along the edge direction
 /// (perpendicular to the gradient), as bright as `bins[o] / max`; a pixel keeps the brightest stroke.
-fn draw_glyph(lum: &mut [u8], w: usize, h: usize, centre: (f32, f32), side: f32, bins: &[f32; 9], max: f32) {
+fn draw_glyph(
+    lum: &mut [u8],
+    w: usize,
+    h: usize,
+    centre: (f32, f32),
+    side: f32,
+    bins: &[f32; 9],
+    max: f32,
+) {
     let (mx, my) = centre;
     for (o, &(u, v)) in UNIT_20DEG.iter().enumerate() {
         let value = (255.0 * bins[o] / max).clamp(0.0, 255.0) as u8;
@@ -80,7 +102,9 @@ pub fn filter_glyphs_rgba(weights: &[f32], cells: u32, cell_px: u32) -> Vec<u8> 
     if weights.len() == n * HOG_DIMS {
         let folded: Vec<[f32; 9]> = weights
             .chunks_exact(HOG_DIMS)
-            .map(|c| std::array::from_fn(|o| c[o].max(0.0) + c[o + 9].max(0.0) + c[18 + o].max(0.0)))
+            .map(|c| {
+                std::array::from_fn(|o| c[o].max(0.0) + c[o + 9].max(0.0) + c[18 + o].max(0.0))
+            })
             .collect();
         let mut sorted: Vec<f32> = folded.iter().flatten().copied().collect();
         sorted.sort_by(f32::total_cmp);
@@ -90,7 +114,15 @@ pub fn filter_glyphs_rgba(weights: &[f32], cells: u32, cell_px: u32) -> Vec<u8> 
             for (i, bins) in folded.iter().enumerate() {
                 let (cx, cy) = ((i % cells as usize) as f32, (i / cells as usize) as f32);
                 let shown = bins.map(|b| (b - median).max(0.0));
-                draw_glyph(&mut lum, side, side, ((cx + 0.5) * s, (cy + 0.5) * s), s, &shown, max - median);
+                draw_glyph(
+                    &mut lum,
+                    side,
+                    side,
+                    ((cx + 0.5) * s, (cy + 0.5) * s),
+                    s,
+                    &shown,
+                    max - median,
+                );
             }
         }
     }
@@ -139,7 +171,11 @@ pub fn lbp_rgba(codes: &LbpCodes) -> Vec<u8> {
         .codes
         .iter()
         .flat_map(|&c| {
-            let [r, g, b] = if uniform { lbp_colour(c, codes.p) } else { [128, 128, 128] };
+            let [r, g, b] = if uniform {
+                lbp_colour(c, codes.p)
+            } else {
+                [128, 128, 128]
+            };
             [r, g, b, 255]
         })
         .collect()
@@ -218,15 +254,44 @@ mod tests {
     fn lbp_colours_tell_every_uniform_code_apart_and_grey_the_rest() {
         let colours: Vec<[u8; 3]> = (0..=9).map(|c| lbp_colour(c, 8)).collect();
         for (i, a) in colours.iter().enumerate() {
-            assert!(colours[i + 1..].iter().all(|b| b != a), "code {i}: {colours:?}");
+            assert!(
+                colours[i + 1..].iter().all(|b| b != a),
+                "code {i}: {colours:?}"
+            );
         }
         assert_eq!(colours[9], [128, 128, 128]);
         let [r, g, b] = colours[0];
-        assert!(r > 200 && g < 60 && b < 60, "code 0 is red: {:?}", colours[0]);
+        assert!(
+            r > 200 && g < 60 && b < 60,
+            "code 0 is red: {:?}",
+            colours[0]
+        );
         let [r, g, b] = colours[4];
-        assert!(g > 200 && r < 100 && b < 160, "code 4 (an edge) is green: {:?}", colours[4]);
-        let codes = LbpCodes { width: 2, height: 1, p: 8, method: LbpMethod::Uniform, codes: vec![4, 9] };
-        assert_eq!(lbp_rgba(&codes), [colours[4][0], colours[4][1], colours[4][2], 255, 128, 128, 128, 255]);
+        assert!(
+            g > 200 && r < 100 && b < 160,
+            "code 4 (an edge) is green: {:?}",
+            colours[4]
+        );
+        let codes = LbpCodes {
+            width: 2,
+            height: 1,
+            p: 8,
+            method: LbpMethod::Uniform,
+            codes: vec![4, 9],
+        };
+        assert_eq!(
+            lbp_rgba(&codes),
+            [
+                colours[4][0],
+                colours[4][1],
+                colours[4][2],
+                255,
+                128,
+                128,
+                128,
+                255
+            ]
+        );
     }
 
     #[test]
@@ -238,14 +303,31 @@ mod tests {
         w[4] = -2.0;
         let rgba = filter_glyphs_rgba(&w, 1, 16);
         assert_eq!(rgba.len(), 4 * 16 * 16);
-        let lit: Vec<(usize, usize)> = (0..256).filter(|&i| rgba[4 * i] > 0).map(|i| (i % 16, i / 16)).collect();
-        assert!(lit.len() >= 12 && lit.iter().all(|&(x, _)| x == 8), "{lit:?}");
-        assert!(filter_glyphs_rgba(&[0.5; 3], 1, 16).iter().step_by(4).all(|&l| l == 0));
+        let lit: Vec<(usize, usize)> = (0..256)
+            .filter(|&i| rgba[4 * i] > 0)
+            .map(|i| (i % 16, i / 16))
+            .collect();
+        assert!(
+            lit.len() >= 12 && lit.iter().all(|&(x, _)| x == 8),
+            "{lit:?}"
+        );
+        assert!(
+            filter_glyphs_rgba(&[0.5; 3], 1, 16)
+                .iter()
+                .step_by(4)
+                .all(|&l| l == 0)
+        );
     }
 
     #[test]
     fn boundaries_lie_between_labels() {
-        let sp = Superpixels { width: 4, height: 2, labels: vec![0, 0, 1, 1, 0, 0, 1, 1], count: 2, sizes: vec![4, 4] };
+        let sp = Superpixels {
+            width: 4,
+            height: 2,
+            labels: vec![0, 0, 1, 1, 0, 0, 1, 1],
+            count: 2,
+            sizes: vec![4, 4],
+        };
         let rgba = superpixel_boundaries_rgba(&sp, [255, 0, 0, 255]);
         let marked: Vec<usize> = (0..8).filter(|&i| rgba[4 * i + 3] == 255).collect();
         assert_eq!(marked, vec![1, 5]);

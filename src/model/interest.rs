@@ -32,7 +32,13 @@ pub struct InterestOptions {
 
 impl Default for InterestOptions {
     fn default() -> Self {
-        Self { crease_deg: 30.0, merge_fraction: 0.03, max_points: 40, min_points: 8, min_line_fraction: 0.08 }
+        Self {
+            crease_deg: 30.0,
+            merge_fraction: 0.03,
+            max_points: 40,
+            min_points: 8,
+            min_line_fraction: 0.08,
+        }
     }
 }
 
@@ -63,7 +69,12 @@ impl Line3 {
 
 /// Feature edges as (welded vertex a, welded vertex b).
 fn feature_edges(edges: &MeshEdges, crease_deg: f64) -> Vec<[u32; 2]> {
-    edges.edges.iter().filter(|e| e.is_boundary() || e.non_manifold || e.angle_deg > crease_deg).map(|e| e.vertices).collect()
+    edges
+        .edges
+        .iter()
+        .filter(|e| e.is_boundary() || e.non_manifold || e.angle_deg > crease_deg)
+        .map(|e| e.vertices)
+        .collect()
 }
 
 /// Unit outward directions of the feature edges at each vertex.
@@ -90,7 +101,10 @@ fn distinct_directions(dirs: &[Vector3]) -> usize {
         }
     }
     // A straight crease passing through (two opposite directions only) is not a corner.
-    let corner = kept.iter().enumerate().any(|(i, a)| kept[i + 1..].iter().any(|b| a.dot(b) > -0.95));
+    let corner = kept
+        .iter()
+        .enumerate()
+        .any(|(i, a)| kept[i + 1..].iter().any(|b| a.dot(b) > -0.95));
     if corner { kept.len() } else { 0 }
 }
 
@@ -107,28 +121,41 @@ pub fn interest_points(mesh: &Mesh, edges: &MeshEdges, o: &InterestOptions) -> V
         .enumerate()
         .filter_map(|(v, d)| {
             let n = distinct_directions(d);
-            (n >= 2).then(|| InterestPoint { position: pos[v], directions: n })
+            (n >= 2).then(|| InterestPoint {
+                position: pos[v],
+                directions: n,
+            })
         })
         .collect();
     // Strongest first, then by position so the order is deterministic.
     corners.sort_by(|a, b| {
         b.directions.cmp(&a.directions).then_with(|| {
             let (p, q) = (a.position, b.position);
-            (p.x, p.y, p.z).partial_cmp(&(q.x, q.y, q.z)).unwrap_or(std::cmp::Ordering::Equal)
+            (p.x, p.y, p.z)
+                .partial_cmp(&(q.x, q.y, q.z))
+                .unwrap_or(std::cmp::Ordering::Equal)
         })
     });
     // Merge clusters: each kept point absorbs the weaker ones near it (their mean position).
     let mut merged: Vec<(InterestPoint, Vector3, usize)> = Vec::new();
     for c in corners {
-        if let Some(m) = merged.iter_mut().find(|m| (m.0.position - c.position).norm() < merge) {
+        if let Some(m) = merged
+            .iter_mut()
+            .find(|m| (m.0.position - c.position).norm() < merge)
+        {
             m.1 += c.position.coords;
             m.2 += 1;
         } else {
             merged.push((c, c.position.coords, 1));
         }
     }
-    let mut points: Vec<InterestPoint> =
-        merged.into_iter().map(|(p, sum, n)| InterestPoint { position: Point3::from(sum / n as f64), directions: p.directions }).collect();
+    let mut points: Vec<InterestPoint> = merged
+        .into_iter()
+        .map(|(p, sum, n)| InterestPoint {
+            position: Point3::from(sum / n as f64),
+            directions: p.directions,
+        })
+        .collect();
 
     if points.len() < o.min_points {
         // Too few corners: add evenly spaced points along the longest lines.
@@ -137,8 +164,14 @@ pub fn interest_points(mesh: &Mesh, edges: &MeshEdges, o: &InterestOptions) -> V
         'outer: for l in &lines {
             for k in 1..4 {
                 let p = l.a + (l.b - l.a) * (k as f64 / 4.0);
-                if points.iter().all(|q| (q.position - p).norm() >= merge * 2.0) {
-                    points.push(InterestPoint { position: p, directions: 0 });
+                if points
+                    .iter()
+                    .all(|q| (q.position - p).norm() >= merge * 2.0)
+                {
+                    points.push(InterestPoint {
+                        position: p,
+                        directions: 0,
+                    });
                     if points.len() >= o.min_points {
                         break 'outer;
                     }
@@ -155,9 +188,15 @@ fn farthest_first(points: Vec<InterestPoint>, n: usize) -> Vec<InterestPoint> {
         return points;
     }
     let mut kept = vec![points[0]];
-    let mut dist: Vec<f64> = points.iter().map(|p| (p.position - points[0].position).norm()).collect();
+    let mut dist: Vec<f64> = points
+        .iter()
+        .map(|p| (p.position - points[0].position).norm())
+        .collect();
     while kept.len() < n {
-        let (i, _) = dist.iter().enumerate().fold((0, -1.0), |b, (i, &d)| if d > b.1 { (i, d) } else { b });
+        let (i, _) = dist
+            .iter()
+            .enumerate()
+            .fold((0, -1.0), |b, (i, &d)| if d > b.1 { (i, d) } else { b });
         kept.push(points[i]);
         for (d, p) in dist.iter_mut().zip(&points) {
             *d = d.min((p.position - points[i].position).norm());
@@ -193,7 +232,10 @@ pub fn lines(mesh: &Mesh, edges: &MeshEdges, o: &InterestOptions) -> Vec<Line3> 
         for forward in [true, false] {
             loop {
                 let end = if forward { b } else { a };
-                let next = at[end as usize].iter().copied().find(|&e| !used[e] && dir(e).dot(&d0).abs() > 0.9995);
+                let next = at[end as usize]
+                    .iter()
+                    .copied()
+                    .find(|&e| !used[e] && dir(e).dot(&d0).abs() > 0.9995);
                 let Some(e) = next else { break };
                 used[e] = true;
                 let [p, q] = feature[e];
@@ -201,7 +243,10 @@ pub fn lines(mesh: &Mesh, edges: &MeshEdges, o: &InterestOptions) -> Vec<Line3> 
                 if forward { b = other } else { a = other }
             }
         }
-        let l = Line3 { a: pos[a as usize], b: pos[b as usize] };
+        let l = Line3 {
+            a: pos[a as usize],
+            b: pos[b as usize],
+        };
         if l.length() >= min_len {
             out.push(l);
         }
@@ -218,8 +263,13 @@ pub fn visible_in(points: &[InterestPoint], render: &Render, rel_tol: f64) -> Ve
         .iter()
         .map(|p| {
             let pc = cam.pose.apply(&p.position);
-            let Some(uv) = cam.intrinsics.project(&pc) else { return false };
-            let (x, y) = (uv.x.floor() as i64 - render.origin[0] as i64, uv.y.floor() as i64 - render.origin[1] as i64);
+            let Some(uv) = cam.intrinsics.project(&pc) else {
+                return false;
+            };
+            let (x, y) = (
+                uv.x.floor() as i64 - render.origin[0] as i64,
+                uv.y.floor() as i64 - render.origin[1] as i64,
+            );
             (-1..=1).any(|dy| {
                 (-1..=1).any(|dx| {
                     let (xx, yy) = (x + dx, y + dy);
@@ -242,9 +292,20 @@ mod tests {
     fn push_box(p: &mut Vec<Point3>, t: &mut Vec<[u32; 3]>, lo: [f64; 3], hi: [f64; 3]) {
         let base = p.len() as u32;
         for i in 0..8 {
-            p.push(Point3::new(if i & 1 == 0 { lo[0] } else { hi[0] }, if i & 2 == 0 { lo[1] } else { hi[1] }, if i & 4 == 0 { lo[2] } else { hi[2] }));
+            p.push(Point3::new(
+                if i & 1 == 0 { lo[0] } else { hi[0] },
+                if i & 2 == 0 { lo[1] } else { hi[1] },
+                if i & 4 == 0 { lo[2] } else { hi[2] },
+            ));
         }
-        for q in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
+        for q in [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ] {
             t.push([base + q[0], base + q[1], base + q[2]]);
             t.push([base + q[0], base + q[2], base + q[3]]);
         }
@@ -265,7 +326,11 @@ mod tests {
         let pts = interest_points(&m, &e, &InterestOptions::default());
         assert_eq!(pts.len(), 8);
         for c in m.bounds().corners() {
-            assert!(pts.iter().any(|p| (p.position - c).norm() < 1e-12 && p.directions == 3), "corner {c:?}");
+            assert!(
+                pts.iter()
+                    .any(|p| (p.position - c).norm() < 1e-12 && p.directions == 3),
+                "corner {c:?}"
+            );
         }
         let l = lines(&m, &e, &InterestOptions::default());
         assert_eq!(l.len(), 12);
@@ -277,16 +342,35 @@ mod tests {
     fn a_table_has_top_corners_and_leg_feet() {
         // A LACK-like table: a 55 × 5 × 55 cm top on four 5 × 40 × 5 cm legs.
         let mut parts = vec![([-0.275, 0.40, -0.275], [0.275, 0.45, 0.275])];
-        for (x, z) in [(-0.275, -0.275), (0.225, -0.275), (-0.275, 0.225), (0.225, 0.225)] {
+        for (x, z) in [
+            (-0.275, -0.275),
+            (0.225, -0.275),
+            (-0.275, 0.225),
+            (0.225, 0.225),
+        ] {
             parts.push(([x, 0.0, z], [x + 0.05, 0.40, z + 0.05]));
         }
         let m = boxes(&parts);
         let e = MeshEdges::new(&m);
-        let pts = interest_points(&m, &e, &InterestOptions { max_points: 100, ..Default::default() });
+        let pts = interest_points(
+            &m,
+            &e,
+            &InterestOptions {
+                max_points: 100,
+                ..Default::default()
+            },
+        );
         // The 8 corners of the top and the 4 × 4 bottom corners of the legs must be among them.
-        for c in [[-0.275, 0.45, -0.275], [0.275, 0.45, 0.275], [0.275, 0.40, -0.275]] {
+        for c in [
+            [-0.275, 0.45, -0.275],
+            [0.275, 0.45, 0.275],
+            [0.275, 0.40, -0.275],
+        ] {
             let c = Point3::from(c);
-            assert!(pts.iter().any(|p| (p.position - c).norm() < 0.02), "top corner {c:?}");
+            assert!(
+                pts.iter().any(|p| (p.position - c).norm() < 0.02),
+                "top corner {c:?}"
+            );
         }
         let feet = pts.iter().filter(|p| p.position.y < 1e-9).count();
         assert!(feet >= 4, "leg feet: {feet}");
@@ -298,13 +382,30 @@ mod tests {
         let m = boxes(&[([-0.5, 0.0, -0.5], [0.5, 1.0, 0.5])]);
         let e = MeshEdges::new(&m);
         let pts = interest_points(&m, &e, &InterestOptions::default());
-        let pose = ModelToCamera::look_at(&Orbit { elevation_deg: 30.0, azimuth_deg: 45.0, roll_deg: 0.0, distance_m: 5.0, target: Point3::new(0.0, 0.5, 0.0) });
-        let cam = Camera { intrinsics: Intrinsics::new(600.0, 320, 240).expect("valid"), pose };
+        let pose = ModelToCamera::look_at(&Orbit {
+            elevation_deg: 30.0,
+            azimuth_deg: 45.0,
+            roll_deg: 0.0,
+            distance_m: 5.0,
+            target: Point3::new(0.0, 0.5, 0.0),
+        });
+        let cam = Camera {
+            intrinsics: Intrinsics::new(600.0, 320, 240).expect("valid"),
+            pose,
+        };
         let r = crate::render::render(&m, &cam);
         let vis = visible_in(&pts, &r, 0.01);
         // Seen from above a corner at (+x, +z): 7 corners visible, the far bottom one (-x, 0, -z) hidden.
         assert_eq!(vis.iter().filter(|v| **v).count(), 7);
-        let hidden = pts.iter().zip(&vis).find(|(_, v)| !**v).map(|(p, _)| p.position).expect("one hidden");
-        assert!((hidden - Point3::new(-0.5, 0.0, -0.5)).norm() < 1e-12, "{hidden:?}");
+        let hidden = pts
+            .iter()
+            .zip(&vis)
+            .find(|(_, v)| !**v)
+            .map(|(p, _)| p.position)
+            .expect("one hidden");
+        assert!(
+            (hidden - Point3::new(-0.5, 0.0, -0.5)).norm() < 1e-12,
+            "{hidden:?}"
+        );
     }
 }

@@ -59,7 +59,10 @@ impl Aabb {
     pub fn of_points<'a>(points: impl IntoIterator<Item = &'a Point3>) -> Option<Self> {
         let mut it = points.into_iter();
         let first = *it.next()?;
-        let mut b = Self { min: first, max: first };
+        let mut b = Self {
+            min: first,
+            max: first,
+        };
         for p in it {
             b.min = b.min.inf(p);
             b.max = b.max.sup(p);
@@ -78,7 +81,11 @@ impl Aabb {
     pub fn corners(&self) -> [Point3; 8] {
         let (a, b) = (self.min, self.max);
         std::array::from_fn(|i| {
-            Point3::new(if i & 1 == 0 { a.x } else { b.x }, if i & 2 == 0 { a.y } else { b.y }, if i & 4 == 0 { a.z } else { b.z })
+            Point3::new(
+                if i & 1 == 0 { a.x } else { b.x },
+                if i & 2 == 0 { a.y } else { b.y },
+                if i & 4 == 0 { a.z } else { b.z },
+            )
         })
     }
 }
@@ -106,23 +113,48 @@ impl Mesh {
             return Err(MeshError::NoTriangles);
         }
         if triangles.len() > TRIANGLE_CAP {
-            return Err(MeshError::TooManyTriangles { count: triangles.len(), cap: TRIANGLE_CAP });
+            return Err(MeshError::TooManyTriangles {
+                count: triangles.len(),
+                cap: TRIANGLE_CAP,
+            });
         }
-        if let Some(i) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        if let Some(i) = positions
+            .iter()
+            .position(|p| !p.iter().all(|c| c.is_finite()))
+        {
             return Err(MeshError::NotFinite(i));
         }
         let n = positions.len();
         for (t, tri) in triangles.iter().enumerate() {
             if let Some(&index) = tri.iter().find(|&&i| i as usize >= n) {
-                return Err(MeshError::IndexOutOfRange { triangle: t, index, vertices: n });
+                return Err(MeshError::IndexOutOfRange {
+                    triangle: t,
+                    index,
+                    vertices: n,
+                });
             }
         }
-        let triangle_parts = if triangle_parts.is_empty() { vec![0; triangles.len()] } else { triangle_parts };
-        let part_names = if part_names.is_empty() { vec!["mesh".to_owned()] } else { part_names };
+        let triangle_parts = if triangle_parts.is_empty() {
+            vec![0; triangles.len()]
+        } else {
+            triangle_parts
+        };
+        let part_names = if part_names.is_empty() {
+            vec!["mesh".to_owned()]
+        } else {
+            part_names
+        };
         if triangle_parts.len() != triangles.len() {
-            return Err(MeshError::BadPart(triangle_parts.len().min(triangles.len()), u32::MAX));
+            return Err(MeshError::BadPart(
+                triangle_parts.len().min(triangles.len()),
+                u32::MAX,
+            ));
         }
-        if let Some((t, &p)) = triangle_parts.iter().enumerate().find(|&(_, &p)| p as usize >= part_names.len()) {
+        if let Some((t, &p)) = triangle_parts
+            .iter()
+            .enumerate()
+            .find(|&(_, &p)| p as usize >= part_names.len())
+        {
             return Err(MeshError::BadPart(t, p));
         }
         let area = |tri: &[u32; 3]| {
@@ -139,9 +171,21 @@ impl Mesh {
                 used[i as usize] = true;
             }
         }
-        let bounds = Aabb::of_points(positions.iter().zip(&used).filter(|(_, u)| **u).map(|(p, _)| p))
-            .ok_or(MeshError::NoTriangles)?;
-        Ok(Self { positions, triangles, triangle_parts, part_names, bounds })
+        let bounds = Aabb::of_points(
+            positions
+                .iter()
+                .zip(&used)
+                .filter(|(_, u)| **u)
+                .map(|(p, _)| p),
+        )
+        .ok_or(MeshError::NoTriangles)?;
+        Ok(Self {
+            positions,
+            triangles,
+            triangle_parts,
+            part_names,
+            bounds,
+        })
     }
 
     /// Vertex positions, model frame, metres.
@@ -200,7 +244,10 @@ impl Mesh {
         for p in &mut m.positions {
             *p = Point3::from(p.coords * s);
         }
-        m.bounds = Aabb { min: Point3::from(self.bounds.min.coords * s), max: Point3::from(self.bounds.max.coords * s) };
+        m.bounds = Aabb {
+            min: Point3::from(self.bounds.min.coords * s),
+            max: Point3::from(self.bounds.max.coords * s),
+        };
         m
     }
 }
@@ -210,7 +257,11 @@ mod tests {
     use super::*;
 
     fn tri() -> Vec<Point3> {
-        vec![Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0)]
+        vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+        ]
     }
 
     #[test]
@@ -223,19 +274,44 @@ mod tests {
 
     #[test]
     fn bad_meshes_get_their_own_errors() {
-        assert_eq!(Mesh::new(tri(), vec![], vec![], vec![]), Err(MeshError::NoTriangles));
-        assert_eq!(Mesh::new(tri(), vec![[0, 1, 1]], vec![], vec![]), Err(MeshError::AllDegenerate(1)));
-        assert!(matches!(Mesh::new(tri(), vec![[0, 1, 3]], vec![], vec![]), Err(MeshError::IndexOutOfRange { index: 3, .. })));
+        assert_eq!(
+            Mesh::new(tri(), vec![], vec![], vec![]),
+            Err(MeshError::NoTriangles)
+        );
+        assert_eq!(
+            Mesh::new(tri(), vec![[0, 1, 1]], vec![], vec![]),
+            Err(MeshError::AllDegenerate(1))
+        );
+        assert!(matches!(
+            Mesh::new(tri(), vec![[0, 1, 3]], vec![], vec![]),
+            Err(MeshError::IndexOutOfRange { index: 3, .. })
+        ));
         let mut p = tri();
         p[1].x = f64::NAN;
-        assert_eq!(Mesh::new(p, vec![[0, 1, 2]], vec![], vec![]), Err(MeshError::NotFinite(1)));
-        assert_eq!(Mesh::new(tri(), vec![[0, 1, 2]], vec![1], vec!["a".into()]), Err(MeshError::BadPart(0, 1)));
+        assert_eq!(
+            Mesh::new(p, vec![[0, 1, 2]], vec![], vec![]),
+            Err(MeshError::NotFinite(1))
+        );
+        assert_eq!(
+            Mesh::new(tri(), vec![[0, 1, 2]], vec![1], vec!["a".into()]),
+            Err(MeshError::BadPart(0, 1))
+        );
     }
 
     #[test]
     fn size_notes_flag_centimetres_and_normalised_models() {
         let m = Mesh::new(tri(), vec![[0, 1, 2]], vec![], vec![]).expect("valid");
-        assert!(m.scaled(55.0).size_note().expect("note").contains("centimetres"));
-        assert!(m.scaled(0.001).size_note().expect("note").contains("normalised"));
+        assert!(
+            m.scaled(55.0)
+                .size_note()
+                .expect("note")
+                .contains("centimetres")
+        );
+        assert!(
+            m.scaled(0.001)
+                .size_note()
+                .expect("note")
+                .contains("normalised")
+        );
     }
 }

@@ -38,14 +38,22 @@ impl Solid {
                 let b = corners[(k + 1) % corners.len()];
                 normal += a.coords.cross(&b.coords);
             }
-            let face_centre = corners.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / corners.len() as Real;
+            let face_centre =
+                corners.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / corners.len() as Real;
             let outward = normal.dot(&(face_centre - centre.coords)) > 0.0;
-            let ordered: Vec<u32> = if outward { face.clone() } else { face.iter().rev().copied().collect() };
+            let ordered: Vec<u32> = if outward {
+                face.clone()
+            } else {
+                face.iter().rev().copied().collect()
+            };
             for k in 1..ordered.len().saturating_sub(1) {
                 triangles.push([ordered[0], ordered[k], ordered[k + 1]]);
             }
         }
-        Self { positions, triangles }
+        Self {
+            positions,
+            triangles,
+        }
     }
 }
 
@@ -111,7 +119,12 @@ pub fn bevelled_cuboid(min: Point3, max: Point3, bevel: Real) -> Solid {
         for side in 0..2 {
             // The face normal to axis a on this side.
             let k = |u: usize, v: usize| (side << a) | (u << b) | (v << c);
-            faces.push(vec![index(k(0, 0), a), index(k(1, 0), a), index(k(1, 1), a), index(k(0, 1), a)]);
+            faces.push(vec![
+                index(k(0, 0), a),
+                index(k(1, 0), a),
+                index(k(1, 1), a),
+                index(k(0, 1), a),
+            ]);
             // The edges along axis a, between the faces normal to b and to c.
             let sb = side;
             for sc in 0..2 {
@@ -156,10 +169,18 @@ fn stacked_rings(rings: Vec<Vec<Point3>>, n: usize) -> Solid {
     let levels = rings.len();
     let positions: Vec<Point3> = rings.into_iter().flatten().collect();
     let at = |level: usize, k: usize| (level * n + k % n) as u32;
-    let mut faces = vec![(0..n).map(|k| at(0, k)).collect::<Vec<_>>(), (0..n).map(|k| at(levels - 1, k)).collect()];
+    let mut faces = vec![
+        (0..n).map(|k| at(0, k)).collect::<Vec<_>>(),
+        (0..n).map(|k| at(levels - 1, k)).collect(),
+    ];
     for level in 0..levels - 1 {
         for k in 0..n {
-            faces.push(vec![at(level, k), at(level, k + 1), at(level + 1, k + 1), at(level + 1, k)]);
+            faces.push(vec![
+                at(level, k),
+                at(level, k + 1),
+                at(level + 1, k + 1),
+                at(level + 1, k),
+            ]);
         }
     }
     Solid::convex(positions, &faces)
@@ -181,7 +202,15 @@ pub fn cylinder_y(x: Real, z: Real, y0: Real, y1: Real, r: Real, n: usize) -> So
 
 /// A flat round top or seat: a vertical disc of radius `r` from y0 to y1 centred on (x, z), both
 /// rims chamfered by `bevel`: 8n − 4 triangles.
-pub fn bevelled_disc(x: Real, z: Real, y0: Real, y1: Real, r: Real, bevel: Real, n: usize) -> Solid {
+pub fn bevelled_disc(
+    x: Real,
+    z: Real,
+    y0: Real,
+    y1: Real,
+    r: Real,
+    bevel: Real,
+    n: usize,
+) -> Solid {
     let n = n.max(3);
     let b = bevel.clamp(0.0, 0.49 * (y1 - y0).min(r));
     let (u, v) = (Vector3::x(), Vector3::z());
@@ -213,16 +242,34 @@ pub fn panel_box(min: Point3, max: Point3, t: Real, open: Open) -> Vec<(&'static
     let mut panels = vec![
         ("left", cuboid(min, p(min.x + t, max.y, max.z))),
         ("right", cuboid(p(max.x - t, min.y, min.z), max)),
-        ("bottom", cuboid(p(min.x + t, min.y, min.z), p(max.x - t, min.y + t, max.z))),
+        (
+            "bottom",
+            cuboid(p(min.x + t, min.y, min.z), p(max.x - t, min.y + t, max.z)),
+        ),
     ];
     let back_top = match open {
         Open::Top => max.y,
         Open::Front => max.y - t,
     };
-    panels.push(("back", cuboid(p(min.x + t, min.y + t, min.z), p(max.x - t, back_top, min.z + t))));
+    panels.push((
+        "back",
+        cuboid(
+            p(min.x + t, min.y + t, min.z),
+            p(max.x - t, back_top, min.z + t),
+        ),
+    ));
     match open {
-        Open::Top => panels.push(("front", cuboid(p(min.x + t, min.y + t, max.z - t), p(max.x - t, max.y, max.z)))),
-        Open::Front => panels.push(("top", cuboid(p(min.x + t, max.y - t, min.z), p(max.x - t, max.y, max.z)))),
+        Open::Top => panels.push((
+            "front",
+            cuboid(
+                p(min.x + t, min.y + t, max.z - t),
+                p(max.x - t, max.y, max.z),
+            ),
+        )),
+        Open::Front => panels.push((
+            "top",
+            cuboid(p(min.x + t, max.y - t, min.z), p(max.x - t, max.y, max.z)),
+        )),
     }
     panels
 }
@@ -243,7 +290,11 @@ impl PartsBuilder {
     }
 
     /// Adds a part made of `solids` (each closed on its own).
-    pub fn part(&mut self, name: impl Into<String>, solids: impl IntoIterator<Item = Solid>) -> &mut Self {
+    pub fn part(
+        &mut self,
+        name: impl Into<String>,
+        solids: impl IntoIterator<Item = Solid>,
+    ) -> &mut Self {
         let part = self.part_names.len() as u32;
         self.part_names.push(name.into());
         for solid in solids {
@@ -259,7 +310,12 @@ impl PartsBuilder {
 
     /// The mesh (fails only when no part has a triangle).
     pub fn build(self) -> Result<Mesh, MeshError> {
-        Mesh::new(self.positions, self.triangles, self.triangle_parts, self.part_names)
+        Mesh::new(
+            self.positions,
+            self.triangles,
+            self.triangle_parts,
+            self.part_names,
+        )
     }
 }
 
@@ -285,7 +341,9 @@ pub(crate) mod tests {
                 return Err(format!("edge {pa}→{pb} has zero length"));
             }
             if count != 1 {
-                return Err(format!("edge {pa}→{pb} is used {count} times in one direction"));
+                return Err(format!(
+                    "edge {pa}→{pb} is used {count} times in one direction"
+                ));
             }
             if directed.get(&(b, a)) != Some(&1) {
                 return Err(format!("edge {pa}→{pb} has no opposite half-edge"));
@@ -308,7 +366,10 @@ pub(crate) mod tests {
     fn check(solid: &Solid, volume: Real, tolerance: Real) {
         check_closed(&solid.positions, &solid.triangles).unwrap();
         let v = signed_volume(&solid.positions, &solid.triangles);
-        assert!((v - volume).abs() <= tolerance * volume, "volume {v} vs {volume}");
+        assert!(
+            (v - volume).abs() <= tolerance * volume,
+            "volume {v} vs {volume}"
+        );
     }
 
     #[test]
@@ -334,7 +395,12 @@ pub(crate) mod tests {
     #[test]
     fn a_rod_approaches_a_cylinder() {
         let n = 64;
-        let s = rod(Point3::new(0.1, 0.2, 0.3), Point3::new(0.5, 1.2, -0.1), 0.02, n);
+        let s = rod(
+            Point3::new(0.1, 0.2, 0.3),
+            Point3::new(0.5, 1.2, -0.1),
+            0.02,
+            n,
+        );
         assert_eq!(s.triangles.len(), 4 * n - 4);
         let len = (0.4f64 * 0.4 + 1.0 + 0.4 * 0.4).sqrt();
         // Inscribed n-gon area: n/2 · r² · sin(2π/n).
@@ -370,7 +436,10 @@ pub(crate) mod tests {
                 Open::Top => (0.4 - 2.0 * t) * (0.3 - t) * (0.5 - 2.0 * t),
                 Open::Front => (0.4 - 2.0 * t) * (0.3 - 2.0 * t) * (0.5 - t),
             };
-            assert!((volume - (0.4 * 0.3 * 0.5 - inner)).abs() < 1e-12, "{open:?}: {volume}");
+            assert!(
+                (volume - (0.4 * 0.3 * 0.5 - inner)).abs() < 1e-12,
+                "{open:?}: {volume}"
+            );
         }
     }
 }

@@ -4,7 +4,12 @@
 use super::outline::Segment2;
 
 /// Draws `segments` (image pixels) on `img` in `colour`, `width` pixels wide.
-pub fn draw_segments(img: &mut image::RgbImage, segments: &[Segment2], colour: [u8; 3], width: f64) {
+pub fn draw_segments(
+    img: &mut image::RgbImage,
+    segments: &[Segment2],
+    colour: [u8; 3],
+    width: f64,
+) {
     let (w, h) = (img.width() as i64, img.height() as i64);
     let r = width * 0.5;
     for s in segments {
@@ -21,14 +26,19 @@ pub fn draw_segments(img: &mut image::RgbImage, segments: &[Segment2], colour: [
         for y in y0..y1 {
             for x in x0..x1 {
                 let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
-                let t = if len2 > 0.0 { (((px - ax) * dx + (py - ay) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+                let t = if len2 > 0.0 {
+                    (((px - ax) * dx + (py - ay) * dy) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
                 let (qx, qy) = (ax + t * dx - px, ay + t * dy - py);
                 let d = (qx * qx + qy * qy).sqrt();
                 let alpha = (r + 0.5 - d).clamp(0.0, 1.0);
                 if alpha > 0.0 {
                     let p = img.get_pixel_mut(x as u32, y as u32);
                     for k in 0..3 {
-                        p[k] = (p[k] as f64 + (colour[k] as f64 - p[k] as f64) * alpha).round() as u8;
+                        p[k] =
+                            (p[k] as f64 + (colour[k] as f64 - p[k] as f64) * alpha).round() as u8;
                     }
                 }
             }
@@ -44,7 +54,11 @@ mod tests {
     #[test]
     fn a_horizontal_line_colours_its_row_and_nothing_far_away() {
         let mut img = image::RgbImage::new(20, 10);
-        let s = Segment2 { a: [2.0, 5.0], b: [18.0, 5.0], kind: OutlineKind::Crease };
+        let s = Segment2 {
+            a: [2.0, 5.0],
+            b: [18.0, 5.0],
+            kind: OutlineKind::Crease,
+        };
         draw_segments(&mut img, &[s], [255, 0, 0], 2.0);
         assert_eq!(img.get_pixel(10, 5)[0], 255);
         assert_eq!(img.get_pixel(10, 4)[0], 255);

@@ -35,7 +35,13 @@ pub struct EdgeOptions {
 
 impl Default for EdgeOptions {
     fn default() -> Self {
-        Self { crease_deg: 30.0, depth_rel: 0.01, silhouette: true, creases: true, depth: true }
+        Self {
+            crease_deg: 30.0,
+            depth_rel: 0.01,
+            silhouette: true,
+            creases: true,
+            depth: true,
+        }
     }
 }
 
@@ -77,7 +83,12 @@ impl EdgeMap {
     /// Whether pixel (x, y) is an edge pixel of any kind (false outside).
     #[inline]
     pub fn is_edge(&self, x: u32, y: u32) -> bool {
-        x < self.width && y < self.height && self.data.get(y as usize * self.width as usize + x as usize).is_some_and(|&v| v != 0)
+        x < self.width
+            && y < self.height
+            && self
+                .data
+                .get(y as usize * self.width as usize + x as usize)
+                .is_some_and(|&v| v != 0)
     }
 
     /// Number of edge pixels.
@@ -88,19 +99,31 @@ impl EdgeMap {
     /// The edge pixels as (x, y), row by row.
     pub fn pixels(&self) -> Vec<[u32; 2]> {
         let w = self.width.max(1) as usize;
-        self.data.iter().enumerate().filter(|(_, v)| **v != 0).map(|(i, _)| [(i % w) as u32, (i / w) as u32]).collect()
+        self.data
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v != 0)
+            .map(|(i, _)| [(i % w) as u32, (i / w) as u32])
+            .collect()
     }
 
     /// 1.0 at edge pixels, 0.0 elsewhere (for HOG of edge maps).
     pub fn weights(&self) -> Vec<f32> {
-        self.data.iter().map(|&v| if v != 0 { 1.0 } else { 0.0 }).collect()
+        self.data
+            .iter()
+            .map(|&v| if v != 0 { 1.0 } else { 0.0 })
+            .collect()
     }
 }
 
 impl Render {
     /// The edge map of this render (module docs of [`crate::render::edges`]).
     pub fn edge_map(&self, options: &EdgeOptions) -> EdgeMap {
-        let mut e = EdgeMap { width: 0, height: 0, data: Vec::new() };
+        let mut e = EdgeMap {
+            width: 0,
+            height: 0,
+            data: Vec::new(),
+        };
         self.edge_map_into(options, &mut e);
         e
     }
@@ -113,7 +136,11 @@ impl Render {
         out.data.clear();
         out.data.resize(w * h, 0);
         let cos_crease = det::cos(options.crease_deg.to_radians());
-        let rel = if options.depth_rel.is_finite() && options.depth_rel >= 0.0 { options.depth_rel } else { 0.01 };
+        let rel = if options.depth_rel.is_finite() && options.depth_rel >= 0.0 {
+            options.depth_rel
+        } else {
+            0.01
+        };
         for y in 0..h {
             for x in 0..w {
                 let p = y * w + x;
@@ -131,7 +158,15 @@ impl Render {
 
     /// Marks the edge between neighbouring pixels `[x, y, index]` covered by different faces.
     #[inline]
-    fn mark_pair(&self, out: &mut EdgeMap, options: &EdgeOptions, [x, y, p]: [usize; 3], [qx, qy, q]: [usize; 3], cos_crease: f64, rel: f64) {
+    fn mark_pair(
+        &self,
+        out: &mut EdgeMap,
+        options: &EdgeOptions,
+        [x, y, p]: [usize; 3],
+        [qx, qy, q]: [usize; 3],
+        cos_crease: f64,
+        rel: f64,
+    ) {
         let (fp, fq) = (self.face[p], self.face[q]);
         if fp == NO_FACE || fq == NO_FACE {
             if options.silhouette {
@@ -143,7 +178,13 @@ impl Render {
             // Two triangles of one plane: no depth step, no crease (what the tests below find).
             return;
         }
-        let flag = self.classify([x as u32, y as u32, fp], [qx as u32, qy as u32, fq], cos_crease, rel, options);
+        let flag = self.classify(
+            [x as u32, y as u32, fp],
+            [qx as u32, qy as u32, fq],
+            cos_crease,
+            rel,
+            options,
+        );
         if flag != 0 {
             let near = if self.depth[q] < self.depth[p] { q } else { p };
             out.data[near] |= flag;
@@ -163,7 +204,14 @@ impl Render {
     }
 
     /// The flag of a pair of neighbouring pixels [x, y, face] covered by different triangles.
-    fn classify(&self, p: [u32; 3], q: [u32; 3], cos_crease: f64, rel: f64, options: &EdgeOptions) -> u8 {
+    fn classify(
+        &self,
+        p: [u32; 3],
+        q: [u32; 3],
+        cos_crease: f64,
+        rel: f64,
+        options: &EdgeOptions,
+    ) -> u8 {
         if options.depth {
             let zp = 1.0 / self.inv_depth_of(p[2], p[0], p[1]);
             let zq = 1.0 / self.inv_depth_of(q[2], q[0], q[1]);

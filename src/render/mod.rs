@@ -28,7 +28,7 @@ pub mod shaded;
 pub use draw::{draw_outline, draw_segments};
 pub use edges::{EdgeMap, EdgeOptions};
 pub use fingerprint::fingerprint;
+pub use novel::{NovelPicture, NovelView, turned_about_vertical};
 pub use outline::{MeshEdge, MeshEdges, OutlineKind, Segment2, outline_segments};
 pub use raster::{Mask, NO_FACE, Render, RenderOptions, Renderer, render};
-pub use novel::{NovelPicture, NovelView, turned_about_vertical};
 pub use shaded::{normals_rgba, shaded_rgba};

@@ -20,12 +20,19 @@ pub const SAME_SURFACE: f64 = 0.005;
 
 /// `pose` with the model first turned by `angle_deg` about the vertical (model +Y) axis through
 /// `centre` (right-handed: positive turns +Z towards +X): `X ↦ centre + R_y(θ)(X − centre)`, then `pose`.
-pub fn turned_about_vertical(pose: &ModelToCamera, centre: &Point3, angle_deg: f64) -> ModelToCamera {
+pub fn turned_about_vertical(
+    pose: &ModelToCamera,
+    centre: &Point3,
+    angle_deg: f64,
+) -> ModelToCamera {
     let turn: Matrix3 = axis_angle(&Vector3::y(), angle_deg.to_radians());
     let rotation = pose.rotation * turn;
     // R·(c + T(X − c)) + t = (R·T)·X + (t + R·c − R·T·c)
     let translation = pose.translation + pose.rotation * centre.coords - rotation * centre.coords;
-    ModelToCamera { rotation, translation }
+    ModelToCamera {
+        rotation,
+        translation,
+    }
 }
 
 /// A novel view, with what it shows counted.
@@ -52,7 +59,11 @@ impl NovelView {
     /// Renders `mesh` at the detection's `camera` (pose and intrinsics of the photo's working size).
     pub fn new(mesh: &Mesh, camera: &Camera) -> Self {
         let at_pose = super::render(mesh, camera);
-        Self { at_pose, centre: mesh.bounds().centre(), renderer: Renderer::new() }
+        Self {
+            at_pose,
+            centre: mesh.bounds().centre(),
+            renderer: Renderer::new(),
+        }
     }
 
     /// The render at the detected pose.
@@ -67,14 +78,30 @@ impl NovelView {
 
     /// The model turned by `angle_deg` about its vertical axis, textured from `photo` (the image the
     /// detection was made in, at the camera's size); empty pixels `background` (module docs).
-    pub fn picture(&mut self, mesh: &Mesh, photo: &RgbImage, angle_deg: f64, background: [u8; 4]) -> NovelPicture {
-        let camera = Camera { intrinsics: self.at_pose.camera.intrinsics, pose: self.turned_pose(angle_deg) };
+    pub fn picture(
+        &mut self,
+        mesh: &Mesh,
+        photo: &RgbImage,
+        angle_deg: f64,
+        background: [u8; 4],
+    ) -> NovelPicture {
+        let camera = Camera {
+            intrinsics: self.at_pose.camera.intrinsics,
+            pose: self.turned_pose(angle_deg),
+        };
         let view = self.renderer.render(mesh, &camera);
         let at_pose = &self.at_pose;
         let (w, h) = (view.width as usize, view.height as usize);
         let k = camera.intrinsics;
-        let seen = Camera { intrinsics: k, pose: at_pose.camera.pose };
-        let mut out = NovelPicture { rgba: Vec::with_capacity(w * h * 4), textured: 0, hidden: 0 };
+        let seen = Camera {
+            intrinsics: k,
+            pose: at_pose.camera.pose,
+        };
+        let mut out = NovelPicture {
+            rgba: Vec::with_capacity(w * h * 4),
+            textured: 0,
+            hidden: 0,
+        };
         for y in 0..h {
             for x in 0..w {
                 let f = view.face[y * w + x];
@@ -86,7 +113,10 @@ impl NovelView {
                 let inv_z = view.inv_depth_of(f, x as u32, y as u32);
                 let colour = (inv_z > 0.0)
                     .then(|| {
-                        let x_cam = k.back_project(&Intrinsics::pixel_centre(x as u32, y as u32), 1.0 / inv_z);
+                        let x_cam = k.back_project(
+                            &Intrinsics::pixel_centre(x as u32, y as u32),
+                            1.0 / inv_z,
+                        );
                         let x_model = camera.pose.unapply(&x_cam);
                         photo_colour(at_pose, &seen, f, &x_model, photo)
                     })
@@ -111,7 +141,13 @@ impl NovelView {
 
 /// The photo's colour of model point `x_model` (on triangle `face`) when the render `r` at the
 /// detected pose (camera `seen`) shows it, else `None`.
-fn photo_colour(r: &Render, seen: &Camera, face: u32, x_model: &Point3, photo: &RgbImage) -> Option<[u8; 3]> {
+fn photo_colour(
+    r: &Render,
+    seen: &Camera,
+    face: u32,
+    x_model: &Point3,
+    photo: &RgbImage,
+) -> Option<[u8; 3]> {
     let x_cam = seen.pose.apply(x_model);
     let uv = seen.intrinsics.project(&x_cam)?;
     if !(uv.x >= 0.0 && uv.y >= 0.0) {
@@ -159,27 +195,57 @@ mod tests {
 
     /// A photo whose every pixel is distinct (so a texture that comes from the wrong place shows).
     fn photo(w: u32, h: u32) -> RgbImage {
-        RgbImage::from_fn(w, h, |x, y| image::Rgb([(x * 7 % 256) as u8, (y * 5 % 256) as u8, ((x * 3 + y * 11) % 256) as u8]))
+        RgbImage::from_fn(w, h, |x, y| {
+            image::Rgb([
+                (x * 7 % 256) as u8,
+                (y * 5 % 256) as u8,
+                ((x * 3 + y * 11) % 256) as u8,
+            ])
+        })
     }
 
     fn cube() -> Mesh {
         let mut b = crate::model::shapes::PartsBuilder::new();
-        b.part("cube", [crate::model::shapes::cuboid(Point3::new(-0.5, 0.0, -0.5), Point3::new(0.5, 1.0, 0.5))]);
+        b.part(
+            "cube",
+            [crate::model::shapes::cuboid(
+                Point3::new(-0.5, 0.0, -0.5),
+                Point3::new(0.5, 1.0, 0.5),
+            )],
+        );
         b.build().expect("a valid cube")
     }
 
     fn camera(mesh: &Mesh, azimuth_deg: f64, elevation_deg: f64) -> Camera {
         let target = mesh.bounds().centre();
-        let pose = ModelToCamera::look_at(&Orbit { elevation_deg, azimuth_deg, roll_deg: 0.0, distance_m: 4.0, target });
-        Camera { intrinsics: Intrinsics::new(400.0, 200, 160).expect("valid"), pose }
+        let pose = ModelToCamera::look_at(&Orbit {
+            elevation_deg,
+            azimuth_deg,
+            roll_deg: 0.0,
+            distance_m: 4.0,
+            target,
+        });
+        Camera {
+            intrinsics: Intrinsics::new(400.0, 200, 160).expect("valid"),
+            pose,
+        }
     }
 
     #[test]
     fn turning_keeps_the_centre_and_turns_about_model_up() {
-        let pose = ModelToCamera::look_at(&Orbit { elevation_deg: 25.0, azimuth_deg: 10.0, roll_deg: 3.0, distance_m: 3.0, target: Point3::origin() });
+        let pose = ModelToCamera::look_at(&Orbit {
+            elevation_deg: 25.0,
+            azimuth_deg: 10.0,
+            roll_deg: 3.0,
+            distance_m: 3.0,
+            target: Point3::origin(),
+        });
         let c = Point3::new(0.2, 0.4, -0.1);
         let turned = turned_about_vertical(&pose, &c, 90.0);
-        assert!((turned.apply(&c) - pose.apply(&c)).norm() < 1e-12, "the centre stays put");
+        assert!(
+            (turned.apply(&c) - pose.apply(&c)).norm() < 1e-12,
+            "the centre stays put"
+        );
         // Model +Z (from the centre) goes to where +X was: a right-handed turn about +Y.
         let z = turned.apply(&(c + Vector3::z()));
         let x = pose.apply(&(c + Vector3::x()));
@@ -187,7 +253,10 @@ mod tests {
         // Points on the axis stay put.
         let up = c + Vector3::new(0.0, 0.7, 0.0);
         assert!((turned.apply(&up) - pose.apply(&up)).norm() < 1e-12);
-        assert_eq!(turned_about_vertical(&pose, &c, 0.0).apply(&up), pose.apply(&up));
+        assert_eq!(
+            turned_about_vertical(&pose, &c, 0.0).apply(&up),
+            pose.apply(&up)
+        );
     }
 
     #[test]
@@ -200,7 +269,10 @@ mod tests {
             let pic = nv.picture(&mesh, &img, 0.0, [0, 0, 0, 0]);
             let mask = nv.at_pose().mask();
             assert_eq!(pic.rgba.len(), 200 * 160 * 4);
-            assert_eq!(pic.hidden, 0, "at the detected pose the photo shows every visible point (view {az}, {el})");
+            assert_eq!(
+                pic.hidden, 0,
+                "at the detected pose the photo shows every visible point (view {az}, {el})"
+            );
             assert_eq!(pic.textured, mask.area());
             let mut worst = 0;
             for (i, p) in pic.rgba.chunks_exact(4).enumerate() {
@@ -213,7 +285,10 @@ mod tests {
                     worst = worst.max((i32::from(p[c]) - i32::from(q[c])).abs());
                 }
             }
-            assert!(worst <= 1, "the texture differs from the photo by {worst} levels (view {az}, {el})");
+            assert!(
+                worst <= 1,
+                "the texture differs from the photo by {worst} levels (view {az}, {el})"
+            );
         }
     }
 
@@ -226,12 +301,26 @@ mod tests {
         let img = photo(200, 160);
         let mut nv = NovelView::new(&mesh, &cam);
         let pic = nv.picture(&mesh, &img, 45.0, [0, 0, 0, 0]);
-        assert!(pic.textured > 500 && pic.hidden > 500, "textured {} hidden {}", pic.textured, pic.hidden);
+        assert!(
+            pic.textured > 500 && pic.hidden > 500,
+            "textured {} hidden {}",
+            pic.textured,
+            pic.hidden
+        );
         // Turned by 90° the camera sees only the −X face, which the photo never showed.
         let side = nv.picture(&mesh, &img, 90.0, [0, 0, 0, 0]);
         assert!(side.hidden > 1000, "hidden {}", side.hidden);
-        assert!(side.textured * 50 < side.hidden, "only edge slivers may be textured: {} of {}", side.textured, side.hidden);
-        let grey = side.rgba.chunks_exact(4).filter(|p| p[3] == 255 && p[0] == p[1] && p[1] == p[2]).count();
+        assert!(
+            side.textured * 50 < side.hidden,
+            "only edge slivers may be textured: {} of {}",
+            side.textured,
+            side.hidden
+        );
+        let grey = side
+            .rgba
+            .chunks_exact(4)
+            .filter(|p| p[3] == 255 && p[0] == p[1] && p[1] == p[2])
+            .count();
         assert!(grey >= side.hidden);
     }
 }

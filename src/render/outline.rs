@@ -92,7 +92,11 @@ impl MeshEdges {
     pub fn new(mesh: &Mesh) -> Self {
         let pos = mesh.positions();
         // Weld: sort vertex indices by position bits (−0 as +0), keep the lowest index of each group.
-        let key = |i: usize| pos[i].coords.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
+        let key = |i: usize| {
+            pos[i]
+                .coords
+                .map(|c| if c == 0.0 { 0u64 } else { c.to_bits() })
+        };
         let mut order: Vec<usize> = (0..pos.len()).collect();
         order.sort_by(|&a, &b| {
             let (ka, kb) = (key(a), key(b));
@@ -111,7 +115,11 @@ impl MeshEdges {
             .map(|t| {
                 let n = mesh.triangle_normal(t);
                 let l = n.norm();
-                if l > 0.0 && l.is_finite() { n / l } else { Vector3::zeros() }
+                if l > 0.0 && l.is_finite() {
+                    n / l
+                } else {
+                    Vector3::zeros()
+                }
             })
             .collect();
         // (lo, hi, triangle, forward) for every edge of every triangle with area.
@@ -137,18 +145,37 @@ impl MeshEdges {
             }
             let (lo, hi, f0, fw0) = half[i];
             let edge = if j - i == 1 {
-                MeshEdge { vertices: [lo, hi], faces: [f0, u32::MAX], flipped: false, angle_deg: 0.0, non_manifold: false }
+                MeshEdge {
+                    vertices: [lo, hi],
+                    faces: [f0, u32::MAX],
+                    flipped: false,
+                    angle_deg: 0.0,
+                    non_manifold: false,
+                }
             } else {
                 let (_, _, f1, fw1) = half[i + 1];
                 let flipped = fw0 == fw1;
-                let n1 = if flipped { -face_normals[f1 as usize] } else { face_normals[f1 as usize] };
+                let n1 = if flipped {
+                    -face_normals[f1 as usize]
+                } else {
+                    face_normals[f1 as usize]
+                };
                 let angle_deg = det::acos(face_normals[f0 as usize].dot(&n1)).to_degrees();
-                MeshEdge { vertices: [lo, hi], faces: [f0, f1], flipped, angle_deg, non_manifold: j - i > 2 }
+                MeshEdge {
+                    vertices: [lo, hi],
+                    faces: [f0, f1],
+                    flipped,
+                    angle_deg,
+                    non_manifold: j - i > 2,
+                }
             };
             edges.push(edge);
             i = j;
         }
-        Self { edges, face_normals }
+        Self {
+            edges,
+            face_normals,
+        }
     }
 
     /// The boundary edges (one face only).
@@ -158,26 +185,46 @@ impl MeshEdges {
 
     /// The edges where the surface turns by more than `deg` degrees (and every non-manifold edge).
     pub fn creases(&self, deg: f64) -> impl Iterator<Item = &MeshEdge> {
-        self.edges.iter().filter(move |e| !e.is_boundary() && (e.non_manifold || e.angle_deg > deg))
+        self.edges
+            .iter()
+            .filter(move |e| !e.is_boundary() && (e.non_manifold || e.angle_deg > deg))
     }
 }
 
 /// The visible projected silhouette, crease (turn above `crease_deg` degrees) and boundary edges of
 /// `mesh` in `render` (which must be a render of `mesh`; its camera is used), in image pixels.
 /// `edges` must come from [`MeshEdges::new`] on the same mesh. Silhouette takes precedence over crease.
-pub fn outline_segments(mesh: &Mesh, edges: &MeshEdges, render: &Render, crease_deg: f64) -> Vec<Segment2> {
+pub fn outline_segments(
+    mesh: &Mesh,
+    edges: &MeshEdges,
+    render: &Render,
+    crease_deg: f64,
+) -> Vec<Segment2> {
     let mut out = Vec::new();
     let camera = &render.camera;
     let eye: Point3 = camera.pose.camera_centre();
     let pos = mesh.positions();
     let near = super::raster::DEFAULT_NEAR_M;
     for e in &edges.edges {
-        let (Some(pa), Some(pb)) = (pos.get(e.vertices[0] as usize), pos.get(e.vertices[1] as usize)) else { continue };
+        let (Some(pa), Some(pb)) = (
+            pos.get(e.vertices[0] as usize),
+            pos.get(e.vertices[1] as usize),
+        ) else {
+            continue;
+        };
         let kind = if e.is_boundary() {
             OutlineKind::Boundary
         } else {
-            let n0 = edges.face_normals.get(e.faces[0] as usize).copied().unwrap_or_default();
-            let n1 = edges.face_normals.get(e.faces[1] as usize).copied().unwrap_or_default();
+            let n0 = edges
+                .face_normals
+                .get(e.faces[0] as usize)
+                .copied()
+                .unwrap_or_default();
+            let n1 = edges
+                .face_normals
+                .get(e.faces[1] as usize)
+                .copied()
+                .unwrap_or_default();
             let n1 = if e.flipped { -n1 } else { n1 };
             let to_edge = pa - eye;
             let (s0, s1) = (n0.dot(&to_edge), n1.dot(&to_edge));
@@ -189,13 +236,27 @@ pub fn outline_segments(mesh: &Mesh, edges: &MeshEdges, render: &Render, crease_
                 continue;
             }
         };
-        visible_runs(render, camera.pose.apply(pa), camera.pose.apply(pb), near, kind, &mut out);
+        visible_runs(
+            render,
+            camera.pose.apply(pa),
+            camera.pose.apply(pb),
+            near,
+            kind,
+            &mut out,
+        );
     }
     out
 }
 
 /// Appends the visible parts of the camera-frame segment `pa`–`pb` to `out`.
-fn visible_runs(render: &Render, mut pa: Point3, mut pb: Point3, near: f64, kind: OutlineKind, out: &mut Vec<Segment2>) {
+fn visible_runs(
+    render: &Render,
+    mut pa: Point3,
+    mut pb: Point3,
+    near: f64,
+    kind: OutlineKind,
+    out: &mut Vec<Segment2>,
+) {
     // Near-plane clip.
     if pa.z < near && pb.z < near {
         return;
@@ -214,14 +275,23 @@ fn visible_runs(render: &Render, mut pa: Point3, mut pb: Point3, near: f64, kind
     let rect = [ox, oy, ox + render.width as f64, oy + render.height as f64];
     let d = ub - ua;
     let (mut s0, mut s1) = (0.0f64, 1.0f64);
-    for (p, q) in [(-d.x, ua.x - rect[0]), (d.x, rect[2] - ua.x), (-d.y, ua.y - rect[1]), (d.y, rect[3] - ua.y)] {
+    for (p, q) in [
+        (-d.x, ua.x - rect[0]),
+        (d.x, rect[2] - ua.x),
+        (-d.y, ua.y - rect[1]),
+        (d.y, rect[3] - ua.y),
+    ] {
         if p == 0.0 {
             if q < 0.0 {
                 return;
             }
         } else {
             let r = q / p;
-            if p < 0.0 { s0 = s0.max(r) } else { s1 = s1.min(r) }
+            if p < 0.0 {
+                s0 = s0.max(r)
+            } else {
+                s1 = s1.min(r)
+            }
         }
     }
     if !(s0 < s1) {
@@ -270,11 +340,15 @@ fn sample_visible(render: &Render, u: [f64; 2], z: f64) -> bool {
         return false;
     }
     let i = y as usize * render.width as usize + x as usize;
-    let Some(&f) = render.face.get(i) else { return false };
+    let Some(&f) = render.face.get(i) else {
+        return false;
+    };
     if f == NO_FACE {
         return true;
     }
-    let Some(&[a, b, c]) = render.planes.get(f as usize) else { return true };
+    let Some(&[a, b, c]) = render.planes.get(f as usize) else {
+        return true;
+    };
     let k = &render.camera.intrinsics;
     let w = a * (u[0] - k.width as f64 * 0.5) + b * (u[1] - k.height as f64 * 0.5) + c;
     // The surface at u has depth 1/w; the point is hidden when 1/w < z·(1 − tol), i.e. w·z·(1 − tol) > 1.

@@ -58,7 +58,10 @@ pub struct RenderOptions {
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        Self { near_m: DEFAULT_NEAR_M, roi: None }
+        Self {
+            near_m: DEFAULT_NEAR_M,
+            roi: None,
+        }
     }
 }
 
@@ -108,10 +111,22 @@ pub const NO_FACE: u32 = u32::MAX;
 impl Render {
     fn empty() -> Self {
         let camera = Camera {
-            intrinsics: Intrinsics { focal_px: 1.0, width: 1, height: 1 },
+            intrinsics: Intrinsics {
+                focal_px: 1.0,
+                width: 1,
+                height: 1,
+            },
             pose: ModelToCamera::identity(),
         };
-        Self { origin: [0, 0], width: 0, height: 0, depth: Vec::new(), face: Vec::new(), camera, planes: Vec::new() }
+        Self {
+            origin: [0, 0],
+            width: 0,
+            height: 0,
+            depth: Vec::new(),
+            face: Vec::new(),
+            camera,
+            planes: Vec::new(),
+        }
     }
 
     /// The buffer index of render pixel (x, y), or `None` outside the render.
@@ -123,7 +138,9 @@ impl Render {
     /// The triangle at render pixel (x, y), or `None` when empty or outside.
     #[inline]
     pub fn face_at(&self, x: u32, y: u32) -> Option<u32> {
-        self.index(x, y).and_then(|i| self.face.get(i).copied()).filter(|&f| f != NO_FACE)
+        self.index(x, y)
+            .and_then(|i| self.face.get(i).copied())
+            .filter(|&f| f != NO_FACE)
     }
 
     /// Camera-frame z in metres at render pixel (x, y), or `None` when empty or outside.
@@ -150,7 +167,10 @@ impl Render {
     #[inline]
     pub(crate) fn centred_offset(&self) -> [f64; 2] {
         let k = &self.camera.intrinsics;
-        [k.width as f64 * 0.5 - self.origin[0] as f64, k.height as f64 * 0.5 - self.origin[1] as f64]
+        [
+            k.width as f64 * 0.5 - self.origin[0] as f64,
+            k.height as f64 * 0.5 - self.origin[1] as f64,
+        ]
     }
 
     /// 1/z of triangle `f`'s plane at the centre of render pixel (x, y) (may be ≤ 0 off the triangle).
@@ -166,7 +186,9 @@ impl Render {
     /// The camera-frame unit normal of triangle `f`, turned to face the camera (n · X < 0 on the
     /// surface), from its inverse-depth plane: n/d = (a·f, b·f, c). Zero for an unknown triangle.
     pub(crate) fn facing_normal(&self, f: u32) -> [f64; 3] {
-        let Some(&[a, b, c]) = self.planes.get(f as usize) else { return [0.0; 3] };
+        let Some(&[a, b, c]) = self.planes.get(f as usize) else {
+            return [0.0; 3];
+        };
         let fp = self.camera.intrinsics.focal_px;
         let m = [a * fp, b * fp, c];
         let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
@@ -197,7 +219,11 @@ impl Render {
 
     /// The covered pixels as a [`Mask`] of this render's size.
     pub fn mask(&self) -> Mask {
-        let mut m = Mask { width: 0, height: 0, data: Vec::new() };
+        let mut m = Mask {
+            width: 0,
+            height: 0,
+            data: Vec::new(),
+        };
         self.mask_into(&mut m);
         m
     }
@@ -207,7 +233,8 @@ impl Render {
         mask.width = self.width;
         mask.height = self.height;
         mask.data.clear();
-        mask.data.extend(self.face.iter().map(|&f| u8::from(f != NO_FACE)));
+        mask.data
+            .extend(self.face.iter().map(|&f| u8::from(f != NO_FACE)));
     }
 
     /// The box `[x0, y0, x1, y1)` of covered pixels in image pixels (x1, y1 exclusive, so it is also
@@ -239,7 +266,12 @@ impl Mask {
     /// Whether pixel (x, y) is set (false outside the mask).
     #[inline]
     pub fn get(&self, x: u32, y: u32) -> bool {
-        x < self.width && y < self.height && self.data.get(y as usize * self.width as usize + x as usize).is_some_and(|&v| v != 0)
+        x < self.width
+            && y < self.height
+            && self
+                .data
+                .get(y as usize * self.width as usize + x as usize)
+                .is_some_and(|&v| v != 0)
     }
 
     /// The box `[x0, y0, x1, y1)` of set pixels (x1, y1 exclusive), or `None` when empty.
@@ -250,7 +282,10 @@ impl Mask {
         }
         let mut b: Option<[u32; 4]> = None;
         for (y, row) in self.data.chunks(w).enumerate() {
-            let (Some(first), Some(last)) = (row.iter().position(|&v| v != 0), row.iter().rposition(|&v| v != 0)) else {
+            let (Some(first), Some(last)) = (
+                row.iter().position(|&v| v != 0),
+                row.iter().rposition(|&v| v != 0),
+            ) else {
                 continue;
             };
             let (y, first, last) = (y as u32, first as u32, last as u32 + 1);
@@ -281,7 +316,11 @@ impl Mask {
                 }
             }
         }
-        if union == 0 { 0.0 } else { inter as f64 / union as f64 }
+        if union == 0 {
+            0.0
+        } else {
+            inter as f64 / union as f64
+        }
     }
 }
 
@@ -310,7 +349,11 @@ pub fn render(mesh: &Mesh, camera: &Camera) -> Render {
 impl Renderer {
     /// A renderer with empty buffers.
     pub fn new() -> Self {
-        Self { cam: Vec::new(), proj: Vec::new(), out: Render::empty() }
+        Self {
+            cam: Vec::new(),
+            proj: Vec::new(),
+            out: Render::empty(),
+        }
     }
 
     /// The last render (empty before the first call).
@@ -329,8 +372,17 @@ impl Renderer {
     }
 
     /// Renders `mesh` seen by `camera` with `options` (near plane, region of interest).
-    pub fn render_with(&mut self, mesh: &Mesh, camera: &Camera, options: &RenderOptions) -> &Render {
-        let near = if options.near_m.is_finite() && options.near_m > 0.0 { options.near_m } else { DEFAULT_NEAR_M };
+    pub fn render_with(
+        &mut self,
+        mesh: &Mesh,
+        camera: &Camera,
+        options: &RenderOptions,
+    ) -> &Render {
+        let near = if options.near_m.is_finite() && options.near_m > 0.0 {
+            options.near_m
+        } else {
+            DEFAULT_NEAR_M
+        };
         let k = camera.intrinsics;
         let (iw, ih) = (k.width.min(MAX_SIDE), k.height.min(MAX_SIDE));
         let [x0, y0, x1, y1] = options.roi.unwrap_or([0, 0, iw, ih]);
@@ -371,7 +423,11 @@ impl Renderer {
             let zc = r20 * p.x + r21 * p.y + r22 * p.z + t.z;
             self.cam.push([xc, yc, zc]);
             // Same formula as Intrinsics::project_unchecked: u = f·x/z + W/2.
-            self.proj.push(if zc >= near { [f * xc / zc + cx, f * yc / zc + cy] } else { [0.0; 2] });
+            self.proj.push(if zc >= near {
+                [f * xc / zc + cx, f * yc / zc + cy]
+            } else {
+                [0.0; 2]
+            });
         }
 
         let planes = &mut out.planes;
@@ -380,7 +436,12 @@ impl Renderer {
             face: &mut out.face,
             rect: [x0 as i64, y0 as i64, x1 as i64, y1 as i64],
             rectf: [x0 as f64, y0 as f64, x1 as f64, y1 as f64],
-            guard: [-GUARD_PX, -GUARD_PX, k.width as f64 + GUARD_PX, k.height as f64 + GUARD_PX],
+            guard: [
+                -GUARD_PX,
+                -GUARD_PX,
+                k.width as f64 + GUARD_PX,
+                k.height as f64 + GUARD_PX,
+            ],
             centre: [cx, cy],
             drawn: [i64::MAX, i64::MAX, i64::MIN, i64::MIN],
         };
@@ -388,7 +449,9 @@ impl Renderer {
         // 2–4. Triangles.
         for (ti, tri) in mesh.triangles().iter().enumerate() {
             let [ia, ib, ic] = tri.map(|i| i as usize);
-            let (Some(&pa), Some(&pb), Some(&pc)) = (self.cam.get(ia), self.cam.get(ib), self.cam.get(ic)) else {
+            let (Some(&pa), Some(&pb), Some(&pc)) =
+                (self.cam.get(ia), self.cam.get(ib), self.cam.get(ic))
+            else {
                 continue;
             };
             let front = [pa[2] >= near, pb[2] >= near, pc[2] >= near];
@@ -401,7 +464,9 @@ impl Renderer {
                 if target.outside(&s) {
                     continue;
                 }
-                let Some(plane) = inverse_depth_plane(pa, pb, pc, f) else { continue };
+                let Some(plane) = inverse_depth_plane(pa, pb, pc, f) else {
+                    continue;
+                };
                 if let Some(p) = planes.get_mut(ti) {
                     *p = plane;
                 }
@@ -432,7 +497,9 @@ impl Renderer {
                 if target.outside(poly) {
                     continue;
                 }
-                let Some(plane) = inverse_depth_plane(pa, pb, pc, f) else { continue };
+                let Some(plane) = inverse_depth_plane(pa, pb, pc, f) else {
+                    continue;
+                };
                 if let Some(p) = planes.get_mut(ti) {
                     *p = plane;
                 }
@@ -463,14 +530,15 @@ impl Renderer {
             drow[dx1..].fill(f32::INFINITY);
             for (x, (d, &fc)) in drow[dx0..dx1].iter_mut().zip(&frow[dx0..dx1]).enumerate() {
                 *d = match out.planes.get(fc as usize) {
-                    Some(&[a, b, c]) => (1.0 / (a * ((x + dx0) as f64 + 0.5 - ox) + b * vc + c)) as f32,
+                    Some(&[a, b, c]) => {
+                        (1.0 / (a * ((x + dx0) as f64 + 0.5 - ox) + b * vc + c)) as f32
+                    }
                     None => f32::INFINITY, // NO_FACE
                 };
             }
         }
         &self.out
     }
-
 }
 
 /// Where fragments go: the buffers and the rectangle they cover.
@@ -510,7 +578,9 @@ impl Target<'_> {
     /// guard band when needed and fanning it into triangles.
     fn draw_polygon(&mut self, poly: &[[f64; 2]], t: u32, plane: [f64; 3]) {
         let [gx0, gy0, gx1, gy1] = self.guard;
-        let inside = poly.iter().all(|p| p[0] >= gx0 && p[0] <= gx1 && p[1] >= gy0 && p[1] <= gy1);
+        let inside = poly
+            .iter()
+            .all(|p| p[0] >= gx0 && p[0] <= gx1 && p[1] >= gy0 && p[1] <= gy1);
         let mut buf = [[0.0f64; 2]; 16];
         let pts: &[[f64; 2]] = if inside {
             poly
@@ -563,8 +633,19 @@ fn clip_to_rect(poly: &[[f64; 2]], r: [f64; 4], out: &mut [[f64; 2]; 16]) -> usi
     a[..n].copy_from_slice(&poly[..n]);
     let mut b = [[0.0f64; 2]; 16];
     // (axis, bound, keep >= bound?)
-    for (axis, bound, keep_ge) in [(0usize, r[0], true), (0, r[2], false), (1, r[1], true), (1, r[3], false)] {
-        let inside = |p: &[f64; 2]| if keep_ge { p[axis] >= bound } else { p[axis] <= bound };
+    for (axis, bound, keep_ge) in [
+        (0usize, r[0], true),
+        (0, r[2], false),
+        (1, r[1], true),
+        (1, r[3], false),
+    ] {
+        let inside = |p: &[f64; 2]| {
+            if keep_ge {
+                p[axis] >= bound
+            } else {
+                p[axis] <= bound
+            }
+        };
         let mut m = 0;
         for i in 0..n {
             let (p, q) = (a[i], a[(i + 1) % n]);
@@ -603,7 +684,8 @@ pub(crate) fn scan_triangle(v: [[f64; 2]; 3], rect: [i64; 4], mut visit: impl Fn
     let mut q = v.map(snap);
     // E(a, b, p) = (b.x − a.x)(p.y − a.y) − (b.y − a.y)(p.x − a.x): positive inside once the triangle
     // is oriented so that E(q0, q1, q2) > 0 (clockwise on screen, y down).
-    let area = (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
+    let area =
+        (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
     if area == 0 {
         return;
     }
@@ -677,7 +759,11 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 
 #[inline]
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 #[inline]
@@ -702,7 +788,9 @@ mod tests {
     /// Whether the pixel centre is strictly inside the convex polygon by more than `eps` pixels.
     fn deep_inside(poly: &[[f64; 2]], p: [f64; 2], eps: f64) -> bool {
         let n = poly.len();
-        let area: f64 = (0..n).map(|i| poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1]).sum();
+        let area: f64 = (0..n)
+            .map(|i| poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1])
+            .sum();
         (0..n).all(|i| {
             let (a, b) = (poly[i], poly[(i + 1) % n]);
             let e = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
@@ -759,7 +847,10 @@ mod tests {
             let m = [(p[0][0] + p[1][0]) * 0.5, (p[0][1] + p[1][1]) * 0.5];
             let whole = counts(&[[p[0], p[1], p[2]]]);
             let split = counts(&[[p[0], m, p[2]], [m, p[1], p[2]]]);
-            assert_eq!(whole, split, "splitting {p:?} at {m:?} changed the coverage");
+            assert_eq!(
+                whole, split,
+                "splitting {p:?} at {m:?} changed the coverage"
+            );
         }
     }
 
@@ -773,7 +864,16 @@ mod tests {
             let c = counts(&[[q[0], q[1], q[2]], [q[0], q[2], q[3]]]);
             let covered: Vec<usize> = (0..48 * 48).filter(|&i| c[i] > 0).collect();
             let first = lo.floor() as usize;
-            assert_eq!(covered, vec![first * 48 + first, first * 48 + first + 1, (first + 1) * 48 + first, (first + 1) * 48 + first + 1], "{lo}..{hi}");
+            assert_eq!(
+                covered,
+                vec![
+                    first * 48 + first,
+                    first * 48 + first + 1,
+                    (first + 1) * 48 + first,
+                    (first + 1) * 48 + first + 1
+                ],
+                "{lo}..{hi}"
+            );
             assert!(c.iter().all(|&v| v <= 1));
         }
     }
@@ -783,11 +883,17 @@ mod tests {
         // A huge triangle whose vertices are far outside the guard band covers the whole image.
         let t = [[-1e9, -1e9], [1e9, -1e9], [0.0, 1e9]];
         let mut out = [[0.0; 2]; 16];
-        let n = clip_to_rect(&t, [-GUARD_PX, -GUARD_PX, 48.0 + GUARD_PX, 48.0 + GUARD_PX], &mut out);
+        let n = clip_to_rect(
+            &t,
+            [-GUARD_PX, -GUARD_PX, 48.0 + GUARD_PX, 48.0 + GUARD_PX],
+            &mut out,
+        );
         assert!(n >= 3);
         let mut c = vec![0u32; 48 * 48];
         for k in 1..n - 1 {
-            scan_triangle([out[0], out[k], out[k + 1]], [0, 0, 48, 48], |x, y| c[(y * 48 + x) as usize] += 1);
+            scan_triangle([out[0], out[k], out[k + 1]], [0, 0, 48, 48], |x, y| {
+                c[(y * 48 + x) as usize] += 1
+            });
         }
         assert!(c.iter().all(|&v| v == 1));
     }

@@ -18,7 +18,11 @@ pub fn shaded_rgba(render: &Render, background: [u8; 4]) -> Vec<u8> {
 /// RGBA bytes of a render whose covered pixels take the colour `colour` gives their face's
 /// camera-frame normal ([`Render::facing_normal`], computed once per run of a face); empty pixels
 /// `background`.
-fn per_face_rgba(render: &Render, background: [u8; 4], colour: impl Fn([f64; 3]) -> [u8; 4]) -> Vec<u8> {
+fn per_face_rgba(
+    render: &Render,
+    background: [u8; 4],
+    colour: impl Fn([f64; 3]) -> [u8; 4],
+) -> Vec<u8> {
     let mut out = Vec::with_capacity(render.face.len() * 4);
     let mut last = (NO_FACE, [0u8; 4]);
     for &f in &render.face {
@@ -42,7 +46,9 @@ fn per_face_rgba(render: &Render, background: [u8; 4], colour: impl Fn([f64; 3])
 /// opaque, empty ones `background`.
 pub fn normals_rgba(render: &Render, background: [u8; 4]) -> Vec<u8> {
     let byte = |c: f64| (255.0 * (0.5 * c).clamp(0.0, 1.0)).round() as u8;
-    per_face_rgba(render, background, |n| [byte(1.0 + n[0]), byte(1.0 - n[1]), byte(1.0 - n[2]), 255])
+    per_face_rgba(render, background, |n| {
+        [byte(1.0 + n[0]), byte(1.0 - n[1]), byte(1.0 - n[2]), 255]
+    })
 }
 
 #[cfg(test)]
@@ -52,28 +58,61 @@ mod tests {
 
     #[test]
     fn faces_turned_to_the_camera_are_brighter_than_slanted_ones() {
-        let mesh = crate::model::catalog::by_name("lack").expect("catalog").mesh;
+        let mesh = crate::model::catalog::by_name("lack")
+            .expect("catalog")
+            .mesh;
         let target = mesh.bounds().centre();
         // Straight down onto the top: the top faces the camera, the legs' sides are edge-on.
-        let pose = ModelToCamera::look_at(&Orbit { elevation_deg: 89.0, azimuth_deg: 0.0, roll_deg: 0.0, distance_m: 6.0, target });
-        let cam = Camera { intrinsics: Intrinsics::new(600.0, 160, 120).expect("valid"), pose };
+        let pose = ModelToCamera::look_at(&Orbit {
+            elevation_deg: 89.0,
+            azimuth_deg: 0.0,
+            roll_deg: 0.0,
+            distance_m: 6.0,
+            target,
+        });
+        let cam = Camera {
+            intrinsics: Intrinsics::new(600.0, 160, 120).expect("valid"),
+            pose,
+        };
         let r = crate::render::render(&mesh, &cam);
         let px = shaded_rgba(&r, [1, 2, 3, 255]);
         assert_eq!(px.len(), 160 * 120 * 4);
         assert_eq!(&px[..4], &[1, 2, 3, 255], "the corner is background");
         let centre = (60 * 160 + 80) * 4;
-        assert!(px[centre] > 220, "the top seen from above is bright: {}", px[centre]);
+        assert!(
+            px[centre] > 220,
+            "the top seen from above is bright: {}",
+            px[centre]
+        );
     }
 
     /// A unit cube seen along its body diagonal from the +x, +y (up), +z side: three faces visible.
     fn cube_camera(azimuth_deg: f64, elevation_deg: f64) -> (crate::Mesh, Camera) {
         use crate::geometry::Point3;
         let mut b = crate::model::shapes::PartsBuilder::new();
-        b.part("cube", [crate::model::shapes::cuboid(Point3::new(-0.5, 0.0, -0.5), Point3::new(0.5, 1.0, 0.5))]);
+        b.part(
+            "cube",
+            [crate::model::shapes::cuboid(
+                Point3::new(-0.5, 0.0, -0.5),
+                Point3::new(0.5, 1.0, 0.5),
+            )],
+        );
         let mesh = b.build().expect("a valid cube");
         let target = Point3::new(0.0, 0.5, 0.0);
-        let pose = ModelToCamera::look_at(&Orbit { elevation_deg, azimuth_deg, roll_deg: 0.0, distance_m: 4.0, target });
-        (mesh, Camera { intrinsics: Intrinsics::new(400.0, 200, 200).expect("valid"), pose })
+        let pose = ModelToCamera::look_at(&Orbit {
+            elevation_deg,
+            azimuth_deg,
+            roll_deg: 0.0,
+            distance_m: 4.0,
+            target,
+        });
+        (
+            mesh,
+            Camera {
+                intrinsics: Intrinsics::new(400.0, 200, 200).expect("valid"),
+                pose,
+            },
+        )
     }
 
     #[test]
@@ -88,7 +127,12 @@ mod tests {
         assert_eq!(&px[centre..centre + 4], &[128, 128, 255, 255]);
         let covered = px.chunks_exact(4).filter(|p| p[3] == 255).count();
         assert_eq!(covered, r.covered());
-        assert!(px.chunks_exact(4).filter(|p| p[3] == 255).all(|p| p == [128, 128, 255, 255]), "only the front face is seen");
+        assert!(
+            px.chunks_exact(4)
+                .filter(|p| p[3] == 255)
+                .all(|p| p == [128, 128, 255, 255]),
+            "only the front face is seen"
+        );
     }
 
     #[test]
@@ -99,15 +143,22 @@ mod tests {
         let r = crate::render::render(&mesh, &cam);
         let px = normals_rgba(&r, [0, 0, 0, 0]);
         let at = |u: f64, v: f64| -> [u8; 4] {
-            let c = cam.project(&crate::geometry::Point3::new(u, 1.0, v)).expect("in front");
+            let c = cam
+                .project(&crate::geometry::Point3::new(u, 1.0, v))
+                .expect("in front");
             let i = (c.y as usize * 200 + c.x as usize) * 4;
             [px[i], px[i + 1], px[i + 2], px[i + 3]]
         };
         // The middle of the top face.
         let top = at(0.0, 0.0);
-        assert!(top[1] > 200 && top[1] > top[0] && top[1] > top[2] - 60, "top {top:?}");
+        assert!(
+            top[1] > 200 && top[1] > top[0] && top[1] > top[2] - 60,
+            "top {top:?}"
+        );
         // A point on the +X side, half-way down.
-        let c = cam.project(&crate::geometry::Point3::new(0.5, 0.5, 0.0)).expect("in front");
+        let c = cam
+            .project(&crate::geometry::Point3::new(0.5, 0.5, 0.0))
+            .expect("in front");
         let i = (c.y as usize * 200 + c.x as usize) * 4;
         let side = [px[i], px[i + 1], px[i + 2]];
         assert!(side[0] > 180 && side[0] > side[1], "+X side {side:?}");

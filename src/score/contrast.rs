@@ -41,12 +41,19 @@ fn bin(p: &[u8; 3]) -> usize {
 }
 
 fn chi2(a: &[f32], b: &[f32]) -> f64 {
-    let (sa, sb) = (a.iter().sum::<f32>().max(1.0), b.iter().sum::<f32>().max(1.0));
+    let (sa, sb) = (
+        a.iter().sum::<f32>().max(1.0),
+        b.iter().sum::<f32>().max(1.0),
+    );
     a.iter()
         .zip(b)
         .map(|(&x, &y)| {
             let (x, y) = (x / sa, y / sb);
-            if x + y > 0.0 { ((x - y) * (x - y) / (x + y)) as f64 } else { 0.0 }
+            if x + y > 0.0 {
+                ((x - y) * (x - y) / (x + y)) as f64
+            } else {
+                0.0
+            }
         })
         .sum::<f64>()
         * 0.5
@@ -71,7 +78,10 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
     let (pw, ph) = rgb.dimensions();
     let (ox, oy) = (origin[0] as usize, origin[1] as usize);
     // The part of the window inside the photo.
-    let (x_end, y_end) = (w.min((pw as usize).saturating_sub(ox)), h.min((ph as usize).saturating_sub(oy)));
+    let (x_end, y_end) = (
+        w.min((pw as usize).saturating_sub(ox)),
+        h.min((ph as usize).saturating_sub(oy)),
+    );
     if x_end == 0 || y_end == 0 {
         return out;
     }
@@ -84,7 +94,9 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
 
     // Chamfer distances to the outline, in thirds of a pixel.
     let wide = {
-        let diag = mask.bbox().map_or(0.0, |b| (((b[2] - b[0]) as f32).powi(2) + ((b[3] - b[1]) as f32).powi(2)).sqrt());
+        let diag = mask.bbox().map_or(0.0, |b| {
+            (((b[2] - b[0]) as f32).powi(2) + ((b[3] - b[1]) as f32).powi(2)).sqrt()
+        });
         (0.1 * diag).clamp(4.0, WIDE_MAX_PX)
     };
     const CAP: u16 = 3 * (WIDE_MAX_PX as u16 + 1);
@@ -93,7 +105,10 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
         for x in 0..w {
             let i = y * w + x;
             let v = m[i] != 0;
-            let differs = (x > 0 && (m[i - 1] != 0) != v) || (x + 1 < w && (m[i + 1] != 0) != v) || (y > 0 && (m[i - w] != 0) != v) || (y + 1 < h && (m[i + w] != 0) != v);
+            let differs = (x > 0 && (m[i - 1] != 0) != v)
+                || (x + 1 < w && (m[i + 1] != 0) != v)
+                || (y > 0 && (m[i - w] != 0) != v)
+                || (y + 1 < h && (m[i + w] != 0) != v);
             if differs {
                 d[i] = 0;
             }
@@ -140,9 +155,16 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
 
     let (thin, wide3) = ((3.0 * BAND_THIN_PX) as u16, 3.0 * wide);
     const NB: usize = BINS * BINS * BINS;
-    let (mut thin_in, mut thin_out, mut wide_in, mut wide_out) = ([0.0f32; NB], [0.0f32; NB], [0.0f32; NB], [0.0f32; NB]);
+    let (mut thin_in, mut thin_out, mut wide_in, mut wide_out) =
+        ([0.0f32; NB], [0.0f32; NB], [0.0f32; NB], [0.0f32; NB]);
     let (mut outline, mut steps) = (0usize, 0usize);
-    let inside = |x: i64, y: i64| x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && m[y as usize * w + x as usize] != 0;
+    let inside = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && (x as usize) < w
+            && (y as usize) < h
+            && m[y as usize * w + x as usize] != 0
+    };
     for y in 0..y_end {
         for x in 0..x_end {
             let i = y * w + x;
@@ -153,10 +175,18 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
             let inner = m[i] != 0;
             let b = bin(&photo_at(x, y));
             if di < thin {
-                if inner { thin_in[b] += 1.0 } else { thin_out[b] += 1.0 }
+                if inner {
+                    thin_in[b] += 1.0
+                } else {
+                    thin_out[b] += 1.0
+                }
             }
             if (di as f32) < wide3 {
-                if inner { wide_in[b] += 1.0 } else { wide_out[b] += 1.0 }
+                if inner {
+                    wide_in[b] += 1.0
+                } else {
+                    wide_out[b] += 1.0
+                }
             }
             if !inner || di > 0 {
                 continue;
@@ -173,12 +203,21 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
             }
             let (nx, ny) = (gx / norm, gy / norm);
             let at = |t: f32| {
-                let (px, py) = (xi + (t * nx).round() as i64 + ox as i64, yi + (t * ny).round() as i64 + oy as i64);
-                (px >= 0 && py >= 0 && (px as u32) < pw && (py as u32) < ph).then(|| rgb.get_pixel(px as u32, py as u32).0)
+                let (px, py) = (
+                    xi + (t * nx).round() as i64 + ox as i64,
+                    yi + (t * ny).round() as i64 + oy as i64,
+                );
+                (px >= 0 && py >= 0 && (px as u32) < pw && (py as u32) < ph)
+                    .then(|| rgb.get_pixel(px as u32, py as u32).0)
             };
-            let (Some(a), Some(c)) = (at(2.0), at(-2.0)) else { continue };
+            let (Some(a), Some(c)) = (at(2.0), at(-2.0)) else {
+                continue;
+            };
             outline += 1;
-            let step = (0..3).map(|k| (a[k] as f32 - c[k] as f32).abs()).sum::<f32>() / 3.0;
+            let step = (0..3)
+                .map(|k| (a[k] as f32 - c[k] as f32).abs())
+                .sum::<f32>()
+                / 3.0;
             if step > STEP_THRESHOLD {
                 steps += 1;
             }
@@ -186,7 +225,11 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
     }
     out[0] = chi2(&thin_in, &thin_out);
     out[1] = chi2(&wide_in, &wide_out);
-    out[2] = if outline > 0 { steps as f64 / outline as f64 } else { 0.0 };
+    out[2] = if outline > 0 {
+        steps as f64 / outline as f64
+    } else {
+        0.0
+    };
     out
 }
 
@@ -194,14 +237,32 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
 /// `renderer`'s last render when that was made at the candidate's camera over the same window (the
 /// screening measures a pose's coverage from such a render just before), else from a new render;
 /// zeros when nothing renders.
-pub fn pose_contrast(renderer: &mut crate::render::Renderer, mesh: &crate::model::mesh::Mesh, rgb: &RgbImage, candidate: &super::Candidate) -> [f64; CONTRAST_DIM] {
+pub fn pose_contrast(
+    renderer: &mut crate::render::Renderer,
+    mesh: &crate::model::mesh::Mesh,
+    rgb: &RgbImage,
+    candidate: &super::Candidate,
+) -> [f64; CONTRAST_DIM] {
     let (w, h) = rgb.dimensions();
-    let (Some(roi), Ok(cam)) = (super::features::window(mesh, candidate, w, h), candidate.camera(w, h)) else { return [0.0; CONTRAST_DIM] };
+    let (Some(roi), Ok(cam)) = (
+        super::features::window(mesh, candidate, w, h),
+        candidate.camera(w, h),
+    ) else {
+        return [0.0; CONTRAST_DIM];
+    };
     let last = renderer.last();
-    let render = if last.camera == cam && last.origin == [roi[0], roi[1]] && last.width == roi[2] - roi[0] && last.height == roi[3] - roi[1] {
+    let render = if last.camera == cam
+        && last.origin == [roi[0], roi[1]]
+        && last.width == roi[2] - roi[0]
+        && last.height == roi[3] - roi[1]
+    {
         last
     } else {
-        renderer.render_with(mesh, &cam, &crate::render::RenderOptions::default().roi(roi))
+        renderer.render_with(
+            mesh,
+            &cam,
+            &crate::render::RenderOptions::default().roi(roi),
+        )
     };
     outline_contrast(rgb, &render.mask(), render.origin)
 }

@@ -78,15 +78,24 @@ pub struct Candidate {
 impl Candidate {
     /// The camera of this candidate for an image of `width × height` pixels.
     pub fn camera(&self, width: u32, height: u32) -> Result<Camera, ScoreError> {
-        let intrinsics = Intrinsics::new(self.focal_px, width, height).map_err(|_| ScoreError::BadFocal(self.focal_px))?;
-        Ok(Camera { intrinsics, pose: self.pose })
+        let intrinsics = Intrinsics::new(self.focal_px, width, height)
+            .map_err(|_| ScoreError::BadFocal(self.focal_px))?;
+        Ok(Camera {
+            intrinsics,
+            pose: self.pose,
+        })
     }
 
     /// The box `[x0, y0, x1, y1]` (pixels, unclipped) of the projected corners of the mesh's bounding
     /// box, or `None` when a corner is not in front of the camera.
     pub fn projected_box(&self, mesh: &Mesh, width: u32, height: u32) -> Option<[f64; 4]> {
         let cam = self.camera(width, height).ok()?;
-        let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+        let mut b = [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ];
         for c in mesh.bounds().corners() {
             let p = cam.project(&c)?;
             b = [b[0].min(p.x), b[1].min(p.y), b[2].max(p.x), b[3].max(p.y)];
@@ -140,8 +149,16 @@ impl Default for GlobalScorer {
         Self {
             renderer: Renderer::new(),
             edge_options: EdgeOptions::default(),
-            render_edges: EdgeMap { width: 0, height: 0, data: Vec::new() },
-            mask: Mask { width: 0, height: 0, data: Vec::new() },
+            render_edges: EdgeMap {
+                width: 0,
+                height: 0,
+                data: Vec::new(),
+            },
+            mask: Mask {
+                width: 0,
+                height: 0,
+                data: Vec::new(),
+            },
             region_counts: Vec::new(),
             pending: None,
             render_hog: None,
@@ -174,7 +191,12 @@ impl GlobalScorer {
     /// The render behind the last [`Self::features`] call if it was made at `candidate`'s camera for
     /// a `width × height` photo (over the candidate's window), so that other measures of the same
     /// pose need not render it again; `None` otherwise.
-    pub fn render_at(&self, candidate: &Candidate, width: u32, height: u32) -> Option<&crate::render::Render> {
+    pub fn render_at(
+        &self,
+        candidate: &Candidate,
+        width: u32,
+        height: u32,
+    ) -> Option<&crate::render::Render> {
         let render = self.renderer.last();
         (candidate.camera(width, height).ok()? == render.camera).then_some(render)
     }
@@ -182,7 +204,13 @@ impl GlobalScorer {
     /// G(P) of `candidate` against `photo` (layout in the module docs), `good_correspondences`
     /// being the number of good correspondences supporting it (0 when unknown). The same as
     /// [`Self::begin`] then [`Self::resume`] until it gives the vector.
-    pub fn features(&mut self, mesh: &Mesh, photo: &PhotoFeatures, candidate: &Candidate, good_correspondences: u32) -> Result<[f64; FEATURE_DIM], ScoreError> {
+    pub fn features(
+        &mut self,
+        mesh: &Mesh,
+        photo: &PhotoFeatures,
+        candidate: &Candidate,
+        good_correspondences: u32,
+    ) -> Result<[f64; FEATURE_DIM], ScoreError> {
         if let Some(out) = self.begin(mesh, photo, candidate, good_correspondences)? {
             return Ok(out);
         }
@@ -199,29 +227,50 @@ impl GlobalScorer {
     /// a part per call: the chamfer (Eq. 8), the render's HOG and its cosine with the photo's, the
     /// masked HOG and its cosine (Eq. 6), region and texture (Eq. 7,
     /// f_texture). Between the calls the scorer must not be used for another candidate.
-    pub fn begin(&mut self, mesh: &Mesh, photo: &PhotoFeatures, candidate: &Candidate, good_correspondences: u32) -> Result<Option<[f64; FEATURE_DIM]>, ScoreError> {
+    pub fn begin(
+        &mut self,
+        mesh: &Mesh,
+        photo: &PhotoFeatures,
+        candidate: &Candidate,
+        good_correspondences: u32,
+    ) -> Result<Option<[f64; FEATURE_DIM]>, ScoreError> {
         self.pending = None;
         let (w, h) = (photo.width, photo.height);
         let mut out = Self::empty_features(w, h);
         out[CORR_INDEX..].copy_from_slice(&Self::corr_bits(good_correspondences));
         let cam = candidate.camera(w, h)?;
-        let Some(roi) = window(mesh, candidate, w, h) else { return Ok(Some(out)) };
-        let render = self.renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
+        let Some(roi) = window(mesh, candidate, w, h) else {
+            return Ok(Some(out));
+        };
+        let render = self
+            .renderer
+            .render_with(mesh, &cam, &RenderOptions::default().roi(roi));
         render.mask_into(&mut self.mask);
         let area = self.mask.area();
         if area == 0 {
             return Ok(Some(out));
         }
         render.edge_map_into(&self.edge_options, &mut self.render_edges);
-        self.pending = Some(Pending { out, part: 0, origin: render.origin, size: (render.width, render.height), area });
+        self.pending = Some(Pending {
+            out,
+            part: 0,
+            origin: render.origin,
+            size: (render.width, render.height),
+            area,
+        });
         Ok(None)
     }
 
     /// The next part of the G(P) that [`Self::begin`] started; the vector after the last part.
     /// Without one in progress, an error.
-    pub fn resume(&mut self, photo: &PhotoFeatures) -> Result<Option<[f64; FEATURE_DIM]>, ScoreError> {
+    pub fn resume(
+        &mut self,
+        photo: &PhotoFeatures,
+    ) -> Result<Option<[f64; FEATURE_DIM]>, ScoreError> {
         let Some(mut pending) = self.pending.take() else {
-            return Err(ScoreError::Inconsistent("G(P) resumed without a candidate in progress".into()));
+            return Err(ScoreError::Inconsistent(
+                "G(P) resumed without a candidate in progress".into(),
+            ));
         };
         let [ox, oy] = pending.origin;
         let (rw, rh) = pending.size;
@@ -230,7 +279,12 @@ impl GlobalScorer {
         match pending.part {
             0 => {
                 // Eq. 8: the truncated symmetric chamfer.
-                let a: Vec<(u32, u32)> = self.render_edges.pixels().into_iter().map(|[x, y]| (x, y)).collect();
+                let a: Vec<(u32, u32)> = self
+                    .render_edges
+                    .pixels()
+                    .into_iter()
+                    .map(|[x, y]| (x, y))
+                    .collect();
                 let render_px = PixelEdges::from_raw(rw, rh, self.render_edges.data.clone())?;
                 let dt_render = distance_transform(&render_px);
                 let b: Vec<(u32, u32)> = (0..rh)
@@ -242,12 +296,23 @@ impl GlobalScorer {
                     let ab = if a.is_empty() {
                         cap
                     } else {
-                        a.iter().map(|&(x, y)| (photo.distance.dist(x + ox, y + oy).min(tau) as f64).min(cap)).sum::<f64>() / a.len() as f64
+                        a.iter()
+                            .map(|&(x, y)| {
+                                (photo.distance.dist(x + ox, y + oy).min(tau) as f64).min(cap)
+                            })
+                            .sum::<f64>()
+                            / a.len() as f64
                     };
-                    let ba = if b.is_empty() { 0.0 } else { b.iter().map(|&(x, y)| (dt_render.dist(x, y).min(tau) as f64).min(cap)).sum::<f64>() / b.len() as f64 };
+                    let ba = if b.is_empty() {
+                        0.0
+                    } else {
+                        b.iter()
+                            .map(|&(x, y)| (dt_render.dist(x, y).min(tau) as f64).min(cap))
+                            .sum::<f64>()
+                            / b.len() as f64
+                    };
                     out[CHAMFER_INDEX + k] = ab + ba;
                 }
-
             }
             1 => {
                 let render_px = PixelEdges::from_raw(rw, rh, self.render_edges.data.clone())?;
@@ -269,17 +334,28 @@ impl GlobalScorer {
                 self.render_hog = Some(render_hog);
             }
             2 => {
-                let render_hog = self.render_hog.take().ok_or_else(|| ScoreError::Inconsistent("G(P): the render's HOG is missing".into()))?;
+                let render_hog = self.render_hog.take().ok_or_else(|| {
+                    ScoreError::Inconsistent("G(P): the render's HOG is missing".into())
+                })?;
                 let mut crop = Vec::with_capacity(rw as usize * rh as usize);
                 for y in oy..oy + rh {
                     let row = y as usize * full_w;
-                    crop.extend(photo.edges.data[row + ox as usize..row + (ox + rw) as usize].iter().map(|&v| v as f32 * 255.0));
+                    crop.extend(
+                        photo.edges.data[row + ox as usize..row + (ox + rw) as usize]
+                            .iter()
+                            .map(|&v| v as f32 * 255.0),
+                    );
                 }
                 let crop = GrayF32::from_raw(rw, rh, crop)?;
-                let cell_mask = HogCellMask::from_pixels(&self.mask.data, rw, rh, FINE_SBIN, HOG_MASK_FRACTION)?;
+                let cell_mask = HogCellMask::from_pixels(
+                    &self.mask.data,
+                    rw,
+                    rh,
+                    FINE_SBIN,
+                    HOG_MASK_FRACTION,
+                )?;
                 let masked = hog_masked(&crop, FINE_SBIN, &cell_mask)?;
                 out[1] = cosine(&masked.data, &render_hog.data) as f64;
-
             }
             _ => {
                 let area = pending.area;
@@ -309,7 +385,11 @@ impl GlobalScorer {
                         (self.region_counts[l] as f64 > REGION_OVERLAP * size).then_some(size)
                     })
                     .sum();
-                out[2] = if total > 0.0 { area as f64 / total } else { 0.0 };
+                out[2] = if total > 0.0 {
+                    area as f64 / total
+                } else {
+                    0.0
+                };
 
                 // f_texture: LBP histograms in thin bands inside and outside the outline.
                 let (band_in, band_out) = silhouette_bands(&self.mask.data, rw, rh, BAND_PX)?;
@@ -318,7 +398,8 @@ impl GlobalScorer {
                 for y in 0..rh {
                     for x in 0..rw {
                         let i = (y * rw + x) as usize;
-                        let code = photo.lbp.codes[(y + oy) as usize * full_w + (x + ox) as usize] as usize;
+                        let code = photo.lbp.codes[(y + oy) as usize * full_w + (x + ox) as usize]
+                            as usize;
                         if band_in[i] != 0 {
                             if let Some(v) = hin.get_mut(code) {
                                 *v += 1.0;

@@ -45,7 +45,12 @@ pub struct PhotoParams {
 
 impl Default for PhotoParams {
     fn default() -> Self {
-        Self { canny: CannyParams::inhibited(), superpixels: SuperpixelParams::default(), lbp_p: 8, lbp_r: 1.0 }
+        Self {
+            canny: CannyParams::inhibited(),
+            superpixels: SuperpixelParams::default(),
+            lbp_p: 8,
+            lbp_r: 1.0,
+        }
     }
 }
 
@@ -92,7 +97,11 @@ impl PhotoFeatures {
 
     /// Sobel of the grey image smoothed with `sigma` (no smoothing when σ ≤ 0).
     pub fn smoothed_gradients(gray: &GrayF32, sigma: f32) -> Result<Gradients, ScoreError> {
-        Ok(if sigma > 0.0 { sobel(&gaussian_blur(gray, sigma)?) } else { sobel(gray) })
+        Ok(if sigma > 0.0 {
+            sobel(&gaussian_blur(gray, sigma)?)
+        } else {
+            sobel(gray)
+        })
     }
 
     /// Assembles precomputed parts, checking that they all have the grey image's size.
@@ -115,8 +124,20 @@ impl PhotoFeatures {
             (lbp.width, lbp.height),
         ];
         if sizes.iter().any(|&s| s != (w, h)) || edge_hog.sbin != FINE_SBIN {
-            return Err(ScoreError::Inconsistent(format!("photo feature maps of different sizes: {sizes:?} for a {w} × {h} image")));
+            return Err(ScoreError::Inconsistent(format!(
+                "photo feature maps of different sizes: {sizes:?} for a {w} × {h} image"
+            )));
         }
-        Ok(Self { width: w, height: h, gray, edges, distance, gradients, edge_hog, superpixels, lbp })
+        Ok(Self {
+            width: w,
+            height: h,
+            gray,
+            edges,
+            distance,
+            gradients,
+            edge_hog,
+            superpixels,
+            lbp,
+        })
     }
 }

@@ -30,7 +30,12 @@ pub struct NmsOptions {
 
 impl Default for NmsOptions {
     fn default() -> Self {
-        Self { max_pose_error: 0.1, max_iou: 0.5, max_kept: 100, max_overlapping: 1 }
+        Self {
+            max_pose_error: 0.1,
+            max_iou: 0.5,
+            max_kept: 100,
+            max_overlapping: 1,
+        }
     }
 }
 
@@ -57,9 +62,19 @@ pub fn box_iou(a: &[f64; 4], b: &[f64; 4]) -> f64 {
 
 /// The indices of the kept candidates, best first (module docs). `vertices` are the model's
 /// vertices for Eq. 9 (a subsample is fine). NaN scores sort last.
-pub fn non_maximum_suppression(items: &[Scored], vertices: &[Point3], options: &NmsOptions) -> Vec<usize> {
+pub fn non_maximum_suppression(
+    items: &[Scored],
+    vertices: &[Point3],
+    options: &NmsOptions,
+) -> Vec<usize> {
     let mut order: Vec<usize> = (0..items.len()).collect();
-    let key = |i: usize| if items[i].score.is_nan() { f64::NEG_INFINITY } else { items[i].score };
+    let key = |i: usize| {
+        if items[i].score.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            items[i].score
+        }
+    };
     order.sort_by(|&a, &b| key(b).total_cmp(&key(a)).then(a.cmp(&b)));
     let mut kept: Vec<usize> = Vec::new();
     for i in order {
@@ -67,8 +82,14 @@ pub fn non_maximum_suppression(items: &[Scored], vertices: &[Point3], options: &
             break;
         }
         let c = &items[i];
-        let same_pose = kept.iter().any(|&k| pose_error(vertices, &c.candidate.pose, &items[k].candidate.pose) < options.max_pose_error);
-        let overlapping = kept.iter().filter(|&&k| box_iou(&items[k].bbox, &c.bbox) > options.max_iou).count();
+        let same_pose = kept.iter().any(|&k| {
+            pose_error(vertices, &c.candidate.pose, &items[k].candidate.pose)
+                < options.max_pose_error
+        });
+        let overlapping = kept
+            .iter()
+            .filter(|&&k| box_iou(&items[k].bbox, &c.bbox) > options.max_iou)
+            .count();
         let duplicate = same_pose || overlapping >= options.max_overlapping.max(1);
         if !duplicate {
             kept.push(i);
@@ -85,7 +106,14 @@ mod tests {
 
     fn at(x: f64, score: f64, bbox: [f64; 4]) -> Scored {
         let pose = ModelToCamera::new(Matrix3::identity(), Vector3::new(x, 0.0, 5.0)).unwrap();
-        Scored { candidate: Candidate { pose, focal_px: 500.0 }, score, bbox }
+        Scored {
+            candidate: Candidate {
+                pose,
+                focal_px: 500.0,
+            },
+            score,
+            bbox,
+        }
     }
 
     #[test]
@@ -94,17 +122,35 @@ mod tests {
         let items = [
             at(0.0, 1.0, [0.0, 0.0, 10.0, 10.0]),
             at(0.01, 2.0, [50.0, 50.0, 60.0, 60.0]), // near-duplicate pose of 0, better: kept, 0 dropped
-            at(3.0, 0.5, [1.0, 0.0, 11.0, 10.0]),    // far pose but its box overlaps 0's … 0 is gone, kept
-            at(3.0, 0.4, [1.0, 1.0, 11.0, 11.0]),    // same box as 2: dropped
+            at(3.0, 0.5, [1.0, 0.0, 11.0, 10.0]), // far pose but its box overlaps 0's … 0 is gone, kept
+            at(3.0, 0.4, [1.0, 1.0, 11.0, 11.0]), // same box as 2: dropped
             at(-3.0, 0.1, [200.0, 0.0, 210.0, 10.0]),
         ];
-        assert_eq!(non_maximum_suppression(&items, &v, &NmsOptions::default()), vec![1, 2, 4]);
+        assert_eq!(
+            non_maximum_suppression(&items, &v, &NmsOptions::default()),
+            vec![1, 2, 4]
+        );
         // Two per region: 3 still goes (it has 2's pose), 0 by 1's pose; a 3 with its own pose stays.
-        let two = NmsOptions { max_overlapping: 2, ..NmsOptions::default() };
+        let two = NmsOptions {
+            max_overlapping: 2,
+            ..NmsOptions::default()
+        };
         assert_eq!(non_maximum_suppression(&items, &v, &two), vec![1, 2, 4]);
-        let shifted = [items[0], items[1], items[2], at(2.0, 0.4, [1.0, 1.0, 11.0, 11.0]), items[4]];
-        assert_eq!(non_maximum_suppression(&shifted, &v, &NmsOptions::default()), vec![1, 2, 4]);
-        assert_eq!(non_maximum_suppression(&shifted, &v, &two), vec![1, 2, 3, 4]);
+        let shifted = [
+            items[0],
+            items[1],
+            items[2],
+            at(2.0, 0.4, [1.0, 1.0, 11.0, 11.0]),
+            items[4],
+        ];
+        assert_eq!(
+            non_maximum_suppression(&shifted, &v, &NmsOptions::default()),
+            vec![1, 2, 4]
+        );
+        assert_eq!(
+            non_maximum_suppression(&shifted, &v, &two),
+            vec![1, 2, 3, 4]
+        );
         assert!((box_iou(&[0.0, 0.0, 2.0, 2.0], &[1.0, 0.0, 3.0, 2.0]) - 1.0 / 3.0).abs() < 1e-12);
     }
 }

@@ -35,13 +35,13 @@ use nalgebra::{SMatrix, SVector};
 
 use super::ScoreError;
 use super::features::{Candidate, GlobalScorer, window};
-use super::svm::LinearSvm;
 use super::image_side::PhotoFeatures;
+use super::svm::LinearSvm;
 use crate::geometry::camera::Intrinsics;
 use crate::geometry::{Point2, Point3, Vector2, Vector3, exp_so3};
-use crate::model::mesh::Mesh;
 use crate::image::canny::EdgeMap as PixelEdges;
 use crate::image::distance::distance_transform;
+use crate::model::mesh::Mesh;
 use crate::render::{EdgeMap, EdgeOptions, RenderOptions, Renderer};
 
 /// The largest factor by which refinement may change the projected box diagonal (module docs).
@@ -79,7 +79,16 @@ pub struct RefineOptions {
 
 impl Default for RefineOptions {
     fn default() -> Self {
-        Self { refine_focal: false, max_iterations: 30, initial_radius_px: 24.0, final_radius_px: 6.0, radius_decay: 0.8, max_points: 800, silhouette_iterations: 2, min_step: 2e-5 }
+        Self {
+            refine_focal: false,
+            max_iterations: 30,
+            initial_radius_px: 24.0,
+            final_radius_px: 6.0,
+            radius_decay: 0.8,
+            max_points: 800,
+            silhouette_iterations: 2,
+            min_step: 2e-5,
+        }
     }
 }
 
@@ -121,7 +130,12 @@ struct Match {
 
 /// The candidate after the step `delta = (ω, τ, φ)` about the camera-frame centre `centre`
 /// (module docs, step 5); φ is ignored unless `with_focal`.
-pub(crate) fn apply_step(c: &Candidate, centre: &Vector3, delta: &[f64; 7], with_focal: bool) -> Candidate {
+pub(crate) fn apply_step(
+    c: &Candidate,
+    centre: &Vector3,
+    delta: &[f64; 7],
+    with_focal: bool,
+) -> Candidate {
     let r = exp_so3(&Vector3::new(delta[0], delta[1], delta[2]));
     let tau = Vector3::new(delta[3], delta[4], delta[5]);
     let mut out = *c;
@@ -135,7 +149,13 @@ pub(crate) fn apply_step(c: &Candidate, centre: &Vector3, delta: &[f64; 7], with
 
 /// The residual `nᵀ(π(X) − e)` of a camera-frame point and its Jacobian with respect to
 /// `δ = (ω, τ, φ)` at δ = 0 (module docs): `∂X/∂ω = −[X − c]×`, `∂X/∂τ = I`, `∂π/∂φ = π − (cx, cy)`.
-pub(crate) fn residual_jacobian(x: &Point3, centre: &Vector3, k: &Intrinsics, edge: &Point2, normal: &Vector2) -> (f64, [f64; 7]) {
+pub(crate) fn residual_jacobian(
+    x: &Point3,
+    centre: &Vector3,
+    k: &Intrinsics,
+    edge: &Point2,
+    normal: &Vector2,
+) -> (f64, [f64; 7]) {
     let f = k.focal_px;
     let p = k.project_unchecked(x);
     let r = normal.dot(&(p - edge));
@@ -182,7 +202,13 @@ fn edge_normal(edges: &EdgeMap, x: u32, y: u32) -> Option<Vector2> {
     if !(lmax > 2.0 * lmin.max(0.0)) {
         return None;
     }
-    let v = if sxy.abs() > 1e-12 { Vector2::new(sxy, lmin - sxx) } else if sxx <= syy { Vector2::new(1.0, 0.0) } else { Vector2::new(0.0, 1.0) };
+    let v = if sxy.abs() > 1e-12 {
+        Vector2::new(sxy, lmin - sxx)
+    } else if sxx <= syy {
+        Vector2::new(1.0, 0.0)
+    } else {
+        Vector2::new(0.0, 1.0)
+    };
     let len = v.norm();
     (len > 0.0).then(|| v / len)
 }
@@ -192,12 +218,31 @@ fn edge_normal(edges: &EdgeMap, x: u32, y: u32) -> Option<Vector2> {
 /// unit photo gradient there: the 1-D search of model-based edge tracking (Harris's RAPiD,
 /// Drummond–Cipolla), which skips over nearer edges of another direction (texture, clutter) instead
 /// of matching them.
-fn search_along_normal(photo: &PhotoFeatures, pixel: &Point2, rn: &Vector2, radius: f64) -> Option<(Point2, Vector2)> {
-    search_edges_along(&photo.edges, &photo.gradients.gx, &photo.gradients.gy, pixel, rn, radius)
+fn search_along_normal(
+    photo: &PhotoFeatures,
+    pixel: &Point2,
+    rn: &Vector2,
+    radius: f64,
+) -> Option<(Point2, Vector2)> {
+    search_edges_along(
+        &photo.edges,
+        &photo.gradients.gx,
+        &photo.gradients.gy,
+        pixel,
+        rn,
+        radius,
+    )
 }
 
 /// [`search_along_normal`] over an edge map and its gradient images.
-fn search_edges_along(edges: &PixelEdges, gxs: &[f32], gys: &[f32], pixel: &Point2, rn: &Vector2, radius: f64) -> Option<(Point2, Vector2)> {
+fn search_edges_along(
+    edges: &PixelEdges,
+    gxs: &[f32],
+    gys: &[f32],
+    pixel: &Point2,
+    rn: &Vector2,
+    radius: f64,
+) -> Option<(Point2, Vector2)> {
     let (w, h) = (edges.width as i64, edges.height as i64);
     let steps = radius.ceil() as i64;
     let probe = |t: f64| -> Option<(Point2, Vector2)> {
@@ -207,13 +252,17 @@ fn search_edges_along(edges: &PixelEdges, gxs: &[f32], gys: &[f32], pixel: &Poin
             return None;
         }
         let gi = (qy * w + qx) as usize;
-        let (gx, gy) = (gxs.get(gi).copied().unwrap_or(0.0) as f64, gys.get(gi).copied().unwrap_or(0.0) as f64);
+        let (gx, gy) = (
+            gxs.get(gi).copied().unwrap_or(0.0) as f64,
+            gys.get(gi).copied().unwrap_or(0.0) as f64,
+        );
         let gn = (gx * gx + gy * gy).sqrt();
         if !(gn > 1e-6) {
             return None;
         }
         let g = Vector2::new(gx / gn, gy / gn);
-        (g.dot(rn).abs() >= MIN_NORMAL_COS).then(|| (Intrinsics::pixel_centre(qx as u32, qy as u32), g))
+        (g.dot(rn).abs() >= MIN_NORMAL_COS)
+            .then(|| (Intrinsics::pixel_centre(qx as u32, qy as u32), g))
     };
     if let Some(hit) = probe(0.0) {
         return Some(hit);
@@ -235,11 +284,22 @@ fn huber(r: f64) -> f64 {
 /// The truncated symmetric chamfer (Eq. 8, one τ = `tau` pixels) between all rendered edges of `c`
 /// and the photo's edges inside the candidate's window, or `None` when nothing renders. Symmetric,
 /// because the one-sided term alone rewards poses whose edges shrink onto a few photo edges.
-fn full_cost(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, tau: f32) -> Option<f64> {
+fn full_cost(
+    renderer: &mut Renderer,
+    mesh: &Mesh,
+    photo: &PhotoFeatures,
+    c: &Candidate,
+    tau: f32,
+) -> Option<f64> {
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
     let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
-    edges_cost(&render.edge_map(&EdgeOptions::default()), render.origin, photo, tau)
+    edges_cost(
+        &render.edge_map(&EdgeOptions::default()),
+        render.origin,
+        photo,
+        tau,
+    )
 }
 
 /// [`full_cost`] of a render's edge map (all kinds, [`EdgeOptions::default`]) with its origin in
@@ -250,7 +310,11 @@ fn edges_cost(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeatures, tau: f32
     if px.is_empty() {
         return None;
     }
-    let a = px.iter().map(|&[x, y]| photo.distance.dist(x + ox, y + oy).min(tau) as f64).sum::<f64>() / px.len() as f64;
+    let a = px
+        .iter()
+        .map(|&[x, y]| photo.distance.dist(x + ox, y + oy).min(tau) as f64)
+        .sum::<f64>()
+        / px.len() as f64;
     // The photo-to-render term through the distance transform of the rendered edges at half
     // resolution (a cell is an edge when one of its 2 × 2 pixels is; distances within 1.5 px of the
     // full resolution's): a quarter of the work, and this cost only ranks the iterates.
@@ -276,44 +340,87 @@ fn edges_cost(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeatures, tau: f32
 /// creases, depth edges) that have a photo edge within `radius_px` whose gradient direction agrees
 /// with the rendered edge's normal (|cos| ≥ [`MIN_NORMAL_COS`]); rendered pixels without a defined
 /// normal (corners) are skipped. `None` when nothing renders.
-pub fn oriented_coverage(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radius_px: f32) -> Option<f64> {
+pub fn oriented_coverage(
+    renderer: &mut Renderer,
+    mesh: &Mesh,
+    photo: &PhotoFeatures,
+    c: &Candidate,
+    radius_px: f32,
+) -> Option<f64> {
     oriented_coverages(renderer, mesh, photo, c, &[radius_px]).map(|v| v[0])
 }
 
 /// [`oriented_coverage`] for several radii from one render.
-pub fn oriented_coverages(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radii_px: &[f32]) -> Option<Vec<f64>> {
+pub fn oriented_coverages(
+    renderer: &mut Renderer,
+    mesh: &Mesh,
+    photo: &PhotoFeatures,
+    c: &Candidate,
+    radii_px: &[f32],
+) -> Option<Vec<f64>> {
     let (hits, n) = oriented_coverage_counts(renderer, mesh, photo, c, radii_px)?;
     Some(hits.iter().map(|&h| h as f64 / n as f64).collect())
 }
 
 /// The counts behind [`oriented_coverages`]: covered rendered edge pixels per radius, and the
 /// rendered edge pixels with a defined normal (at least one). `None` when nothing renders.
-pub fn oriented_coverage_counts(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, c: &Candidate, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
+pub fn oriented_coverage_counts(
+    renderer: &mut Renderer,
+    mesh: &Mesh,
+    photo: &PhotoFeatures,
+    c: &Candidate,
+    radii_px: &[f32],
+) -> Option<(Vec<usize>, usize)> {
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
-    render_coverage_counts(renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi)), photo, radii_px)
+    render_coverage_counts(
+        renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi)),
+        photo,
+        radii_px,
+    )
 }
 
 /// [`oriented_coverage_counts`] of a render already made (over the candidate's window).
-pub fn render_coverage_counts(render: &crate::render::Render, photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
-    edges_coverage_counts(&render.edge_map(&EdgeOptions::default()), render.origin, photo, radii_px)
+pub fn render_coverage_counts(
+    render: &crate::render::Render,
+    photo: &PhotoFeatures,
+    radii_px: &[f32],
+) -> Option<(Vec<usize>, usize)> {
+    edges_coverage_counts(
+        &render.edge_map(&EdgeOptions::default()),
+        render.origin,
+        photo,
+        radii_px,
+    )
 }
 
 /// [`render_coverage_counts`] over the rendered edges of the kinds `options` draws only.
-pub fn render_coverage_counts_of(render: &crate::render::Render, options: &EdgeOptions, photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
+pub fn render_coverage_counts_of(
+    render: &crate::render::Render,
+    options: &EdgeOptions,
+    photo: &PhotoFeatures,
+    radii_px: &[f32],
+) -> Option<(Vec<usize>, usize)> {
     edges_coverage_counts(&render.edge_map(options), render.origin, photo, radii_px)
 }
 
 /// The rendered edge pixels (all kinds) of `render` with a defined normal, in photo pixels, each with
 /// whether it is covered within `radius_px` as [`oriented_coverage`] counts it.
-pub fn render_covered_pixels(render: &crate::render::Render, photo: &PhotoFeatures, radius_px: f32) -> Vec<([u32; 2], bool)> {
+pub fn render_covered_pixels(
+    render: &crate::render::Render,
+    photo: &PhotoFeatures,
+    radius_px: f32,
+) -> Vec<([u32; 2], bool)> {
     let edges = render.edge_map(&EdgeOptions::default());
     let [ox, oy] = render.origin;
     let mut out = Vec::new();
     for [x, y] in edges.pixels() {
-        let Some(rn) = edge_normal(&edges, x, y) else { continue };
+        let Some(rn) = edge_normal(&edges, x, y) else {
+            continue;
+        };
         let (ix, iy) = (x + ox, y + oy);
-        let covered = photo.distance.dist(ix, iy) <= radius_px && nearest_edge_agrees(photo, ix, iy, rn);
+        let covered =
+            photo.distance.dist(ix, iy) <= radius_px && nearest_edge_agrees(photo, ix, iy, rn);
         out.push(([ix, iy], covered));
     }
     out
@@ -322,20 +429,32 @@ pub fn render_covered_pixels(render: &crate::render::Render, photo: &PhotoFeatur
 /// Whether the photo edge nearest to photo pixel (ix, iy) has a gradient along the rendered edge's
 /// normal `rn` (|cos| ≥ [`MIN_NORMAL_COS`]): the orientation test of [`oriented_coverage`].
 fn nearest_edge_agrees(photo: &PhotoFeatures, ix: u32, iy: u32, rn: Vector2) -> bool {
-    let Some((ex, ey)) = photo.distance.nearest_edge(ix, iy) else { return false };
+    let Some((ex, ey)) = photo.distance.nearest_edge(ix, iy) else {
+        return false;
+    };
     let gi = (ey * photo.width + ex) as usize;
-    let (gx, gy) = (photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64, photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64);
+    let (gx, gy) = (
+        photo.gradients.gx.get(gi).copied().unwrap_or(0.0) as f64,
+        photo.gradients.gy.get(gi).copied().unwrap_or(0.0) as f64,
+    );
     let gn = (gx * gx + gy * gy).sqrt();
     gn > 1e-6 && (rn.x * gx + rn.y * gy).abs() / gn >= MIN_NORMAL_COS
 }
 
 /// [`render_coverage_counts`] of a render's edge map (all kinds) with its origin in the photo.
-fn edges_coverage_counts(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeatures, radii_px: &[f32]) -> Option<(Vec<usize>, usize)> {
+fn edges_coverage_counts(
+    edges: &EdgeMap,
+    origin: [u32; 2],
+    photo: &PhotoFeatures,
+    radii_px: &[f32],
+) -> Option<(Vec<usize>, usize)> {
     let [ox, oy] = origin;
     let mut hits = vec![0usize; radii_px.len()];
     let mut n = 0usize;
     for [x, y] in edges.pixels() {
-        let Some(rn) = edge_normal(edges, x, y) else { continue };
+        let Some(rn) = edge_normal(edges, x, y) else {
+            continue;
+        };
         n += 1;
         let (ix, iy) = (x + ox, y + oy);
         let d = photo.distance.dist(ix, iy);
@@ -354,7 +473,13 @@ fn edges_coverage_counts(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeature
 }
 
 /// Refines `start` on the photo's edges (module docs), all iterations at once.
-pub fn refine_pose(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions) -> Result<RefineOutcome, ScoreError> {
+pub fn refine_pose(
+    renderer: &mut Renderer,
+    mesh: &Mesh,
+    photo: &PhotoFeatures,
+    start: &Candidate,
+    options: &RefineOptions,
+) -> Result<RefineOutcome, ScoreError> {
     let mut r = Refiner::new(mesh, photo, start, options)?;
     while !r.step(renderer, mesh, photo)? {}
     Ok(r.finish(renderer, mesh, photo))
@@ -377,7 +502,14 @@ pub struct QuickRefine {
 /// the per-iterate chamfer of [`refine_pose`] (the caller compares the start and the end by their
 /// edge coverage at `radii_px`, both measured here: the start's from the first iteration's render),
 /// so `options.max_iterations` + 1 renders in all.
-pub fn quick_refine(renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions, radii_px: &'static [f32]) -> Result<QuickRefine, ScoreError> {
+pub fn quick_refine(
+    renderer: &mut Renderer,
+    mesh: &Mesh,
+    photo: &PhotoFeatures,
+    start: &Candidate,
+    options: &RefineOptions,
+    radii_px: &'static [f32],
+) -> Result<QuickRefine, ScoreError> {
     let mut r = Refiner::quick(mesh, photo, start, options, radii_px)?;
     while !r.step(renderer, mesh, photo)? {}
     Ok(r.finish_quick(renderer, mesh, photo))
@@ -407,7 +539,12 @@ pub struct Refiner {
 
 impl Refiner {
     /// A refinement of `start` (the start's cost is measured by the first [`Self::step`]).
-    pub fn new(mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions) -> Result<Self, ScoreError> {
+    pub fn new(
+        mesh: &Mesh,
+        photo: &PhotoFeatures,
+        start: &Candidate,
+        options: &RefineOptions,
+    ) -> Result<Self, ScoreError> {
         start.camera(photo.width, photo.height)?;
         let tau = options.initial_radius_px as f32;
         Ok(Self {
@@ -422,7 +559,11 @@ impl Refiner {
             start_diagonal: diagonal(mesh, start, photo.width, photo.height).unwrap_or(0.0),
             termination: None,
             iterations: 0,
-            edges: EdgeMap { width: 0, height: 0, data: Vec::new() },
+            edges: EdgeMap {
+                width: 0,
+                height: 0,
+                data: Vec::new(),
+            },
             matches: Vec::new(),
             quick: None,
             start_counts: None,
@@ -431,7 +572,13 @@ impl Refiner {
 
     /// [`quick_refine`] one iteration per [`Self::step`] (the session's screening, so that no
     /// slice holds all its renders); end it with [`Self::finish_quick`].
-    pub fn quick(mesh: &Mesh, photo: &PhotoFeatures, start: &Candidate, options: &RefineOptions, radii_px: &'static [f32]) -> Result<Self, ScoreError> {
+    pub fn quick(
+        mesh: &Mesh,
+        photo: &PhotoFeatures,
+        start: &Candidate,
+        options: &RefineOptions,
+        radii_px: &'static [f32],
+    ) -> Result<Self, ScoreError> {
         let mut r = Self::new(mesh, photo, start, options)?;
         r.quick = Some(radii_px);
         Ok(r)
@@ -439,21 +586,35 @@ impl Refiner {
 
     /// The outcome of a [`Self::quick`] refinement (after [`Self::step`] returned true): one more
     /// render, for the end's coverage, when the end is a new local pose.
-    pub fn finish_quick(mut self, renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures) -> QuickRefine {
+    pub fn finish_quick(
+        mut self,
+        renderer: &mut Renderer,
+        mesh: &Mesh,
+        photo: &PhotoFeatures,
+    ) -> QuickRefine {
         let start_counts = self.start_counts.take();
         let (start, end) = (self.start, self.current);
         let radii = self.quick.unwrap_or(&[]);
         if end == start || !self.local(mesh, &end, photo.width, photo.height) {
-            return QuickRefine { end_counts: start_counts.clone(), start_counts, end: start };
+            return QuickRefine {
+                end_counts: start_counts.clone(),
+                start_counts,
+                end: start,
+            };
         }
         let end_counts = oriented_coverage_counts(renderer, mesh, photo, &end, radii);
-        QuickRefine { start_counts, end, end_counts }
+        QuickRefine {
+            start_counts,
+            end,
+            end_counts,
+        }
     }
 
     /// Whether `c` stays local: its projected diagonal within [`MAX_SIZE_CHANGE`] of the start's.
     fn local(&self, mesh: &Mesh, c: &Candidate, w: u32, h: u32) -> bool {
         let d0 = self.start_diagonal;
-        diagonal(mesh, c, w, h).is_some_and(|d| d <= d0 * MAX_SIZE_CHANGE && d * MAX_SIZE_CHANGE >= d0)
+        diagonal(mesh, c, w, h)
+            .is_some_and(|d| d <= d0 * MAX_SIZE_CHANGE && d * MAX_SIZE_CHANGE >= d0)
     }
 
     /// Whether the refinement has stopped.
@@ -483,7 +644,12 @@ impl Refiner {
     }
 
     /// One render–match–solve iteration; true when the refinement has stopped.
-    pub fn step(&mut self, renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures) -> Result<bool, ScoreError> {
+    pub fn step(
+        &mut self,
+        renderer: &mut Renderer,
+        mesh: &Mesh,
+        photo: &PhotoFeatures,
+    ) -> Result<bool, ScoreError> {
         if self.termination.is_some() {
             return Ok(true);
         }
@@ -523,7 +689,14 @@ impl Refiner {
         // Coarse to fine: the silhouette alone first (unambiguous), then creases and depth edges.
         let silhouette_only = it < options.silhouette_iterations;
         if silhouette_only {
-            render.edge_map_into(&EdgeOptions { creases: false, depth: false, ..EdgeOptions::default() }, &mut self.edges);
+            render.edge_map_into(
+                &EdgeOptions {
+                    creases: false,
+                    depth: false,
+                    ..EdgeOptions::default()
+                },
+                &mut self.edges,
+            );
         }
         let edges = &self.edges;
         let pixels = edges.pixels();
@@ -538,11 +711,21 @@ impl Refiner {
         let matches = &mut self.matches;
         matches.clear();
         for &[x, y] in pixels.iter().step_by(stride) {
-            let Some(z) = render.depth_at(x, y) else { continue };
-            let Some(rn) = edge_normal(edges, x, y) else { continue };
+            let Some(z) = render.depth_at(x, y) else {
+                continue;
+            };
+            let Some(rn) = edge_normal(edges, x, y) else {
+                continue;
+            };
             let pixel = Intrinsics::pixel_centre(x + ox, y + oy);
-            let Some((edge, normal)) = search_along_normal(photo, &pixel, &rn, radius) else { continue };
-            matches.push(Match { x_cam: k.back_project(&pixel, z as f64), edge, normal });
+            let Some((edge, normal)) = search_along_normal(photo, &pixel, &rn, radius) else {
+                continue;
+            };
+            matches.push(Match {
+                x_cam: k.back_project(&pixel, z as f64),
+                edge,
+                normal,
+            });
         }
         if matches.len() < 12 {
             return self.stop(Termination::TooFewMatches);
@@ -553,7 +736,10 @@ impl Refiner {
         let n_params = if options.refine_focal { 7 } else { 6 };
         let centre = current.pose.apply(&centre_model).coords;
         let robust_cost = |cand: &Candidate| -> f64 {
-            let kk = Intrinsics { focal_px: cand.focal_px, ..k };
+            let kk = Intrinsics {
+                focal_px: cand.focal_px,
+                ..k
+            };
             matches
                 .iter()
                 .map(|m| {
@@ -563,7 +749,11 @@ impl Refiner {
                         return HUBER_PX * 100.0;
                     }
                     let r = m.normal.dot(&(kk.project_unchecked(&xp) - m.edge)).abs();
-                    if r <= HUBER_PX { 0.5 * r * r } else { HUBER_PX * (r - 0.5 * HUBER_PX) }
+                    if r <= HUBER_PX {
+                        0.5 * r * r
+                    } else {
+                        HUBER_PX * (r - 0.5 * HUBER_PX)
+                    }
                 })
                 .sum()
         };
@@ -603,7 +793,8 @@ impl Refiner {
             let next = apply_step(&current, &centre, &delta, options.refine_focal);
             if robust_cost(&next) < e0 {
                 let size = (delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2]).sqrt()
-                    + (delta[3] * delta[3] + delta[4] * delta[4] + delta[5] * delta[5]).sqrt() / centre.z.abs().max(1e-9)
+                    + (delta[3] * delta[3] + delta[4] * delta[4] + delta[5] * delta[5]).sqrt()
+                        / centre.z.abs().max(1e-9)
                     + delta[6].abs();
                 moved = Some((next, size));
                 break;
@@ -627,7 +818,12 @@ impl Refiner {
 
     /// The outcome: the best iterate (module docs). Call after [`Self::step`] returned true (or to
     /// stop early).
-    pub fn finish(mut self, renderer: &mut Renderer, mesh: &Mesh, photo: &PhotoFeatures) -> RefineOutcome {
+    pub fn finish(
+        mut self,
+        renderer: &mut Renderer,
+        mesh: &Mesh,
+        photo: &PhotoFeatures,
+    ) -> RefineOutcome {
         let (w, h) = (photo.width, photo.height);
         let current = self.current;
         // Score the last iterate too.
@@ -638,10 +834,17 @@ impl Refiner {
             self.best = Some((cost, current));
         }
         if self.best.is_none() {
-            self.best = full_cost(renderer, mesh, photo, &self.start, self.tau).map(|c| (c, self.start));
+            self.best =
+                full_cost(renderer, mesh, photo, &self.start, self.tau).map(|c| (c, self.start));
         }
         let (cost_after, candidate) = self.best.unwrap_or((f64::NAN, self.start));
-        RefineOutcome { candidate, cost_before: self.cost_before, cost_after, iterations: self.iterations, termination: self.termination.unwrap_or(Termination::MaxIterations) }
+        RefineOutcome {
+            candidate,
+            cost_before: self.cost_before,
+            cost_after,
+            iterations: self.iterations,
+            termination: self.termination.unwrap_or(Termination::MaxIterations),
+        }
     }
 }
 
@@ -696,21 +899,37 @@ mod tests {
         }
         let edges = PixelEdges::from_raw(w, h, data).unwrap();
         let from = Point2::new(26.5, 20.5);
-        let (edge, normal) = search_edges_along(&edges, &gx, &gy, &from, &Vector2::new(1.0, 0.0), 24.0).expect("the vertical edge");
+        let (edge, normal) =
+            search_edges_along(&edges, &gx, &gy, &from, &Vector2::new(1.0, 0.0), 24.0)
+                .expect("the vertical edge");
         assert_eq!((edge.x, edge.y), (40.5, 20.5));
         assert_eq!((normal.x, normal.y), (-1.0, 0.0));
         // Along the vertical, the horizontal edge is the match (from below: the search goes both ways).
-        let (edge, _) = search_edges_along(&edges, &gx, &gy, &Point2::new(30.5, 26.5), &Vector2::new(0.0, 1.0), 24.0).expect("the horizontal edge");
+        let (edge, _) = search_edges_along(
+            &edges,
+            &gx,
+            &gy,
+            &Point2::new(30.5, 26.5),
+            &Vector2::new(0.0, 1.0),
+            24.0,
+        )
+        .expect("the horizontal edge");
         assert_eq!((edge.x, edge.y), (30.5, 20.5));
         // Nothing within a radius that does not reach the vertical edge.
-        assert!(search_edges_along(&edges, &gx, &gy, &from, &Vector2::new(1.0, 0.0), 12.0).is_none());
+        assert!(
+            search_edges_along(&edges, &gx, &gy, &from, &Vector2::new(1.0, 0.0), 12.0).is_none()
+        );
     }
 
     #[test]
     fn jacobian_matches_finite_differences() {
         let k = Intrinsics::new(650.0, 640, 480).unwrap();
-        let pose = ModelToCamera::new(exp_so3(&V3::new(0.2, -0.4, 0.1)), V3::new(0.1, -0.05, 2.5)).unwrap();
-        let cand = Candidate { pose, focal_px: k.focal_px };
+        let pose = ModelToCamera::new(exp_so3(&V3::new(0.2, -0.4, 0.1)), V3::new(0.1, -0.05, 2.5))
+            .unwrap();
+        let cand = Candidate {
+            pose,
+            focal_px: k.focal_px,
+        };
         let xm = Point3::new(0.2, 0.3, -0.1);
         let centre = pose.apply(&Point3::new(0.0, 0.2, 0.0)).coords;
         let edge = Point2::new(300.0, 200.0);
@@ -719,7 +938,10 @@ mod tests {
         let (r0, j) = residual_jacobian(&x, &centre, &k, &edge, &normal);
         let res = |d: &[f64; 7]| {
             let c = apply_step(&cand, &centre, d, true);
-            let kk = Intrinsics { focal_px: c.focal_px, ..k };
+            let kk = Intrinsics {
+                focal_px: c.focal_px,
+                ..k
+            };
             normal.dot(&(kk.project_unchecked(&c.pose.apply(&xm)) - edge))
         };
         assert!((res(&[0.0; 7]) - r0).abs() < 1e-9);
@@ -729,7 +951,11 @@ mod tests {
             a[i] = h;
             b[i] = -h;
             let num = (res(&a) - res(&b)) / (2.0 * h);
-            assert!((num - j[i]).abs() < 1e-4 * (1.0 + num.abs()), "parameter {i}: numeric {num}, analytic {}", j[i]);
+            assert!(
+                (num - j[i]).abs() < 1e-4 * (1.0 + num.abs()),
+                "parameter {i}: numeric {num}, analytic {}",
+                j[i]
+            );
         }
         let _ = Matrix3::identity();
     }

@@ -36,7 +36,13 @@ pub struct SvmParams {
 
 impl Default for SvmParams {
     fn default() -> Self {
-        Self { c: 1.0, balance: true, max_epochs: 1000, tolerance: 0.01, seed: 1 }
+        Self {
+            c: 1.0,
+            balance: true,
+            max_epochs: 1000,
+            tolerance: 0.01,
+            seed: 1,
+        }
     }
 }
 
@@ -77,7 +83,8 @@ impl LinearSvm {
 
     /// Parses and checks the JSON form (all vectors the same length, every number finite).
     pub fn from_json(text: &str) -> Result<Self, ScoreError> {
-        let s: Self = serde_json::from_str(text).map_err(|e| ScoreError::BadWeights(e.to_string()))?;
+        let s: Self =
+            serde_json::from_str(text).map_err(|e| ScoreError::BadWeights(e.to_string()))?;
         let n = s.weights.len();
         if s.mean.len() != n || s.scale.len() != n || s.names.len() != n {
             return Err(ScoreError::BadWeights(format!(
@@ -88,9 +95,16 @@ impl LinearSvm {
                 n
             )));
         }
-        let finite = s.mean.iter().chain(&s.weights).chain(std::iter::once(&s.bias)).all(|v| v.is_finite());
+        let finite = s
+            .mean
+            .iter()
+            .chain(&s.weights)
+            .chain(std::iter::once(&s.bias))
+            .all(|v| v.is_finite());
         if !finite || !s.scale.iter().all(|v| v.is_finite() && *v > 0.0) {
-            return Err(ScoreError::BadWeights("a weight, mean or scale is not finite (or a scale is not positive)".into()));
+            return Err(ScoreError::BadWeights(
+                "a weight, mean or scale is not finite (or a scale is not positive)".into(),
+            ));
         }
         Ok(s)
     }
@@ -103,33 +117,63 @@ impl LinearSvm {
     /// `wᵀ z(x) + b`, higher is better.
     pub fn score(&self, x: &[f64]) -> Result<f64, ScoreError> {
         if x.len() != self.weights.len() {
-            return Err(ScoreError::Dimension { expected: self.weights.len(), got: x.len() });
+            return Err(ScoreError::Dimension {
+                expected: self.weights.len(),
+                got: x.len(),
+            });
         }
-        Ok(self.bias + x.iter().zip(&self.mean).zip(&self.scale).zip(&self.weights).map(|(((v, m), s), w)| w * (v - m) / s).sum::<f64>())
+        Ok(self.bias
+            + x.iter()
+                .zip(&self.mean)
+                .zip(&self.scale)
+                .zip(&self.weights)
+                .map(|(((v, m), s), w)| w * (v - m) / s)
+                .sum::<f64>())
     }
 
     /// Trains on rows `x` (one feature vector each) with labels `y` (true = positive).
-    pub fn fit(x: &[Vec<f64>], y: &[bool], names: &[&str], params: &SvmParams) -> Result<Self, ScoreError> {
+    pub fn fit(
+        x: &[Vec<f64>],
+        y: &[bool],
+        names: &[&str],
+        params: &SvmParams,
+    ) -> Result<Self, ScoreError> {
         let d = names.len();
         if x.len() != y.len() || x.is_empty() {
-            return Err(ScoreError::BadTraining(format!("{} rows and {} labels", x.len(), y.len())));
+            return Err(ScoreError::BadTraining(format!(
+                "{} rows and {} labels",
+                x.len(),
+                y.len()
+            )));
         }
         if let Some(r) = x.iter().find(|r| r.len() != d) {
-            return Err(ScoreError::Dimension { expected: d, got: r.len() });
+            return Err(ScoreError::Dimension {
+                expected: d,
+                got: r.len(),
+            });
         }
         if x.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(ScoreError::BadTraining("a feature value is not finite".into()));
+            return Err(ScoreError::BadTraining(
+                "a feature value is not finite".into(),
+            ));
         }
         let n_pos = y.iter().filter(|&&v| v).count();
         let n_neg = y.len() - n_pos;
         if n_pos == 0 || n_neg == 0 {
-            return Err(ScoreError::BadTraining(format!("{n_pos} positives and {n_neg} negatives; both classes are needed")));
+            return Err(ScoreError::BadTraining(format!(
+                "{n_pos} positives and {n_neg} negatives; both classes are needed"
+            )));
         }
         if !(params.c > 0.0 && params.c.is_finite()) {
-            return Err(ScoreError::BadTraining(format!("C must be positive and finite (got {})", params.c)));
+            return Err(ScoreError::BadTraining(format!(
+                "C must be positive and finite (got {})",
+                params.c
+            )));
         }
         let n = x.len() as f64;
-        let mean: Vec<f64> = (0..d).map(|k| x.iter().map(|r| r[k]).sum::<f64>() / n).collect();
+        let mean: Vec<f64> = (0..d)
+            .map(|k| x.iter().map(|r| r[k]).sum::<f64>() / n)
+            .collect();
         let scale: Vec<f64> = (0..d)
             .map(|k| {
                 let v = x.iter().map(|r| (r[k] - mean[k]).powi(2)).sum::<f64>() / n;
@@ -137,8 +181,22 @@ impl LinearSvm {
             })
             .collect();
         // Standardised rows with the constant 1 appended for the bias.
-        let z: Vec<Vec<f64>> = x.iter().map(|r| r.iter().zip(&mean).zip(&scale).map(|((v, m), s)| (v - m) / s).chain(std::iter::once(1.0)).collect()).collect();
-        let (c_pos, c_neg) = if params.balance { (params.c * n_neg as f64 / n_pos as f64, params.c) } else { (params.c, params.c) };
+        let z: Vec<Vec<f64>> = x
+            .iter()
+            .map(|r| {
+                r.iter()
+                    .zip(&mean)
+                    .zip(&scale)
+                    .map(|((v, m), s)| (v - m) / s)
+                    .chain(std::iter::once(1.0))
+                    .collect()
+            })
+            .collect();
+        let (c_pos, c_neg) = if params.balance {
+            (params.c * n_neg as f64 / n_pos as f64, params.c)
+        } else {
+            (params.c, params.c)
+        };
         let ys: Vec<f64> = y.iter().map(|&v| if v { 1.0 } else { -1.0 }).collect();
         let upper: Vec<f64> = y.iter().map(|&v| if v { c_pos } else { c_neg }).collect();
         let qii: Vec<f64> = z.iter().map(|r| r.iter().map(|v| v * v).sum()).collect();
@@ -154,7 +212,13 @@ impl LinearSvm {
             for &i in &order {
                 // Hsieh et al. 2008, Algorithm 1: G = y_i wᵀx_i − 1, projected onto [0, U].
                 let g = ys[i] * z[i].iter().zip(&w).map(|(a, b)| a * b).sum::<f64>() - 1.0;
-                let pg = if alpha[i] == 0.0 { g.min(0.0) } else if alpha[i] == upper[i] { g.max(0.0) } else { g };
+                let pg = if alpha[i] == 0.0 {
+                    g.min(0.0)
+                } else if alpha[i] == upper[i] {
+                    g.max(0.0)
+                } else {
+                    g
+                };
                 pg_max = pg_max.max(pg);
                 pg_min = pg_min.min(pg);
                 if pg.abs() > 1e-12 && qii[i] > 0.0 {
@@ -171,7 +235,15 @@ impl LinearSvm {
             }
         }
         let bias = w.pop().unwrap_or(0.0);
-        Ok(Self { names: names.iter().map(|s| s.to_string()).collect(), mean, scale, weights: w, bias, c: params.c, note: String::new() })
+        Ok(Self {
+            names: names.iter().map(|s| s.to_string()).collect(),
+            mean,
+            scale,
+            weights: w,
+            bias,
+            c: params.c,
+            note: String::new(),
+        })
     }
 }
 
@@ -186,7 +258,11 @@ mod tests {
         let mut rng = Pcg32::new(3, 9);
         let (mut x, mut y) = (Vec::new(), Vec::new());
         while x.len() < 400 {
-            let (a, b, c) = (rng.uniform(-1.0, 2.0), rng.uniform(-1.0, 2.0), rng.uniform(-1.0, 1.0));
+            let (a, b, c) = (
+                rng.uniform(-1.0, 2.0),
+                rng.uniform(-1.0, 2.0),
+                rng.uniform(-1.0, 1.0),
+            );
             let m = a + b - 1.0;
             if m.abs() < 0.1 {
                 continue; // a margin
@@ -194,11 +270,26 @@ mod tests {
             x.push(vec![a, 1000.0 * b, c, 7.0]);
             y.push(m > 0.0);
         }
-        let svm = LinearSvm::fit(&x, &y, &["a", "b", "c", "k"], &SvmParams::default().c(100.0)).unwrap();
-        let correct = x.iter().zip(&y).filter(|(r, l)| (svm.score(r).unwrap() > 0.0) == **l).count();
+        let svm = LinearSvm::fit(
+            &x,
+            &y,
+            &["a", "b", "c", "k"],
+            &SvmParams::default().c(100.0),
+        )
+        .unwrap();
+        let correct = x
+            .iter()
+            .zip(&y)
+            .filter(|(r, l)| (svm.score(r).unwrap() > 0.0) == **l)
+            .count();
         assert_eq!(correct, x.len(), "a separable set must be separated");
         // The learnt direction in raw units is close to (1, 1/1000, 0).
-        let raw: Vec<f64> = svm.weights.iter().zip(&svm.scale).map(|(w, s)| w / s).collect();
+        let raw: Vec<f64> = svm
+            .weights
+            .iter()
+            .zip(&svm.scale)
+            .map(|(w, s)| w / s)
+            .collect();
         assert!((raw[1] * 1000.0 / raw[0] - 1.0).abs() < 0.2, "{raw:?}");
         assert!(raw[2].abs() < 0.2 * raw[0].abs(), "{raw:?}");
         assert_eq!(raw[3], 0.0);
@@ -206,18 +297,34 @@ mod tests {
         let back = LinearSvm::from_json(&svm.to_json()).unwrap();
         // serde_json parses floats to within an ulp (no `float_roundtrip` feature).
         assert_eq!(back.names, svm.names);
-        for (a, b) in back.weights.iter().chain(&back.mean).zip(svm.weights.iter().chain(&svm.mean)) {
+        for (a, b) in back
+            .weights
+            .iter()
+            .chain(&back.mean)
+            .zip(svm.weights.iter().chain(&svm.mean))
+        {
             assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()));
         }
         assert!(LinearSvm::shipped().is_ok());
-        assert!(matches!(svm.score(&[1.0]), Err(ScoreError::Dimension { .. })));
+        assert!(matches!(
+            svm.score(&[1.0]),
+            Err(ScoreError::Dimension { .. })
+        ));
     }
 
     #[test]
     fn refuses_one_class_and_bad_files() {
         let x = vec![vec![1.0], vec![2.0]];
-        assert!(matches!(LinearSvm::fit(&x, &[true, true], &["a"], &SvmParams::default()), Err(ScoreError::BadTraining(_))));
-        assert!(LinearSvm::from_json("{\"names\":[\"a\"],\"mean\":[0],\"scale\":[0],\"weights\":[1],\"bias\":0,\"c\":1}").is_err());
+        assert!(matches!(
+            LinearSvm::fit(&x, &[true, true], &["a"], &SvmParams::default()),
+            Err(ScoreError::BadTraining(_))
+        ));
+        assert!(
+            LinearSvm::from_json(
+                "{\"names\":[\"a\"],\"mean\":[0],\"scale\":[0],\"weights\":[1],\"bias\":0,\"c\":1}"
+            )
+            .is_err()
+        );
         assert!(LinearSvm::from_json("not json").is_err());
     }
 }

@@ -6,7 +6,9 @@
 
 pub mod ransac;
 
-pub use ransac::{Candidate, Correspondence, FocalMode, Search, SearchCamera, SearchConfig, SearchError};
+pub use ransac::{
+    Candidate, Correspondence, FocalMode, Search, SearchCamera, SearchConfig, SearchError,
+};
 
 use crate::geometry::camera::ModelToCamera;
 use crate::geometry::{Point3, Real};

@@ -181,7 +181,8 @@ pub struct Candidate {
 impl Candidate {
     /// Better = more inlier points, then lower D.
     fn better_than(&self, other: &Candidate) -> bool {
-        self.inliers.len() > other.inliers.len() || (self.inliers.len() == other.inliers.len() && self.cost < other.cost)
+        self.inliers.len() > other.inliers.len()
+            || (self.inliers.len() == other.inliers.len() && self.cost < other.cost)
     }
 }
 
@@ -221,18 +222,24 @@ impl Search {
         rng: Pcg32,
     ) -> Result<Self, SearchError> {
         let finite = |p: &Point3| p.iter().all(|x| x.is_finite());
-        if !correspondences.iter().all(|c| finite(&c.model_xyz) && c.pixel.iter().all(|x| x.is_finite()))
-            || !lines.iter().all(|l| finite(&l.model_a) && finite(&l.model_b) && l.theta.is_finite() && l.rho.is_finite())
+        if !correspondences
+            .iter()
+            .all(|c| finite(&c.model_xyz) && c.pixel.iter().all(|x| x.is_finite()))
+            || !lines.iter().all(|l| {
+                finite(&l.model_a) && finite(&l.model_b) && l.theta.is_finite() && l.rho.is_finite()
+            })
         {
             return Err(SearchError::NotFinite);
         }
         match camera.focal {
             FocalMode::Known(f) => {
-                Intrinsics::new(f, camera.width, camera.height).map_err(|e| SearchError::Camera(e.to_string()))?;
+                Intrinsics::new(f, camera.width, camera.height)
+                    .map_err(|e| SearchError::Camera(e.to_string()))?;
             }
             FocalMode::Unknown(r) => {
                 FocalRange::new(r.min_px, r.max_px)?;
-                Intrinsics::new(r.min_px, camera.width, camera.height).map_err(|e| SearchError::Camera(e.to_string()))?;
+                Intrinsics::new(r.min_px, camera.width, camera.height)
+                    .map_err(|e| SearchError::Camera(e.to_string()))?;
             }
         }
         let mut ids: Vec<usize> = correspondences.iter().map(|c| c.point).collect();
@@ -248,21 +255,45 @@ impl Search {
             }
         }
         let vertices = if vertices.is_empty() {
-            groups.iter().filter_map(|g| g.first().map(|&i| correspondences[i].model_xyz)).collect()
+            groups
+                .iter()
+                .filter_map(|g| g.first().map(|&i| correspondences[i].model_xyz))
+                .collect()
         } else {
             vertices
         };
-        let mut search = Self { correspondences, groups, lines, seed, camera, vertices, config, rng, candidates: Vec::new(), pools: Vec::new(), denominators: Vec::new(), iterations: 0 };
+        let mut search = Self {
+            correspondences,
+            groups,
+            lines,
+            seed,
+            camera,
+            vertices,
+            config,
+            rng,
+            candidates: Vec::new(),
+            pools: Vec::new(),
+            denominators: Vec::new(),
+            iterations: 0,
+        };
         search.pools = search.vote_pools();
         Ok(search)
     }
 
     /// The seed translated so that model point `anchor` lands on `pixel`, and the agreement
     /// tolerance in pixels for the layout it predicts (a fraction of its projected diagonal).
-    fn anchored_seed(&self, seed: &ModelToCamera, anchor: &Point3, pixel: &Point2) -> (ModelToCamera, Real) {
+    fn anchored_seed(
+        &self,
+        seed: &ModelToCamera,
+        anchor: &Point3,
+        pixel: &Point2,
+    ) -> (ModelToCamera, Real) {
         let k = self.intrinsics(self.nominal_focal());
         let anchored = seed.shifted_to_pixel(&k, anchor, pixel);
-        let (mut lo, mut hi) = (Point2::new(Real::INFINITY, Real::INFINITY), Point2::new(Real::NEG_INFINITY, Real::NEG_INFINITY));
+        let (mut lo, mut hi) = (
+            Point2::new(Real::INFINITY, Real::INFINITY),
+            Point2::new(Real::NEG_INFINITY, Real::NEG_INFINITY),
+        );
         for x in &self.vertices {
             if let Some(p) = k.project(&anchored.apply(x)) {
                 lo = lo.inf(&p);
@@ -270,28 +301,45 @@ impl Search {
             }
         }
         let diag = if lo.x <= hi.x { (hi - lo).norm() } else { 0.0 };
-        (anchored, (self.config.seed_agreement * diag).max(2.0 * self.config.inlier_radius_px))
+        (
+            anchored,
+            (self.config.seed_agreement * diag).max(2.0 * self.config.inlier_radius_px),
+        )
     }
 
     /// The sampling pools of the centre votes (module docs, "Voting").
     fn vote_pools(&self) -> Vec<Vec<Vec<usize>>> {
-        let Some(seed) = self.seed else { return Vec::new() };
+        let Some(seed) = self.seed else {
+            return Vec::new();
+        };
         if self.config.vote_peaks == 0 || self.vertices.is_empty() {
             return Vec::new();
         }
         let k = self.intrinsics(self.nominal_focal());
         let n = self.vertices.len() as Real;
-        let centre = Point3::from(self.vertices.iter().fold(Point3::origin().coords, |a, v| a + v.coords) / n);
-        let Some(pc) = k.project(&seed.apply(&centre)) else { return Vec::new() };
+        let centre = Point3::from(
+            self.vertices
+                .iter()
+                .fold(Point3::origin().coords, |a, v| a + v.coords)
+                / n,
+        );
+        let Some(pc) = k.project(&seed.apply(&centre)) else {
+            return Vec::new();
+        };
         let (_, tol) = self.anchored_seed(&seed, &centre, &pc);
         let cell = (0.5 * tol).max(1.0);
         // The grid spans the image and half an image beyond each side (a centre may lie outside).
         let (w, h) = (self.camera.width as Real, self.camera.height as Real);
         let (x0, y0) = (-0.5 * w, -0.5 * h);
-        let (nx, ny) = (((2.0 * w) / cell).ceil() as usize + 1, ((2.0 * h) / cell).ceil() as usize + 1);
+        let (nx, ny) = (
+            ((2.0 * w) / cell).ceil() as usize + 1,
+            ((2.0 * h) / cell).ceil() as usize + 1,
+        );
         let mut votes: Vec<(usize, usize, Point2)> = Vec::with_capacity(self.correspondences.len());
         for (i, c) in self.correspondences.iter().enumerate() {
-            let Some(p) = k.project(&seed.apply(&c.model_xyz)) else { continue };
+            let Some(p) = k.project(&seed.apply(&c.model_xyz)) else {
+                continue;
+            };
             let v = c.pixel - (p - pc);
             let (bx, by) = ((v.x - x0) / cell, (v.y - y0) / cell);
             if bx < 0.0 || by < 0.0 || bx >= nx as Real || by >= ny as Real {
@@ -300,7 +348,10 @@ impl Search {
             votes.push((by as usize * nx + bx as usize, i, Point2::new(v.x, v.y)));
         }
         // Distinct points per cell, then summed over each cell's 3 × 3 neighbourhood.
-        let mut keyed: Vec<(usize, usize)> = votes.iter().map(|&(b, i, _)| (b, self.correspondences[i].point)).collect();
+        let mut keyed: Vec<(usize, usize)> = votes
+            .iter()
+            .map(|&(b, i, _)| (b, self.correspondences[i].point))
+            .collect();
         keyed.sort_unstable();
         keyed.dedup();
         let mut count = vec![0u32; nx * ny];
@@ -319,7 +370,9 @@ impl Search {
                 smooth[y * nx + x] = s;
             }
         }
-        let mut cells: Vec<usize> = (0..nx * ny).filter(|&b| smooth[b] as usize >= self.config.min_inliers).collect();
+        let mut cells: Vec<usize> = (0..nx * ny)
+            .filter(|&b| smooth[b] as usize >= self.config.min_inliers)
+            .collect();
         cells.sort_by(|&a, &b| smooth[b].cmp(&smooth[a]).then(a.cmp(&b)));
         let mut pools = Vec::new();
         let mut taken: Vec<(usize, usize)> = Vec::new();
@@ -328,12 +381,22 @@ impl Search {
                 break;
             }
             let (bx, by) = (b % nx, b / nx);
-            if taken.iter().any(|&(tx, ty)| tx.abs_diff(bx) <= 2 && ty.abs_diff(by) <= 2) {
+            if taken
+                .iter()
+                .any(|&(tx, ty)| tx.abs_diff(bx) <= 2 && ty.abs_diff(by) <= 2)
+            {
                 continue;
             }
             taken.push((bx, by));
-            let q = Point2::new(x0 + (bx as Real + 0.5) * cell, y0 + (by as Real + 0.5) * cell);
-            let mut members: Vec<usize> = votes.iter().filter(|v| (v.2 - q).norm() <= tol).map(|v| v.1).collect();
+            let q = Point2::new(
+                x0 + (bx as Real + 0.5) * cell,
+                y0 + (by as Real + 0.5) * cell,
+            );
+            let mut members: Vec<usize> = votes
+                .iter()
+                .filter(|v| (v.2 - q).norm() <= tol)
+                .map(|v| v.1)
+                .collect();
             members.sort_by_key(|&i| (self.correspondences[i].point, i));
             let mut pool: Vec<Vec<usize>> = Vec::new();
             let mut last = usize::MAX;
@@ -371,7 +434,8 @@ impl Search {
 
     /// Whether the search has stopped.
     pub fn is_finished(&self) -> bool {
-        self.candidates.len() >= self.config.max_candidates || self.iterations >= self.config.max_iterations
+        self.candidates.len() >= self.config.max_candidates
+            || self.iterations >= self.config.max_iterations
     }
 
     /// The distinct candidates so far, in the order found.
@@ -386,10 +450,12 @@ impl Search {
 
     /// The candidate with the most inliers (then the lowest D).
     pub fn best(&self) -> Option<&Candidate> {
-        self.candidates.iter().fold(None, |b: Option<&Candidate>, c| match b {
-            Some(b) if !c.better_than(b) => Some(b),
-            _ => Some(c),
-        })
+        self.candidates
+            .iter()
+            .fold(None, |b: Option<&Candidate>, c| match b {
+                Some(b) if !c.better_than(b) => Some(b),
+                _ => Some(c),
+            })
     }
 
     /// Iterations run so far.
@@ -406,12 +472,24 @@ impl Search {
         let threshold = self.config.duplicate_threshold;
         // Lower bound of Eq. 9 from the centroid: Σ‖ΔXᵢ‖ ≥ N‖Δc̄‖ (triangle inequality).
         let n = self.vertices.len().max(1) as Real;
-        let centroid = Point3::from(self.vertices.iter().fold(Point3::origin().coords, |a, v| a + v.coords) / n);
-        let denominator = |pose: &ModelToCamera| -> Real { self.vertices.iter().map(|x| pose.apply(x).coords.norm()).sum() };
+        let centroid = Point3::from(
+            self.vertices
+                .iter()
+                .fold(Point3::origin().coords, |a, v| a + v.coords)
+                / n,
+        );
+        let denominator = |pose: &ModelToCamera| -> Real {
+            self.vertices
+                .iter()
+                .map(|x| pose.apply(x).coords.norm())
+                .sum()
+        };
         for i in 0..self.candidates.len() {
             let old = &self.candidates[i];
-            let lower = n * (c.pose.apply(&centroid) - old.pose.apply(&centroid)).norm() / self.denominators[i];
-            if lower >= threshold || pose_distance(&self.vertices, &old.pose, &c.pose) >= threshold {
+            let lower = n * (c.pose.apply(&centroid) - old.pose.apply(&centroid)).norm()
+                / self.denominators[i];
+            if lower >= threshold || pose_distance(&self.vertices, &old.pose, &c.pose) >= threshold
+            {
                 continue;
             }
             if c.better_than(old) {
@@ -425,7 +503,11 @@ impl Search {
     }
 
     fn intrinsics(&self, f: Real) -> Intrinsics {
-        Intrinsics { focal_px: f, width: self.camera.width, height: self.camera.height }
+        Intrinsics {
+            focal_px: f,
+            width: self.camera.width,
+            height: self.camera.height,
+        }
     }
 
     /// The focal length used for seed predictions and as LM start when f is unknown.
@@ -444,15 +526,33 @@ impl Search {
     /// no wasted LM per iteration instead of three sweeps with two LMs each. On the validation
     /// scenes (36, f unknown) sym AP@0.1 0.167/0.029 → 0.204/0.333, candidate search 9.4 → 4.1 s
     /// per image (median, loaded machine).
-    fn solve(&self, chosen: &[usize], start: Option<(ModelToCamera, Real)>) -> Result<(ModelToCamera, Real), PoseError> {
+    fn solve(
+        &self,
+        chosen: &[usize],
+        start: Option<(ModelToCamera, Real)>,
+    ) -> Result<(ModelToCamera, Real), PoseError> {
         let m: Vec<PointMatch> = chosen.iter().map(|&i| self.point_match(i)).collect();
         match (self.camera.focal, start) {
-            (FocalMode::Known(f), _) => solve_pnp(&m, &self.intrinsics(f), Robust::None).map(|s| (s.pose, s.focal_px)),
-            (FocalMode::Unknown(r), None) => focal_sweep_start(&m, self.camera.width, self.camera.height, &r),
+            (FocalMode::Known(f), _) => {
+                solve_pnp(&m, &self.intrinsics(f), Robust::None).map(|s| (s.pose, s.focal_px))
+            }
+            (FocalMode::Unknown(r), None) => {
+                focal_sweep_start(&m, self.camera.width, self.camera.height, &r)
+            }
             (FocalMode::Unknown(r), Some((pose, f))) => {
-                let out = refine(&m, &[], &pose, &self.intrinsics(f), &LmOptions::default().free_focal(true));
+                let out = refine(
+                    &m,
+                    &[],
+                    &pose,
+                    &self.intrinsics(f),
+                    &LmOptions::default().free_focal(true),
+                );
                 match out.termination {
-                    Termination::Converged | Termination::MaxIterations if r.admits(out.focal_px) => Ok((out.pose, out.focal_px)),
+                    Termination::Converged | Termination::MaxIterations
+                        if r.admits(out.focal_px) =>
+                    {
+                        Ok((out.pose, out.focal_px))
+                    }
                     Termination::BehindCamera => Err(PoseError::NoSolution),
                     _ => Err(PoseError::DidNotConverge),
                 }
@@ -462,7 +562,10 @@ impl Search {
 
     fn point_match(&self, i: usize) -> PointMatch {
         let c = &self.correspondences[i];
-        PointMatch { model_xyz: c.model_xyz, pixel: c.pixel }
+        PointMatch {
+            model_xyz: c.model_xyz,
+            pixel: c.pixel,
+        }
     }
 
     /// Reprojection error of correspondence `i`, or infinity when behind the camera.
@@ -478,7 +581,10 @@ impl Search {
     fn gather(&self, pose: &ModelToCamera, f: Real) -> (Vec<usize>, Vec<usize>) {
         let mut inliers = Vec::new();
         for g in &self.groups {
-            let best = g.iter().map(|&i| (i, self.error(i, pose, f))).fold((usize::MAX, Real::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+            let best = g.iter().map(|&i| (i, self.error(i, pose, f))).fold(
+                (usize::MAX, Real::INFINITY),
+                |b, x| if x.1 < b.1 { x } else { b },
+            );
             if best.1 <= self.config.inlier_radius_px {
                 inliers.push(best.0);
             }
@@ -487,10 +593,12 @@ impl Search {
         let lines = (0..self.lines.len())
             .filter(|&j| {
                 let l = &self.lines[j];
-                [l.model_a, l.model_b].iter().all(|x| match k.project(&pose.apply(x)) {
-                    Some(p) => l.distance(&p).abs() <= self.config.line_radius_px,
-                    None => false,
-                })
+                [l.model_a, l.model_b]
+                    .iter()
+                    .all(|x| match k.project(&pose.apply(x)) {
+                        Some(p) => l.distance(&p).abs() <= self.config.line_radius_px,
+                        None => false,
+                    })
             })
             .collect();
         (inliers, lines)
@@ -498,7 +606,11 @@ impl Search {
 
     /// A random detection of a random 3D point of the sampling pool `pool` (None: all groups) whose
     /// group is not excluded: (group index in that pool, correspondence index).
-    fn random_pick(&mut self, pool: Option<usize>, exclude_groups: &[usize]) -> Option<(usize, usize)> {
+    fn random_pick(
+        &mut self,
+        pool: Option<usize>,
+        exclude_groups: &[usize],
+    ) -> Option<(usize, usize)> {
         let groups = match pool {
             Some(p) => &self.pools[p],
             None => &self.groups,
@@ -535,7 +647,9 @@ impl Search {
         for _ in 0..self.config.extra_correspondences {
             let mut added = false;
             for _ in 0..self.config.draws_per_addition.max(1) {
-                let Some((g, i)) = self.random_pick(pool, &chosen_groups) else { break };
+                let Some((g, i)) = self.random_pick(pool, &chosen_groups) else {
+                    break;
+                };
                 let agrees = match (&current, &seed) {
                     (Some((p, f)), _) => self.error(i, p, *f) <= 2.0 * self.config.inlier_radius_px,
                     (None, Some((p, tol))) => self.error(i, p, f_nominal) <= *tol,
@@ -568,14 +682,19 @@ impl Search {
         if inliers.len() < self.config.min_inliers.max(4) {
             return None;
         }
-        let options = LmOptions::default().free_focal(matches!(self.camera.focal, FocalMode::Unknown(_))).robust(self.config.robust);
+        let options = LmOptions::default()
+            .free_focal(matches!(self.camera.focal, FocalMode::Unknown(_)))
+            .robust(self.config.robust);
         let (mut pose, mut f) = (pose, f);
         let mut termination = Termination::Converged;
         for _ in 0..2 {
             let pts: Vec<PointMatch> = inliers.iter().map(|&i| self.point_match(i)).collect();
             let ls: Vec<LineMatch> = lines.iter().map(|&j| self.lines[j]).collect();
             let out = refine(&pts, &ls, &pose, &self.intrinsics(f), &options);
-            if matches!(out.termination, Termination::Numerical | Termination::Underdetermined | Termination::BehindCamera) {
+            if matches!(
+                out.termination,
+                Termination::Numerical | Termination::Underdetermined | Termination::BehindCamera
+            ) {
                 break;
             }
             if !(out.focal_px > 0.0 && out.focal_px.is_finite()) {
@@ -598,7 +717,14 @@ impl Search {
         let pts: Vec<PointMatch> = inliers.iter().map(|&i| self.point_match(i)).collect();
         let ls: Vec<LineMatch> = lines.iter().map(|&j| self.lines[j]).collect();
         let (cost, _) = d_cost(&pts, &ls, &pose, f, &self.intrinsics(f).principal());
-        Some(Candidate { pose, focal_px: f, inliers, lines, cost, termination })
+        Some(Candidate {
+            pose,
+            focal_px: f,
+            inliers,
+            lines,
+            cost,
+            termination,
+        })
     }
 }
 
@@ -612,7 +738,15 @@ pub fn search_all(
     config: SearchConfig,
     rng: &mut Pcg32,
 ) -> Result<Vec<Candidate>, SearchError> {
-    let mut s = Search::new(correspondences, lines, seed, camera, vertices, config, rng.clone())?;
+    let mut s = Search::new(
+        correspondences,
+        lines,
+        seed,
+        camera,
+        vertices,
+        config,
+        rng.clone(),
+    )?;
     while !s.step(1024) {}
     *rng = s.rng.clone();
     Ok(s.into_candidates())
@@ -639,13 +773,30 @@ mod tests {
     /// 0.5 px Gaussian noise, `outliers` of the detections replaced by uniform pixels.
     fn scene(rng: &mut Pcg32, focal: Real, outliers: Real, detections_per_point: usize) -> Scene {
         let pose = ModelToCamera {
-            rotation: exp_so3(&(Vector3::new(rng.normal(), rng.normal(), rng.normal()).normalize() * rng.uniform(0.0, 3.1))),
-            translation: Vector3::new(rng.uniform(-0.4, 0.4), rng.uniform(-0.3, 0.3), rng.uniform(2.5, 6.0)),
+            rotation: exp_so3(
+                &(Vector3::new(rng.normal(), rng.normal(), rng.normal()).normalize()
+                    * rng.uniform(0.0, 3.1)),
+            ),
+            translation: Vector3::new(
+                rng.uniform(-0.4, 0.4),
+                rng.uniform(-0.3, 0.3),
+                rng.uniform(2.5, 6.0),
+            ),
         };
         let planar = rng.chance(0.25);
         let k = Intrinsics::new(focal, W, H).unwrap();
         let points: Vec<Point3> = (0..30)
-            .map(|_| Point3::new(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), if planar { rng.uniform(-0.005, 0.005) } else { rng.uniform(-0.5, 0.5) }))
+            .map(|_| {
+                Point3::new(
+                    rng.uniform(-0.5, 0.5),
+                    rng.uniform(-0.5, 0.5),
+                    if planar {
+                        rng.uniform(-0.005, 0.005)
+                    } else {
+                        rng.uniform(-0.5, 0.5)
+                    },
+                )
+            })
             .collect();
         let mut corr = Vec::new();
         for (id, x) in points.iter().enumerate() {
@@ -656,19 +807,43 @@ mod tests {
                 } else {
                     Point2::new(rng.uniform(0.0, W as Real), rng.uniform(0.0, H as Real))
                 };
-                corr.push(Correspondence { point: id, model_xyz: *x, pixel, score: 1.0 });
+                corr.push(Correspondence {
+                    point: id,
+                    model_xyz: *x,
+                    pixel,
+                    score: 1.0,
+                });
             }
         }
-        Scene { pose, focal, corr, points }
+        Scene {
+            pose,
+            focal,
+            corr,
+            points,
+        }
     }
 
     fn recovered(c: &Candidate, s: &Scene) -> bool {
-        rotation_angle_between(&c.pose.rotation, &s.pose.rotation) < 1e-2 && (c.pose.translation - s.pose.translation).norm() / s.pose.translation.norm() < 1e-2
+        rotation_angle_between(&c.pose.rotation, &s.pose.rotation) < 1e-2
+            && (c.pose.translation - s.pose.translation).norm() / s.pose.translation.norm() < 1e-2
     }
 
     fn run(s: &Scene, focal: FocalMode, config: SearchConfig, seed: u64) -> Option<Candidate> {
-        let camera = SearchCamera { width: W, height: H, focal };
-        let mut search = Search::new(s.corr.clone(), Vec::new(), None, camera, s.points.clone(), config, Pcg32::new(seed, 17)).unwrap();
+        let camera = SearchCamera {
+            width: W,
+            height: H,
+            focal,
+        };
+        let mut search = Search::new(
+            s.corr.clone(),
+            Vec::new(),
+            None,
+            camera,
+            s.points.clone(),
+            config,
+            Pcg32::new(seed, 17),
+        )
+        .unwrap();
         // Stop early, as a confidence-based RANSAC would, once a candidate holds 80 % of the points.
         while !search.step(1) && search.best().is_none_or(|b| b.inliers.len() < 24) {}
         search.best().cloned()
@@ -701,22 +876,38 @@ mod tests {
             if let Some(c) = run(&s, FocalMode::Unknown(range), config, trial) {
                 focal_errors.push((c.focal_px - s.focal).abs() / s.focal);
                 let angle = rotation_angle_between(&c.pose.rotation, &s.pose.rotation);
-                let rel_t = (c.pose.translation - s.pose.translation).norm() / s.pose.translation.norm();
+                let rel_t =
+                    (c.pose.translation - s.pose.translation).norm() / s.pose.translation.norm();
                 ok += usize::from(recovered(&c, &s));
                 rotation_ok += usize::from(angle < 1e-2);
                 loose_ok += usize::from(angle < 5e-2 && rel_t < 5e-2);
             }
         }
         focal_errors.sort_by(|a, b| a.total_cmp(b));
-        let median = focal_errors.get(focal_errors.len() / 2).copied().unwrap_or(Real::INFINITY);
-        let p90 = focal_errors.get(focal_errors.len() * 9 / 10).copied().unwrap_or(Real::INFINITY);
+        let median = focal_errors
+            .get(focal_errors.len() / 2)
+            .copied()
+            .unwrap_or(Real::INFINITY);
+        let p90 = focal_errors
+            .get(focal_errors.len() * 9 / 10)
+            .copied()
+            .unwrap_or(Real::INFINITY);
         eprintln!(
             "unknown f: within 1e-2 {ok} / 1000, rotation within 1e-2 {rotation_ok} / 1000, within 5e-2 {loose_ok} / 1000; \
              relative focal error median {median:.2e}, 90th percentile {p90:.2e}"
         );
-        assert!(ok >= UNKNOWN_F_RATE, "unknown f: recovered only {ok} of 1000 within 1e-2");
-        assert!(rotation_ok >= UNKNOWN_F_ROTATION_RATE, "unknown f: rotation within 1e-2 in only {rotation_ok} of 1000");
-        assert!(loose_ok >= UNKNOWN_F_LOOSE_RATE, "unknown f: within 5e-2 in only {loose_ok} of 1000");
+        assert!(
+            ok >= UNKNOWN_F_RATE,
+            "unknown f: recovered only {ok} of 1000 within 1e-2"
+        );
+        assert!(
+            rotation_ok >= UNKNOWN_F_ROTATION_RATE,
+            "unknown f: rotation within 1e-2 in only {rotation_ok} of 1000"
+        );
+        assert!(
+            loose_ok >= UNKNOWN_F_LOOSE_RATE,
+            "unknown f: within 5e-2 in only {loose_ok} of 1000"
+        );
         assert!(median < 2e-2, "median relative focal error {median}");
     }
 
@@ -734,17 +925,39 @@ mod tests {
         for trial in 0..100 {
             let s = scene(&mut rng, 800.0, 0.05, 4);
             // A coarse seed: the true rotation off by ~10°, at the wrong distance.
-            let seed = ModelToCamera { rotation: exp_so3(&Vector3::new(0.1, -0.12, 0.05)) * s.pose.rotation, translation: s.pose.translation * 1.2 };
-            let camera = SearchCamera { width: W, height: H, focal: FocalMode::Known(800.0) };
-            let config = SearchConfig::default().max_candidates(5).max_iterations(200);
-            let mut search = Search::new(s.corr.clone(), Vec::new(), Some(seed), camera, s.points.clone(), config, Pcg32::new(trial, 3)).unwrap();
+            let seed = ModelToCamera {
+                rotation: exp_so3(&Vector3::new(0.1, -0.12, 0.05)) * s.pose.rotation,
+                translation: s.pose.translation * 1.2,
+            };
+            let camera = SearchCamera {
+                width: W,
+                height: H,
+                focal: FocalMode::Known(800.0),
+            };
+            let config = SearchConfig::default()
+                .max_candidates(5)
+                .max_iterations(200);
+            let mut search = Search::new(
+                s.corr.clone(),
+                Vec::new(),
+                Some(seed),
+                camera,
+                s.points.clone(),
+                config,
+                Pcg32::new(trial, 3),
+            )
+            .unwrap();
             while !search.step(16) {}
             let best = search.best().cloned();
             if best.as_ref().is_some_and(|c| recovered(c, &s)) {
                 ok += 1;
                 // At most one detection per 3D point among the inliers.
                 let c = best.unwrap();
-                let mut ids: Vec<usize> = c.inliers.iter().map(|&i| search.correspondences()[i].point).collect();
+                let mut ids: Vec<usize> = c
+                    .inliers
+                    .iter()
+                    .map(|&i| search.correspondences()[i].point)
+                    .collect();
                 ids.sort_unstable();
                 let n = ids.len();
                 ids.dedup();
@@ -764,18 +977,54 @@ mod tests {
         let lines: Vec<LineMatch> = edges
             .iter()
             .map(|&(a, b)| {
-                let (pa, pb) = (k.project_unchecked(&s.pose.apply(&s.points[a])), k.project_unchecked(&s.pose.apply(&s.points[b])));
+                let (pa, pb) = (
+                    k.project_unchecked(&s.pose.apply(&s.points[a])),
+                    k.project_unchecked(&s.pose.apply(&s.points[b])),
+                );
                 let (theta, rho) = LineMatch::polar_through(&pa, &pb).unwrap();
-                LineMatch { model_a: s.points[a], model_b: s.points[b], theta, rho }
+                LineMatch {
+                    model_a: s.points[a],
+                    model_b: s.points[b],
+                    theta,
+                    rho,
+                }
             })
             .collect();
-        let camera = SearchCamera { width: W, height: H, focal: FocalMode::Known(800.0) };
-        let config = SearchConfig::default().max_candidates(20).max_iterations(60);
-        let a = search_all(s.corr.clone(), lines.clone(), None, camera, s.points.clone(), config, &mut Pcg32::new(9, 9)).unwrap();
-        let b = search_all(s.corr.clone(), lines.clone(), None, camera, s.points.clone(), config, &mut Pcg32::new(9, 9)).unwrap();
+        let camera = SearchCamera {
+            width: W,
+            height: H,
+            focal: FocalMode::Known(800.0),
+        };
+        let config = SearchConfig::default()
+            .max_candidates(20)
+            .max_iterations(60);
+        let a = search_all(
+            s.corr.clone(),
+            lines.clone(),
+            None,
+            camera,
+            s.points.clone(),
+            config,
+            &mut Pcg32::new(9, 9),
+        )
+        .unwrap();
+        let b = search_all(
+            s.corr.clone(),
+            lines.clone(),
+            None,
+            camera,
+            s.points.clone(),
+            config,
+            &mut Pcg32::new(9, 9),
+        )
+        .unwrap();
         assert_eq!(a, b);
         let best = a.iter().max_by_key(|c| c.inliers.len()).unwrap();
-        assert_eq!(best.lines.len(), 4, "all four true lines must agree with the best candidate");
+        assert_eq!(
+            best.lines.len(),
+            4,
+            "all four true lines must agree with the best candidate"
+        );
         assert!(rotation_angle_between(&best.pose.rotation, &s.pose.rotation) < 1e-2);
         // Duplicates were removed: every pair of candidates differs by Eq. 9.
         for (i, x) in a.iter().enumerate() {
@@ -787,9 +1036,26 @@ mod tests {
 
     #[test]
     fn too_few_points_is_a_typed_error() {
-        let c = |id| Correspondence { point: id, model_xyz: Point3::new(id as Real, 0.0, 1.0), pixel: Point2::new(1.0, 1.0), score: 0.0 };
-        let camera = SearchCamera { width: W, height: H, focal: FocalMode::Known(800.0) };
-        let err = Search::new(vec![c(0), c(1), c(2), c(2)], Vec::new(), None, camera, Vec::new(), SearchConfig::default(), Pcg32::new(1, 1));
+        let c = |id| Correspondence {
+            point: id,
+            model_xyz: Point3::new(id as Real, 0.0, 1.0),
+            pixel: Point2::new(1.0, 1.0),
+            score: 0.0,
+        };
+        let camera = SearchCamera {
+            width: W,
+            height: H,
+            focal: FocalMode::Known(800.0),
+        };
+        let err = Search::new(
+            vec![c(0), c(1), c(2), c(2)],
+            Vec::new(),
+            None,
+            camera,
+            Vec::new(),
+            SearchConfig::default(),
+            Pcg32::new(1, 1),
+        );
         assert_eq!(err.err(), Some(SearchError::TooFewPoints(3)));
     }
 }

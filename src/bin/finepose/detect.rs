@@ -79,27 +79,63 @@ pub struct DetectArgs {
 }
 
 /// One photo, every model: detections sorted best first, with per-stage timings.
-pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectArgs) -> Result<Detections, String> {
-    let bytes = std::fs::read(image).map_err(|e| format!("cannot read the image {}: {e}", image.display()))?;
-    let photo = decode_image(&bytes, &DecodeLimits::default()).map_err(|e| format!("{}: {e}", image.display()))?;
-    let mut all = Detections { detections: Vec::new(), timings_ms: BTreeMap::new(), focal_source: None };
+pub fn detect_one(
+    models: &[(String, finepose::Mesh)],
+    image: &Path,
+    a: &DetectArgs,
+) -> Result<Detections, String> {
+    let bytes = std::fs::read(image)
+        .map_err(|e| format!("cannot read the image {}: {e}", image.display()))?;
+    let photo = decode_image(&bytes, &DecodeLimits::default())
+        .map_err(|e| format!("{}: {e}", image.display()))?;
+    let mut all = Detections {
+        detections: Vec::new(),
+        timings_ms: BTreeMap::new(),
+        focal_source: None,
+    };
     let focal = match &a.focal_from_gt {
         Some(dir) => {
             let p = dir.join(json_name(image));
-            let bytes = std::fs::read(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-            let gt = finepose::eval::contract::read_ground_truth(&bytes, &p.display().to_string()).map_err(|e| e.to_string())?;
-            Some(gt.objects.first().ok_or_else(|| format!("{} has no objects", p.display()))?.focal_px)
+            let bytes =
+                std::fs::read(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+            let gt = finepose::eval::contract::read_ground_truth(&bytes, &p.display().to_string())
+                .map_err(|e| e.to_string())?;
+            Some(
+                gt.objects
+                    .first()
+                    .ok_or_else(|| format!("{} has no objects", p.display()))?
+                    .focal_px,
+            )
         }
         None => a.focal,
     };
-    let exif = (focal.is_none() && !a.ignore_exif).then_some(photo.exif_focal).flatten();
+    let exif = (focal.is_none() && !a.ignore_exif)
+        .then_some(photo.exif_focal)
+        .flatten();
     if let Some(e) = &exif {
         eprintln!("{}: focal length {}", image.display(), e.describe());
     }
     let focal = focal.or(exif.map(|e| e.focal_px));
     for (name, mesh) in models {
-        let options = SessionOptions { model_name: name.clone(), focal_px: focal, seed: a.seed, report_top: a.top.max(1), iterations_per_seed: a.iterations.max(1), score_top: a.score_top.max(1), full_top: a.full_top.max(1), screen_iterations: a.screen_iterations, refine_top: a.refine_top.max(1), refine_iterations: a.refine_iterations.max(1), refine_starts: a.refine_starts, refine_starts_top: a.refine_starts_top, turn_parents: a.turn_parents, turn_keep: a.turn_keep, ..SessionOptions::default() };
-        let mut session = Session::new(mesh.clone(), photo.clone(), options).map_err(|e| e.to_string())?;
+        let options = SessionOptions {
+            model_name: name.clone(),
+            focal_px: focal,
+            seed: a.seed,
+            report_top: a.top.max(1),
+            iterations_per_seed: a.iterations.max(1),
+            score_top: a.score_top.max(1),
+            full_top: a.full_top.max(1),
+            screen_iterations: a.screen_iterations,
+            refine_top: a.refine_top.max(1),
+            refine_iterations: a.refine_iterations.max(1),
+            refine_starts: a.refine_starts,
+            refine_starts_top: a.refine_starts_top,
+            turn_parents: a.turn_parents,
+            turn_keep: a.turn_keep,
+            ..SessionOptions::default()
+        };
+        let mut session =
+            Session::new(mesh.clone(), photo.clone(), options).map_err(|e| e.to_string())?;
         let mut timings: BTreeMap<Stage, f64> = BTreeMap::new();
         let mut t = Instant::now();
         let mut stage = session.stage();
@@ -113,18 +149,36 @@ pub fn detect_one(models: &[(String, finepose::Mesh)], image: &Path, a: &DetectA
             .map_err(|e| format!("{}: {e}", image.display()))?;
         all.detections.extend(result.detections.iter().cloned());
         for (s, ms) in timings {
-            let key = if models.len() > 1 { format!("{} ({name})", s.name()) } else { s.name().to_owned() };
+            let key = if models.len() > 1 {
+                format!("{} ({name})", s.name())
+            } else {
+                s.name().to_owned()
+            };
             *all.timings_ms.entry(key).or_default() += ms;
         }
     }
     all.detections.sort_by(|x, y| y.score.total_cmp(&x.score));
-    all.focal_source = Some(if exif.is_some() { "exif" } else if focal.is_some() { "given" } else { "estimated" }.to_owned());
+    all.focal_source = Some(
+        if exif.is_some() {
+            "exif"
+        } else if focal.is_some() {
+            "given"
+        } else {
+            "estimated"
+        }
+        .to_owned(),
+    );
     Ok(all)
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (i, n) = s.split_once('/').ok_or_else(|| format!("--shard must look like i/n (got {s})"))?;
-    let (i, n): (usize, usize) = (i.parse().map_err(|_| format!("bad shard index in {s}"))?, n.parse().map_err(|_| format!("bad shard count in {s}"))?);
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("--shard must look like i/n (got {s})"))?;
+    let (i, n): (usize, usize) = (
+        i.parse().map_err(|_| format!("bad shard index in {s}"))?,
+        n.parse().map_err(|_| format!("bad shard count in {s}"))?,
+    );
     if n == 0 || i >= n {
         return Err(format!("--shard {s}: need 0 ≤ i < n"));
     }
@@ -136,42 +190,83 @@ pub fn run(a: DetectArgs) -> Result<(), String> {
     let models: Vec<(String, finepose::Mesh)> = a
         .model
         .iter()
-        .map(|p| Ok((p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(), crate::load_mesh(p)?)))
+        .map(|p| {
+            Ok((
+                p.file_name()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                crate::load_mesh(p)?,
+            ))
+        })
         .collect::<Result<_, String>>()?;
     if let Some(image) = &a.image {
         let det = detect_one(&models, image, &a)?;
         let json = write_detections(&det).map_err(|e| e.to_string())?;
         match &a.out {
-            Some(p) => std::fs::write(p, json).map_err(|e| format!("cannot write {}: {e}", p.display()))?,
+            Some(p) => {
+                std::fs::write(p, json).map_err(|e| format!("cannot write {}: {e}", p.display()))?
+            }
             None => println!("{json}"),
         }
         if let Some(path) = &a.overlay {
-            let mut img = image::open(image).map_err(|e| format!("cannot read {}: {e}", image.display()))?.to_rgb8();
+            let mut img = image::open(image)
+                .map_err(|e| format!("cannot read {}: {e}", image.display()))?
+                .to_rgb8();
             let (w, h) = img.dimensions();
             if let Some(best) = det.detections.first() {
-                let (_, mesh) = models.iter().find(|(n, _)| *n == best.model).ok_or("model lost")?;
-                let cam = finepose::Camera { intrinsics: finepose::Intrinsics::new(best.focal_px, w, h).map_err(|e| e.to_string())?, pose: best.pose };
+                let (_, mesh) = models
+                    .iter()
+                    .find(|(n, _)| *n == best.model)
+                    .ok_or("model lost")?;
+                let cam = finepose::Camera {
+                    intrinsics: finepose::Intrinsics::new(best.focal_px, w, h)
+                        .map_err(|e| e.to_string())?,
+                    pose: best.pose,
+                };
                 let line = (w.max(h) as f64 / 320.0).max(1.5);
-                finepose::render::draw_outline(&mut img, mesh, &finepose::render::MeshEdges::new(mesh), &cam, crate::overlay::DET_COLOUR, line);
+                finepose::render::draw_outline(
+                    &mut img,
+                    mesh,
+                    &finepose::render::MeshEdges::new(mesh),
+                    &cam,
+                    crate::overlay::DET_COLOUR,
+                    line,
+                );
             }
-            img.save(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            img.save(path)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         }
         return Ok(());
     }
-    let dir = a.images.as_ref().ok_or("give --image FILE or --images DIR")?;
+    let dir = a
+        .images
+        .as_ref()
+        .ok_or("give --image FILE or --images DIR")?;
     let out = a.out.as_ref().ok_or("--images needs --out DIR")?;
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut images: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| format!("cannot read {}: {e}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| ["png", "jpg", "jpeg"].contains(&x.to_string_lossy().to_ascii_lowercase().as_str())))
+        .filter(|p| {
+            p.extension().is_some_and(|x| {
+                ["png", "jpg", "jpeg"].contains(&x.to_string_lossy().to_ascii_lowercase().as_str())
+            })
+        })
         .collect();
     images.sort();
     if let Some(s) = &a.shard {
         let (i, n) = parse_shard(s)?;
-        images = images.into_iter().enumerate().filter(|(k, _)| k % n == i).map(|(_, p)| p).collect();
+        images = images
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| k % n == i)
+            .map(|(_, p)| p)
+            .collect();
     }
-    let todo: Vec<&PathBuf> = images.iter().filter(|p| !out.join(json_name(p)).exists()).collect();
+    let todo: Vec<&PathBuf> = images
+        .iter()
+        .filter(|p| !out.join(json_name(p)).exists())
+        .collect();
     let skipped = images.len() - todo.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let failed = std::sync::atomic::AtomicUsize::new(0);
@@ -199,9 +294,22 @@ pub fn run(a: DetectArgs) -> Result<(), String> {
     });
     eprintln!();
     let f = failed.into_inner();
-    if f > 0 { Err(format!("{f} of {} images failed (see above); the others were written", todo.len())) } else { Ok(()) }
+    if f > 0 {
+        Err(format!(
+            "{f} of {} images failed (see above); the others were written",
+            todo.len()
+        ))
+    } else {
+        Ok(())
+    }
 }
 
 fn json_name(image: &Path) -> String {
-    format!("{}.json", image.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default())
+    format!(
+        "{}.json",
+        image
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    )
 }

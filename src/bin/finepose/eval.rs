@@ -40,17 +40,31 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     let models_dir = match args.models {
         Some(m) => m,
         None => {
-            let base = if args.gt.join("gt").is_dir() { args.gt.clone() } else { args.gt.parent().map(Path::to_path_buf).unwrap_or_default() };
+            let base = if args.gt.join("gt").is_dir() {
+                args.gt.clone()
+            } else {
+                args.gt.parent().map(Path::to_path_buf).unwrap_or_default()
+            };
             base.join("models")
         }
     };
-    let models = dataset::read_models(&images, &models_dir, &load_model_vertices).map_err(|e| e.to_string())?;
-    let report = evaluate(&images, &models, EvalOptions { symmetric: args.symmetric }).map_err(|e| e.to_string())?;
+    let models = dataset::read_models(&images, &models_dir, &load_model_vertices)
+        .map_err(|e| e.to_string())?;
+    let report = evaluate(
+        &images,
+        &models,
+        EvalOptions {
+            symmetric: args.symmetric,
+        },
+    )
+    .map_err(|e| e.to_string())?;
     print!("{}", report.table());
     println!("{} images", images.len());
     if let Some(out) = args.json {
-        let text = serde_json::to_string_pretty(&report.to_json()).map_err(|e| format!("could not format the figures: {e}"))?;
-        std::fs::write(&out, text + "\n").map_err(|e| format!("could not write {}: {e}", out.display()))?;
+        let text = serde_json::to_string_pretty(&report.to_json())
+            .map_err(|e| format!("could not format the figures: {e}"))?;
+        std::fs::write(&out, text + "\n")
+            .map_err(|e| format!("could not write {}: {e}", out.display()))?;
     }
     Ok(())
 }

@@ -5,7 +5,9 @@
 use finepose::detect::correspond::{detect, per_point};
 use finepose::detect::harris::harris_corners;
 use finepose::detect::lda::train_for_mesh;
-use finepose::detect::{BackgroundStats, DetectOptions, LdaOptions, ViewpointOptions, photo_pyramid};
+use finepose::detect::{
+    BackgroundStats, DetectOptions, LdaOptions, ViewpointOptions, photo_pyramid,
+};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -61,7 +63,8 @@ fn count_correct(ranks: &[Option<usize>], k: usize) -> usize {
 /// Runs `finepose fig6`.
 pub fn run(a: Fig6Args) -> Result<(), String> {
     let stats = BackgroundStats::embedded().map_err(|e| e.to_string())?;
-    let mut gt_files = finepose::eval::dataset::ground_truth_files(&a.scenes.join("gt")).map_err(|e| e.to_string())?;
+    let mut gt_files = finepose::eval::dataset::ground_truth_files(&a.scenes.join("gt"))
+        .map_err(|e| e.to_string())?;
     if a.limit > 0 {
         gt_files.truncate(a.limit);
     }
@@ -72,40 +75,84 @@ pub fn run(a: Fig6Args) -> Result<(), String> {
     let mut models_seen = BTreeMap::<String, usize>::new();
     let opts = DetectOptions::default().keep(MAX_K);
     for path in &gt_files {
-        let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let gt = finepose::eval::contract::read_ground_truth(&bytes, &path.display().to_string()).map_err(|e| e.to_string())?;
-        let Some(obj) = gt.objects.first() else { continue };
+        let bytes =
+            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let gt = finepose::eval::contract::read_ground_truth(&bytes, &path.display().to_string())
+            .map_err(|e| e.to_string())?;
+        let Some(obj) = gt.objects.first() else {
+            continue;
+        };
         if !banks.contains_key(&obj.model) {
             let mesh = crate::load_mesh(&a.scenes.join("models").join(&obj.model))?;
             let t0 = Instant::now();
-            let views = ViewpointOptions { elevations_deg: a.elevations.clone(), azimuth_steps: a.azimuths, diameter_px: a.diameter, ..ViewpointOptions::default() };
-            let lda = LdaOptions { dedupe_cosine: a.dedupe, lambda: a.lambda, ..LdaOptions::default() };
+            let views = ViewpointOptions {
+                elevations_deg: a.elevations.clone(),
+                azimuth_steps: a.azimuths,
+                diameter_px: a.diameter,
+                ..ViewpointOptions::default()
+            };
+            let lda = LdaOptions {
+                dedupe_cosine: a.dedupe,
+                lambda: a.lambda,
+                ..LdaOptions::default()
+            };
             let bank = train_for_mesh(&mesh, &stats, &views, &lda).map_err(|e| e.to_string())?;
             let ms = t0.elapsed().as_secs_f64() * 1e3;
-            eprintln!("fig6: {}: {} points, {} clusters, {} templates trained in {ms:.0} ms", obj.model, bank.points.len(), bank.clusters.len(), bank.templates.len());
+            eprintln!(
+                "fig6: {}: {} points, {} clusters, {} templates trained in {ms:.0} ms",
+                obj.model,
+                bank.points.len(),
+                bank.clusters.len(),
+                bank.templates.len()
+            );
             train_ms.push((obj.model.clone(), ms, bank.templates.len()));
             banks.insert(obj.model.clone(), bank);
         }
         let bank = &banks[&obj.model];
         *models_seen.entry(obj.model.clone()).or_default() += 1;
         let img_path = a.scenes.join("images").join(&gt.image);
-        let rgb = image::open(&img_path).map_err(|e| format!("cannot read {}: {e}", img_path.display()))?.to_rgb8();
+        let rgb = image::open(&img_path)
+            .map_err(|e| format!("cannot read {}: {e}", img_path.display()))?
+            .to_rgb8();
         let gray = finepose::image::gray::rgb_to_gray(&rgb).map_err(|e| e.to_string())?;
         let t0 = Instant::now();
         let pyramid = photo_pyramid(&gray).map_err(|e| e.to_string())?;
         let t1 = Instant::now();
         let found = detect(bank, &pyramid, &opts);
         let t2 = Instant::now();
-        let lists = per_point(&found, bank.points.len(), (bank.options.cells * 8) as f32, MAX_K, opts.nms_fraction);
+        let lists = per_point(
+            &found,
+            bank.points.len(),
+            (bank.options.cells * 8) as f32,
+            MAX_K,
+            opts.nms_fraction,
+        );
         detect_ms.push(((t1 - t0).as_secs_f64() * 1e3, (t2 - t1).as_secs_f64() * 1e3));
-        let cam = finepose::Camera { intrinsics: finepose::Intrinsics::new(obj.focal_px, gt.width, gt.height).map_err(|e| e.to_string())?, pose: obj.pose };
-        let truth: Vec<Option<finepose::geometry::Point2>> = bank.points.iter().map(|p| cam.project(&p.position)).collect();
-        let first = |dets: &[finepose::geometry::Point2], t: &Option<finepose::geometry::Point2>| {
+        let cam = finepose::Camera {
+            intrinsics: finepose::Intrinsics::new(obj.focal_px, gt.width, gt.height)
+                .map_err(|e| e.to_string())?,
+            pose: obj.pose,
+        };
+        let truth: Vec<Option<finepose::geometry::Point2>> = bank
+            .points
+            .iter()
+            .map(|p| cam.project(&p.position))
+            .collect();
+        let first = |dets: &[finepose::geometry::Point2],
+                     t: &Option<finepose::geometry::Point2>| {
             let t = (*t)?;
             dets.iter().position(|d| (d - t).norm() <= a.radius)
         };
-        let lda: Vec<Option<usize>> = lists.iter().zip(&truth).map(|(l, t)| first(&l.iter().map(|c| c.pixel).collect::<Vec<_>>(), t)).collect();
-        let corners: Vec<finepose::geometry::Point2> = harris_corners(&gray, MAX_K).map_err(|e| e.to_string())?.into_iter().map(|c| c.0).collect();
+        let lda: Vec<Option<usize>> = lists
+            .iter()
+            .zip(&truth)
+            .map(|(l, t)| first(&l.iter().map(|c| c.pixel).collect::<Vec<_>>(), t))
+            .collect();
+        let corners: Vec<finepose::geometry::Point2> = harris_corners(&gray, MAX_K)
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .map(|c| c.0)
+            .collect();
         let harris: Vec<Option<usize>> = truth.iter().map(|t| first(&corners, t)).collect();
         eprintln!(
             "fig6: {} {}: LDA correct@10 {}, Harris correct@10 {} (of {} points); pyramid {:.0} ms, detection {:.0} ms",
@@ -117,7 +164,11 @@ pub fn run(a: Fig6Args) -> Result<(), String> {
             detect_ms.last().map_or(0.0, |d| d.0),
             detect_ms.last().map_or(0.0, |d| d.1)
         );
-        results.push(SceneResult { lda, harris, occluded: obj.visible_fraction < 0.95 });
+        results.push(SceneResult {
+            lda,
+            harris,
+            occluded: obj.visible_fraction < 0.95,
+        });
     }
     if results.is_empty() {
         return Err("no scenes found".into());
@@ -131,7 +182,10 @@ fn recall(results: &[&SceneResult], lda: bool) -> Vec<Vec<f64>> {
         .map(|&m| {
             KS.iter()
                 .map(|&k| {
-                    let n = results.iter().filter(|r| count_correct(if lda { &r.lda } else { &r.harris }, k) >= m).count();
+                    let n = results
+                        .iter()
+                        .filter(|r| count_correct(if lda { &r.lda } else { &r.harris }, k) >= m)
+                        .count();
                     n as f64 / results.len().max(1) as f64
                 })
                 .collect()
@@ -140,7 +194,10 @@ fn recall(results: &[&SceneResult], lda: bool) -> Vec<Vec<f64>> {
 }
 
 fn table(title: &str, results: &[&SceneResult]) -> String {
-    let mut s = format!("### {title} ({} scenes)\n\n| method | ≥ m correct | ", results.len());
+    let mut s = format!(
+        "### {title} ({} scenes)\n\n| method | ≥ m correct | ",
+        results.len()
+    );
     for k in KS {
         let _ = write!(s, "k={k} | ");
     }
@@ -164,7 +221,10 @@ fn table(title: &str, results: &[&SceneResult]) -> String {
 fn k_at(results: &[&SceneResult], lda: bool, m: usize, level: f64) -> String {
     let r = recall(results, lda);
     let mi = MS.iter().position(|&x| x == m).unwrap_or(0);
-    KS.iter().zip(&r[mi]).find(|(_, v)| **v >= level).map_or(format!("> {MAX_K}"), |(k, _)| k.to_string())
+    KS.iter()
+        .zip(&r[mi])
+        .find(|(_, v)| **v >= level)
+        .map_or(format!("> {MAX_K}"), |(k, _)| k.to_string())
 }
 
 fn svg(results: &[&SceneResult]) -> String {
@@ -172,25 +232,70 @@ fn svg(results: &[&SceneResult]) -> String {
     let (pw, ph) = (w - l - rgt, h - t - b);
     let x = |k: usize| l + pw * ((k as f64).ln() / (MAX_K as f64).ln());
     let y = |v: f64| t + ph * (1.0 - v);
-    let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
-    let _ = writeln!(s, "<rect x=\"{l}\" y=\"{t}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#444\"/>");
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    let _ = writeln!(
+        s,
+        "<rect x=\"{l}\" y=\"{t}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#444\"/>"
+    );
     for k in [1usize, 2, 5, 10, 20, 50, 100, 200] {
-        let _ = writeln!(s, "<line x1=\"{0:.1}\" x2=\"{0:.1}\" y1=\"{t}\" y2=\"{1}\" stroke=\"#ddd\"/><text x=\"{0:.1}\" y=\"{2}\" text-anchor=\"middle\">{k}</text>", x(k), t + ph, t + ph + 16.0);
+        let _ = writeln!(
+            s,
+            "<line x1=\"{0:.1}\" x2=\"{0:.1}\" y1=\"{t}\" y2=\"{1}\" stroke=\"#ddd\"/><text x=\"{0:.1}\" y=\"{2}\" text-anchor=\"middle\">{k}</text>",
+            x(k),
+            t + ph,
+            t + ph + 16.0
+        );
     }
     for i in 0..=5 {
         let v = i as f64 / 5.0;
-        let _ = writeln!(s, "<line x1=\"{l}\" x2=\"{0}\" y1=\"{1:.1}\" y2=\"{1:.1}\" stroke=\"#ddd\"/><text x=\"{2}\" y=\"{3:.1}\" text-anchor=\"end\">{v:.1}</text>", l + pw, y(v), l - 6.0, y(v) + 4.0);
+        let _ = writeln!(
+            s,
+            "<line x1=\"{l}\" x2=\"{0}\" y1=\"{1:.1}\" y2=\"{1:.1}\" stroke=\"#ddd\"/><text x=\"{2}\" y=\"{3:.1}\" text-anchor=\"end\">{v:.1}</text>",
+            l + pw,
+            y(v),
+            l - 6.0,
+            y(v) + 4.0
+        );
     }
-    let _ = writeln!(s, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">detections kept per 3D point (log scale)</text>", l + pw / 2.0, h - 12.0);
-    let _ = writeln!(s, "<text x=\"16\" y=\"{}\" text-anchor=\"middle\" transform=\"rotate(-90 16 {})\">recall of scenes</text>", t + ph / 2.0, t + ph / 2.0);
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">detections kept per 3D point (log scale)</text>",
+        l + pw / 2.0,
+        h - 12.0
+    );
+    let _ = writeln!(
+        s,
+        "<text x=\"16\" y=\"{}\" text-anchor=\"middle\" transform=\"rotate(-90 16 {})\">recall of scenes</text>",
+        t + ph / 2.0,
+        t + ph / 2.0
+    );
     let colours = ["#1b9e77", "#d95f02", "#7570b3"];
     let mut ly = t + 10.0;
     for (lda, dash, name) in [(true, "", "LDA"), (false, "6,4", "Harris")] {
         let r = recall(results, lda);
         for (mi, m) in MS.iter().enumerate() {
-            let pts: Vec<String> = KS.iter().zip(&r[mi]).map(|(&k, &v)| format!("{:.1},{:.1}", x(k), y(v))).collect();
-            let _ = writeln!(s, "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\" stroke-dasharray=\"{dash}\"/>", pts.join(" "), colours[mi]);
-            let _ = writeln!(s, "<line x1=\"{0}\" x2=\"{1}\" y1=\"{ly}\" y2=\"{ly}\" stroke=\"{2}\" stroke-width=\"2\" stroke-dasharray=\"{dash}\"/><text x=\"{3}\" y=\"{4}\">{name} ≥ {m}</text>", l + pw + 10.0, l + pw + 40.0, colours[mi], l + pw + 46.0, ly + 4.0);
+            let pts: Vec<String> = KS
+                .iter()
+                .zip(&r[mi])
+                .map(|(&k, &v)| format!("{:.1},{:.1}", x(k), y(v)))
+                .collect();
+            let _ = writeln!(
+                s,
+                "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\" stroke-dasharray=\"{dash}\"/>",
+                pts.join(" "),
+                colours[mi]
+            );
+            let _ = writeln!(
+                s,
+                "<line x1=\"{0}\" x2=\"{1}\" y1=\"{ly}\" y2=\"{ly}\" stroke=\"{2}\" stroke-width=\"2\" stroke-dasharray=\"{dash}\"/><text x=\"{3}\" y=\"{4}\">{name} ≥ {m}</text>",
+                l + pw + 10.0,
+                l + pw + 40.0,
+                colours[mi],
+                l + pw + 46.0,
+                ly + 4.0
+            );
             ly += 18.0;
         }
     }
@@ -205,7 +310,8 @@ fn write_outputs(
     detect_ms: &[(f64, f64)],
     models: &BTreeMap<String, usize>,
 ) -> Result<(), String> {
-    std::fs::create_dir_all(&a.out).map_err(|e| format!("cannot create {}: {e}", a.out.display()))?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| format!("cannot create {}: {e}", a.out.display()))?;
     let all: Vec<&SceneResult> = results.iter().collect();
     let clear: Vec<&SceneResult> = results.iter().filter(|r| !r.occluded).collect();
     let occ: Vec<&SceneResult> = results.iter().filter(|r| r.occluded).collect();
@@ -213,22 +319,47 @@ fn write_outputs(
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied().unwrap_or(0.0)
     };
-    let mut md = String::from("# Fig. 6: correct correspondences recalled against detections kept per 3D point\n\n");
-    let _ = writeln!(md, "Scenes: `{}` ({} scenes; models and counts: {}). A detection is correct within r = {} px of the true projection of its 3D point. Recall is the fraction of scenes with at least m distinct 3D points having a correct detection among their top k. LDA: each point's detections from all its viewpoint-cluster templates, merged by NMS, best score first. Harris: the image's Harris corners ranked by response (the same list serves every point).\n",
-        a.scenes.display(), results.len(), models.iter().map(|(m, n)| format!("{m} ×{n}")).collect::<Vec<_>>().join(", "), a.radius);
-    let _ = writeln!(md, "k for 5 correct in 90 % of scenes: LDA {}, Harris {} (paper: LDA 10, Harris about 100). For 5 correct in 50 %: LDA {}, Harris {}.\n",
-        k_at(&all, true, 5, 0.9), k_at(&all, false, 5, 0.9), k_at(&all, true, 5, 0.5), k_at(&all, false, 5, 0.5));
+    let mut md = String::from(
+        "# Fig. 6: correct correspondences recalled against detections kept per 3D point\n\n",
+    );
+    let _ = writeln!(
+        md,
+        "Scenes: `{}` ({} scenes; models and counts: {}). A detection is correct within r = {} px of the true projection of its 3D point. Recall is the fraction of scenes with at least m distinct 3D points having a correct detection among their top k. LDA: each point's detections from all its viewpoint-cluster templates, merged by NMS, best score first. Harris: the image's Harris corners ranked by response (the same list serves every point).\n",
+        a.scenes.display(),
+        results.len(),
+        models
+            .iter()
+            .map(|(m, n)| format!("{m} ×{n}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        a.radius
+    );
+    let _ = writeln!(
+        md,
+        "k for 5 correct in 90 % of scenes: LDA {}, Harris {} (paper: LDA 10, Harris about 100). For 5 correct in 50 %: LDA {}, Harris {}.\n",
+        k_at(&all, true, 5, 0.9),
+        k_at(&all, false, 5, 0.9),
+        k_at(&all, true, 5, 0.5),
+        k_at(&all, false, 5, 0.5)
+    );
     md.push_str(&table("All scenes", &all));
     md.push('\n');
-    md.push_str(&table("Unoccluded scenes (visible fraction ≥ 0.95)", &clear));
+    md.push_str(&table(
+        "Unoccluded scenes (visible fraction ≥ 0.95)",
+        &clear,
+    ));
     md.push('\n');
     md.push_str(&table("Occluded scenes (visible fraction < 0.95)", &occ));
     let _ = writeln!(md, "\n## Timings (native release, one thread)\n");
     for (m, ms, n) in train_ms {
         let _ = writeln!(md, "- training {m}: {n} templates in {ms:.0} ms");
     }
-    let _ = writeln!(md, "- median per scene: edge map + HOG pyramid {:.0} ms, all templates over the pyramid {:.0} ms",
-        med(detect_ms.iter().map(|d| d.0).collect()), med(detect_ms.iter().map(|d| d.1).collect()));
+    let _ = writeln!(
+        md,
+        "- median per scene: edge map + HOG pyramid {:.0} ms, all templates over the pyramid {:.0} ms",
+        med(detect_ms.iter().map(|d| d.0).collect()),
+        med(detect_ms.iter().map(|d| d.1).collect())
+    );
     let write = |name: &str, body: &str| {
         let p = a.out.join(name);
         std::fs::write(&p, body).map_err(|e| format!("cannot write {}: {e}", p.display()))
@@ -237,7 +368,10 @@ fn write_outputs(
     write("fig6.svg", &svg(&all))?;
     let json = serde_json::json!({"k": KS, "m": MS, "radius_px": a.radius, "scenes": results.len(),
         "lda": recall(&all, true), "harris": recall(&all, false)});
-    write("fig6.json", &serde_json::to_string_pretty(&json).unwrap_or_default())?;
+    write(
+        "fig6.json",
+        &serde_json::to_string_pretty(&json).unwrap_or_default(),
+    )?;
     print!("{md}");
     Ok(())
 }

@@ -32,7 +32,11 @@ use std::process::ExitCode;
 
 #[cfg(not(target_arch = "wasm32"))]
 #[derive(Parser)]
-#[command(name = "finepose", version, about = "Fine pose estimation of objects with exact 3D models")]
+#[command(
+    name = "finepose",
+    version,
+    about = "Fine pose estimation of objects with exact 3D models"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -77,12 +81,17 @@ enum Command {
 /// Loads a .glb or .gltf file; external buffers are read from files next to it.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn load_mesh(path: &Path) -> Result<finepose::Mesh, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read the model {}: {e}", path.display()))?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| format!("cannot read the model {}: {e}", path.display()))?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let external = move |uri: &str| -> Option<Vec<u8>> {
         // Only plain relative file names next to the model; never absolute paths or parent folders.
         let rel = Path::new(uri);
-        if rel.is_absolute() || rel.components().any(|c| matches!(c, std::path::Component::ParentDir)) {
+        if rel.is_absolute()
+            || rel
+                .components()
+                .any(|c| matches!(c, std::path::Component::ParentDir))
+        {
             return None;
         }
         std::fs::read(dir.join(rel)).ok()

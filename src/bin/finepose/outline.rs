@@ -47,12 +47,28 @@ pub struct OutlineArgs {
 pub fn run(a: OutlineArgs) -> Result<(), String> {
     let mesh = crate::load_mesh(&a.model)?;
     if let Some(gt_path) = &a.view_of {
-        let bytes = std::fs::read(gt_path).map_err(|e| format!("cannot read {}: {e}", gt_path.display()))?;
-        let gt = finepose::eval::contract::read_ground_truth(&bytes, &gt_path.display().to_string()).map_err(|e| e.to_string())?;
-        let o = gt.objects.first().ok_or_else(|| format!("{} has no objects", gt_path.display()))?;
-        let intrinsics = finepose::Intrinsics::new(o.focal_px, gt.width, gt.height).map_err(|e| e.to_string())?;
-        let view = finepose::preview::preview_view_of(&mesh, &finepose::Camera { intrinsics, pose: o.pose });
-        println!("{}", serde_json::to_string(&view).map_err(|e| e.to_string())?);
+        let bytes = std::fs::read(gt_path)
+            .map_err(|e| format!("cannot read {}: {e}", gt_path.display()))?;
+        let gt =
+            finepose::eval::contract::read_ground_truth(&bytes, &gt_path.display().to_string())
+                .map_err(|e| e.to_string())?;
+        let o = gt
+            .objects
+            .first()
+            .ok_or_else(|| format!("{} has no objects", gt_path.display()))?;
+        let intrinsics = finepose::Intrinsics::new(o.focal_px, gt.width, gt.height)
+            .map_err(|e| e.to_string())?;
+        let view = finepose::preview::preview_view_of(
+            &mesh,
+            &finepose::Camera {
+                intrinsics,
+                pose: o.pose,
+            },
+        );
+        println!(
+            "{}",
+            serde_json::to_string(&view).map_err(|e| e.to_string())?
+        );
         return Ok(());
     }
     let view = PreviewView {

@@ -35,32 +35,67 @@ pub struct OverlayArgs {
 pub fn run(a: OverlayArgs) -> Result<(), String> {
     let mesh = crate::load_mesh(&a.model)?;
     let edges = MeshEdges::new(&mesh);
-    let mut img = image::open(&a.image).map_err(|e| format!("cannot read the image {}: {e}", a.image.display()))?.to_rgb8();
+    let mut img = image::open(&a.image)
+        .map_err(|e| format!("cannot read the image {}: {e}", a.image.display()))?
+        .to_rgb8();
     let (w, h) = img.dimensions();
     let line = (w.max(h) as f64 / 320.0).max(1.5);
-    let model_name = a.model.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let model_name = a
+        .model
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     for p in &a.pose {
         let bytes = std::fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
         let name = p.display().to_string();
-        let poses: Vec<(finepose::ModelToCamera, f64, [u8; 3], f64)> = match read_ground_truth(&bytes, &name) {
-            Ok(gt) => gt.objects.iter().filter(|o| o.model == model_name).map(|o| (o.pose, o.focal_px, GT_COLOUR, line)).collect(),
-            Err(_) => read_detections(&bytes, &name)
-                .map_err(|e| format!("{} is neither ground truth nor detections: {e}", p.display()))?
-                .detections
-                .iter()
-                .filter(|d| d.model == model_name)
-                .take(a.top)
-                .enumerate()
-                .map(|(i, d)| (d.pose, d.focal_px, DET_COLOUR, if i == 0 { line * 1.3 } else { line * 0.7 }))
-                .collect(),
-        };
+        let poses: Vec<(finepose::ModelToCamera, f64, [u8; 3], f64)> =
+            match read_ground_truth(&bytes, &name) {
+                Ok(gt) => gt
+                    .objects
+                    .iter()
+                    .filter(|o| o.model == model_name)
+                    .map(|o| (o.pose, o.focal_px, GT_COLOUR, line))
+                    .collect(),
+                Err(_) => read_detections(&bytes, &name)
+                    .map_err(|e| {
+                        format!(
+                            "{} is neither ground truth nor detections: {e}",
+                            p.display()
+                        )
+                    })?
+                    .detections
+                    .iter()
+                    .filter(|d| d.model == model_name)
+                    .take(a.top)
+                    .enumerate()
+                    .map(|(i, d)| {
+                        (
+                            d.pose,
+                            d.focal_px,
+                            DET_COLOUR,
+                            if i == 0 { line * 1.3 } else { line * 0.7 },
+                        )
+                    })
+                    .collect(),
+            };
         if poses.is_empty() {
-            eprintln!("finepose: note: {} has no pose of {model_name}", p.display());
+            eprintln!(
+                "finepose: note: {} has no pose of {model_name}",
+                p.display()
+            );
         }
         for (pose, f, colour, width) in poses.into_iter().rev() {
             let intrinsics = Intrinsics::new(f, w, h).map_err(|e| e.to_string())?;
-            draw_outline(&mut img, &mesh, &edges, &Camera { intrinsics, pose }, colour, width);
+            draw_outline(
+                &mut img,
+                &mesh,
+                &edges,
+                &Camera { intrinsics, pose },
+                colour,
+                width,
+            );
         }
     }
-    img.save(&a.out).map_err(|e| format!("cannot write {}: {e}", a.out.display()))
+    img.save(&a.out)
+        .map_err(|e| format!("cannot write {}: {e}", a.out.display()))
 }

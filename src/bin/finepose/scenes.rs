@@ -54,7 +54,9 @@ fn range(name: &str, v: &Option<Vec<f64>>, default: (f64, f64)) -> Result<(f64, 
     match v.as_deref() {
         None => Ok(default),
         Some(&[lo, hi]) if lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi => Ok((lo, hi)),
-        Some(x) => Err(format!("--{name} wants MIN,MAX with 0 < MIN <= MAX, got {x:?}")),
+        Some(x) => Err(format!(
+            "--{name} wants MIN,MAX with 0 < MIN <= MAX, got {x:?}"
+        )),
     }
 }
 
@@ -64,19 +66,30 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
     let focal = range("focal", &a.focal, base.focal_px)?;
     let object_height = range("object-height", &a.object_height, base.height_px)?;
     let models: Vec<(String, finepose::Mesh)> = if a.models.is_empty() {
-        finepose::model::catalog::catalog().into_iter().map(|m| (format!("{}.glb", m.name), m.mesh)).collect()
+        finepose::model::catalog::catalog()
+            .into_iter()
+            .map(|m| (format!("{}.glb", m.name), m.mesh))
+            .collect()
     } else {
-        a.models.iter().map(|p| Ok((file_name(p), crate::load_mesh(p)?))).collect::<Result<_, String>>()?
+        a.models
+            .iter()
+            .map(|p| Ok((file_name(p), crate::load_mesh(p)?)))
+            .collect::<Result<_, String>>()?
     };
     let backgrounds = read_photos(&a.backgrounds)?;
     for sub in ["images", "gt", "masks", "models"] {
-        std::fs::create_dir_all(a.out.join(sub)).map_err(|e| format!("cannot create {}: {e}", a.out.join(sub).display()))?;
+        std::fs::create_dir_all(a.out.join(sub))
+            .map_err(|e| format!("cannot create {}: {e}", a.out.join(sub).display()))?;
     }
     for (name, mesh) in &models {
         let path = a.out.join("models").join(name);
-        std::fs::write(&path, finepose::model::gltf::write_glb(mesh, name)).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        std::fs::write(&path, finepose::model::gltf::write_glb(mesh, name))
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
-    let scene_models: Vec<SceneModel<'_>> = models.iter().map(|(name, mesh)| SceneModel { name, mesh }).collect();
+    let scene_models: Vec<SceneModel<'_>> = models
+        .iter()
+        .map(|(name, mesh)| SceneModel { name, mesh })
+        .collect();
     let k = f64::from(a.height) / f64::from(base.height);
     let config = SceneConfig {
         width: a.width,
@@ -90,15 +103,19 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
     let mut summary = Vec::new();
     let mut sheet_tiles = Vec::new();
     for i in a.first..a.first + a.count {
-        let scene = generate(&scene_models, &backgrounds, &config, a.seed, i).map_err(|e| format!("scene {i}: {e}"))?;
+        let scene = generate(&scene_models, &backgrounds, &config, a.seed, i)
+            .map_err(|e| format!("scene {i}: {e}"))?;
         let stem = format!("{i:04}");
-        let save = |path: PathBuf, r: image::ImageResult<()>| r.map_err(|e| format!("cannot write {}: {e}", path.display()));
+        let save = |path: PathBuf, r: image::ImageResult<()>| {
+            r.map_err(|e| format!("cannot write {}: {e}", path.display()))
+        };
         let img_path = a.out.join("images").join(format!("{stem}.png"));
         save(img_path.clone(), scene.image.save(&img_path))?;
         let (w, h) = (scene.image.width(), scene.image.height());
         for (kind, mask) in [("full", &scene.full_mask), ("visible", &scene.visible_mask)] {
             let p = a.out.join("masks").join(format!("{stem}_{kind}.png"));
-            let img = image::GrayImage::from_raw(w, h, mask.iter().map(|&v| v * 255).collect()).ok_or("mask size mismatch")?;
+            let img = image::GrayImage::from_raw(w, h, mask.iter().map(|&v| v * 255).collect())
+                .ok_or("mask size mismatch")?;
             save(p.clone(), img.save(&p))?;
         }
         let o = &scene.object;
@@ -110,17 +127,41 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
                 model: o.model.clone(),
                 pose: o.pose,
                 focal_px: o.focal_px,
-                bbox: finepose::eval::contract::BBox { x0: o.bbox[0], y0: o.bbox[1], x1: o.bbox[2], y1: o.bbox[3] },
+                bbox: finepose::eval::contract::BBox {
+                    x0: o.bbox[0],
+                    y0: o.bbox[1],
+                    x1: o.bbox[2],
+                    y1: o.bbox[3],
+                },
                 visible_fraction: o.visible_fraction,
             }],
         };
         let gt_path = a.out.join("gt").join(format!("{stem}.json"));
-        std::fs::write(&gt_path, finepose::eval::contract::write_ground_truth(&gt).map_err(|e| e.to_string())?).map_err(|e| format!("cannot write {}: {e}", gt_path.display()))?;
+        std::fs::write(
+            &gt_path,
+            finepose::eval::contract::write_ground_truth(&gt).map_err(|e| e.to_string())?,
+        )
+        .map_err(|e| format!("cannot write {}: {e}", gt_path.display()))?;
         if a.sheet.is_some() && sheet_tiles.len() < 16 {
             let mut tile = scene.image.clone();
-            let mesh = &models.iter().find(|(n, _)| *n == o.model).ok_or("model lost")?.1;
-            let cam = finepose::Camera { intrinsics: finepose::Intrinsics::new(o.focal_px, w, h).map_err(|e| e.to_string())?, pose: o.pose };
-            finepose::render::draw_outline(&mut tile, mesh, &finepose::render::MeshEdges::new(mesh), &cam, crate::overlay::GT_COLOUR, 1.5);
+            let mesh = &models
+                .iter()
+                .find(|(n, _)| *n == o.model)
+                .ok_or("model lost")?
+                .1;
+            let cam = finepose::Camera {
+                intrinsics: finepose::Intrinsics::new(o.focal_px, w, h)
+                    .map_err(|e| e.to_string())?,
+                pose: o.pose,
+            };
+            finepose::render::draw_outline(
+                &mut tile,
+                mesh,
+                &finepose::render::MeshEdges::new(mesh),
+                &cam,
+                crate::overlay::GT_COLOUR,
+                1.5,
+            );
             sheet_tiles.push(tile);
         }
         summary.push(serde_json::json!({"image": format!("{stem}.png"), "model": o.model, "visible_fraction": o.visible_fraction, "notes": scene.notes}));
@@ -132,11 +173,14 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
     }
     let s = serde_json::json!({"seed": a.seed, "first": a.first, "count": a.count, "backgrounds": a.backgrounds, "scenes": summary});
     let p = a.out.join("scenes.json");
-    std::fs::write(&p, serde_json::to_string_pretty(&s).unwrap_or_default()).map_err(|e| format!("cannot write {}: {e}", p.display()))
+    std::fs::write(&p, serde_json::to_string_pretty(&s).unwrap_or_default())
+        .map_err(|e| format!("cannot write {}: {e}", p.display()))
 }
 
 fn file_name(p: &Path) -> String {
-    p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string())
+    p.file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| p.display().to_string())
 }
 
 /// Every JPEG/PNG in a folder, sorted by name, decoded at working size.
@@ -144,15 +188,22 @@ pub fn read_photos(dir: &Path) -> Result<Vec<image::RgbImage>, String> {
     let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| format!("cannot read the backgrounds folder {}: {e}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| ["jpg", "jpeg", "png"].contains(&x.to_string_lossy().to_ascii_lowercase().as_str())))
+        .filter(|p| {
+            p.extension().is_some_and(|x| {
+                ["jpg", "jpeg", "png"].contains(&x.to_string_lossy().to_ascii_lowercase().as_str())
+            })
+        })
         .collect();
     paths.sort();
     let limits = finepose::image::decode::DecodeLimits::default();
     let photos: Vec<image::RgbImage> = paths
         .iter()
         .map(|p| {
-            let bytes = std::fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-            finepose::image::decode::decode_image(&bytes, &limits).map(|ph| ph.rgb).map_err(|e| format!("{}: {e}", p.display()))
+            let bytes =
+                std::fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+            finepose::image::decode::decode_image(&bytes, &limits)
+                .map(|ph| ph.rgb)
+                .map_err(|e| format!("{}: {e}", p.display()))
         })
         .collect::<Result<_, String>>()?;
     if photos.is_empty() {
@@ -163,17 +214,28 @@ pub fn read_photos(dir: &Path) -> Result<Vec<image::RgbImage>, String> {
 
 /// A 4-column grid of half-size tiles.
 fn write_sheet(tiles: &[image::RgbImage], path: &Path) -> Result<(), String> {
-    let Some(first) = tiles.first() else { return Ok(()) };
+    let Some(first) = tiles.first() else {
+        return Ok(());
+    };
     let (tw, th) = (first.width() / 2, first.height() / 2);
     let cols = 4u32;
     let rows = (tiles.len() as u32).div_ceil(cols);
-    let mut sheet = image::RgbImage::from_pixel(cols * (tw + 4), rows * (th + 4), image::Rgb([255, 255, 255]));
+    let mut sheet = image::RgbImage::from_pixel(
+        cols * (tw + 4),
+        rows * (th + 4),
+        image::Rgb([255, 255, 255]),
+    );
     for (i, t) in tiles.iter().enumerate() {
         let small = image::imageops::resize(t, tw, th, image::imageops::FilterType::Triangle);
-        let (x, y) = ((i as u32 % cols) * (tw + 4) + 2, (i as u32 / cols) * (th + 4) + 2);
+        let (x, y) = (
+            (i as u32 % cols) * (tw + 4) + 2,
+            (i as u32 / cols) * (th + 4) + 2,
+        );
         image::imageops::overlay(&mut sheet, &small, x as i64, y as i64);
     }
-    sheet.save(path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    sheet
+        .save(path)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 #[cfg(test)]
@@ -183,8 +245,17 @@ mod tests {
     #[test]
     fn range_arguments_are_checked() {
         assert_eq!(range("focal", &None, (500.0, 1200.0)), Ok((500.0, 1200.0)));
-        assert_eq!(range("focal", &Some(vec![350.0, 450.0]), (500.0, 1200.0)), Ok((350.0, 450.0)));
-        for bad in [vec![450.0, 350.0], vec![0.0, 10.0], vec![f64::NAN, 1.0], vec![1.0], vec![1.0, 2.0, 3.0]] {
+        assert_eq!(
+            range("focal", &Some(vec![350.0, 450.0]), (500.0, 1200.0)),
+            Ok((350.0, 450.0))
+        );
+        for bad in [
+            vec![450.0, 350.0],
+            vec![0.0, 10.0],
+            vec![f64::NAN, 1.0],
+            vec![1.0],
+            vec![1.0, 2.0, 3.0],
+        ] {
             let e = range("focal", &Some(bad.clone()), (500.0, 1200.0)).unwrap_err();
             assert!(e.starts_with("--focal wants MIN,MAX"), "{bad:?}: {e}");
         }

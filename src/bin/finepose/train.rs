@@ -27,7 +27,11 @@ pub enum TrainWhat {
 pub fn run(what: TrainWhat) -> Result<(), String> {
     match what {
         TrainWhat::Svm(a) => crate::train_svm::run_svm(a),
-        TrainWhat::Background { photos, out, max_offset } => {
+        TrainWhat::Background {
+            photos,
+            out,
+            max_offset,
+        } => {
             let t0 = std::time::Instant::now();
             let images = crate::scenes::read_photos(&photos)?;
             let mut acc = Accumulator::new(max_offset);
@@ -40,7 +44,8 @@ pub fn run(what: TrainWhat) -> Result<(), String> {
             eprintln!();
             let stats = acc.finish().map_err(|e| e.to_string())?;
             let bytes = stats.to_bytes();
-            std::fs::write(&out, &bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+            std::fs::write(&out, &bytes)
+                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
             eprintln!(
                 "background: {} photos, {} cells, {} bytes written to {} in {:.1} s",
                 stats.photos,

@@ -16,10 +16,10 @@ use finepose::geometry::camera::{Intrinsics, ModelToCamera, Orbit};
 use finepose::geometry::{Point2, Point3, Vector3, exp_so3};
 use finepose::render::Renderer;
 use finepose::rng::Pcg32;
+use finepose::score::PhotoFeatures;
 use finepose::score::features::{Candidate, FEATURE_NAMES, GlobalScorer};
 use finepose::score::refine::{RefineOptions, refine_and_keep_better, refine_pose};
 use finepose::score::svm::{LinearSvm, SvmParams};
-use finepose::score::PhotoFeatures;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -51,8 +51,6 @@ pub struct SvmArgs {
     session_candidates: bool,
 }
 
-
-
 /// One scene with its photo features and ground truth.
 struct LoadedScene {
     photo: PhotoFeatures,
@@ -67,23 +65,41 @@ struct SceneRows {
     err: Vec<f64>,
 }
 
-fn load_scenes(dir: &Path, models: &mut BTreeMap<String, (finepose::Mesh, EvalModel)>, timing: &mut Vec<f64>) -> Result<Vec<LoadedScene>, String> {
+fn load_scenes(
+    dir: &Path,
+    models: &mut BTreeMap<String, (finepose::Mesh, EvalModel)>,
+    timing: &mut Vec<f64>,
+) -> Result<Vec<LoadedScene>, String> {
     let mut out = Vec::new();
     for path in ground_truth_files(dir).map_err(|e| e.to_string())? {
-        let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let gt = read_ground_truth(&bytes, &path.display().to_string()).map_err(|e| e.to_string())?;
-        let Some(o) = gt.objects.first() else { continue };
+        let bytes =
+            std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let gt =
+            read_ground_truth(&bytes, &path.display().to_string()).map_err(|e| e.to_string())?;
+        let Some(o) = gt.objects.first() else {
+            continue;
+        };
         if !models.contains_key(&o.model) {
             let mesh = crate::load_mesh(&dir.join("models").join(&o.model))?;
             let em = EvalModel::from_mesh(&mesh, None);
             models.insert(o.model.clone(), (mesh, em));
         }
         let img_path = dir.join("images").join(&gt.image);
-        let rgb = image::open(&img_path).map_err(|e| format!("cannot read {}: {e}", img_path.display()))?.to_rgb8();
+        let rgb = image::open(&img_path)
+            .map_err(|e| format!("cannot read {}: {e}", img_path.display()))?
+            .to_rgb8();
         let t0 = Instant::now();
         let photo = PhotoFeatures::new(&rgb).map_err(|e| format!("{}: {e}", img_path.display()))?;
         timing.push(t0.elapsed().as_secs_f64() * 1e3);
-        out.push(LoadedScene { photo, rgb, truth: Candidate { pose: o.pose, focal_px: o.focal_px }, model: o.model.clone() });
+        out.push(LoadedScene {
+            photo,
+            rgb,
+            truth: Candidate {
+                pose: o.pose,
+                focal_px: o.focal_px,
+            },
+            model: o.model.clone(),
+        });
         eprint!("\rphoto features: {} ({})", out.len(), dir.display());
     }
     eprintln!();
@@ -91,9 +107,18 @@ fn load_scenes(dir: &Path, models: &mut BTreeMap<String, (finepose::Mesh, EvalMo
 }
 
 /// The pose turned by `angle` radians about `axis` through the camera-frame point `c`, then moved by `dt`.
-fn turned(pose: &ModelToCamera, axis: &Vector3, angle: f64, c: &Vector3, dt: &Vector3) -> ModelToCamera {
+fn turned(
+    pose: &ModelToCamera,
+    axis: &Vector3,
+    angle: f64,
+    c: &Vector3,
+    dt: &Vector3,
+) -> ModelToCamera {
     let r = finepose::geometry::axis_angle(axis, angle);
-    ModelToCamera { rotation: r * pose.rotation, translation: r * (pose.translation - c) + c + dt }
+    ModelToCamera {
+        rotation: r * pose.rotation,
+        translation: r * (pose.translation - c) + c + dt,
+    }
 }
 
 fn random_unit(rng: &mut Pcg32) -> Vector3 {
@@ -107,7 +132,13 @@ fn random_unit(rng: &mut Pcg32) -> Vector3 {
 
 /// 40 candidates around the truth (none equal to it): small, medium and large rotations and
 /// translations, focal changes, turns about the vertical axis, wrong depth, image shifts, random poses.
-pub fn perturbations(truth: &Candidate, mesh: &finepose::Mesh, w: u32, h: u32, rng: &mut Pcg32) -> Vec<Candidate> {
+pub fn perturbations(
+    truth: &Candidate,
+    mesh: &finepose::Mesh,
+    w: u32,
+    h: u32,
+    rng: &mut Pcg32,
+) -> Vec<Candidate> {
     let centre_m = mesh.bounds().centre();
     let c = truth.pose.apply(&centre_m).coords;
     let depth = c.z;
@@ -119,35 +150,74 @@ pub fn perturbations(truth: &Candidate, mesh: &finepose::Mesh, w: u32, h: u32, r
         turned(&truth.pose, &axis, angle, &c, &dt)
     };
     for _ in 0..8 {
-        out.push(Candidate { pose: jitter(rng, (0.3, 3.0), (0.0, 0.01)), focal_px: truth.focal_px });
+        out.push(Candidate {
+            pose: jitter(rng, (0.3, 3.0), (0.0, 0.01)),
+            focal_px: truth.focal_px,
+        });
     }
     for _ in 0..8 {
-        out.push(Candidate { pose: jitter(rng, (3.0, 10.0), (0.01, 0.04)), focal_px: truth.focal_px });
+        out.push(Candidate {
+            pose: jitter(rng, (3.0, 10.0), (0.01, 0.04)),
+            focal_px: truth.focal_px,
+        });
     }
     for _ in 0..6 {
-        out.push(Candidate { pose: jitter(rng, (10.0, 45.0), (0.02, 0.15)), focal_px: truth.focal_px });
+        out.push(Candidate {
+            pose: jitter(rng, (10.0, 45.0), (0.02, 0.15)),
+            focal_px: truth.focal_px,
+        });
     }
     for _ in 0..4 {
         // Focal change with the object moved along its ray so that it keeps its image size.
         let s = rng.uniform(0.7, 1.4);
         let p = jitter(rng, (0.0, 1.0), (0.0, 0.0));
-        out.push(Candidate { pose: ModelToCamera { translation: p.translation + c * (s - 1.0), ..p }, focal_px: truth.focal_px * s });
+        out.push(Candidate {
+            pose: ModelToCamera {
+                translation: p.translation + c * (s - 1.0),
+                ..p
+            },
+            focal_px: truth.focal_px * s,
+        });
     }
     let up = truth.pose.apply_vector(&Vector3::y());
     for k in 1..=4 {
-        let angle = if k < 4 { k as f64 * std::f64::consts::FRAC_PI_2 } else { rng.uniform(20.0, 60.0).to_radians() };
+        let angle = if k < 4 {
+            k as f64 * std::f64::consts::FRAC_PI_2
+        } else {
+            rng.uniform(20.0, 60.0).to_radians()
+        };
         let small = jitter(rng, (0.0, 1.0), (0.0, 0.003));
-        out.push(Candidate { pose: turned(&small, &up, angle, &c, &Vector3::zeros()), focal_px: truth.focal_px });
+        out.push(Candidate {
+            pose: turned(&small, &up, angle, &c, &Vector3::zeros()),
+            focal_px: truth.focal_px,
+        });
     }
     for s in [0.75, 1.3, rng.uniform(0.85, 1.15)] {
-        out.push(Candidate { pose: ModelToCamera { translation: truth.pose.translation + c * (s - 1.0), ..truth.pose }, focal_px: truth.focal_px });
+        out.push(Candidate {
+            pose: ModelToCamera {
+                translation: truth.pose.translation + c * (s - 1.0),
+                ..truth.pose
+            },
+            focal_px: truth.focal_px,
+        });
     }
-    let k = Intrinsics { focal_px: truth.focal_px, width: w, height: h };
+    let k = Intrinsics {
+        focal_px: truth.focal_px,
+        width: w,
+        height: h,
+    };
     let anchor = Point3::from(centre_m.coords);
     for _ in 0..3 {
-        let Some(px) = k.project(&truth.pose.apply(&anchor)) else { continue };
+        let Some(px) = k.project(&truth.pose.apply(&anchor)) else {
+            continue;
+        };
         let shift = random_unit(rng).xy().normalize() * rng.uniform(10.0, 40.0);
-        out.push(Candidate { pose: truth.pose.shifted_to_pixel(&k, &anchor, &Point2::from(px.coords + shift)), focal_px: truth.focal_px });
+        out.push(Candidate {
+            pose: truth
+                .pose
+                .shifted_to_pixel(&k, &anchor, &Point2::from(px.coords + shift)),
+            focal_px: truth.focal_px,
+        });
     }
     for _ in 0..4 {
         let orbit = Orbit {
@@ -157,37 +227,76 @@ pub fn perturbations(truth: &Candidate, mesh: &finepose::Mesh, w: u32, h: u32, r
             distance_m: depth * rng.uniform(0.8, 1.25),
             target: anchor,
         };
-        let px = Point2::new(rng.uniform(0.2, 0.8) * w as f64, rng.uniform(0.2, 0.8) * h as f64);
-        out.push(Candidate { pose: ModelToCamera::look_at(&orbit).shifted_to_pixel(&k, &anchor, &px), focal_px: truth.focal_px });
+        let px = Point2::new(
+            rng.uniform(0.2, 0.8) * w as f64,
+            rng.uniform(0.2, 0.8) * h as f64,
+        );
+        out.push(Candidate {
+            pose: ModelToCamera::look_at(&orbit).shifted_to_pixel(&k, &anchor, &px),
+            focal_px: truth.focal_px,
+        });
     }
     out
 }
 
-fn rows_of(scenes: &[LoadedScene], models: &BTreeMap<String, (finepose::Mesh, EvalModel)>, seed: u64, g_ms: &mut Vec<f64>, session: bool) -> Result<Vec<SceneRows>, String> {
+fn rows_of(
+    scenes: &[LoadedScene],
+    models: &BTreeMap<String, (finepose::Mesh, EvalModel)>,
+    seed: u64,
+    g_ms: &mut Vec<f64>,
+    session: bool,
+) -> Result<Vec<SceneRows>, String> {
     let mut scorer = GlobalScorer::new();
     let mut out = Vec::new();
     for (i, s) in scenes.iter().enumerate() {
         let (mesh, em) = models.get(&s.model).ok_or("model lost")?;
         let mut rng = Pcg32::new(seed, i as u64);
         let cands = perturbations(&s.truth, mesh, s.photo.width, s.photo.height, &mut rng);
-        let mut rows = SceneRows { x: Vec::new(), err: Vec::new() };
+        let mut rows = SceneRows {
+            x: Vec::new(),
+            err: Vec::new(),
+        };
         for c in &cands {
             let t0 = Instant::now();
-            let f = scorer.features(mesh, &s.photo, c, 0).map_err(|e| e.to_string())?;
+            let f = scorer
+                .features(mesh, &s.photo, c, 0)
+                .map_err(|e| e.to_string())?;
             g_ms.push(t0.elapsed().as_secs_f64() * 1e3);
             rows.x.push(f.to_vec());
-            rows.err.push(symmetric_pose_error(&em.vertices, &em.symmetry, &c.pose, &s.truth.pose));
+            rows.err.push(symmetric_pose_error(
+                &em.vertices,
+                &em.symmetry,
+                &c.pose,
+                &s.truth.pose,
+            ));
         }
         if session {
             let (w, h) = s.rgb.dimensions();
-            let photo = finepose::image::decode::Photo { rgb: s.rgb.clone(), scale: 1.0, original_width: w, original_height: h, exif_focal: None };
+            let photo = finepose::image::decode::Photo {
+                rgb: s.rgb.clone(),
+                scale: 1.0,
+                original_width: w,
+                original_height: h,
+                exif_focal: None,
+            };
             // The candidates G(P) scores before refinement, as the SVM was trained on: no turns.
-            let options = finepose::session::SessionOptions { focal_px: Some(s.truth.focal_px), seed: seed ^ i as u64, turn_parents: 0, ..Default::default() };
-            let mut session = finepose::session::Session::new(mesh.clone(), photo, options).map_err(|e| e.to_string())?;
+            let options = finepose::session::SessionOptions {
+                focal_px: Some(s.truth.focal_px),
+                seed: seed ^ i as u64,
+                turn_parents: 0,
+                ..Default::default()
+            };
+            let mut session = finepose::session::Session::new(mesh.clone(), photo, options)
+                .map_err(|e| e.to_string())?;
             session.run(|_| {}).map_err(|e| e.to_string())?;
             for c in session.scored() {
                 rows.x.push(c.features.clone());
-                rows.err.push(symmetric_pose_error(&em.vertices, &em.symmetry, &c.proposal.pose, &s.truth.pose));
+                rows.err.push(symmetric_pose_error(
+                    &em.vertices,
+                    &em.symmetry,
+                    &c.proposal.pose,
+                    &s.truth.pose,
+                ));
             }
         }
         out.push(rows);
@@ -202,7 +311,11 @@ fn rows_of(scenes: &[LoadedScene], models: &BTreeMap<String, (finepose::Mesh, Ev
 fn ranking(svm: &LinearSvm, sets: &[&SceneRows]) -> (f64, f64, f64) {
     let mut tops = Vec::new();
     for s in sets {
-        let best = s.x.iter().enumerate().map(|(i, x)| (svm.score(x).unwrap_or(f64::NEG_INFINITY), i)).fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a });
+        let best =
+            s.x.iter()
+                .enumerate()
+                .map(|(i, x)| (svm.score(x).unwrap_or(f64::NEG_INFINITY), i))
+                .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a });
         tops.push(s.err[best.1]);
     }
     let n = tops.len().max(1) as f64;
@@ -219,7 +332,16 @@ fn fit(sets: &[&SceneRows], c: f64, seed: u64) -> Result<LinearSvm, String> {
             y.push(e < 0.1);
         }
     }
-    LinearSvm::fit(&x, &y, &FEATURE_NAMES, &SvmParams { seed, ..SvmParams::default().c(c) }).map_err(|e| e.to_string())
+    LinearSvm::fit(
+        &x,
+        &y,
+        &FEATURE_NAMES,
+        &SvmParams {
+            seed,
+            ..SvmParams::default().c(c)
+        },
+    )
+    .map_err(|e| e.to_string())
 }
 
 pub fn run_svm(a: SvmArgs) -> Result<(), String> {
@@ -228,7 +350,8 @@ pub fn run_svm(a: SvmArgs) -> Result<(), String> {
     let mut g_ms = Vec::new();
     let train = load_scenes(&a.scenes, &mut models, &mut photo_ms)?;
     let rows = rows_of(&train, &models, a.seed, &mut g_ms, a.session_candidates)?;
-    let (fit_part, held): (Vec<(usize, &SceneRows)>, Vec<(usize, &SceneRows)>) = rows.iter().enumerate().partition(|(i, _)| i % 4 != 3);
+    let (fit_part, held): (Vec<(usize, &SceneRows)>, Vec<(usize, &SceneRows)>) =
+        rows.iter().enumerate().partition(|(i, _)| i % 4 != 3);
     let fit_part: Vec<&SceneRows> = fit_part.into_iter().map(|(_, r)| r).collect();
     let held: Vec<&SceneRows> = held.into_iter().map(|(_, r)| r).collect();
     let mut best = (f64::NEG_INFINITY, f64::INFINITY, 1.0);
@@ -236,8 +359,12 @@ pub fn run_svm(a: SvmArgs) -> Result<(), String> {
     for c in [0.001, 0.01, 0.1, 1.0, 10.0] {
         let svm = fit(&fit_part, c, a.seed)?;
         let (t10, t05, med) = ranking(&svm, &held);
-        eprintln!("C = {c}: held-back top-1 < 0.1: {t10:.3}, < 0.05: {t05:.3}, median top-1 error {med:.4}");
-        c_table.push(serde_json::json!({"C": c, "top1@0.1": t10, "top1@0.05": t05, "median_top1_err": med}));
+        eprintln!(
+            "C = {c}: held-back top-1 < 0.1: {t10:.3}, < 0.05: {t05:.3}, median top-1 error {med:.4}"
+        );
+        c_table.push(
+            serde_json::json!({"C": c, "top1@0.1": t10, "top1@0.05": t05, "median_top1_err": med}),
+        );
         if t10 + t05 > best.0 + 1e-12 || ((t10 + t05 - best.0).abs() <= 1e-12 && med < best.1) {
             best = (t10 + t05, med, c);
         }
@@ -252,27 +379,50 @@ pub fn run_svm(a: SvmArgs) -> Result<(), String> {
         "photo_features_ms_median": finepose::eval::median(&mut photo_ms.clone()),
         "g_ms_median": finepose::eval::median(&mut g_ms.clone()),
     });
-    eprintln!("chosen C = {}; training top-1 < 0.1: {tr10:.3}, < 0.05: {tr05:.3}", best.2);
+    eprintln!(
+        "chosen C = {}; training top-1 < 0.1: {tr10:.3}, < 0.05: {tr05:.3}",
+        best.2
+    );
     if let Some(val_dir) = &a.val {
         let val = load_scenes(val_dir, &mut models, &mut photo_ms)?;
-        let vrows = rows_of(&val, &models, a.seed.wrapping_add(1000), &mut g_ms, a.session_candidates)?;
+        let vrows = rows_of(
+            &val,
+            &models,
+            a.seed.wrapping_add(1000),
+            &mut g_ms,
+            a.session_candidates,
+        )?;
         let vsets: Vec<&SceneRows> = vrows.iter().collect();
         let (v10, v05, vmed) = ranking(&svm, &vsets);
-        eprintln!("validation: top-1 < 0.1: {v10:.3}, < 0.05: {v05:.3}, median top-1 error {vmed:.4} ({} scenes)", val.len());
+        eprintln!(
+            "validation: top-1 < 0.1: {v10:.3}, < 0.05: {v05:.3}, median top-1 error {vmed:.4} ({} scenes)",
+            val.len()
+        );
         // Single-feature baselines for context: the best chamfer alone.
         let mut single = serde_json::Map::new();
         for (k, name) in FEATURE_NAMES.iter().enumerate().take(8) {
-            let sign = if name.starts_with("chamfer") { -1.0 } else { 1.0 };
+            let sign = if name.starts_with("chamfer") {
+                -1.0
+            } else {
+                1.0
+            };
             let mut one = svm.clone();
-            one.weights = (0..FEATURE_NAMES.len()).map(|j| if j == k { sign } else { 0.0 }).collect();
+            one.weights = (0..FEATURE_NAMES.len())
+                .map(|j| if j == k { sign } else { 0.0 })
+                .collect();
             let (s10, s05, _) = ranking(&one, &vsets);
-            single.insert(name.to_string(), serde_json::json!({"top1@0.1": s10, "top1@0.05": s05}));
+            single.insert(
+                name.to_string(),
+                serde_json::json!({"top1@0.1": s10, "top1@0.05": s05}),
+            );
         }
         // Refinement from starts at 0.05–0.2.
-        let (before, after, iter_ms, kept) = refine_study(&val, &models, a.seed, a.refine_starts, &svm)?;
+        let (before, after, iter_ms, kept) =
+            refine_study(&val, &models, a.seed, a.refine_starts, &svm)?;
         let mut b = before.clone();
         let mut af = after.clone();
-        let frac = |v: &[f64], t: f64| v.iter().filter(|&&e| e < t).count() as f64 / v.len().max(1) as f64;
+        let frac =
+            |v: &[f64], t: f64| v.iter().filter(|&&e| e < t).count() as f64 / v.len().max(1) as f64;
         eprintln!(
             "refine: {} starts, median Eq. 9 before {:.4}, after {:.4}; after < 0.05: {:.3}, < 0.02: {:.3}; {:.2} ms per iteration",
             before.len(),
@@ -282,7 +432,11 @@ pub fn run_svm(a: SvmArgs) -> Result<(), String> {
             frac(&after, 0.02),
             iter_ms
         );
-        eprintln!("refine, keeping the better of start and result by the SVM score: median after {:.4}, < 0.05: {:.3}", finepose::eval::median(&mut kept.clone()), frac(&kept, 0.05));
+        eprintln!(
+            "refine, keeping the better of start and result by the SVM score: median after {:.4}, < 0.05: {:.3}",
+            finepose::eval::median(&mut kept.clone()),
+            frac(&kept, 0.05)
+        );
         report["validation"] = serde_json::json!({
             "scenes": val_dir, "top1@0.1": v10, "top1@0.05": v05, "median_top1_err": vmed, "single_feature": single,
             "refine": {"starts": before.len(), "median_before": finepose::eval::median(&mut before.clone()),
@@ -298,18 +452,29 @@ pub fn run_svm(a: SvmArgs) -> Result<(), String> {
         a.seed,
         best.2
     );
-    std::fs::write(&a.out, svm.to_json() + "\n").map_err(|e| format!("cannot write {}: {e}", a.out.display()))?;
+    std::fs::write(&a.out, svm.to_json() + "\n")
+        .map_err(|e| format!("cannot write {}: {e}", a.out.display()))?;
     eprintln!("weights written to {}", a.out.display());
     if let Some(p) = &a.report {
-        std::fs::write(p, serde_json::to_string_pretty(&report).unwrap_or_default()).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        std::fs::write(p, serde_json::to_string_pretty(&report).unwrap_or_default())
+            .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
     }
-    println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default());
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&report).unwrap_or_default()
+    );
     Ok(())
 }
 
 /// Starts at symmetric Eq. 9 errors in [0.05, 0.2] on each validation scene, refined with known f:
 /// (errors before, errors after, ms per iteration).
-fn refine_study(scenes: &[LoadedScene], models: &BTreeMap<String, (finepose::Mesh, EvalModel)>, seed: u64, per_scene: u32, svm: &LinearSvm) -> Result<(Vec<f64>, Vec<f64>, f64, Vec<f64>), String> {
+fn refine_study(
+    scenes: &[LoadedScene],
+    models: &BTreeMap<String, (finepose::Mesh, EvalModel)>,
+    seed: u64,
+    per_scene: u32,
+    svm: &LinearSvm,
+) -> Result<(Vec<f64>, Vec<f64>, f64, Vec<f64>), String> {
     let mut scorer = GlobalScorer::new();
     let mut kept = Vec::new();
     let mut renderer = Renderer::new();
@@ -326,22 +491,56 @@ fn refine_study(scenes: &[LoadedScene], models: &BTreeMap<String, (finepose::Mes
             }
             let axis = Vector3::new(rng.normal(), rng.normal(), rng.normal()).normalize();
             let angle = rng.uniform(2.0, 12.0).to_radians();
-            let dt = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * (rng.uniform(0.0, 0.04) * c.z);
+            let dt = Vector3::new(rng.normal(), rng.normal(), rng.normal())
+                * (rng.uniform(0.0, 0.04) * c.z);
             let pose = turned(&s.truth.pose, &axis, angle, &c, &dt);
             let e0 = symmetric_pose_error(&em.vertices, &em.symmetry, &pose, &s.truth.pose);
             if !(0.05..=0.2).contains(&e0) {
                 continue;
             }
             made += 1;
-            let start = Candidate { pose: ModelToCamera { rotation: exp_so3(&Vector3::zeros()) * pose.rotation, ..pose }, focal_px: s.truth.focal_px };
+            let start = Candidate {
+                pose: ModelToCamera {
+                    rotation: exp_so3(&Vector3::zeros()) * pose.rotation,
+                    ..pose
+                },
+                focal_px: s.truth.focal_px,
+            };
             let t0 = Instant::now();
-            let out = refine_pose(&mut renderer, mesh, &s.photo, &start, &RefineOptions::default()).map_err(|e| e.to_string())?;
+            let out = refine_pose(
+                &mut renderer,
+                mesh,
+                &s.photo,
+                &start,
+                &RefineOptions::default(),
+            )
+            .map_err(|e| e.to_string())?;
             total_ms += t0.elapsed().as_secs_f64() * 1e3;
             total_it += out.iterations;
             before.push(e0);
-            after.push(symmetric_pose_error(&em.vertices, &em.symmetry, &out.candidate.pose, &s.truth.pose));
-            let (k, _) = refine_and_keep_better(&mut renderer, &mut scorer, svm, mesh, &s.photo, &start, 0, &RefineOptions::default()).map_err(|e| e.to_string())?;
-            kept.push(symmetric_pose_error(&em.vertices, &em.symmetry, &k.candidate.pose, &s.truth.pose));
+            after.push(symmetric_pose_error(
+                &em.vertices,
+                &em.symmetry,
+                &out.candidate.pose,
+                &s.truth.pose,
+            ));
+            let (k, _) = refine_and_keep_better(
+                &mut renderer,
+                &mut scorer,
+                svm,
+                mesh,
+                &s.photo,
+                &start,
+                0,
+                &RefineOptions::default(),
+            )
+            .map_err(|e| e.to_string())?;
+            kept.push(symmetric_pose_error(
+                &em.vertices,
+                &em.symmetry,
+                &k.candidate.pose,
+                &s.truth.pose,
+            ));
         }
         eprint!("\rrefine: scene {}/{}", i + 1, scenes.len());
     }

@@ -11,7 +11,11 @@ pub fn synthetic_backgrounds() -> Vec<image::RgbImage> {
             image::RgbImage::from_fn(320 + 40 * k, 240 + 30 * k, |x, y| {
                 let s = ((x / (7 + k)) + (y / (11 + k))) % 2;
                 let blob = ((x as i64 - 150).pow(2) + (y as i64 - 100).pow(2) < 2500) as u32;
-                image::Rgb([(x * 255 / 400) as u8, (y * 255 / 300) as u8, (60 + 120 * s + 20 * k + 50 * blob).min(255) as u8])
+                image::Rgb([
+                    (x * 255 / 400) as u8,
+                    (y * 255 / 300) as u8,
+                    (60 + 120 * s + 20 * k + 50 * blob).min(255) as u8,
+                ])
             })
         })
         .collect()
@@ -19,10 +23,28 @@ pub fn synthetic_backgrounds() -> Vec<image::RgbImage> {
 
 /// Clean scene `index` of catalog model `name` (no blur, noise, JPEG or occluder), or `None` when
 /// the model is not in the catalog.
-pub fn catalog_scene(name: &str, seed: u64, index: u64) -> Option<(crate::model::mesh::Mesh, Scene)> {
+pub fn catalog_scene(
+    name: &str,
+    seed: u64,
+    index: u64,
+) -> Option<(crate::model::mesh::Mesh, Scene)> {
     let m = by_name(name)?;
     let file = format!("{name}.glb");
-    let config = SceneConfig { degrade: false, occluded_share: 0.0, ..SceneConfig::default() };
-    let scene = generate(&[SceneModel { name: &file, mesh: &m.mesh }], &synthetic_backgrounds(), &config, seed, index).ok()?;
+    let config = SceneConfig {
+        degrade: false,
+        occluded_share: 0.0,
+        ..SceneConfig::default()
+    };
+    let scene = generate(
+        &[SceneModel {
+            name: &file,
+            mesh: &m.mesh,
+        }],
+        &synthetic_backgrounds(),
+        &config,
+        seed,
+        index,
+    )
+    .ok()?;
     Some((m.mesh, scene))
 }

@@ -158,22 +158,47 @@ pub fn generate(
     let model = models[rng.below(models.len() as u32) as usize];
     let (w, h, s) = (config.width, config.height, config.supersample.max(1));
     let camera = place_camera(model, config, &mut rng)?;
-    let big = Camera { intrinsics: Intrinsics { focal_px: camera.intrinsics.focal_px * s as f64, width: w * s, height: h * s }, pose: camera.pose };
+    let big = Camera {
+        intrinsics: Intrinsics {
+            focal_px: camera.intrinsics.focal_px * s as f64,
+            width: w * s,
+            height: h * s,
+        },
+        pose: camera.pose,
+    };
 
     // Background: photo crop and clutter, at the supersampled size.
     let bg_index = rng.below(backgrounds.len() as u32) as usize;
-    let mut canvas = photo_crop(&backgrounds[bg_index], (w * s) as usize, (h * s) as usize, &mut rng);
+    let mut canvas = photo_crop(
+        &backgrounds[bg_index],
+        (w * s) as usize,
+        (h * s) as usize,
+        &mut rng,
+    );
     add_clutter(&mut canvas, backgrounds, &mut rng);
 
     // Contact shadow: the model flattened onto the floor, blurred, darkening the background.
-    contact_shadow(&mut canvas, model.mesh, &big, camera.intrinsics.focal_px, &mut rng);
+    contact_shadow(
+        &mut canvas,
+        model.mesh,
+        &big,
+        camera.intrinsics.focal_px,
+        &mut rng,
+    );
 
     // The object.
     let object_render = render(model.mesh, &big);
     let up_cam = camera.pose.apply_vector(&Vector3::y());
     let lighting = Lighting::random(&up_cam, &mut rng);
     let (finish, materials) = part_materials(model.mesh, &mut rng);
-    paint_mesh(&mut canvas, &object_render, model.mesh, &big, &materials, &lighting);
+    paint_mesh(
+        &mut canvas,
+        &object_render,
+        model.mesh,
+        &big,
+        &materials,
+        &lighting,
+    );
 
     // Occluder.
     let occluder = if rng.chance(config.occluded_share) {
@@ -187,7 +212,11 @@ pub fn generate(
 
     // Ground-truth masks at the output resolution.
     let full_render = render(model.mesh, &camera);
-    let full_mask: Vec<u8> = full_render.face.iter().map(|&f| u8::from(f != u32::MAX)).collect();
+    let full_mask: Vec<u8> = full_render
+        .face
+        .iter()
+        .map(|&f| u8::from(f != u32::MAX))
+        .collect();
     let mut visible_mask = full_mask.clone();
     if let Some(o) = &occluder {
         let cover = o.coverage(w as usize, h as usize, 1);
@@ -233,9 +262,19 @@ pub fn generate(
         pose: camera.pose,
         focal_px: camera.intrinsics.focal_px,
         bbox: mask_bbox(&visible_mask, w as usize).unwrap_or([0.0; 4]),
-        visible_fraction: if full > 0 { visible as f64 / full as f64 } else { 0.0 },
+        visible_fraction: if full > 0 {
+            visible as f64 / full as f64
+        } else {
+            0.0
+        },
     };
-    Ok(Scene { image, object, full_mask, visible_mask, notes })
+    Ok(Scene {
+        image,
+        object,
+        full_mask,
+        visible_mask,
+        notes,
+    })
 }
 
 /// The box [x0, y0, x1, y1] (pixel edges) of the set pixels of a mask.
@@ -252,14 +291,22 @@ pub fn mask_bbox(mask: &[u8], width: usize) -> Option<[f64; 4]> {
 }
 
 /// Draws a camera that frames the model as the config asks.
-fn place_camera(model: SceneModel<'_>, c: &SceneConfig, rng: &mut Pcg32) -> Result<Camera, SceneError> {
+fn place_camera(
+    model: SceneModel<'_>,
+    c: &SceneConfig,
+    rng: &mut Pcg32,
+) -> Result<Camera, SceneError> {
     let b = model.mesh.bounds();
     let target = b.centre();
     let corners = b.corners();
     let margin = 4.0;
     for attempt in 0..40 {
         let focal = rng.uniform(c.focal_px.0, c.focal_px.1);
-        let k = Intrinsics { focal_px: focal, width: c.width, height: c.height };
+        let k = Intrinsics {
+            focal_px: focal,
+            width: c.width,
+            height: c.height,
+        };
         let mut orbit = Orbit {
             elevation_deg: rng.uniform(c.elevation_deg.0, c.elevation_deg.1),
             azimuth_deg: rng.uniform(0.0, 360.0),
@@ -269,9 +316,14 @@ fn place_camera(model: SceneModel<'_>, c: &SceneConfig, rng: &mut Pcg32) -> Resu
         };
         // Later attempts ask for smaller objects, so that a big model at a long focal length fits.
         let shrink = 1.0 - attempt as f64 / 45.0;
-        let want_h = rng.uniform(c.height_px.0, c.height_px.1 * shrink).max(c.height_px.0);
+        let want_h = rng
+            .uniform(c.height_px.0, c.height_px.1 * shrink)
+            .max(c.height_px.0);
         let extent = |orbit: &Orbit| -> Option<[f64; 4]> {
-            let cam = Camera { intrinsics: k, pose: ModelToCamera::look_at(orbit) };
+            let cam = Camera {
+                intrinsics: k,
+                pose: ModelToCamera::look_at(orbit),
+            };
             box_of(corners.iter().map(|p| cam.project(p)))
         };
         let size = model.mesh.bounds().size().norm();
@@ -292,9 +344,15 @@ fn place_camera(model: SceneModel<'_>, c: &SceneConfig, rng: &mut Pcg32) -> Resu
         let centre = k.principal();
         let (lo_x, hi_x) = (margin + (centre.x - e[0]), w - margin - (e[2] - centre.x));
         let (lo_y, hi_y) = (margin + (centre.y - e[1]), h - margin - (e[3] - centre.y));
-        let pixel = Point2::new(rng.uniform(lo_x, hi_x.max(lo_x + 1e-9)), rng.uniform(lo_y, hi_y.max(lo_y + 1e-9)));
+        let pixel = Point2::new(
+            rng.uniform(lo_x, hi_x.max(lo_x + 1e-9)),
+            rng.uniform(lo_y, hi_y.max(lo_y + 1e-9)),
+        );
         let moved = pose.shifted_to_pixel(&k, &target, &pixel);
-        let cam = Camera { intrinsics: k, pose: moved };
+        let cam = Camera {
+            intrinsics: k,
+            pose: moved,
+        };
         if let Some(e) = box_of(corners.iter().map(|p| cam.project(p))) {
             if e[0] >= 1.0 && e[1] >= 1.0 && e[2] <= w - 1.0 && e[3] <= h - 1.0 {
                 return Ok(cam);
@@ -318,12 +376,24 @@ fn photo_crop(photo: &image::RgbImage, w: usize, h: usize, rng: &mut Pcg32) -> R
     let src = RgbF::from_rgb8(photo);
     let (pw, ph) = (src.width as f64, src.height as f64);
     let aspect = w as f64 / h as f64;
-    let (max_w, max_h) = if pw / ph > aspect { (ph * aspect, ph) } else { (pw, pw / aspect) };
+    let (max_w, max_h) = if pw / ph > aspect {
+        (ph * aspect, ph)
+    } else {
+        (pw, pw / aspect)
+    };
     let frac = rng.uniform(0.45, 1.0);
     let (cw, ch) = (max_w * frac, max_h * frac);
-    let (x0, y0) = (rng.uniform(0.0, pw - cw + 1e-9), rng.uniform(0.0, ph - ch + 1e-9));
+    let (x0, y0) = (
+        rng.uniform(0.0, pw - cw + 1e-9),
+        rng.uniform(0.0, ph - ch + 1e-9),
+    );
     let mirror = rng.chance(0.5);
-    let gain = [rng.uniform(0.8, 1.2), rng.uniform(0.8, 1.2), rng.uniform(0.8, 1.2)].map(|g| g as f32);
+    let gain = [
+        rng.uniform(0.8, 1.2),
+        rng.uniform(0.8, 1.2),
+        rng.uniform(0.8, 1.2),
+    ]
+    .map(|g| g as f32);
     let lift = rng.uniform(-0.08, 0.08) as f32;
     let mut out = RgbF::filled(w, h, [0.0; 3]);
     for y in 0..h {
@@ -351,16 +421,33 @@ fn add_clutter(canvas: &mut RgbF, photos: &[image::RgbImage], rng: &mut Pcg32) {
             (rng.uniform(0.03, 0.2) * w, rng.uniform(0.03, 0.2) * h)
         };
         let angle = rng.uniform(-0.6, 0.6);
-        let (ca, sa) = (crate::geometry::det::cos(angle), crate::geometry::det::sin(angle));
+        let (ca, sa) = (
+            crate::geometry::det::cos(angle),
+            crate::geometry::det::sin(angle),
+        );
         let alpha = rng.uniform(0.4, 1.0) as f32;
-        let colour = [rng.next_f64() as f32, rng.next_f64() as f32, rng.next_f64() as f32];
+        let colour = [
+            rng.next_f64() as f32,
+            rng.next_f64() as f32,
+            rng.next_f64() as f32,
+        ];
         let texture = rng.chance(0.5).then(|| {
             let i = rng.below(photos.len() as u32) as usize;
-            (RgbF::from_rgb8(&photos[i]), rng.uniform(0.0, 1.0), rng.uniform(0.0, 1.0))
+            (
+                RgbF::from_rgb8(&photos[i]),
+                rng.uniform(0.0, 1.0),
+                rng.uniform(0.0, 1.0),
+            )
         });
         let r = hw.hypot(hh);
-        let (xa, xb) = ((cx - r).max(0.0) as usize, ((cx + r) as usize).min(canvas.width));
-        let (ya, yb) = ((cy - r).max(0.0) as usize, ((cy + r) as usize).min(canvas.height));
+        let (xa, xb) = (
+            (cx - r).max(0.0) as usize,
+            ((cx + r) as usize).min(canvas.width),
+        );
+        let (ya, yb) = (
+            (cy - r).max(0.0) as usize,
+            ((cy + r) as usize).min(canvas.height),
+        );
         for y in ya..yb {
             for x in xa..xb {
                 let (dx, dy) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
@@ -369,7 +456,10 @@ fn add_clutter(canvas: &mut RgbF, photos: &[image::RgbImage], rng: &mut Pcg32) {
                     continue;
                 }
                 let c = match &texture {
-                    Some((t, ox, oy)) => t.sample((ox * t.width as f64 * 0.5 + u + hw) as f32, (oy * t.height as f64 * 0.5 + v + hh) as f32),
+                    Some((t, ox, oy)) => t.sample(
+                        (ox * t.width as f64 * 0.5 + u + hw) as f32,
+                        (oy * t.height as f64 * 0.5 + v + hh) as f32,
+                    ),
                     None => colour,
                 };
                 let p = &mut canvas.data[y * canvas.width + x];
@@ -384,11 +474,21 @@ fn add_clutter(canvas: &mut RgbF, photos: &[image::RgbImage], rng: &mut Pcg32) {
 /// Darkens the floor under the model: its footprint rendered from the camera, blurred.
 fn contact_shadow(canvas: &mut RgbF, mesh: &Mesh, cam: &Camera, focal: f64, rng: &mut Pcg32) {
     let floor = mesh.bounds().min.y;
-    let flat: Vec<Point3> = mesh.positions().iter().map(|p| Point3::new(p.x, floor + 1e-4, p.z)).collect();
-    let Ok(footprint) = Mesh::new(flat, mesh.triangles().to_vec(), vec![], vec![]) else { return };
+    let flat: Vec<Point3> = mesh
+        .positions()
+        .iter()
+        .map(|p| Point3::new(p.x, floor + 1e-4, p.z))
+        .collect();
+    let Ok(footprint) = Mesh::new(flat, mesh.triangles().to_vec(), vec![], vec![]) else {
+        return;
+    };
     let r = render(&footprint, cam);
     let (w, h) = (r.width as usize, r.height as usize);
-    let mut shadow: Vec<f32> = r.face.iter().map(|&f| if f != u32::MAX { 1.0 } else { 0.0 }).collect();
+    let mut shadow: Vec<f32> = r
+        .face
+        .iter()
+        .map(|&f| if f != u32::MAX { 1.0 } else { 0.0 })
+        .collect();
     let depth = cam.pose.apply(&mesh.bounds().centre()).z.max(0.1);
     let radius = ((0.04 * focal * cam.intrinsics.focal_px / focal / depth) as usize).clamp(2, 40);
     box_blur_gray(&mut shadow, w, h, radius, 3);
@@ -403,8 +503,14 @@ fn contact_shadow(canvas: &mut RgbF, mesh: &Mesh, cam: &Camera, focal: f64, rng:
 
 /// One material per part: a main finish, metal legs sometimes, a second finish on some parts.
 fn part_materials(mesh: &Mesh, rng: &mut Pcg32) -> (Finish, Vec<Material>) {
-    const FINISHES: [Finish; 6] =
-        [Finish::LightWood, Finish::DarkWood, Finish::WhiteLaminate, Finish::BlackLaminate, Finish::BirchVeneer, Finish::Painted];
+    const FINISHES: [Finish; 6] = [
+        Finish::LightWood,
+        Finish::DarkWood,
+        Finish::WhiteLaminate,
+        Finish::BlackLaminate,
+        Finish::BirchVeneer,
+        Finish::Painted,
+    ];
     let main = FINISHES[rng.below(FINISHES.len() as u32) as usize];
     let base = Material::random(main, rng);
     let second = Material::random(FINISHES[rng.below(FINISHES.len() as u32) as usize], rng);
@@ -430,7 +536,14 @@ fn part_materials(mesh: &Mesh, rng: &mut Pcg32) -> (Finish, Vec<Material>) {
 }
 
 /// Shades every pixel a render covers.
-fn paint_mesh(canvas: &mut RgbF, r: &Render, mesh: &Mesh, cam: &Camera, materials: &[Material], lighting: &Lighting) {
+fn paint_mesh(
+    canvas: &mut RgbF,
+    r: &Render,
+    mesh: &Mesh,
+    cam: &Camera,
+    materials: &[Material],
+    lighting: &Lighting,
+) {
     let w = r.width as usize;
     for (i, &face) in r.face.iter().enumerate() {
         if face == u32::MAX {
@@ -453,9 +566,21 @@ fn paint_mesh(canvas: &mut RgbF, r: &Render, mesh: &Mesh, cam: &Camera, material
 /// Something in front of the object.
 enum Occluder {
     /// A mesh (a box or another model) at a pose, with its own look.
-    Mesh { kind: &'static str, mesh: Mesh, camera: Camera, material: Material, lighting: Lighting },
+    Mesh {
+        kind: &'static str,
+        mesh: Mesh,
+        camera: Camera,
+        material: Material,
+        lighting: Lighting,
+    },
     /// A rotated rectangle filled with a photo patch, in output pixels.
-    Patch { centre: Point2, half: (f64, f64), angle: f64, texture: RgbF, offset: (f64, f64) },
+    Patch {
+        centre: Point2,
+        half: (f64, f64),
+        angle: f64,
+        texture: RgbF,
+        offset: (f64, f64),
+    },
 }
 
 impl Occluder {
@@ -471,10 +596,22 @@ impl Occluder {
         match self {
             Occluder::Mesh { mesh, camera, .. } => {
                 let cam = scaled_camera(camera, scale as u32);
-                render(mesh, &cam).face.iter().map(|&f| f != u32::MAX).collect()
+                render(mesh, &cam)
+                    .face
+                    .iter()
+                    .map(|&f| f != u32::MAX)
+                    .collect()
             }
-            Occluder::Patch { centre, half, angle, .. } => {
-                let (ca, sa) = (crate::geometry::det::cos(*angle), crate::geometry::det::sin(*angle));
+            Occluder::Patch {
+                centre,
+                half,
+                angle,
+                ..
+            } => {
+                let (ca, sa) = (
+                    crate::geometry::det::cos(*angle),
+                    crate::geometry::det::sin(*angle),
+                );
                 let s = scale as f64;
                 (0..w * h)
                     .map(|i| {
@@ -489,18 +626,27 @@ impl Occluder {
 
     fn paint(&self, canvas: &mut RgbF, scale: usize) {
         match self {
-            Occluder::Mesh { mesh, camera, material, lighting, .. } => {
+            Occluder::Mesh {
+                mesh,
+                camera,
+                material,
+                lighting,
+                ..
+            } => {
                 let cam = scaled_camera(camera, scale as u32);
                 let r = render(mesh, &cam);
                 let mats = vec![material.clone(); mesh.part_names().len()];
                 paint_mesh(canvas, &r, mesh, &cam, &mats, lighting);
             }
-            Occluder::Patch { texture, offset, .. } => {
+            Occluder::Patch {
+                texture, offset, ..
+            } => {
                 let cover = self.coverage(canvas.width, canvas.height, scale);
                 for (i, c) in cover.iter().enumerate() {
                     if *c {
                         let (x, y) = ((i % canvas.width) as f64, (i / canvas.width) as f64);
-                        canvas.data[i] = texture.sample((offset.0 + x * 0.7) as f32, (offset.1 + y * 0.7) as f32);
+                        canvas.data[i] = texture
+                            .sample((offset.0 + x * 0.7) as f32, (offset.1 + y * 0.7) as f32);
                     }
                 }
             }
@@ -510,7 +656,11 @@ impl Occluder {
 
 fn scaled_camera(c: &Camera, s: u32) -> Camera {
     Camera {
-        intrinsics: Intrinsics { focal_px: c.intrinsics.focal_px * s as f64, width: c.intrinsics.width * s, height: c.intrinsics.height * s },
+        intrinsics: Intrinsics {
+            focal_px: c.intrinsics.focal_px * s as f64,
+            width: c.intrinsics.width * s,
+            height: c.intrinsics.height * s,
+        },
         pose: c.pose,
     }
 }
@@ -525,10 +675,20 @@ fn place_occluder(
     c: &SceneConfig,
     rng: &mut Pcg32,
 ) -> Option<Occluder> {
-    let (w, h) = (camera.intrinsics.width as usize, camera.intrinsics.height as usize);
-    let object_mask: Vec<bool> = render(object.mesh, camera).face.iter().map(|&f| f != u32::MAX).collect();
+    let (w, h) = (
+        camera.intrinsics.width as usize,
+        camera.intrinsics.height as usize,
+    );
+    let object_mask: Vec<bool> = render(object.mesh, camera)
+        .face
+        .iter()
+        .map(|&f| f != u32::MAX)
+        .collect();
     let area = object_mask.iter().filter(|&&m| m).count();
-    let bbox = mask_bbox(&object_mask.iter().map(|&m| u8::from(m)).collect::<Vec<_>>(), w)?;
+    let bbox = mask_bbox(
+        &object_mask.iter().map(|&m| u8::from(m)).collect::<Vec<_>>(),
+        w,
+    )?;
     let target = rng.uniform(c.hidden.0, c.hidden.1);
     let kind = rng.below(3);
     let mut best: Option<(f64, Occluder)> = None;
@@ -559,23 +719,47 @@ fn place_occluder(
                 let mesh_size = mesh.bounds().size().norm().max(1e-6);
                 let scale_m = want_px * depth / camera.intrinsics.focal_px / mesh_size;
                 let mesh = mesh.scaled(scale_m);
-                let rot = exp_so3(&Vector3::new(rng.uniform(-0.4, 0.4), rng.uniform(-3.1, 3.1), rng.uniform(-0.3, 0.3)));
+                let rot = exp_so3(&Vector3::new(
+                    rng.uniform(-0.4, 0.4),
+                    rng.uniform(-3.1, 3.1),
+                    rng.uniform(-0.3, 0.3),
+                ));
                 let centre_cam = camera.intrinsics.back_project(&Point2::new(fx, fy), depth);
                 let t = centre_cam.coords - rot * mesh.bounds().centre().coords;
-                let finish = [Finish::Painted, Finish::LightWood, Finish::DarkWood, Finish::WhiteLaminate][rng.below(4) as usize];
-                let pose = ModelToCamera { rotation: rot, translation: t };
+                let finish = [
+                    Finish::Painted,
+                    Finish::LightWood,
+                    Finish::DarkWood,
+                    Finish::WhiteLaminate,
+                ][rng.below(4) as usize];
+                let pose = ModelToCamera {
+                    rotation: rot,
+                    translation: t,
+                };
                 Occluder::Mesh {
                     kind: name,
                     mesh,
-                    camera: Camera { intrinsics: camera.intrinsics, pose },
+                    camera: Camera {
+                        intrinsics: camera.intrinsics,
+                        pose,
+                    },
                     material: Material::random(finish, rng),
                     lighting: Lighting::random(&Vector3::new(0.0, -1.0, 0.0), rng),
                 }
             }
         };
         let cover = occ.coverage(w, h, 1);
-        let hidden = object_mask.iter().zip(&cover).filter(|(m, c)| **m && **c).count() as f64 / area.max(1) as f64;
-        let miss = if (c.hidden.0..=c.hidden.1).contains(&hidden) { (hidden - target).abs() * 0.1 } else { 1.0 + (hidden - target).abs() };
+        let hidden = object_mask
+            .iter()
+            .zip(&cover)
+            .filter(|(m, c)| **m && **c)
+            .count() as f64
+            / area.max(1) as f64;
+        let miss = if (c.hidden.0..=c.hidden.1).contains(&hidden) {
+            (hidden - target).abs() * 0.1
+        } else {
+            1.0 + (hidden - target).abs()
+        };
         if best.as_ref().is_none_or(|(m, _)| miss < *m) {
             best = Some((miss, occ));
         }
@@ -588,7 +772,8 @@ fn place_occluder(
 
 /// A unit cube centred at the origin (the catalog's own [`cuboid`](crate::model::shapes::cuboid)).
 fn unit_box() -> Option<Mesh> {
-    let solid = crate::model::shapes::cuboid(Point3::new(-0.5, -0.5, -0.5), Point3::new(0.5, 0.5, 0.5));
+    let solid =
+        crate::model::shapes::cuboid(Point3::new(-0.5, -0.5, -0.5), Point3::new(0.5, 0.5, 0.5));
     Mesh::new(solid.positions, solid.triangles, vec![], vec![]).ok()
 }
 
@@ -599,5 +784,7 @@ fn jpeg_round_trip(img: &image::RgbImage, quality: u8) -> image::RgbImage {
     if img.write_with_encoder(enc).is_err() {
         return img.clone();
     }
-    image::load_from_memory_with_format(&bytes, image::ImageFormat::Jpeg).map(|d| d.to_rgb8()).unwrap_or_else(|_| img.clone())
+    image::load_from_memory_with_format(&bytes, image::ImageFormat::Jpeg)
+        .map(|d| d.to_rgb8())
+        .unwrap_or_else(|_| img.clone())
 }

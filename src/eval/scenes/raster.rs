@@ -18,13 +18,30 @@ pub struct RgbF {
 impl RgbF {
     /// A constant image.
     pub fn filled(width: usize, height: usize, c: [f32; 3]) -> Self {
-        Self { width, height, data: vec![c; width * height] }
+        Self {
+            width,
+            height,
+            data: vec![c; width * height],
+        }
     }
 
     /// From 8-bit RGB.
     pub fn from_rgb8(img: &image::RgbImage) -> Self {
-        let data = img.pixels().map(|p| [p[0] as f32 / 255.0, p[1] as f32 / 255.0, p[2] as f32 / 255.0]).collect();
-        Self { width: img.width() as usize, height: img.height() as usize, data }
+        let data = img
+            .pixels()
+            .map(|p| {
+                [
+                    p[0] as f32 / 255.0,
+                    p[1] as f32 / 255.0,
+                    p[2] as f32 / 255.0,
+                ]
+            })
+            .collect();
+        Self {
+            width: img.width() as usize,
+            height: img.height() as usize,
+            data,
+        }
     }
 
     /// To 8-bit RGB (clamped, rounded).
@@ -128,7 +145,9 @@ impl RgbF {
 pub fn gaussian_kernel(sigma: f32) -> Vec<f32> {
     let r = (3.0 * sigma).ceil().max(1.0) as i32;
     let mut k: Vec<f32> = (-r..=r)
-        .map(|i| crate::geometry::det::exp(-((i * i) as f64) / (2.0 * (sigma as f64).powi(2))) as f32)
+        .map(|i| {
+            crate::geometry::det::exp(-((i * i) as f64) / (2.0 * (sigma as f64).powi(2))) as f32
+        })
         .collect();
     let s: f32 = k.iter().sum();
     k.iter_mut().for_each(|v| *v /= s);
@@ -193,7 +212,11 @@ mod tests {
     fn blurs_keep_the_mean_of_a_constant_image() {
         let img = RgbF::filled(9, 7, [0.3, 0.5, 0.7]);
         let b = img.blur(1.5);
-        assert!(b.data.iter().all(|p| (p[0] - 0.3).abs() < 1e-5 && (p[2] - 0.7).abs() < 1e-5));
+        assert!(
+            b.data
+                .iter()
+                .all(|p| (p[0] - 0.3).abs() < 1e-5 && (p[2] - 0.7).abs() < 1e-5)
+        );
         let mut g = vec![0.0f32; 25];
         g[12] = 25.0;
         box_blur_gray(&mut g, 5, 5, 1, 1);

@@ -54,28 +54,76 @@ pub enum Finish {
 impl Material {
     /// A random material of the given finish, with jittered colour and grain.
     pub fn random(finish: Finish, rng: &mut Pcg32) -> Self {
-        let j = |rng: &mut Pcg32, c: [f32; 3], a: f32| c.map(|v| (v * (1.0 + rng.uniform(-a as f64, a as f64) as f32)).clamp(0.0, 1.0));
+        let j = |rng: &mut Pcg32, c: [f32; 3], a: f32| {
+            c.map(|v| (v * (1.0 + rng.uniform(-a as f64, a as f64) as f32)).clamp(0.0, 1.0))
+        };
         let grain = |rng: &mut Pcg32, amount: f32| {
             let axis = [Vector3::x(), Vector3::z(), Vector3::y()][rng.below(3) as usize];
-            Some(Grain { direction: axis, frequency: rng.uniform(40.0, 160.0), amount, seed: rng.next_u32() })
+            Some(Grain {
+                direction: axis,
+                frequency: rng.uniform(40.0, 160.0),
+                amount,
+                seed: rng.next_u32(),
+            })
         };
         match finish {
-            Finish::LightWood => Self { albedo: j(rng, [0.78, 0.62, 0.42], 0.12), grain: grain(rng, 0.18), specular: 0.08, shininess: 12.0 },
-            Finish::DarkWood => Self { albedo: j(rng, [0.28, 0.19, 0.13], 0.2), grain: grain(rng, 0.25), specular: 0.15, shininess: 20.0 },
-            Finish::WhiteLaminate => Self { albedo: j(rng, [0.9, 0.9, 0.88], 0.05), grain: None, specular: 0.25, shininess: 40.0 },
-            Finish::BlackLaminate => Self { albedo: j(rng, [0.07, 0.07, 0.075], 0.3), grain: None, specular: 0.3, shininess: 50.0 },
-            Finish::BirchVeneer => Self { albedo: j(rng, [0.86, 0.74, 0.56], 0.08), grain: grain(rng, 0.3), specular: 0.1, shininess: 16.0 },
+            Finish::LightWood => Self {
+                albedo: j(rng, [0.78, 0.62, 0.42], 0.12),
+                grain: grain(rng, 0.18),
+                specular: 0.08,
+                shininess: 12.0,
+            },
+            Finish::DarkWood => Self {
+                albedo: j(rng, [0.28, 0.19, 0.13], 0.2),
+                grain: grain(rng, 0.25),
+                specular: 0.15,
+                shininess: 20.0,
+            },
+            Finish::WhiteLaminate => Self {
+                albedo: j(rng, [0.9, 0.9, 0.88], 0.05),
+                grain: None,
+                specular: 0.25,
+                shininess: 40.0,
+            },
+            Finish::BlackLaminate => Self {
+                albedo: j(rng, [0.07, 0.07, 0.075], 0.3),
+                grain: None,
+                specular: 0.3,
+                shininess: 50.0,
+            },
+            Finish::BirchVeneer => Self {
+                albedo: j(rng, [0.86, 0.74, 0.56], 0.08),
+                grain: grain(rng, 0.3),
+                specular: 0.1,
+                shininess: 16.0,
+            },
             Finish::Painted => {
-                let c = [rng.uniform(0.1, 0.9) as f32, rng.uniform(0.1, 0.9) as f32, rng.uniform(0.1, 0.9) as f32];
-                Self { albedo: c, grain: None, specular: 0.2, shininess: 30.0 }
+                let c = [
+                    rng.uniform(0.1, 0.9) as f32,
+                    rng.uniform(0.1, 0.9) as f32,
+                    rng.uniform(0.1, 0.9) as f32,
+                ];
+                Self {
+                    albedo: c,
+                    grain: None,
+                    specular: 0.2,
+                    shininess: 30.0,
+                }
             }
-            Finish::Metal => Self { albedo: j(rng, [0.6, 0.61, 0.63], 0.15), grain: None, specular: 0.6, shininess: 60.0 },
+            Finish::Metal => Self {
+                albedo: j(rng, [0.6, 0.61, 0.63], 0.15),
+                grain: None,
+                specular: 0.6,
+                shininess: 60.0,
+            },
         }
     }
 
     /// The albedo at a model-frame point (grain applied).
     pub fn albedo_at(&self, p: &Point3) -> [f32; 3] {
-        let Some(g) = &self.grain else { return self.albedo };
+        let Some(g) = &self.grain else {
+            return self.albedo;
+        };
         let s = p.coords.dot(&g.direction) * g.frequency;
         // Ring-like stripes warped by low-frequency noise.
         let warp = 2.5 * value_noise(p.x * 9.0, p.y * 9.0, p.z * 9.0, g.seed);
@@ -116,12 +164,22 @@ impl Lighting {
             .map(|i| {
                 let dir = Vector3::new(rng.uniform(-1.0, 1.0), 0.0, rng.uniform(-1.2, 0.3));
                 let towards = (dir + up_cam * rng.uniform(0.4, 2.0)).normalize();
-                let k = if i == 0 { rng.uniform(0.6, 1.0) } else { rng.uniform(0.2, 0.5) } as f32;
-                Light { towards, colour: tint(rng).map(|c| c * k) }
+                let k = if i == 0 {
+                    rng.uniform(0.6, 1.0)
+                } else {
+                    rng.uniform(0.2, 0.5)
+                } as f32;
+                Light {
+                    towards,
+                    colour: tint(rng).map(|c| c * k),
+                }
             })
             .collect();
         let a = rng.uniform(0.15, 0.45) as f32;
-        Self { ambient: tint(rng).map(|c| c * a), lights }
+        Self {
+            ambient: tint(rng).map(|c| c * a),
+            lights,
+        }
     }
 
     /// Lambert + Blinn–Phong radiance of a surface with unit normal `n` (facing the viewer) seen
@@ -134,7 +192,12 @@ impl Lighting {
         for l in &self.lights {
             let ndl = n.dot(&l.towards).max(0.0) as f32;
             let h = (l.towards + view).normalize();
-            let spec = if ndl > 0.0 { m.specular * crate::geometry::det::pow(n.dot(&h).max(0.0), m.shininess as f64) as f32 } else { 0.0 };
+            let spec = if ndl > 0.0 {
+                m.specular
+                    * crate::geometry::det::pow(n.dot(&h).max(0.0), m.shininess as f64) as f32
+            } else {
+                0.0
+            };
             for k in 0..3 {
                 out[k] += l.colour[k] * (albedo[k] * ndl + spec);
             }
@@ -149,7 +212,8 @@ pub fn value_noise(x: f64, y: f64, z: f64, seed: u32) -> f64 {
     let (fx, fy, fz) = (x - xi, y - yi, z - zi);
     let s = |t: f64| t * t * (3.0 - 2.0 * t);
     let (sx, sy, sz) = (s(fx), s(fy), s(fz));
-    let h = |dx: i64, dy: i64, dz: i64| lattice(xi as i64 + dx, yi as i64 + dy, zi as i64 + dz, seed);
+    let h =
+        |dx: i64, dy: i64, dz: i64| lattice(xi as i64 + dx, yi as i64 + dy, zi as i64 + dz, seed);
     let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
     let x00 = lerp(h(0, 0, 0), h(1, 0, 0), sx);
     let x10 = lerp(h(0, 1, 0), h(1, 1, 0), sx);
@@ -186,11 +250,32 @@ mod tests {
 
     #[test]
     fn a_light_behind_the_surface_leaves_only_ambient() {
-        let m = Material { albedo: [0.5; 3], grain: None, specular: 0.5, shininess: 10.0 };
-        let l = Lighting { ambient: [0.2; 3], lights: vec![Light { towards: Vector3::new(0.0, 0.0, 1.0), colour: [1.0; 3] }] };
-        let back = l.shade(&m, m.albedo, &Vector3::new(0.0, 0.0, -1.0), &Vector3::new(0.0, 0.0, -1.0));
+        let m = Material {
+            albedo: [0.5; 3],
+            grain: None,
+            specular: 0.5,
+            shininess: 10.0,
+        };
+        let l = Lighting {
+            ambient: [0.2; 3],
+            lights: vec![Light {
+                towards: Vector3::new(0.0, 0.0, 1.0),
+                colour: [1.0; 3],
+            }],
+        };
+        let back = l.shade(
+            &m,
+            m.albedo,
+            &Vector3::new(0.0, 0.0, -1.0),
+            &Vector3::new(0.0, 0.0, -1.0),
+        );
         assert!((back[0] - 0.1).abs() < 1e-6);
-        let front = l.shade(&m, m.albedo, &Vector3::new(0.0, 0.0, 1.0), &Vector3::new(0.0, 0.0, 1.0));
+        let front = l.shade(
+            &m,
+            m.albedo,
+            &Vector3::new(0.0, 0.0, 1.0),
+            &Vector3::new(0.0, 0.0, 1.0),
+        );
         assert!((front[0] - (0.1 + 0.5 + 0.5)).abs() < 1e-5);
     }
 }

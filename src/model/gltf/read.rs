@@ -84,7 +84,9 @@ pub enum GltfError {
     #[error("the model file is empty (0 bytes)")]
     Empty,
     /// Neither the binary container nor JSON.
-    #[error("the file is not glTF: it is neither a binary glTF (.glb, starting with \"glTF\") nor glTF JSON (.gltf, starting with '{{')")]
+    #[error(
+        "the file is not glTF: it is neither a binary glTF (.glb, starting with \"glTF\") nor glTF JSON (.gltf, starting with '{{')"
+    )]
     NotGltf,
     /// A glTF version other than 2.
     #[error("the file is glTF version {0}, but only glTF 2.0 is supported")]
@@ -104,10 +106,14 @@ pub enum GltfError {
     #[error("the glTF JSON is invalid: {0}")]
     Json(String),
     /// A required extension changes geometry and is not supported.
-    #[error("the model requires the extension {0}, which changes its geometry and is not supported: export it without compression or instancing")]
+    #[error(
+        "the model requires the extension {0}, which changes its geometry and is not supported: export it without compression or instancing"
+    )]
     UnsupportedExtension(String),
     /// An index into one of the top-level arrays is out of range.
-    #[error("{from} refers to {kind} {index}, which does not exist (the file has {count}, numbered from 0)")]
+    #[error(
+        "{from} refers to {kind} {index}, which does not exist (the file has {count}, numbered from 0)"
+    )]
     MissingReference {
         /// Who refers (e.g. "node 3").
         from: String,
@@ -119,7 +125,9 @@ pub enum GltfError {
         count: usize,
     },
     /// An accessor reads past the end of its buffer view.
-    #[error("accessor {accessor} needs {needed} bytes of its buffer view, which has only {available}")]
+    #[error(
+        "accessor {accessor} needs {needed} bytes of its buffer view, which has only {available}"
+    )]
     AccessorOutOfRange {
         /// The accessor.
         accessor: usize,
@@ -147,7 +155,9 @@ pub enum GltfError {
         reason: String,
     },
     /// A primitive's index refers to a vertex that does not exist.
-    #[error("mesh {mesh} primitive {primitive} uses vertex {index}, but it has only {vertices} vertices")]
+    #[error(
+        "mesh {mesh} primitive {primitive} uses vertex {index}, but it has only {vertices} vertices"
+    )]
     IndexOutOfRange {
         /// The mesh.
         mesh: usize,
@@ -198,7 +208,9 @@ pub enum GltfError {
         reason: String,
     },
     /// A buffer refers to an external file the resolver could not supply.
-    #[error("buffer {buffer} is in the external file \"{uri}\", which could not be loaded (external buffers are unsupported here, or the file is missing): use a .glb or a .gltf with embedded data: URIs")]
+    #[error(
+        "buffer {buffer} is in the external file \"{uri}\", which could not be loaded (external buffers are unsupported here, or the file is missing): use a .glb or a .gltf with embedded data: URIs"
+    )]
     ExternalUnavailable {
         /// The buffer.
         buffer: usize,
@@ -235,13 +247,21 @@ pub struct LoadedModel {
 /// `external(uri)` supplies the bytes of a buffer stored in a separate file (`uri` percent-decoded,
 /// relative to the model); return `None` where there are no files (the page), which gives
 /// [`GltfError::ExternalUnavailable`]. `data:` URIs and the .glb BIN chunk are read directly.
-pub fn load_model(bytes: &[u8], external: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<LoadedModel, GltfError> {
+pub fn load_model(
+    bytes: &[u8],
+    external: &dyn Fn(&str) -> Option<Vec<u8>>,
+) -> Result<LoadedModel, GltfError> {
     let (json, bin) = split_container(bytes)?;
     let root: Root = serde_json::from_slice(json).map_err(|e| GltfError::Json(e.to_string()))?;
     let mut notes = Vec::new();
     check_version(&root)?;
     check_extensions(&root, &mut notes)?;
-    let loader = Loader { root: &root, bin, external, buffers: BTreeMap::new() };
+    let loader = Loader {
+        root: &root,
+        bin,
+        external,
+        buffers: BTreeMap::new(),
+    };
     loader.load(notes)
 }
 
@@ -269,7 +289,10 @@ fn split_container(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), GltfError> {
     match text.iter().find(|b| !b.is_ascii_whitespace()) {
         Some(b'{') => Ok((text, None)),
         _ if bytes.len() < 4 && GLB_MAGIC.starts_with(bytes) && !bytes.is_empty() => {
-            Err(GltfError::Truncated { expected: 12, actual: bytes.len() as u64 })
+            Err(GltfError::Truncated {
+                expected: 12,
+                actual: bytes.len() as u64,
+            })
         }
         _ => Err(GltfError::NotGltf),
     }
@@ -278,16 +301,24 @@ fn split_container(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), GltfError> {
 fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), GltfError> {
     let actual = bytes.len() as u64;
     let (Some(version), Some(length)) = (le_u32(bytes, 4), le_u32(bytes, 8)) else {
-        return Err(GltfError::Truncated { expected: 12, actual });
+        return Err(GltfError::Truncated {
+            expected: 12,
+            actual,
+        });
     };
     if version != 2 {
         return Err(GltfError::UnsupportedVersion(version.to_string()));
     }
     if u64::from(length) > actual {
-        return Err(GltfError::Truncated { expected: length.into(), actual });
+        return Err(GltfError::Truncated {
+            expected: length.into(),
+            actual,
+        });
     }
     if length < 12 {
-        return Err(GltfError::BadChunk(format!("the header gives a total length of {length} bytes, less than the header itself")));
+        return Err(GltfError::BadChunk(format!(
+            "the header gives a total length of {length} bytes, less than the header itself"
+        )));
     }
     let body = &bytes[..length as usize];
     let mut at = 12usize;
@@ -295,17 +326,28 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), GltfError> {
     let mut index = 0usize;
     while at < body.len() {
         let (Some(len), Some(kind)) = (le_u32(body, at), le_u32(body, at + 4)) else {
-            return Err(GltfError::BadChunk(format!("chunk {index} starts at byte {at} but its 8-byte header does not fit in the file")));
+            return Err(GltfError::BadChunk(format!(
+                "chunk {index} starts at byte {at} but its 8-byte header does not fit in the file"
+            )));
         };
         let start = at + 8;
         let end = start
             .checked_add(len as usize)
             .filter(|&e| e <= body.len())
-            .ok_or_else(|| GltfError::BadChunk(format!("chunk {index} claims {len} bytes, but only {} remain in the file", body.len() - start)))?;
+            .ok_or_else(|| {
+                GltfError::BadChunk(format!(
+                    "chunk {index} claims {len} bytes, but only {} remain in the file",
+                    body.len() - start
+                ))
+            })?;
         let data = &body[start..end];
         match (index, kind) {
             (0, CHUNK_JSON) => json = Some(data),
-            (0, _) => return Err(GltfError::BadChunk("the first chunk is not the JSON chunk".into())),
+            (0, _) => {
+                return Err(GltfError::BadChunk(
+                    "the first chunk is not the JSON chunk".into(),
+                ));
+            }
             (1, CHUNK_BIN) => bin = Some(data),
             _ => {} // unknown chunks are ignored, as the specification says
         }
@@ -438,25 +480,35 @@ struct Scene {
 
 fn check_version(root: &Root) -> Result<(), GltfError> {
     match root.asset.as_ref().and_then(|a| a.version.as_deref()) {
-        Some(v) if v.split('.').next() != Some("2") => Err(GltfError::UnsupportedVersion(v.chars().take(20).collect())),
+        Some(v) if v.split('.').next() != Some("2") => {
+            Err(GltfError::UnsupportedVersion(v.chars().take(20).collect()))
+        }
         _ => Ok(()),
     }
 }
 
 fn check_extensions(root: &Root, notes: &mut Vec<String>) -> Result<(), GltfError> {
-    if let Some(bad) = root.extensions_required.iter().find(|e| GEOMETRY_CHANGING.contains(&e.as_str())) {
+    if let Some(bad) = root
+        .extensions_required
+        .iter()
+        .find(|e| GEOMETRY_CHANGING.contains(&e.as_str()))
+    {
         return Err(GltfError::UnsupportedExtension(bad.clone()));
     }
     for e in &root.extensions_required {
         if GEOMETRY_NEUTRAL.contains(&e.as_str()) {
-            notes.push(format!("required extension {e} accepted (it does not change the geometry)"));
+            notes.push(format!(
+                "required extension {e} accepted (it does not change the geometry)"
+            ));
         } else {
             notes.push(format!("required extension {e} is unknown to this loader and was ignored: the geometry may be incomplete"));
         }
     }
     for e in &root.extensions_used {
         if GEOMETRY_CHANGING.contains(&e.as_str()) && !root.extensions_required.contains(e) {
-            notes.push(format!("the file uses {e} but also carries uncompressed data, which was read instead"));
+            notes.push(format!(
+                "the file uses {e} but also carries uncompressed data, which was read instead"
+            ));
         }
     }
     Ok(())
@@ -465,8 +517,18 @@ fn check_extensions(root: &Root, notes: &mut Vec<String>) -> Result<(), GltfErro
 // ---------------------------------------------------------------------------------------------
 // Loading
 
-fn reference<'r, T>(items: &'r [T], index: usize, kind: &'static str, from: impl FnOnce() -> String) -> Result<&'r T, GltfError> {
-    items.get(index).ok_or_else(|| GltfError::MissingReference { from: from(), kind, index, count: items.len() })
+fn reference<'r, T>(
+    items: &'r [T],
+    index: usize,
+    kind: &'static str,
+    from: impl FnOnce() -> String,
+) -> Result<&'r T, GltfError> {
+    items.get(index).ok_or_else(|| GltfError::MissingReference {
+        from: from(),
+        kind,
+        index,
+        count: items.len(),
+    })
 }
 
 struct Loader<'a> {
@@ -531,21 +593,36 @@ impl<'a> Loader<'a> {
         let mut skipped = 0usize;
         for inst in &instances {
             if !plans.contains_key(&inst.mesh) {
-                let mesh = reference(&root.meshes, inst.mesh, "mesh", || format!("node {}", inst.node))?;
+                let mesh = reference(&root.meshes, inst.mesh, "mesh", || {
+                    format!("node {}", inst.node)
+                })?;
                 let mut list = Vec::new();
                 for (p, prim) in mesh.primitives.iter().enumerate() {
                     let mode = prim.mode.unwrap_or(MODE_TRIANGLES);
                     if !matches!(mode, MODE_TRIANGLES | MODE_STRIP | MODE_FAN) {
-                        notes.push(format!("mesh {} primitive {p} skipped: mode {} ({mode}) has no triangles", inst.mesh, mode_name(mode)));
+                        notes.push(format!(
+                            "mesh {} primitive {p} skipped: mode {} ({mode}) has no triangles",
+                            inst.mesh,
+                            mode_name(mode)
+                        ));
                         skipped += 1;
                         continue;
                     }
                     let Some(&position) = prim.attributes.get("POSITION") else {
-                        notes.push(format!("mesh {} primitive {p} skipped: it has no POSITION attribute", inst.mesh));
+                        notes.push(format!(
+                            "mesh {} primitive {p} skipped: it has no POSITION attribute",
+                            inst.mesh
+                        ));
                         skipped += 1;
                         continue;
                     };
-                    list.push(Plan { mesh: inst.mesh, primitive: p, mode, position, indices: prim.indices });
+                    list.push(Plan {
+                        mesh: inst.mesh,
+                        primitive: p,
+                        mode,
+                        position,
+                        indices: prim.indices,
+                    });
                 }
                 plans.insert(inst.mesh, list);
             }
@@ -561,13 +638,23 @@ impl<'a> Loader<'a> {
             }
         }
         if triangles > TRIANGLE_CAP as u64 {
-            return Err(GltfError::TooManyTriangles { count: triangles, cap: TRIANGLE_CAP as u64 });
+            return Err(GltfError::TooManyTriangles {
+                count: triangles,
+                cap: TRIANGLE_CAP as u64,
+            });
         }
         if vertices > VERTEX_CAP {
-            return Err(GltfError::TooManyVertices { count: vertices, cap: VERTEX_CAP });
+            return Err(GltfError::TooManyVertices {
+                count: vertices,
+                cap: VERTEX_CAP,
+            });
         }
         if triangles == 0 {
-            let why = if skipped > 0 { format!(" ({skipped} primitives of other kinds were skipped)") } else { String::new() };
+            let why = if skipped > 0 {
+                format!(" ({skipped} primitives of other kinds were skipped)")
+            } else {
+                String::new()
+            };
             return Err(GltfError::NoTriangles(why));
         }
 
@@ -590,20 +677,30 @@ impl<'a> Loader<'a> {
                     let corners = self.read_triangles(plan, local.len() as u64)?;
                     read_cache.insert(key, (local, corners));
                 }
-                let Some((local, corners)) = read_cache.get(&key) else { continue };
+                let Some((local, corners)) = read_cache.get(&key) else {
+                    continue;
+                };
                 let base = positions.len() as u32;
                 positions.extend(local.iter().map(|&[x, y, z]| {
                     let p = inst.world * Vector4::new(x, y, z, 1.0);
                     Point3::new(p.x, p.y, p.z)
                 }));
                 for &[a, b, c] in corners {
-                    tris.push(if flip { [base + a, base + c, base + b] } else { [base + a, base + b, base + c] });
+                    tris.push(if flip {
+                        [base + a, base + c, base + b]
+                    } else {
+                        [base + a, base + b, base + c]
+                    });
                     parts.push(part);
                 }
                 contributed |= !corners.is_empty();
             }
             if contributed {
-                let name = root.nodes.get(inst.node).and_then(|n| n.name.clone()).filter(|n| !n.is_empty());
+                let name = root
+                    .nodes
+                    .get(inst.node)
+                    .and_then(|n| n.name.clone())
+                    .filter(|n| !n.is_empty());
                 part_names.push(name.unwrap_or_else(|| format!("node {}", inst.node)));
             }
         }
@@ -622,12 +719,23 @@ impl<'a> Loader<'a> {
             if n == 0 {
                 // No nodes at all: draw every mesh once, untransformed.
                 notes.push("the file has no nodes: every mesh was loaded untransformed".into());
-                return Ok((0..root.meshes.len()).map(|m| Instance { node: m, mesh: m, world: Matrix4::identity() }).collect());
+                return Ok((0..root.meshes.len())
+                    .map(|m| Instance {
+                        node: m,
+                        mesh: m,
+                        world: Matrix4::identity(),
+                    })
+                    .collect());
             }
             let mut is_child = vec![false; n];
             for (i, node) in root.nodes.iter().enumerate() {
                 for &c in &node.children {
-                    *is_child.get_mut(c).ok_or(GltfError::MissingReference { from: format!("node {i}"), kind: "node", index: c, count: n })? = true;
+                    *is_child.get_mut(c).ok_or(GltfError::MissingReference {
+                        from: format!("node {i}"),
+                        kind: "node",
+                        index: c,
+                        count: n,
+                    })? = true;
                 }
             }
             let roots: Vec<usize> = (0..n).filter(|&i| !is_child[i]).collect();
@@ -639,7 +747,9 @@ impl<'a> Loader<'a> {
             roots
         } else {
             let s = root.scene.unwrap_or(0);
-            reference(&root.scenes, s, "scene", || "the default scene".into())?.nodes.clone()
+            reference(&root.scenes, s, "scene", || "the default scene".into())?
+                .nodes
+                .clone()
         };
 
         // Iterative depth-first traversal. `state`: 0 unvisited, 1 on the current path, 2 done.
@@ -667,12 +777,21 @@ impl<'a> Loader<'a> {
             state[i] = 1;
             let world = parent * local_matrix(node).ok_or(GltfError::BadTransform(i))?;
             if let Some(m) = node.mesh {
-                out.push(Instance { node: i, mesh: m, world });
+                out.push(Instance {
+                    node: i,
+                    mesh: m,
+                    world,
+                });
             }
             stack.push((i, parent, depth, false));
             for &c in node.children.iter().rev() {
                 if c >= n {
-                    return Err(GltfError::MissingReference { from: format!("node {i}"), kind: "node", index: c, count: n });
+                    return Err(GltfError::MissingReference {
+                        from: format!("node {i}"),
+                        kind: "node",
+                        index: c,
+                        count: n,
+                    });
                 }
                 if state[c] == 1 {
                     return Err(GltfError::Cycle(c));
@@ -690,16 +809,29 @@ impl<'a> Loader<'a> {
             let data: Cow<'a, [u8]> = match def.uri.as_deref() {
                 None => match self.bin {
                     Some(bin) if b == 0 => Cow::Borrowed(bin),
-                    _ => return Err(GltfError::BufferTooShort { buffer: b, declared: def.byte_length, actual: 0 }),
+                    _ => {
+                        return Err(GltfError::BufferTooShort {
+                            buffer: b,
+                            declared: def.byte_length,
+                            actual: 0,
+                        });
+                    }
                 },
                 Some(uri) if uri.starts_with("data:") => Cow::Owned(decode_data_uri(b, uri)?),
                 Some(uri) => {
                     let uri = percent_decode(uri);
-                    Cow::Owned((self.external)(&uri).ok_or(GltfError::ExternalUnavailable { buffer: b, uri })?)
+                    Cow::Owned(
+                        (self.external)(&uri)
+                            .ok_or(GltfError::ExternalUnavailable { buffer: b, uri })?,
+                    )
                 }
             };
             if (data.len() as u64) < def.byte_length {
-                return Err(GltfError::BufferTooShort { buffer: b, declared: def.byte_length, actual: data.len() as u64 });
+                return Err(GltfError::BufferTooShort {
+                    buffer: b,
+                    declared: def.byte_length,
+                    actual: data.len() as u64,
+                });
             }
             self.buffers.insert(b, data);
         }
@@ -707,24 +839,47 @@ impl<'a> Loader<'a> {
     }
 
     /// The bytes of buffer view `v` and its stride (if given).
-    fn view(&mut self, v: usize, from: impl FnOnce() -> String) -> Result<(&[u8], Option<u64>), GltfError> {
+    fn view(
+        &mut self,
+        v: usize,
+        from: impl FnOnce() -> String,
+    ) -> Result<(&[u8], Option<u64>), GltfError> {
         let root = self.root;
         let def = reference(&root.buffer_views, v, "buffer view", from)?;
         let buffer = self.buffer(def.buffer)?;
         let end = def.byte_offset.saturating_add(def.byte_length);
         let available = buffer.len() as u64;
         if end > available {
-            return Err(GltfError::BufferViewOutOfRange { view: v, needed: end, available });
+            return Err(GltfError::BufferViewOutOfRange {
+                view: v,
+                needed: end,
+                available,
+            });
         }
-        Ok((&buffer[def.byte_offset as usize..end as usize], def.byte_stride))
+        Ok((
+            &buffer[def.byte_offset as usize..end as usize],
+            def.byte_stride,
+        ))
     }
 
     /// `count` elements of `elem` bytes at `offset` in view `v` (stride from the view), checked.
-    fn elements(&mut self, accessor: usize, v: usize, offset: u64, count: u64, elem: u64) -> Result<Vec<&[u8]>, GltfError> {
+    fn elements(
+        &mut self,
+        accessor: usize,
+        v: usize,
+        offset: u64,
+        count: u64,
+        elem: u64,
+    ) -> Result<Vec<&[u8]>, GltfError> {
         let (data, stride) = self.view(v, || format!("accessor {accessor}"))?;
         let stride = stride.unwrap_or(elem);
         if stride < elem {
-            return Err(GltfError::BadAccessor { accessor, reason: format!("its buffer view's stride of {stride} bytes is shorter than an element ({elem} bytes)") });
+            return Err(GltfError::BadAccessor {
+                accessor,
+                reason: format!(
+                    "its buffer view's stride of {stride} bytes is shorter than an element ({elem} bytes)"
+                ),
+            });
         }
         if count == 0 {
             return Ok(Vec::new());
@@ -736,14 +891,19 @@ impl<'a> Loader<'a> {
             .unwrap_or(u64::MAX);
         let available = data.len() as u64;
         if needed > available {
-            return Err(GltfError::AccessorOutOfRange { accessor, needed, available });
+            return Err(GltfError::AccessorOutOfRange {
+                accessor,
+                needed,
+                available,
+            });
         }
         // In range: count ≤ available / stride, so this allocation is bounded by the file size.
-        Ok((0..count).map(|i| {
-            let at = (offset + i * stride) as usize;
-            &data[at..at + elem as usize]
-        })
-        .collect())
+        Ok((0..count)
+            .map(|i| {
+                let at = (offset + i * stride) as usize;
+                &data[at..at + elem as usize]
+            })
+            .collect())
     }
 
     /// The positions of accessor `a` (VEC3 of float or KHR_mesh_quantization integers), as f64.
@@ -751,21 +911,38 @@ impl<'a> Loader<'a> {
         let root = self.root;
         let acc = reference(&root.accessors, a, "accessor", || "a primitive".into())?;
         if acc.kind != "VEC3" {
-            return Err(GltfError::BadAccessor { accessor: a, reason: format!("POSITION must be VEC3, not {}", acc.kind.chars().take(16).collect::<String>()) });
+            return Err(GltfError::BadAccessor {
+                accessor: a,
+                reason: format!(
+                    "POSITION must be VEC3, not {}",
+                    acc.kind.chars().take(16).collect::<String>()
+                ),
+            });
         }
         let ct = acc.component_type;
         let size = match ct {
             5126 => 4,
             5120 | 5121 => 1,
             5122 | 5123 => 2,
-            _ => return Err(GltfError::BadAccessor { accessor: a, reason: format!("POSITION cannot have component type {ct}") }),
+            _ => {
+                return Err(GltfError::BadAccessor {
+                    accessor: a,
+                    reason: format!("POSITION cannot have component type {ct}"),
+                });
+            }
         };
         let norm = acc.normalized;
         let decode = move |b: &[u8]| -> [f64; 3] {
-            std::array::from_fn(|k| component(ct, norm, b.get(k * size..(k + 1) * size).unwrap_or(&[])))
+            std::array::from_fn(|k| {
+                component(ct, norm, b.get(k * size..(k + 1) * size).unwrap_or(&[]))
+            })
         };
         let mut out = match acc.buffer_view {
-            Some(v) => self.elements(a, v, acc.byte_offset, acc.count, 3 * size as u64)?.into_iter().map(decode).collect(),
+            Some(v) => self
+                .elements(a, v, acc.byte_offset, acc.count, 3 * size as u64)?
+                .into_iter()
+                .map(decode)
+                .collect(),
             // No view: zeros (bounded by VERTEX_CAP, checked by the caller).
             None => vec![[0.0; 3]; acc.count as usize],
         };
@@ -781,23 +958,53 @@ impl<'a> Loader<'a> {
     }
 
     /// A sparse accessor's (index, value bytes) pairs, checked.
-    fn sparse(&mut self, a: usize, sp: &Sparse, count: u64, elem: u64) -> Result<(Vec<u32>, Vec<&[u8]>), GltfError> {
+    fn sparse(
+        &mut self,
+        a: usize,
+        sp: &Sparse,
+        count: u64,
+        elem: u64,
+    ) -> Result<(Vec<u32>, Vec<&[u8]>), GltfError> {
         if sp.count > count {
-            return Err(GltfError::BadAccessor { accessor: a, reason: format!("its sparse count {} exceeds its count {count}", sp.count) });
+            return Err(GltfError::BadAccessor {
+                accessor: a,
+                reason: format!("its sparse count {} exceeds its count {count}", sp.count),
+            });
         }
-        let isize_ = index_size(sp.indices.component_type)
-            .ok_or_else(|| GltfError::BadAccessor { accessor: a, reason: format!("sparse indices cannot have component type {}", sp.indices.component_type) })?;
+        let isize_ =
+            index_size(sp.indices.component_type).ok_or_else(|| GltfError::BadAccessor {
+                accessor: a,
+                reason: format!(
+                    "sparse indices cannot have component type {}",
+                    sp.indices.component_type
+                ),
+            })?;
         let idx: Vec<u32> = self
-            .elements(a, sp.indices.buffer_view, sp.indices.byte_offset, sp.count, isize_)?
+            .elements(
+                a,
+                sp.indices.buffer_view,
+                sp.indices.byte_offset,
+                sp.count,
+                isize_,
+            )?
             .into_iter()
             .map(read_index)
             .collect();
         if let Some(&bad) = idx.iter().find(|&&i| u64::from(i) >= count) {
-            return Err(GltfError::BadAccessor { accessor: a, reason: format!("a sparse index {bad} is past its count {count}") });
+            return Err(GltfError::BadAccessor {
+                accessor: a,
+                reason: format!("a sparse index {bad} is past its count {count}"),
+            });
         }
         // The views of sparse data are tightly packed (no stride), per the specification; `elements`
         // uses the view's stride if a writer set one.
-        let vals = self.elements(a, sp.values.buffer_view, sp.values.byte_offset, sp.count, elem)?;
+        let vals = self.elements(
+            a,
+            sp.values.buffer_view,
+            sp.values.byte_offset,
+            sp.count,
+            elem,
+        )?;
         Ok((idx, vals))
     }
 
@@ -809,14 +1016,25 @@ impl<'a> Loader<'a> {
             Some(a) => {
                 let acc = reference(&root.accessors, a, "accessor", || "a primitive".into())?;
                 if acc.kind != "SCALAR" {
-                    return Err(GltfError::BadAccessor { accessor: a, reason: "indices must be SCALAR".into() });
+                    return Err(GltfError::BadAccessor {
+                        accessor: a,
+                        reason: "indices must be SCALAR".into(),
+                    });
                 }
-                let size = index_size(acc.component_type).ok_or_else(|| GltfError::BadAccessor {
-                    accessor: a,
-                    reason: format!("indices cannot have component type {}", acc.component_type),
-                })?;
+                let size =
+                    index_size(acc.component_type).ok_or_else(|| GltfError::BadAccessor {
+                        accessor: a,
+                        reason: format!(
+                            "indices cannot have component type {}",
+                            acc.component_type
+                        ),
+                    })?;
                 let mut idx: Vec<u32> = match acc.buffer_view {
-                    Some(v) => self.elements(a, v, acc.byte_offset, acc.count, size)?.into_iter().map(read_index).collect(),
+                    Some(v) => self
+                        .elements(a, v, acc.byte_offset, acc.count, size)?
+                        .into_iter()
+                        .map(read_index)
+                        .collect(),
                     None => vec![0; acc.count as usize], // bounded by TRIANGLE_CAP via the count check
                 };
                 if let Some(sp) = &acc.sparse {
@@ -828,7 +1046,12 @@ impl<'a> Loader<'a> {
                     }
                 }
                 if let Some(&index) = idx.iter().find(|&&i| u64::from(i) >= vertices) {
-                    return Err(GltfError::IndexOutOfRange { mesh: plan.mesh, primitive: plan.primitive, index, vertices });
+                    return Err(GltfError::IndexOutOfRange {
+                        mesh: plan.mesh,
+                        primitive: plan.primitive,
+                        index,
+                        vertices,
+                    });
                 }
                 idx
             }
@@ -845,7 +1068,13 @@ fn assemble(mode: u32, idx: &[u32]) -> Vec<[u32; 3]> {
         MODE_STRIP => idx
             .windows(3)
             .enumerate()
-            .map(|(i, w)| if i % 2 == 0 { [w[0], w[1], w[2]] } else { [w[0], w[2], w[1]] })
+            .map(|(i, w)| {
+                if i % 2 == 0 {
+                    [w[0], w[1], w[2]]
+                } else {
+                    [w[0], w[2], w[1]]
+                }
+            })
             .collect(),
         MODE_FAN => match idx.split_first() {
             Some((&first, rest)) => rest.windows(2).map(|w| [w[0], w[1], first]).collect(),
@@ -888,7 +1117,11 @@ fn component(ct: u32, normalized: bool, b: &[u8]) -> f64 {
         }
         (5122, &[x, y]) => {
             let c = f64::from(i16::from_le_bytes([x, y]));
-            if normalized { (c / 32767.0).max(-1.0) } else { c }
+            if normalized {
+                (c / 32767.0).max(-1.0)
+            } else {
+                c
+            }
         }
         (5123, &[x, y]) => {
             let c = f64::from(u16::from_le_bytes([x, y]));
@@ -927,18 +1160,31 @@ fn local_matrix(node: &Node) -> Option<Matrix4<Real>> {
 /// The payload of a `data:[<type>][;base64],<data>` URI.
 fn decode_data_uri(buffer: usize, uri: &str) -> Result<Vec<u8>, GltfError> {
     let Some((header, payload)) = uri.split_once(',') else {
-        return Err(GltfError::Base64 { buffer, reason: "the URI has no ',' before its data".into() });
+        return Err(GltfError::Base64 {
+            buffer,
+            reason: "the URI has no ',' before its data".into(),
+        });
     };
     if !header.ends_with(";base64") {
-        return Err(GltfError::Base64 { buffer, reason: "only base64 data: URIs are supported".into() });
+        return Err(GltfError::Base64 {
+            buffer,
+            reason: "only base64 data: URIs are supported".into(),
+        });
     }
     // Some writers wrap lines or leave spaces; the standard engine is strict, so drop whitespace.
-    let cleaned: Vec<u8> = payload.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
+    let cleaned: Vec<u8> = payload
+        .bytes()
+        .filter(|b| !b.is_ascii_whitespace())
+        .collect();
     let engine = base64::engine::GeneralPurpose::new(
         &base64::alphabet::STANDARD,
-        base64::engine::GeneralPurposeConfig::new().with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
+        base64::engine::GeneralPurposeConfig::new()
+            .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
     );
-    engine.decode(&cleaned).map_err(|e| GltfError::Base64 { buffer, reason: e.to_string() })
+    engine.decode(&cleaned).map_err(|e| GltfError::Base64 {
+        buffer,
+        reason: e.to_string(),
+    })
 }
 
 /// `%XX` escapes decoded (invalid ones kept as written).
@@ -948,7 +1194,11 @@ fn percent_decode(uri: &str) -> String {
     let mut i = 0;
     while i < b.len() {
         let hex = |c: u8| (c as char).to_digit(16);
-        match (b[i], b.get(i + 1).copied().and_then(hex), b.get(i + 2).copied().and_then(hex)) {
+        match (
+            b[i],
+            b.get(i + 1).copied().and_then(hex),
+            b.get(i + 2).copied().and_then(hex),
+        ) {
             (b'%', Some(h), Some(l)) => {
                 out.push((h * 16 + l) as u8);
                 i += 3;
@@ -978,11 +1228,19 @@ pub(crate) mod fixture {
 
     impl Fixture {
         /// Adds `bytes` as a new buffer view and an accessor over it; returns the accessor index.
-        pub fn accessor(&mut self, bytes: &[u8], component_type: u32, kind: &str, count: usize, extra: Value) -> usize {
+        pub fn accessor(
+            &mut self,
+            bytes: &[u8],
+            component_type: u32,
+            kind: &str,
+            count: usize,
+            extra: Value,
+        ) -> usize {
             while self.bin.len() % 4 != 0 {
                 self.bin.push(0);
             }
-            let view = json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
+            let view =
+                json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
             self.bin.extend_from_slice(bytes);
             self.views.push(view);
             let mut a = json!({"bufferView": self.views.len() - 1, "componentType": component_type, "type": kind, "count": count});
@@ -1066,7 +1324,12 @@ mod tests {
         load_model(bytes, &none)
     }
     const TRI: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-    const QUAD: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
+    const QUAD: [[f32; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+    ];
 
     /// One triangle (mesh 0) drawn by a single node.
     fn one_triangle() -> Fixture {
@@ -1085,7 +1348,9 @@ mod tests {
     fn node_hierarchy_with_trs_and_matrix_transforms_exactly() {
         let f = one_triangle();
         // Root: T(1,2,3) · R(180° about y) · S(2); child: matrix = T(0,0,5) · diag(3,1,1).
-        let child = [3.0, 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 5., 1.];
+        let child = [
+            3.0, 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 5., 1.,
+        ];
         let rest = json!({
             "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
             "nodes": [
@@ -1099,7 +1364,14 @@ mod tests {
             // Hand-computed: p ↦ (1 − 2x, 2 + 2y, 3 − 2z); child first maps p ↦ (3x, y, z + 5).
             assert_eq!(
                 pts(&m),
-                vec![[1., 2., 3.], [-1., 2., 3.], [1., 4., 3.], [1., 2., -7.], [-5., 2., -7.], [1., 4., -7.]]
+                vec![
+                    [1., 2., 3.],
+                    [-1., 2., 3.],
+                    [1., 4., 3.],
+                    [1., 2., -7.],
+                    [-5., 2., -7.],
+                    [1., 4., -7.]
+                ]
             );
             assert_eq!(m.triangles(), &[[0, 1, 2], [3, 4, 5]]);
             assert_eq!(m.part_names(), &["root".to_owned(), "node 1".to_owned()]);
@@ -1110,7 +1382,9 @@ mod tests {
     #[test]
     fn a_mirroring_node_flips_the_winding() {
         let f = one_triangle();
-        let m = load(&f.glb(single(json!({"mesh": 0, "scale": [-1, 1, 1]})))).unwrap().mesh;
+        let m = load(&f.glb(single(json!({"mesh": 0, "scale": [-1, 1, 1]}))))
+            .unwrap()
+            .mesh;
         assert_eq!(pts(&m), vec![[0., 0., 0.], [-1., 0., 0.], [0., 1., 0.]]);
         // Mirrored, the face still points +z (towards where it pointed): winding was flipped.
         assert!(m.triangle_normal(0).z > 0.0);
@@ -1128,7 +1402,10 @@ mod tests {
         // Strip: {0,1,2}, {1,3,2}; fan: {1,2,0}, {2,3,0} (offset by 4 for the second primitive).
         assert_eq!(m.triangles(), &[[0, 1, 2], [1, 3, 2], [5, 6, 4], [6, 7, 4]]);
         for t in 0..2 {
-            assert!(m.triangle_normal(t).z > 0.0, "strip triangle {t} keeps the winding");
+            assert!(
+                m.triangle_normal(t).z > 0.0,
+                "strip triangle {t} keeps the winding"
+            );
         }
     }
 
@@ -1138,11 +1415,18 @@ mod tests {
         for (ct, size) in [(5121u32, 1usize), (5123, 2), (5125, 4)] {
             let mut f = Fixture::default();
             f.positions(&QUAD);
-            let bytes: Vec<u8> = idx.iter().flat_map(|&i| i.to_le_bytes()[..size].to_vec()).collect();
+            let bytes: Vec<u8> = idx
+                .iter()
+                .flat_map(|&i| i.to_le_bytes()[..size].to_vec())
+                .collect();
             f.accessor(&bytes, ct, "SCALAR", 6, json!({}));
             let rest = json!({"meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}], "nodes": [{"mesh": 0}]});
             let model = load(&f.glb(rest)).unwrap();
-            assert_eq!(model.mesh.triangles(), &[[0, 1, 2], [2, 1, 3]], "component type {ct}");
+            assert_eq!(
+                model.mesh.triangles(),
+                &[[0, 1, 2], [2, 1, 3]],
+                "component type {ct}"
+            );
             assert!(model.notes.iter().any(|n| n.contains("no scene")));
         }
         let mut f = Fixture::default();
@@ -1155,7 +1439,10 @@ mod tests {
     fn quantized_positions_are_decoded_per_khr_mesh_quantization() {
         // i16 normalized: 32767 → 1, −32768 → −1; u8 raw: 200 → 200; i8 normalized −128 → −1.
         let mut f = Fixture::default();
-        let i16s: Vec<u8> = [0i16, 0, 0, 32767, 0, 0, 0, -32768, 0, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let i16s: Vec<u8> = [0i16, 0, 0, 32767, 0, 0, 0, -32768, 0, 0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
         // VEC3 of i16 is 6 bytes; elements of 2-byte components need a 4-byte-aligned stride: 8.
         let mut padded = Vec::new();
         for c in i16s[..18].chunks(6) {
@@ -1164,9 +1451,21 @@ mod tests {
         }
         f.accessor(&padded, 5122, "VEC3", 3, json!({"normalized": true}));
         f.views[0]["byteStride"] = json!(8);
-        f.accessor(&[0, 0, 0, 0, 200, 0, 0, 0, 0, 200, 0, 0], 5121, "VEC3", 3, json!({}));
+        f.accessor(
+            &[0, 0, 0, 0, 200, 0, 0, 0, 0, 200, 0, 0],
+            5121,
+            "VEC3",
+            3,
+            json!({}),
+        );
         f.views[1]["byteStride"] = json!(4);
-        f.accessor(&[0, 0, 0, 0, 0x80, 0, 0, 0, 0, 0x7F, 0, 0], 5120, "VEC3", 3, json!({"normalized": true}));
+        f.accessor(
+            &[0, 0, 0, 0, 0x80, 0, 0, 0, 0, 0x7F, 0, 0],
+            5120,
+            "VEC3",
+            3,
+            json!({"normalized": true}),
+        );
         f.views[2]["byteStride"] = json!(4);
         let rest = json!({
             "extensionsRequired": ["KHR_mesh_quantization"], "extensionsUsed": ["KHR_mesh_quantization"],
@@ -1176,10 +1475,29 @@ mod tests {
         let model = load(&f.glb(rest)).unwrap();
         assert_eq!(
             pts(&model.mesh),
-            vec![[0., 0., 0.], [1., 0., 0.], [0., -1., 0.], [0., 0., 0.], [200., 0., 0.], [0., 200., 0.], [0., 0., 0.], [-1., 0., 0.], [0., 1., 0.]]
+            vec![
+                [0., 0., 0.],
+                [1., 0., 0.],
+                [0., -1., 0.],
+                [0., 0., 0.],
+                [200., 0., 0.],
+                [0., 200., 0.],
+                [0., 0., 0.],
+                [-1., 0., 0.],
+                [0., 1., 0.]
+            ]
         );
-        assert!(model.notes.iter().any(|n| n.contains("KHR_mesh_quantization accepted")));
-        assert!(model.notes.iter().any(|n| n.contains("201.0 units across")), "size note: {:?}", model.notes);
+        assert!(
+            model
+                .notes
+                .iter()
+                .any(|n| n.contains("KHR_mesh_quantization accepted"))
+        );
+        assert!(
+            model.notes.iter().any(|n| n.contains("201.0 units across")),
+            "size note: {:?}",
+            model.notes
+        );
     }
 
     #[test]
@@ -1190,10 +1508,21 @@ mod tests {
         let bytes = serde_json::to_vec(&j).unwrap();
         let bin = f.bin.clone();
         let resolver = move |uri: &str| (uri == "my data.bin").then(|| bin.clone());
-        assert_eq!(load_model(&bytes, &resolver).unwrap().mesh.triangles().len(), 1);
+        assert_eq!(
+            load_model(&bytes, &resolver)
+                .unwrap()
+                .mesh
+                .triangles()
+                .len(),
+            1
+        );
         let e = load(&bytes).unwrap_err();
         assert!(matches!(&e, GltfError::ExternalUnavailable { uri, .. } if uri == "my data.bin"));
-        assert!(e.to_string().contains("external buffers are unsupported here"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("external buffers are unsupported here"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -1206,8 +1535,17 @@ mod tests {
         });
         let model = load(&f.glb(rest)).unwrap();
         assert_eq!(model.mesh.triangles().len(), 1);
-        assert!(model.notes.iter().any(|n| n.contains("mode LINES (1)")), "{:?}", model.notes);
-        assert!(model.notes.iter().any(|n| n.contains("KHR_materials_clearcoat accepted")));
+        assert!(
+            model.notes.iter().any(|n| n.contains("mode LINES (1)")),
+            "{:?}",
+            model.notes
+        );
+        assert!(
+            model
+                .notes
+                .iter()
+                .any(|n| n.contains("KHR_materials_clearcoat accepted"))
+        );
     }
 
     #[test]
@@ -1215,7 +1553,10 @@ mod tests {
         let mut f = Fixture::default();
         f.positions(&TRI);
         f.indices_u16(&[2]);
-        let moved: Vec<u8> = [0f32, 5.0, 0.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let moved: Vec<u8> = [0f32, 5.0, 0.0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
         f.accessor(&moved, 5126, "VEC3", 1, json!({}));
         f.accessors[0]["sparse"] = json!({"count": 1, "indices": {"bufferView": 1, "componentType": 5123}, "values": {"bufferView": 2}});
         let m = load(&f.glb(single(json!({"mesh": 0})))).unwrap().mesh;
@@ -1231,32 +1572,61 @@ mod tests {
         let f = one_triangle();
         let good = f.glb(single(json!({"mesh": 0})));
         assert_eq!(err(b"hello"), GltfError::NotGltf);
-        assert!(matches!(err(&good[..good.len() - 4]), GltfError::Truncated { .. }));
-        assert!(err(&good[..good.len() - 4]).to_string().contains("truncated"));
+        assert!(matches!(
+            err(&good[..good.len() - 4]),
+            GltfError::Truncated { .. }
+        ));
+        assert!(
+            err(&good[..good.len() - 4])
+                .to_string()
+                .contains("truncated")
+        );
         let mut v1 = good.clone();
         v1[4] = 1;
         assert_eq!(err(&v1), GltfError::UnsupportedVersion("1".into()));
         let mut chunk = good.clone();
         chunk[12..16].copy_from_slice(&100_000u32.to_le_bytes());
         let e = err(&chunk);
-        assert!(matches!(e, GltfError::BadChunk(_)) && e.to_string().contains("chunk 0 claims 100000 bytes"), "{e}");
+        assert!(
+            matches!(e, GltfError::BadChunk(_))
+                && e.to_string().contains("chunk 0 claims 100000 bytes"),
+            "{e}"
+        );
 
         // Accessor past its view; view past its buffer.
         let mut g = one_triangle();
         g.accessors[0]["count"] = json!(4);
         let e = err(&g.glb(single(json!({"mesh": 0}))));
-        assert_eq!(e, GltfError::AccessorOutOfRange { accessor: 0, needed: 48, available: 36 });
+        assert_eq!(
+            e,
+            GltfError::AccessorOutOfRange {
+                accessor: 0,
+                needed: 48,
+                available: 36
+            }
+        );
         assert!(e.to_string().contains("accessor 0 needs 48 bytes"));
         let mut g = one_triangle();
         g.views[0]["byteLength"] = json!(400);
-        assert!(matches!(err(&g.glb(single(json!({"mesh": 0})))), GltfError::BufferViewOutOfRange { view: 0, .. }));
+        assert!(matches!(
+            err(&g.glb(single(json!({"mesh": 0})))),
+            GltfError::BufferViewOutOfRange { view: 0, .. }
+        ));
 
         // Index out of range.
         let mut g = one_triangle();
         g.indices_u16(&[0, 1, 3]);
         let rest = json!({"meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}], "nodes": [{"mesh": 0}]});
         let e = err(&g.glb(rest));
-        assert_eq!(e, GltfError::IndexOutOfRange { mesh: 0, primitive: 0, index: 3, vertices: 3 });
+        assert_eq!(
+            e,
+            GltfError::IndexOutOfRange {
+                mesh: 0,
+                primitive: 0,
+                index: 3,
+                vertices: 3
+            }
+        );
         assert!(e.to_string().contains("uses vertex 3"));
 
         // NaN / infinite positions.
@@ -1267,19 +1637,34 @@ mod tests {
         assert!(e.to_string().contains("NaN or infinite"));
         let mut g = Fixture::default();
         g.positions(&[[0.0, 0.0, 0.0], [1.0, f32::INFINITY, 0.0], [0.0, 1.0, 0.0]]);
-        assert_eq!(err(&g.glb(single(json!({"mesh": 0})))), GltfError::Mesh(MeshError::NotFinite(1)));
+        assert_eq!(
+            err(&g.glb(single(json!({"mesh": 0})))),
+            GltfError::Mesh(MeshError::NotFinite(1))
+        );
 
         // No triangles (only points).
         let rest = json!({"meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "mode": 0}]}], "nodes": [{"mesh": 0}]});
         let e = err(&f.glb(rest));
-        assert!(matches!(e, GltfError::NoTriangles(_)) && e.to_string().contains("1 primitives of other kinds were skipped"), "{e}");
+        assert!(
+            matches!(e, GltfError::NoTriangles(_))
+                && e.to_string()
+                    .contains("1 primitives of other kinds were skipped"),
+            "{e}"
+        );
 
         // Above the cap, from the count alone (no buffer that large exists).
         let mut g = one_triangle();
-        g.accessors.push(json!({"componentType": 5125, "type": "SCALAR", "count": 3_000_000_000u64}));
+        g.accessors
+            .push(json!({"componentType": 5125, "type": "SCALAR", "count": 3_000_000_000u64}));
         let rest = json!({"meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}], "nodes": [{"mesh": 0}]});
         let e = err(&g.glb(rest));
-        assert_eq!(e, GltfError::TooManyTriangles { count: 1_000_000_000, cap: TRIANGLE_CAP as u64 });
+        assert_eq!(
+            e,
+            GltfError::TooManyTriangles {
+                count: 1_000_000_000,
+                cap: TRIANGLE_CAP as u64
+            }
+        );
         assert!(e.to_string().contains("more than the limit"));
 
         // Cycles, two parents, depth.
@@ -1291,7 +1676,15 @@ mod tests {
         let rest = json!({"meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
             "nodes": [{"children": [2]}, {"children": [2]}, {"mesh": 0}], "scenes": [{"nodes": [0, 1]}]});
         assert_eq!(err(&f.glb(rest)), GltfError::MultipleParents(2));
-        let nodes: Vec<_> = (0..1100).map(|i| if i < 1099 { json!({"children": [i + 1]}) } else { json!({"mesh": 0}) }).collect();
+        let nodes: Vec<_> = (0..1100)
+            .map(|i| {
+                if i < 1099 {
+                    json!({"children": [i + 1]})
+                } else {
+                    json!({"mesh": 0})
+                }
+            })
+            .collect();
         let rest = json!({"meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": nodes, "scenes": [{"nodes": [0]}]});
         let e = err(&f.glb(rest));
         assert_eq!(e, GltfError::TooDeep(MAX_NODE_DEPTH));
@@ -1301,7 +1694,11 @@ mod tests {
         let mut j = f.json(single(json!({"mesh": 0})));
         j["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,AAAA*AAA");
         let e = err(&serde_json::to_vec(&j).unwrap());
-        assert!(matches!(e, GltfError::Base64 { buffer: 0, .. }) && e.to_string().contains("not valid base64"), "{e}");
+        assert!(
+            matches!(e, GltfError::Base64 { buffer: 0, .. })
+                && e.to_string().contains("not valid base64"),
+            "{e}"
+        );
 
         // Compression required.
         for ext in ["KHR_draco_mesh_compression", "EXT_meshopt_compression"] {
@@ -1314,9 +1711,17 @@ mod tests {
 
         // Dangling references and wrong JSON types.
         let e = err(&f.glb(single(json!({"mesh": 7}))));
-        assert!(matches!(e, GltfError::MissingReference { index: 7, .. }) && e.to_string().contains("node 0 refers to mesh 7, which does not exist"), "{e}");
+        assert!(
+            matches!(e, GltfError::MissingReference { index: 7, .. })
+                && e.to_string()
+                    .contains("node 0 refers to mesh 7, which does not exist"),
+            "{e}"
+        );
         let e = err(&f.glb(single(json!({"mesh": "zero"}))));
-        assert!(matches!(e, GltfError::Json(_)) && e.to_string().contains("invalid"), "{e}");
+        assert!(
+            matches!(e, GltfError::Json(_)) && e.to_string().contains("invalid"),
+            "{e}"
+        );
         let e = err(&f.glb(single(json!({"mesh": 0, "rotation": [0, 0, 0, 0]}))));
         assert_eq!(e, GltfError::BadTransform(0));
     }

@@ -43,17 +43,33 @@ struct PartGeometry {
 /// bit-identical and normals agree to 1e-6 (the two triangles of a planar quad), keeping the
 /// first normal.
 fn part_geometry(mesh: &Mesh, part: u32) -> PartGeometry {
-    let mut g = PartGeometry { positions: Vec::new(), normals: Vec::new(), indices: Vec::new() };
+    let mut g = PartGeometry {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        indices: Vec::new(),
+    };
     let mut seen: HashMap<([u32; 3], [i64; 3]), u32> = HashMap::new();
-    for (t, _) in mesh.triangle_parts().iter().enumerate().filter(|(_, p)| **p == part) {
+    for (t, _) in mesh
+        .triangle_parts()
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| **p == part)
+    {
         let n = mesh.triangle_normal(t);
         let len = n.norm();
         // A zero-area triangle has no normal; +Y keeps the NORMAL accessor unit length.
-        let unit = if len > 0.0 && len.is_finite() { n / len } else { Vector3::y() };
+        let unit = if len > 0.0 && len.is_finite() {
+            n / len
+        } else {
+            Vector3::y()
+        };
         let normal = [unit.x as f32, unit.y as f32, unit.z as f32];
         for p in mesh.triangle(t) {
             let position = [p.x as f32, p.y as f32, p.z as f32];
-            let key = (position.map(f32::to_bits), [unit.x, unit.y, unit.z].map(|c| (c * 1e6).round() as i64));
+            let key = (
+                position.map(f32::to_bits),
+                [unit.x, unit.y, unit.z].map(|c| (c * 1e6).round() as i64),
+            );
             let index = *seen.entry(key).or_insert_with(|| {
                 g.positions.push(position);
                 g.normals.push(normal);
@@ -95,7 +111,8 @@ fn min_max(values: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
 /// without a mesh.
 pub fn write_glb(mesh: &Mesh, name: &str) -> Vec<u8> {
     let mut bin: Vec<u8> = Vec::new();
-    let (mut nodes, mut meshes, mut accessors, mut views) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut nodes, mut meshes, mut accessors, mut views) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (part, part_name) in mesh.part_names().iter().enumerate() {
         let g = part_geometry(mesh, part as u32);
         if g.indices.is_empty() {
@@ -106,16 +123,31 @@ pub fn write_glb(mesh: &Mesh, name: &str) -> Vec<u8> {
         // shortest decimal, which reads back as a different f64).
         let (lo, hi) = min_max(&g.positions);
         let (lo, hi) = (lo.map(f64::from), hi.map(f64::from));
-        let floats = |v: &[[f32; 3]]| v.iter().flatten().flat_map(|c| c.to_le_bytes()).collect::<Vec<u8>>();
+        let floats = |v: &[[f32; 3]]| {
+            v.iter()
+                .flatten()
+                .flat_map(|c| c.to_le_bytes())
+                .collect::<Vec<u8>>()
+        };
         let position_view = views.len();
         views.push(push_view(&mut bin, &floats(&g.positions), ARRAY_BUFFER));
         let normal_view = views.len();
         views.push(push_view(&mut bin, &floats(&g.normals), ARRAY_BUFFER));
-        let (index_bytes, index_type): (Vec<u8>, u32) = if g.positions.len() <= usize::from(u16::MAX) {
-            (g.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(), UNSIGNED_SHORT)
-        } else {
-            (g.indices.iter().flat_map(|&i| i.to_le_bytes()).collect(), UNSIGNED_INT)
-        };
+        let (index_bytes, index_type): (Vec<u8>, u32) =
+            if g.positions.len() <= usize::from(u16::MAX) {
+                (
+                    g.indices
+                        .iter()
+                        .flat_map(|&i| (i as u16).to_le_bytes())
+                        .collect(),
+                    UNSIGNED_SHORT,
+                )
+            } else {
+                (
+                    g.indices.iter().flat_map(|&i| i.to_le_bytes()).collect(),
+                    UNSIGNED_INT,
+                )
+            };
         let index_view = views.len();
         views.push(push_view(&mut bin, &index_bytes, ELEMENT_ARRAY_BUFFER));
         let first = accessors.len();
@@ -212,8 +244,14 @@ mod tests {
     }
 
     fn floats(bin: &[u8], view: &Value) -> Vec<f32> {
-        let (o, l) = (view["byteOffset"].as_u64().unwrap() as usize, view["byteLength"].as_u64().unwrap() as usize);
-        bin[o..o + l].chunks(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect()
+        let (o, l) = (
+            view["byteOffset"].as_u64().unwrap() as usize,
+            view["byteLength"].as_u64().unwrap() as usize,
+        );
+        bin[o..o + l]
+            .chunks(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect()
     }
 
     #[test]
@@ -223,8 +261,16 @@ mod tests {
             let (doc, bin) = parse(&glb);
             assert_eq!(doc["asset"]["version"], "2.0");
             assert_eq!(doc["asset"]["generator"], "finepose");
-            assert_eq!(doc["buffers"][0]["byteLength"].as_u64().unwrap() as usize, bin.len());
-            let names: Vec<&str> = doc["nodes"].as_array().unwrap().iter().map(|n| n["name"].as_str().unwrap()).collect();
+            assert_eq!(
+                doc["buffers"][0]["byteLength"].as_u64().unwrap() as usize,
+                bin.len()
+            );
+            let names: Vec<&str> = doc["nodes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|n| n["name"].as_str().unwrap())
+                .collect();
             let want: Vec<&str> = m.mesh.part_names().iter().map(String::as_str).collect();
             assert_eq!(names, want, "{}: one node per part, in order", m.name);
             let views = doc["bufferViews"].as_array().unwrap();
@@ -244,14 +290,22 @@ mod tests {
                 let idx = &accessors[prim["indices"].as_u64().unwrap() as usize];
                 let count = pos["count"].as_u64().unwrap() as usize;
                 assert_eq!(nor["count"].as_u64().unwrap() as usize, count);
-                let part_tris = m.mesh.triangle_parts().iter().filter(|p| **p as usize == part).count();
+                let part_tris = m
+                    .mesh
+                    .triangle_parts()
+                    .iter()
+                    .filter(|p| **p as usize == part)
+                    .count();
                 assert_eq!(idx["count"].as_u64().unwrap() as usize, 3 * part_tris);
                 triangles += part_tris;
                 let p = floats(&bin, &views[pos["bufferView"].as_u64().unwrap() as usize]);
                 assert_eq!(p.len(), 3 * count);
                 for k in 0..3 {
                     let col = p.iter().skip(k).step_by(3).map(|&c| c as f64);
-                    let (a, b) = (col.clone().fold(f64::INFINITY, f64::min), col.fold(f64::NEG_INFINITY, f64::max));
+                    let (a, b) = (
+                        col.clone().fold(f64::INFINITY, f64::min),
+                        col.fold(f64::NEG_INFINITY, f64::max),
+                    );
                     // serde_json's default parser may be 1 ulp off in f64 (the validator's test reads
                     // the text exactly); as float32 the values must be equal.
                     assert_eq!(pos["min"][k].as_f64().unwrap() as f32, a as f32);
@@ -259,7 +313,9 @@ mod tests {
                     lo[k] = lo[k].min(a);
                     hi[k] = hi[k].max(b);
                 }
-                for n in floats(&bin, &views[nor["bufferView"].as_u64().unwrap() as usize]).chunks(3) {
+                for n in
+                    floats(&bin, &views[nor["bufferView"].as_u64().unwrap() as usize]).chunks(3)
+                {
                     let len = (n[0] as f64).hypot(n[1] as f64).hypot(n[2] as f64);
                     assert!((len - 1.0).abs() < 1e-6);
                 }
@@ -268,7 +324,11 @@ mod tests {
             // The accessors' bounds together are the mesh's bounds (to float32 precision).
             let b = m.mesh.bounds();
             for k in 0..3 {
-                assert!((lo[k] - b.min[k]).abs() < 1e-6 && (hi[k] - b.max[k]).abs() < 1e-6, "{}", m.name);
+                assert!(
+                    (lo[k] - b.min[k]).abs() < 1e-6 && (hi[k] - b.max[k]).abs() < 1e-6,
+                    "{}",
+                    m.name
+                );
             }
         }
     }
@@ -277,7 +337,11 @@ mod tests {
     fn flat_normals_point_out_of_each_face_and_indices_rebuild_the_triangles() {
         // A single triangle in the plane z = 1, counter-clockwise from +z.
         let mesh = Mesh::new(
-            vec![Point3::new(0.0, 0.0, 1.0), Point3::new(1.0, 0.0, 1.0), Point3::new(0.0, 2.0, 1.0)],
+            vec![
+                Point3::new(0.0, 0.0, 1.0),
+                Point3::new(1.0, 0.0, 1.0),
+                Point3::new(0.0, 2.0, 1.0),
+            ],
             vec![[0, 1, 2]],
             vec![],
             vec![],
@@ -286,10 +350,19 @@ mod tests {
         let (doc, bin) = parse(&write_glb(&mesh, "one"));
         assert_eq!(doc["scenes"][0]["name"], "one");
         let views = doc["bufferViews"].as_array().unwrap();
-        assert_eq!(floats(&bin, &views[0]), vec![0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 2.0, 1.0]);
-        assert_eq!(floats(&bin, &views[1]), vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(
+            floats(&bin, &views[0]),
+            vec![0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 2.0, 1.0]
+        );
+        assert_eq!(
+            floats(&bin, &views[1]),
+            vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0]
+        );
         let o = views[2]["byteOffset"].as_u64().unwrap() as usize;
-        let idx: Vec<u16> = bin[o..o + 6].chunks(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
+        let idx: Vec<u16> = bin[o..o + 6]
+            .chunks(2)
+            .map(|c| u16::from_le_bytes([c[0], c[1]]))
+            .collect();
         assert_eq!(idx, vec![0, 1, 2]);
         assert_eq!(doc["accessors"][2]["componentType"], UNSIGNED_SHORT);
         // 6 index bytes padded to 8: the chunk stays aligned.
@@ -321,12 +394,16 @@ mod tests {
                 let reader = prim.reader(|_| Some(&blob[..]));
                 let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
                 let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
-                let ours: Vec<usize> = (0..m.mesh.triangles().len()).filter(|&t| m.mesh.triangle_parts()[t] as usize == part).collect();
+                let ours: Vec<usize> = (0..m.mesh.triangles().len())
+                    .filter(|&t| m.mesh.triangle_parts()[t] as usize == part)
+                    .collect();
                 assert_eq!(indices.len(), 3 * ours.len());
                 for (k, &t) in ours.iter().enumerate() {
                     for (c, p) in m.mesh.triangle(t).iter().enumerate() {
                         let q = positions[indices[3 * k + c] as usize];
-                        assert!((p - Point3::new(q[0] as f64, q[1] as f64, q[2] as f64)).norm() < 1e-6);
+                        assert!(
+                            (p - Point3::new(q[0] as f64, q[1] as f64, q[2] as f64)).norm() < 1e-6
+                        );
                     }
                 }
             }
