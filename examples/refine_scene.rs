@@ -60,6 +60,7 @@ fn main() {
                 x1: 1.0,
                 y1: 1.0,
             },
+            confidence: None,
         };
         let file = Detections {
             detections: vec![detection],

@@ -70,8 +70,8 @@ use crate::score::refine::{
     Refiner, diagonal, oriented_coverage_counts, oriented_coverages, render_coverage_counts,
 };
 use crate::score::{
-    Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, RefineOptions,
-    non_maximum_suppression,
+    Calibration, Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures,
+    RefineOptions, non_maximum_suppression,
 };
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -489,16 +489,6 @@ pub const SCREEN_ITERATIONS: u32 = 6;
 /// [`ScoreWeights`] with the focal length estimated.
 pub const UNKNOWN_FOCAL_WEIGHTS: ScoreWeights = KNOWN_FOCAL_WEIGHTS;
 
-/// The detection score from which finepose calls an object found: no top detection of the
-/// sessions on the 22 training photographs without any object (every catalog model, f = 1.2 × the
-/// long side, `examples/collect_empty.rs`) reached it (all 198 sessions with the inhibited map
-/// everywhere, measured in session 11: maximum 4.03; 180 of them with the inhibited map for the
-/// detectors only: 4.22). On validation batches clean, 1 and 2 (72 scenes, known f) 28 top
-/// detections score above it, all correct; below it lie 28 correct and 16 wrong tops, so a lower
-/// score means "unsure", not "absent" (docs/RESULTS.md, sessions 11 and 12; the line was 4.2 for
-/// session 9's and 10's edges, 3.8 for session 8's weights).
-pub const CONFIDENT_SCORE: f64 = 4.3;
-
 /// Before refinement, NMS suppresses a candidate by box overlap only once this many kept ones overlap
 /// it ([`NmsOptions::max_overlapping`]): several poses per image region reach refinement, so a wrong
 /// pose scored first cannot remove the right one before verification (known-f sym AP@0.1 on the
@@ -616,6 +606,7 @@ pub struct Session {
     renderer: Renderer,
     scorer: GlobalScorer,
     svm: LinearSvm,
+    calibration: Calibration,
     stats: BackgroundStats,
     result: Option<Detections>,
 }
@@ -658,6 +649,7 @@ impl Session {
         }
         let stats = BackgroundStats::embedded().map_err(|e| stage_err("model")(&e))?;
         let svm = LinearSvm::shipped().map_err(|e| stage_err("scoring")(&e))?;
+        let calibration = Calibration::shipped().map_err(|e| stage_err("scoring")(&e))?;
         Ok(Self {
             mesh,
             photo,
@@ -694,6 +686,7 @@ impl Session {
             renderer: Renderer::new(),
             scorer: GlobalScorer::new(),
             svm,
+            calibration,
             stats,
             result: None,
         })
@@ -1820,10 +1813,19 @@ impl Session {
             order.retain(|&i| i != 0);
             order.insert(0, 0);
         }
+        // Each reported detection's confidence compares it with the best of the others; the
+        // runner-up counts even when only the top is reported.
+        let scores: Vec<f64> = order
+            .iter()
+            .take(self.options.report_top.max(2))
+            .map(|&i| self.scored[i].coverage.unwrap_or(0.0))
+            .collect();
+        let confidences = self.calibration.confidences(&scores);
         let detections = order
             .iter()
+            .zip(confidences)
             .take(self.options.report_top)
-            .filter_map(|&i| {
+            .filter_map(|(&i, confidence)| {
                 let c = &self.scored[i];
                 let cam = Camera {
                     intrinsics: Intrinsics::new(c.proposal.focal_px, w, h).ok()?,
@@ -1843,6 +1845,7 @@ impl Session {
                         x1: b[2] as f64 / s,
                         y1: b[3] as f64 / s,
                     },
+                    confidence: Some(confidence),
                 })
             })
             .collect();

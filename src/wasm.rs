@@ -24,10 +24,11 @@ pub fn version() -> String {
     env!("CARGO_PKG_VERSION").to_owned()
 }
 
-/// The detection score from which an object is called found ([`crate::session::CONFIDENT_SCORE`]).
-#[wasm_bindgen(js_name = confidentScore)]
-pub fn confident_score() -> f64 {
-    crate::session::CONFIDENT_SCORE
+/// The confidence from which a detection is called found
+/// ([`crate::score::confidence::FOUND_CONFIDENCE`]).
+#[wasm_bindgen(js_name = foundConfidence)]
+pub fn found_confidence() -> f64 {
+    crate::score::confidence::FOUND_CONFIDENCE
 }
 
 fn js_error(e: impl std::fmt::Display) -> JsError {

@@ -9,7 +9,8 @@ use finepose::eval::scenes::{SceneConfig, SceneModel, generate};
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::image::decode::{DecodeLimits, Photo, decode_image};
 use finepose::model::catalog::catalog;
-use finepose::session::{CONFIDENT_SCORE, Session, SessionOptions};
+use finepose::score::confidence::FOUND_CONFIDENCE;
+use finepose::session::{Session, SessionOptions};
 
 const SCENES: u64 = 8;
 
@@ -227,9 +228,10 @@ fn an_image_with_two_models_finds_both() {
 }
 
 /// Photos without any object (the five validation photographs), every catalog model, a typical
-/// focal length (1.2 × the long side, as a phone's main camera): no top detection may reach
-/// [`CONFIDENT_SCORE`], the score from which the tool calls an object found. The threshold was set
-/// from the 22 training photographs only (docs/RESULTS.md), so this is a held-out check.
+/// focal length (1.2 × the long side, as a phone's main camera): no detection may reach
+/// [`FOUND_CONFIDENCE`], the confidence from which the tool calls an object found. The calibration
+/// was fitted on the training photographs and scenes only (scripts/fit_confidence.py), so this is
+/// a held-out check.
 #[test]
 fn photos_without_the_object_give_no_confident_detection() {
     let dir =
@@ -252,26 +254,32 @@ fn photos_without_the_object_give_no_confident_detection() {
                 ..SessionOptions::default()
             };
             let mut s = Session::new(m.mesh.clone(), photo.clone(), options).expect("session");
-            let score = s
-                .run(|_| {})
-                .expect("run")
+            let det = s.run(|_| {}).expect("run");
+            assert!(
+                det.detections
+                    .iter()
+                    .all(|d| d.confidence.is_some_and(|c| (0.0..=1.0).contains(&c))),
+                "every detection carries a confidence in [0, 1]"
+            );
+            let score = det
                 .detections
-                .first()
-                .map_or(f64::NEG_INFINITY, |d| d.score);
+                .iter()
+                .filter_map(|d| d.confidence)
+                .fold(f64::NEG_INFINITY, f64::max);
             let name = format!(
                 "{} in {}",
                 m.name,
                 p.file_name().unwrap_or_default().to_string_lossy()
             );
-            eprintln!("{name}: top score {score:.2}");
+            eprintln!("{name}: highest confidence {score:.3}");
             if score > worst.0 {
                 worst = (score, name);
             }
         }
     }
     assert!(
-        worst.0 < CONFIDENT_SCORE,
-        "{}: a photo without the object scored {:.2}, at or above {CONFIDENT_SCORE}",
+        worst.0 < FOUND_CONFIDENCE,
+        "{}: a photo without the object got a detection of confidence {:.3}, at or above {FOUND_CONFIDENCE}",
         worst.1,
         worst.0
     );

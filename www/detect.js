@@ -385,15 +385,17 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     const det = JSON.parse(json);
     ui.results.replaceChildren(...det.detections.map((d, i) => {
       const li = document.createElement("li");
-      // A score at or above the core's confidence line means "found"; below it the pose is the best
-      // guess, and the object may not be there at all (src/session.rs, CONFIDENT_SCORE).
-      window.fineposeConfidentScore = fp.confidentScore();
-      const verdict = d.score >= fp.confidentScore() ? "found" : "unsure";
+      // The calibrated confidence (P(correct), src/score/confidence.rs) at or above the core's
+      // line means "found"; below it the pose is the best guess, and the object may not be there.
+      const line = fp.foundConfidence();
+      window.fineposeFoundConfidence = line;
+      const confidence = d.confidence ?? 0;
+      const verdict = confidence >= line ? "found" : "unsure";
       li.dataset.verdict = verdict;
-      li.textContent = `#${i + 1} ${verdict}: score ${d.score.toFixed(3)}, f ${d.f.toFixed(0)} px, box [${d.bbox.map((v) => v.toFixed(0)).join(", ")}]`;
-      li.title = verdict === "found"
-        ? `score ≥ ${fp.confidentScore()}: no photo without the object scored this high in training`
-        : `score < ${fp.confidentScore()}: the best pose found, but photos without the object can score this high too`;
+      li.dataset.confidence = String(confidence);
+      li.textContent = `#${i + 1} ${verdict}: confidence ${(100 * confidence).toFixed(0)} %, score ${d.score.toFixed(3)}, f ${d.f.toFixed(0)} px, box [${d.bbox.map((v) => v.toFixed(0)).join(", ")}]`;
+      li.title = `confidence: the estimated probability that this pose is right (symmetric Eq. 9 below 0.1), `
+        + `calibrated on training scenes of two renderers and on photos without the object; found from ${100 * line} %`;
       return li;
     }));
     ui.exportJson.disabled = ui.exportPng.disabled = false;

@@ -185,6 +185,10 @@ pub struct Detection {
     pub focal_px: Real,
     /// The box of the projected model in pixels.
     pub bbox: BBox,
+    /// The calibrated probability in [0, 1] that the pose is correct (symmetric Eq. 9 below 0.1;
+    /// `score::confidence`); `None` in files written before it existed (JSON `confidence`, left
+    /// out when `None`).
+    pub confidence: Option<Real>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -219,11 +223,23 @@ struct RawDetections {
 struct RawDetection {
     model: String,
     score: Real,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    confidence: Option<Real>,
     #[serde(rename = "R")]
     r: [[Real; 3]; 3],
     t: [Real; 3],
     f: Real,
     bbox: [Real; 4],
+}
+
+/// Checks a detection's confidence (absent, or a probability); the message completes "detection 3 ...".
+fn check_confidence(c: Option<Real>) -> Result<(), String> {
+    match c {
+        Some(c) if !(0.0..=1.0).contains(&c) => Err(format!(
+            "has confidence {c}, which must be a probability between 0 and 1"
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// Checks the parts shared by objects and detections; the message completes "object 3 ...".
@@ -326,6 +342,7 @@ pub fn read_detections(bytes: &[u8], file_name: &str) -> Result<Detections, Eval
                 format!("has score {}, which must be a finite number", d.score),
             ));
         }
+        check_confidence(d.confidence).map_err(|m| invalid(i, m))?;
         let (pose, bbox) = check_pose(d.r, d.t, d.f, d.bbox).map_err(|m| invalid(i, m))?;
         detections.push(Detection {
             model: d.model,
@@ -333,6 +350,7 @@ pub fn read_detections(bytes: &[u8], file_name: &str) -> Result<Detections, Eval
             pose,
             focal_px: d.f,
             bbox,
+            confidence: d.confidence,
         });
     }
     Ok(Detections {
@@ -428,9 +446,11 @@ pub fn write_detections(det: &Detections) -> Result<String, EvalError> {
             d.bbox.to_array(),
         );
         check_pose(r, t, f, bbox).map_err(|m| unwritable("detection", i, m))?;
+        check_confidence(d.confidence).map_err(|m| unwritable("detection", i, m))?;
         detections.push(RawDetection {
             model: d.model.clone(),
             score: d.score,
+            confidence: d.confidence,
             r,
             t,
             f,
@@ -518,6 +538,7 @@ mod tests {
                     x1: 3.0,
                     y1: 4.0,
                 },
+                confidence: Some(0.25),
             }],
             timings_ms: timings,
             focal_source: Some("exif".into()),
@@ -595,6 +616,7 @@ mod tests {
                     pose: gt.objects[0].pose,
                     focal_px: 700.0,
                     bbox: gt.objects[0].bbox,
+                    confidence: None,
                 }],
                 timings_ms: BTreeMap::new(),
                 focal_source: None,
@@ -633,6 +655,16 @@ mod tests {
                 .to_string()
                 .contains("score NaN")
         );
+        for bad in [f64::NAN, -0.1, 1.5] {
+            assert!(
+                det(&|d| d.detections[0].confidence = Some(bad))
+                    .unwrap_err()
+                    .to_string()
+                    .contains("confidence"),
+                "{bad}"
+            );
+        }
+        assert!(det(&|d| d.detections[0].confidence = Some(1.0)).is_ok());
         assert!(
             det(&|d| d.detections[0].focal_px = f64::INFINITY)
                 .unwrap_err()

@@ -4,6 +4,7 @@
 //! - [`metric`]: Eq. 9.
 //! - [`symmetry`]: rotational symmetry about the vertical axis and the symmetry-aware Eq. 9.
 //! - [`ap`]: PASCAL-VOC average precision.
+//! - [`reliability`]: per-detection errors and how well `confidence` predicts them.
 //! - [`evaluate`] (here): all figures of `finepose eval`, per model and averaged over models.
 //! - `dataset` (native only): reading a ground-truth folder and a detections folder.
 //!
@@ -25,6 +26,7 @@ pub mod contract;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod dataset;
 pub mod metric;
+pub mod reliability;
 pub mod scenes;
 pub mod symmetry;
 

@@ -9,6 +9,7 @@
 //! - [`nms`]: greedy non-maximum suppression by pose distance and box overlap.
 //! - [`refine`]: edge-based Gauss–Newton refinement of a pose (6 or 7 parameters).
 
+pub mod confidence;
 pub mod contrast;
 pub mod features;
 pub mod image_side;
@@ -16,6 +17,7 @@ pub mod nms;
 pub mod refine;
 pub mod svm;
 
+pub use confidence::Calibration;
 pub use features::{Candidate, FEATURE_DIM, FEATURE_NAMES, GlobalScorer};
 pub use image_side::{PhotoFeatures, PhotoParams};
 pub use nms::{NmsOptions, non_maximum_suppression};

@@ -69,11 +69,15 @@ try {
     ["detect", "--model", join(ROOT, "www", pair.model), "--image", join(ROOT, "www", pair.image), "--focal", String(pair.view.focal), "--seed", "1"], { encoding: "utf8" }));
   t.ok(JSON.stringify(d) === JSON.stringify(native.detections), "Chromium's detections equal the native CLI's, number for number",
     `${JSON.stringify(d[0] ?? null).slice(0, 160)} vs ${JSON.stringify(native.detections[0] ?? null).slice(0, 160)}`);
-  // Each listed detection says whether its score reaches the core's confidence line.
-  const verdicts = await page.evaluate(() => ({ line: window.fineposeConfidentScore, items: [...document.querySelectorAll("#results li")].map((li) => li.dataset.verdict) }));
-  t.ok(verdicts.items.length === d.length && d.every((x, i) => verdicts.items[i] === (x.score >= verdicts.line ? "found" : "unsure")),
-    "each detection is labelled found (score at or above the confidence line) or unsure", JSON.stringify(verdicts));
-  console.log(`  info top detection: score ${d[0]?.score.toFixed(2)}, ${verdicts.items[0]} (line ${verdicts.line})`);
+  // Each detection carries a calibrated confidence, and the list says whether it reaches the line.
+  t.ok(d.every((x) => typeof x.confidence === "number" && x.confidence >= 0 && x.confidence <= 1),
+    "every detection carries a confidence in [0, 1]", JSON.stringify(d.map((x) => x.confidence)));
+  const verdicts = await page.evaluate(() => ({ line: window.fineposeFoundConfidence, items: [...document.querySelectorAll("#results li")].map((li) => [li.dataset.verdict, li.textContent]) }));
+  t.ok(verdicts.line === 0.5 && verdicts.items.length === d.length
+    && d.every((x, i) => verdicts.items[i][0] === (x.confidence >= verdicts.line ? "found" : "unsure")
+      && verdicts.items[i][1].includes(`confidence ${(100 * x.confidence).toFixed(0)} %`)),
+    "each detection is shown with its confidence and labelled found (confidence at or above 0.5) or unsure", JSON.stringify(verdicts));
+  console.log(`  info top detection: score ${d[0]?.score.toFixed(2)}, confidence ${d[0]?.confidence?.toFixed(3)}, ${verdicts.items[0]?.[0]}`);
   const longest = Math.max(0, ...r.long);
   const steps = await page.evaluate(() => window.fineposeSteps);
   console.log(`  info main thread during the run: ${r.long.length} long tasks${r.long.length ? `, longest ${Math.round(longest)} ms` : ""}; `

@@ -2,7 +2,7 @@
 //! box AP, median top-1 error per model (see `finepose::eval` for every definition).
 
 use clap::Args;
-use finepose::eval::{EvalOptions, dataset, evaluate};
+use finepose::eval::{EvalOptions, dataset, evaluate, reliability};
 use finepose::model::mesh::Mesh;
 use std::path::{Path, PathBuf};
 
@@ -24,6 +24,10 @@ pub struct EvalArgs {
     /// Also compute symmetry-aware figures (the error is the least over equivalent poses).
     #[arg(long)]
     symmetric: bool,
+    /// Write one JSON line per detection (image, model, rank, score, best_other, confidence, error)
+    /// to this file.
+    #[arg(long)]
+    rows: Option<PathBuf>,
 }
 
 /// The vertices of a model file, after node transforms.
@@ -60,8 +64,34 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     .map_err(|e| e.to_string())?;
     print!("{}", report.table());
     println!("{} images", images.len());
+    let rows = reliability::detection_rows(&images, &models, args.symmetric);
+    let calibration = reliability::reliability(&rows);
+    if let Some(r) = &calibration {
+        print!("{}", r.table());
+    }
+    if let Some(out) = args.rows {
+        let mut text = String::new();
+        for r in &rows {
+            text +=
+                &serde_json::to_string(r).map_err(|e| format!("could not format a row: {e}"))?;
+            text.push('\n');
+        }
+        std::fs::write(&out, text)
+            .map_err(|e| format!("could not write {}: {e}", out.display()))?;
+    }
     if let Some(out) = args.json {
-        let text = serde_json::to_string_pretty(&report.to_json())
+        let mut json = report.to_json();
+        if let (Some(r), Some(obj)) = (&calibration, json.as_object_mut()) {
+            obj.insert(
+                "confidence".into(),
+                serde_json::json!({
+                    "tops": r.tops, "tops_correct": r.tops_correct, "tops_found": r.tops_found,
+                    "tops_found_correct": r.tops_found_correct, "precision": r.precision(),
+                    "recall": r.recall(), "brier": r.brier, "bins": r.bins,
+                }),
+            );
+        }
+        let text = serde_json::to_string_pretty(&json)
             .map_err(|e| format!("could not format the figures: {e}"))?;
         std::fs::write(&out, text + "\n")
             .map_err(|e| format!("could not write {}: {e}", out.display()))?;
