@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs every cargo-fuzz target of fuzz/ for SECONDS each (default 300), one after another, with its
 # corpus in fuzz/corpus/<target>/ (new inputs are added there; `cargo fuzz cmin` shrinks it again).
-# Not part of the test command or CI. Needs nightly (rustup toolchain install nightly --profile
-# minimal) and cargo-fuzz (cargo install cargo-fuzz); installs them when missing.
+# Not part of the test command or CI (scripts/fuzz-smoke.sh, a tier of it, replays the targets on
+# stable for seconds). Needs nightly (rustup toolchain install nightly --profile minimal) and
+# cargo-fuzz (cargo install cargo-fuzz); installs them when missing.
 # Crashes land in fuzz/artifacts/<target>/; each must become a regression test (see tests/fuzz_regressions.rs).
 # Prints, per target: executions, coverage (libFuzzer's cov: edges and ft: features), corpus size.
 set -uo pipefail
@@ -13,7 +14,8 @@ rustup run nightly rustc --version >/dev/null 2>&1 || rustup toolchain install n
 cargo fuzz --version >/dev/null 2>&1 || cargo install cargo-fuzz
 # FUZZ_FLAGS: extra cargo-fuzz flags, e.g. "-a" (debug assertions and overflow checks, so an
 # arithmetic overflow is a crash; a full rebuild of every dependency, ~17 min on 2 busy cores).
-flags="-O ${FUZZ_FLAGS:-}"
+# The bins of fuzz_targets/ need the feature `libfuzzer` (the stable replay builds without it).
+flags="-O --features libfuzzer ${FUZZ_FLAGS:-}"
 cargo +nightly fuzz build $flags || exit 1
 summary=()
 status=0

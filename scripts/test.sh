@@ -18,6 +18,7 @@ tier() {
 
 [ -x scripts/prepare-test-data.sh ] && tier "test data" scripts/prepare-test-data.sh
 tier "native tests" cargo test --release --all-targets -q
+tier "fuzz targets (stable replay)" scripts/fuzz-smoke.sh
 tier "wasm tests (node)" wasm-pack test --node --release -- --test wasm
 tier "wasm package" scripts/build-wasm.sh --release
 for t in tests/browser/*.test.mjs; do
