@@ -32,7 +32,13 @@ pub fn load_scene(dir: &Path, i: usize) -> Option<SceneCase> {
     let mesh = finepose::model::gltf::load_model(&bytes, &|_| None)
         .unwrap_or_else(|e| panic!("{}: {e}", model_path.display()))
         .mesh;
-    let image_path = dir.join("images").join(format!("{stem}.png"));
+    // finepose's own scenes are PNG, the path-traced domain's JPEG (scripts/pathtraced.sh).
+    let png = dir.join("images").join(format!("{stem}.png"));
+    let image_path = if png.exists() {
+        png
+    } else {
+        dir.join("images").join(format!("{stem}.jpg"))
+    };
     let photo = decode_image(
         &std::fs::read(&image_path).unwrap_or_else(|e| panic!("{}: {e}", image_path.display())),
         &DecodeLimits::default(),
