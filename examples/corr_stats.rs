@@ -106,7 +106,7 @@ fn main() {
             .enumerate()
             .filter(|x| x.1 > 0)
             .collect();
-        top.sort_by(|a, b| b.1.cmp(&a.1));
+        top.sort_by_key(|x| std::cmp::Reverse(x.1));
         let desc: Vec<String> = top
             .iter()
             .take(5)

@@ -14,6 +14,13 @@ if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
   rustup target add wasm32-unknown-unknown
 fi
 
+for c in clippy rustfmt; do
+  if ! rustup component list --installed | grep -q "^$c"; then
+    say "rustup component add $c"
+    rustup component add "$c"
+  fi
+done
+
 # wasm-bindgen-cli must equal the wasm-bindgen crate in Cargo.lock. `--locked` fails on these
 # registries (a locked dependency is missing), so it is left out on purpose.
 want_wb=$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' Cargo.lock)

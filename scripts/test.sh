@@ -16,6 +16,8 @@ tier() {
   if "$@"; then passed=$((passed + 1)); else failed=$((failed + 1)); failures+=("$name"); fi
 }
 
+tier "cargo fmt --check" cargo fmt --all -- --check
+tier "clippy (native, wasm)" scripts/clippy.sh
 [ -x scripts/prepare-test-data.sh ] && tier "test data" scripts/prepare-test-data.sh
 tier "native tests" cargo test --release --all-targets -q
 tier "wasm tests (node)" wasm-pack test --node --release -- --test wasm

@@ -5,7 +5,7 @@
 //! the tests with a message naming the scripts; they are never skipped silently.
 #![cfg(not(target_arch = "wasm32"))] // native tests (files, processes); tests/wasm.rs runs in Node
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use finepose::image::canny::{EdgeMap, canny};
 use finepose::image::distance::distance_transform;
@@ -37,14 +37,14 @@ fn meta() -> (PathBuf, Vec<Value>) {
     (dir, v["photos"].as_array().unwrap().clone())
 }
 
-fn gray(dir: &PathBuf, name: &str) -> GrayF32 {
+fn gray(dir: &Path, name: &str) -> GrayF32 {
     let img = image::open(dir.join(format!("{name}_gray.png")))
         .unwrap()
         .to_luma8();
     GrayF32::from_luma8(&img).unwrap()
 }
 
-fn ref_edges(dir: &PathBuf, name: &str) -> EdgeMap {
+fn ref_edges(dir: &Path, name: &str) -> EdgeMap {
     let img = image::open(dir.join(format!("{name}_canny.png")))
         .unwrap()
         .to_luma8();

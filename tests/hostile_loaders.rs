@@ -27,6 +27,10 @@ fn count(delta: isize) {
 
 // SAFETY: every call is forwarded to `System` unchanged; the counters are const-initialised
 // thread-locals without destructors, so updating them never allocates or re-enters the allocator.
+#[allow(
+    unsafe_code,
+    reason = "a global allocator is an unsafe trait; the package denies unsafe elsewhere"
+)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         let p = unsafe { System.alloc(layout) };
@@ -575,7 +579,7 @@ fn sixteen_bit_grey_alpha_palette_progressive_and_cmyk_decode() {
             let got = p.rgb.get_pixel(x, y).0;
             for c in 0..3 {
                 assert!(
-                    (got[c] as i32 - want[c] as i32).abs() <= tol,
+                    (got[c] as i32 - want[c]).abs() <= tol,
                     "{file} at ({x}, {y}): {got:?} vs {want:?}"
                 );
             }

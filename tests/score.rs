@@ -18,6 +18,10 @@ use finepose::score::refine::{RefineOptions, refine_pose};
 use finepose::score::{LinearSvm, PhotoFeatures};
 
 /// A smooth, low-contrast textured background (so the object's edges dominate but the photo is not flat).
+#[allow(
+    clippy::approx_constant,
+    reason = "6.28 is the range of the random phases; TAU would change every draw and the background"
+)]
 fn background(seed: u64) -> image::RgbImage {
     let mut rng = Pcg32::new(seed, 3);
     let (w, h) = (640u32, 480u32);

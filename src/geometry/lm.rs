@@ -747,7 +747,7 @@ mod tests {
                     let rm = prob.evaluate(&xm, false).0;
                     let num = (rp - rm) / (2.0 * h);
                     let ana = j.column(col);
-                    let err = (&num - &ana).norm() / ana.norm().max(1e-3);
+                    let err = (&num - ana).norm() / ana.norm().max(1e-3);
                     assert!(
                         err < 1e-6,
                         "{robust:?} free_focal={free_focal} column {col}: relative error {err}"

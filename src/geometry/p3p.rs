@@ -154,7 +154,7 @@ pub fn p3p(world: &[Point3; 3], bearings: &[Vector3; 3]) -> Vec<ModelToCamera> {
                 let residual = depth_residuals(&l, [c12, c13, c23], [a12, a13, a23])
                     .abs()
                     .max();
-                if !(residual <= 1e-6 * amax) || !(l.x > 0.0 && l.y > 0.0 && l.z > 0.0) {
+                if !(residual <= 1e-6 * amax && l.x > 0.0 && l.y > 0.0 && l.z > 0.0) {
                     continue;
                 }
                 if depths.iter().all(|d| (d - l).norm() > 1e-9 * l.norm()) {

@@ -243,6 +243,10 @@ pub fn surround_inhibited(
     })
 }
 
+#[allow(
+    clippy::nonminimal_bool,
+    reason = "one `!(valid)` per parameter reads as the list of rules; NaN fails each of them"
+)]
 fn check_auto(params: &CannyParams) -> Result<(), FeatureError> {
     let q = params.high_quantile;
     if !(0.0..=1.0).contains(&q)

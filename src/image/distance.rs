@@ -257,6 +257,10 @@ mod tests {
     }
 
     #[test]
+    #[allow(
+        clippy::identity_op,
+        reason = "`1 * 5 + 3` is row 1, column 3 of a 5-wide map"
+    )]
     fn single_pixel_and_empty_maps() {
         let mut data = vec![0u8; 5 * 4];
         data[1 * 5 + 3] = 1;

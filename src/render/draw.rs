@@ -46,6 +46,20 @@ pub fn draw_segments(
     }
 }
 
+/// Draws the visible outline of `mesh` seen by `camera` on `img` (whose size should be the camera's).
+pub fn draw_outline(
+    img: &mut image::RgbImage,
+    mesh: &crate::model::mesh::Mesh,
+    edges: &super::MeshEdges,
+    camera: &crate::geometry::camera::Camera,
+    colour: [u8; 3],
+    width: f64,
+) {
+    let r = super::render(mesh, camera);
+    let segments = super::outline_segments(mesh, edges, &r, crate::preview::OUTLINE_CREASE_DEG);
+    draw_segments(img, &segments, colour, width);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,18 +79,4 @@ mod tests {
         assert_eq!(img.get_pixel(10, 1)[0], 0);
         assert_eq!(img.get_pixel(0, 5)[0], 0);
     }
-}
-
-/// Draws the visible outline of `mesh` seen by `camera` on `img` (whose size should be the camera's).
-pub fn draw_outline(
-    img: &mut image::RgbImage,
-    mesh: &crate::model::mesh::Mesh,
-    edges: &super::MeshEdges,
-    camera: &crate::geometry::camera::Camera,
-    colour: [u8; 3],
-    width: f64,
-) {
-    let r = super::render(mesh, camera);
-    let segments = super::outline_segments(mesh, edges, &r, crate::preview::OUTLINE_CREASE_DEG);
-    draw_segments(img, &segments, colour, width);
 }

@@ -852,6 +852,10 @@ impl Refiner {
 /// (Eq. 1 through `svm` on [`GlobalScorer::features`]): the edge cost alone can prefer a pose that
 /// lies on background clutter, the SVM score ranks poses far better (see the report of
 /// `finepose train svm`). Returns the outcome and the kept candidate's score.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "refine_pose's inputs plus the scorer, the SVM and the correspondence count of Eq. 1"
+)]
 pub fn refine_and_keep_better(
     renderer: &mut Renderer,
     scorer: &mut GlobalScorer,

@@ -667,9 +667,7 @@ impl Search {
             }
             if chosen.len() >= 4 && chosen.len() < 1 + self.config.extra_correspondences {
                 current = self.solve(&chosen, current).ok();
-                if current.is_none() {
-                    return None;
-                }
+                current?;
             }
         }
         if chosen.len() < 4 {

@@ -287,7 +287,7 @@ pub fn mask_bbox(mask: &[u8], width: usize) -> Option<[f64; 4]> {
         x1 = x1.max(x + 1);
         y1 = y1.max(y + 1);
     }
-    (x0 != usize::MAX).then(|| [x0 as f64, y0 as f64, x1 as f64, y1 as f64])
+    (x0 != usize::MAX).then_some([x0 as f64, y0 as f64, x1 as f64, y1 as f64])
 }
 
 /// Draws a camera that frames the model as the config asks.
@@ -564,6 +564,10 @@ fn paint_mesh(
 }
 
 /// Something in front of the object.
+#[allow(
+    clippy::large_enum_variant,
+    reason = "a few occluders per generated scene; boxing the mesh variant would buy nothing"
+)]
 enum Occluder {
     /// A mesh (a box or another model) at a pose, with its own look.
     Mesh {

@@ -29,6 +29,7 @@
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
+use std::collections::btree_map::Entry;
 
 use base64::Engine as _;
 use nalgebra::{Matrix4, Quaternion, UnitQuaternion, Vector4};
@@ -592,7 +593,7 @@ impl<'a> Loader<'a> {
         let (mut triangles, mut vertices) = (0u64, 0u64);
         let mut skipped = 0usize;
         for inst in &instances {
-            if !plans.contains_key(&inst.mesh) {
+            if let Entry::Vacant(slot) = plans.entry(inst.mesh) {
                 let mesh = reference(&root.meshes, inst.mesh, "mesh", || {
                     format!("node {}", inst.node)
                 })?;
@@ -624,7 +625,7 @@ impl<'a> Loader<'a> {
                         indices: prim.indices,
                     });
                 }
-                plans.insert(inst.mesh, list);
+                slot.insert(list);
             }
             for plan in plans.get(&inst.mesh).into_iter().flatten() {
                 let from = || format!("mesh {} primitive {}", plan.mesh, plan.primitive);
@@ -672,10 +673,10 @@ impl<'a> Loader<'a> {
             let flip = inst.world.fixed_view::<3, 3>(0, 0).determinant() < 0.0;
             for (k, plan) in plans.get(&inst.mesh).into_iter().flatten().enumerate() {
                 let key = (inst.mesh, k); // read each primitive once, however many nodes draw it
-                if !read_cache.contains_key(&key) {
+                if let Entry::Vacant(slot) = read_cache.entry(key) {
                     let local = self.read_positions(plan.position)?;
                     let corners = self.read_triangles(plan, local.len() as u64)?;
-                    read_cache.insert(key, (local, corners));
+                    slot.insert((local, corners));
                 }
                 let Some((local, corners)) = read_cache.get(&key) else {
                     continue;
