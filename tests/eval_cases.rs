@@ -92,6 +92,7 @@ fn a_quarter_turn_of_a_square_table_is_right_only_with_symmetry() {
         pose: turned,
         focal_px: 700.0,
         bbox: bbox(),
+        confidence: None,
     };
     let images = vec![EvalImage {
         truth: gt,
@@ -165,6 +166,7 @@ fn a_missing_detection_file_is_no_detections() {
         pose: gt.objects[0].pose,
         focal_px: 700.0,
         bbox: bbox(),
+        confidence: None,
     };
     std::fs::write(
         d.join("det/0001.json"),

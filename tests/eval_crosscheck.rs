@@ -147,6 +147,7 @@ fn write_set(dir: &Path, rng: &mut Pcg32, names: &[String]) {
                     pose,
                     focal_px: 700.0,
                     bbox,
+                    confidence: None,
                 });
             }
         }
@@ -159,6 +160,7 @@ fn write_set(dir: &Path, rng: &mut Pcg32, names: &[String]) {
                 pose,
                 focal_px: 700.0,
                 bbox: random_box(rng),
+                confidence: None,
             });
         }
         let det = Detections {

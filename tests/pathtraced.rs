@@ -14,8 +14,9 @@ use finepose::model::catalog::catalog;
 use finepose::score::confidence::FOUND_CONFIDENCE;
 use finepose::session::{Session, SessionOptions};
 
-/// Correct tops (symmetric Eq. 9 below 0.1) of the nine scenes, as measured.
-const CORRECT_FLOOR: usize = 0;
+/// Correct tops (symmetric Eq. 9 below 0.1) of the nine scenes, as measured: 6 (billy, frosta,
+/// ivar_chair, lack, linnmon, lisabo_round; kallax 0.215, malm 0.594, micke 3.297 wrong).
+const CORRECT_FLOOR: usize = 6;
 
 struct Outcome {
     model: String,

@@ -47,7 +47,8 @@ impl Calibration {
         let c: Self =
             serde_json::from_str(text).map_err(|e| ScoreError::BadWeights(e.to_string()))?;
         if ![c.bias, c.score, c.margin].iter().all(|v| v.is_finite())
-            || !(c.margin_cap.is_finite() && c.margin_cap > 0.0)
+            || !c.margin_cap.is_finite()
+            || c.margin_cap <= 0.0
         {
             return Err(ScoreError::BadWeights(
                 "a calibration weight is not finite (or the margin cap is not positive)".into(),
