@@ -66,11 +66,14 @@ def figures(w, x, y, top):
 
 
 def main():
+    global CAP
     ap = argparse.ArgumentParser()
     ap.add_argument("--rows", action="append", required=True, metavar="NAME=FILE")
     ap.add_argument("--check", action="append", default=[], metavar="NAME=FILE")
     ap.add_argument("--out", default="data/confidence.json")
+    ap.add_argument("--cap", type=float, default=2.0, help="the margin's clamp c (default 2)")
     args = ap.parse_args()
+    CAP = args.cap
     named = [(a.split("=", 1)[0], load(a.split("=", 1)[1])) for a in args.rows]
     w = fit([s for _, s in named])
     print(f"fit: bias {w[0]:.4f}, score {w[1]:.4f}, margin {w[2]:.4f} (margin cap {CAP})")
