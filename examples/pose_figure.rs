@@ -4,7 +4,7 @@
 mod common;
 
 use finepose::geometry::camera::{Camera, Intrinsics, ModelToCamera};
-use finepose::render::MeshEdges;
+use finepose::model::edges::MeshEdges;
 use finepose::render::draw::draw_outline;
 
 fn main() {

@@ -5,7 +5,7 @@
 mod common;
 
 use finepose::geometry::camera::{Camera, Intrinsics};
-use finepose::render::MeshEdges;
+use finepose::model::edges::MeshEdges;
 use finepose::render::draw::draw_outline;
 use finepose::session::{Session, SessionOptions};
 

@@ -23,10 +23,11 @@ use crate::image::hog::{PyramidParams, hog, hog_pyramid};
 use crate::image::hough::{HoughParams, PolarLine, hough_lines, line_segments};
 use crate::image::lbp::{LbpMethod, local_binary_pattern};
 use crate::image::superpixels::{SuperpixelParams, felzenszwalb_rgb};
+use crate::model::edges::MeshEdges;
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
-use crate::preview::{OUTLINE_CREASE_DEG, PreviewView, preview_camera};
-use crate::render::{EdgeOptions, MeshEdges, Renderer, outline_segments};
+use crate::preview::{PreviewView, preview_camera};
+use crate::render::{EdgeOptions, OUTLINE_CREASE_DEG, Renderer, outline_segments};
 use image::RgbImage;
 
 /// Width of every benchmark render, pixels.

@@ -15,8 +15,9 @@
 //! files carry the original photo's pixels, and the readers and writers convert with its `scale`.
 //! The pose contract is [`crate::geometry::camera`]'s.
 
+use crate::detection::{BBox, MAX_MAGNITUDE};
 use crate::eval::contract::{
-    BBox, EvalError, GroundTruth, GtObject, read_ground_truth, write_ground_truth,
+    EvalError, GroundTruth, GtObject, read_ground_truth, write_ground_truth,
 };
 use crate::geometry::camera::{Camera, CameraError, Intrinsics, ModelToCamera};
 use crate::geometry::lm::{PointMatch, Robust};
@@ -495,7 +496,7 @@ pub fn read_label(
             .x_model
             .iter()
             .chain(&p.x)
-            .all(|v| v.is_finite() && v.abs() <= crate::eval::contract::MAX_MAGNITUDE)
+            .all(|v| v.is_finite() && v.abs() <= MAX_MAGNITUDE)
         {
             return Err(LabelError::Pairs {
                 file: file_name.to_owned(),
@@ -517,10 +518,10 @@ pub fn read_label(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eval::metric::pose_error;
     use crate::eval::scenes::fixture::catalog_scene;
+    use crate::geometry::pose_error::pose_error;
+    use crate::model::edges::MeshEdges;
     use crate::model::interest::{InterestOptions, interest_points};
-    use crate::render::MeshEdges;
 
     /// Pairs of visible interest points of a clean catalog scene, clicked exactly at their true
     /// projections (working pixels = scene pixels).

@@ -23,6 +23,7 @@
 
 pub mod bench;
 pub mod detect;
+pub mod detection;
 pub mod error;
 pub mod eval;
 pub mod geometry;

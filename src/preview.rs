@@ -4,11 +4,9 @@
 
 use crate::geometry::Point2;
 use crate::geometry::camera::{Camera, CameraError, Intrinsics, ModelToCamera, Orbit};
+use crate::model::edges::MeshEdges;
 use crate::model::mesh::Mesh;
-use crate::render::{MeshEdges, Renderer};
-
-/// The crease angle above which a mesh edge is drawn as part of the outline, degrees. Default: 30.
-pub const OUTLINE_CREASE_DEG: f64 = 30.0;
+use crate::render::{OUTLINE_CREASE_DEG, Renderer};
 
 /// What the sliders say. Angles in degrees, distance in metres, focal length and position in pixels
 /// of an image `width × height`.

@@ -46,7 +46,7 @@ use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_cl
 use crate::detect::{
     BackgroundStats, Correspondence as Detection2d, DetectOptions, Matcher, pyramid_params,
 };
-use crate::eval::contract::{BBox, Detection, Detections};
+use crate::detection::{BBox, Detection, Detections};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::geometry::pnp::FocalRange;
 use crate::geometry::{Point2, Point3};
@@ -60,9 +60,10 @@ use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern_rows};
 #[cfg(doc)]
 use crate::image::superpixels::EDGE_CHUNK;
 use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
+use crate::model::edges::MeshEdges;
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
-use crate::render::{MeshEdges, Renderer};
+use crate::render::Renderer;
 use crate::rng::Pcg32;
 use crate::score::contrast::{CONTRAST_DIM, outline_contrast, pose_contrast};
 use crate::score::image_side::{FINE_SBIN, PhotoParams};

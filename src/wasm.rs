@@ -4,10 +4,11 @@
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 use crate::image::decode::{DecodeLimits, Photo as CorePhoto, decode_image, rgba_to_photo};
+use crate::model::edges::MeshEdges;
 use crate::model::gltf::load_model;
 use crate::model::mesh::Mesh;
 use crate::preview::{PreviewView, outline_flat, preview_camera};
-use crate::render::{MeshEdges, Renderer};
+use crate::render::Renderer;
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 

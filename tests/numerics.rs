@@ -10,9 +10,10 @@
 
 use finepose::geometry::Point3;
 use finepose::model::catalog::by_name;
+use finepose::model::edges::MeshEdges;
 use finepose::model::shapes::{PartsBuilder, cuboid};
 use finepose::preview::{PreviewView, outline_flat, preview_camera, preview_view_of};
-use finepose::render::{MeshEdges, NO_FACE, Render, Renderer, fingerprint};
+use finepose::render::{NO_FACE, Render, Renderer, fingerprint};
 use finepose::{Camera, Intrinsics, Mesh, ModelToCamera};
 
 fn view(focal: f64, distance: f64) -> PreviewView {

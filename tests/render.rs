@@ -5,8 +5,9 @@
 #![cfg(not(target_arch = "wasm32"))] // native tests (files, processes); tests/wasm.rs runs in Node
 
 use finepose::geometry::{Point2, Point3, Vector3, exp_so3};
+use finepose::model::edges::MeshEdges;
 use finepose::render::{
-    EdgeMap, EdgeOptions, MeshEdges, OutlineKind, RenderOptions, Renderer, outline_segments, render,
+    EdgeMap, EdgeOptions, OutlineKind, RenderOptions, Renderer, outline_segments, render,
 };
 use finepose::rng::Pcg32;
 use finepose::{Camera, Intrinsics, Mesh, ModelToCamera, Orbit};

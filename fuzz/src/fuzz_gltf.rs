@@ -14,7 +14,8 @@
 use finepose::model::gltf::load_model;
 use finepose::model::mesh::TRIANGLE_CAP;
 use finepose::preview::{PreviewView, outline_flat, preview_camera};
-use finepose::render::{MeshEdges, Renderer};
+use finepose::model::edges::MeshEdges;
+use finepose::render::Renderer;
 
 const SEP: &[u8] = b"\0BIN\0";
 

@@ -12,7 +12,8 @@
 use std::time::Instant;
 
 use finepose::geometry::{Point3, Vector3};
-use finepose::render::{EdgeOptions, MeshEdges, Renderer, outline_segments};
+use finepose::model::edges::MeshEdges;
+use finepose::render::{EdgeOptions, Renderer, outline_segments};
 use finepose::{Camera, Intrinsics, Mesh, ModelToCamera, Orbit};
 
 /// An axis-aligned box as 12 triangles, appended to `pos`/`tris`.

@@ -20,10 +20,11 @@
 use super::SBIN;
 use super::background::{BackgroundError, BackgroundStats};
 use super::viewpoints::ViewpointCluster;
+use super::visibility::visible_in;
 use crate::geometry::{Point2, Point3};
 use crate::image::gray::GrayF32;
 use crate::image::hog::{HOG_DIMS, hog};
-use crate::model::interest::{InterestPoint, visible_in};
+use crate::model::interest::InterestPoint;
 use crate::model::mesh::Mesh;
 use crate::render::{EdgeOptions, Renderer};
 use nalgebra::{DMatrix, DVector};
@@ -338,7 +339,7 @@ pub fn train_for_mesh(
     views: &super::viewpoints::ViewpointOptions,
     options: &LdaOptions,
 ) -> Result<TemplateBank, LdaError> {
-    let edges = crate::render::MeshEdges::new(mesh);
+    let edges = crate::model::edges::MeshEdges::new(mesh);
     let points = crate::model::interest::interest_points(
         mesh,
         &edges,
@@ -352,8 +353,8 @@ pub fn train_for_mesh(
 mod tests {
     use super::*;
     use crate::detect::viewpoints::{ViewpointOptions, viewpoint_clusters};
+    use crate::model::edges::MeshEdges;
     use crate::model::interest::{InterestOptions, interest_points};
-    use crate::render::MeshEdges;
 
     #[test]
     fn sigma_from_gamma_is_symmetric_positive_definite_and_block_toeplitz() {

@@ -11,6 +11,7 @@
 //!   template → scored 2D↔3D [`Correspondence`]s; resumable ([`correspond::Matcher::step`]).
 //! - [`harris`]: the Harris-corner baseline of Fig. 6.
 //! - [`views`]: what the page shows of them (each point's top k, its template as a picture).
+//! - [`visibility`]: which interest points a render of the model sees.
 //!
 //! Both the photograph and the rendered model go through one operator each, stated here so that
 //! training ([`background`]), templates ([`lda`]) and detection ([`correspond`]) agree: the photo's
@@ -25,6 +26,7 @@ pub mod harris;
 pub mod lda;
 pub mod viewpoints;
 pub mod views;
+pub mod visibility;
 
 pub use background::{BackgroundError, BackgroundStats};
 pub use correspond::{Correspondence, DetectOptions, Matcher};

@@ -6,9 +6,10 @@
 use super::SBIN;
 use super::correspond::{Correspondence, DetectOptions, per_point};
 use super::lda::{Template, TemplateBank};
+use super::visibility::visible_in;
 use crate::geometry::camera::{Camera, CameraError, Intrinsics, ModelToCamera, Orbit};
 use crate::image::views::filter_glyphs_rgba;
-use crate::model::interest::{InterestPoint, visible_in};
+use crate::model::interest::InterestPoint;
 use crate::model::mesh::Mesh;
 use crate::render::Render;
 

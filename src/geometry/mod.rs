@@ -7,6 +7,7 @@ pub mod camera;
 pub mod lm;
 pub mod p3p;
 pub mod pnp;
+pub mod pose_error;
 
 /// The project's scalar type for geometry.
 pub type Real = f64;

@@ -50,13 +50,13 @@ pub fn draw_segments(
 pub fn draw_outline(
     img: &mut image::RgbImage,
     mesh: &crate::model::mesh::Mesh,
-    edges: &super::MeshEdges,
+    edges: &crate::model::edges::MeshEdges,
     camera: &crate::geometry::camera::Camera,
     colour: [u8; 3],
     width: f64,
 ) {
     let r = super::render(mesh, camera);
-    let segments = super::outline_segments(mesh, edges, &r, crate::preview::OUTLINE_CREASE_DEG);
+    let segments = super::outline_segments(mesh, edges, &r, super::OUTLINE_CREASE_DEG);
     draw_segments(img, &segments, colour, width);
 }
 

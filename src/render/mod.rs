@@ -14,8 +14,8 @@
 //!   the colour-coded normal map (the paper's Fig. 9, middle).
 //! - [`novel`]: the model turned about its vertical axis with the photo projected onto it as
 //!   texture (the paper's Fig. 9, right).
-//! - [`outline`]: mesh edge analysis once per mesh ([`MeshEdges`]) and the visible projected crease
-//!   and silhouette segments for drawing outlines as vector lines ([`outline_segments`]).
+//! - [`outline`]: the visible projected crease and silhouette segments of a mesh's edges
+//!   ([`crate::model::edges::MeshEdges`]) for drawing outlines as vector lines ([`outline_segments`]).
 
 pub mod draw;
 pub mod edges;
@@ -29,6 +29,6 @@ pub use draw::{draw_outline, draw_segments};
 pub use edges::{EdgeMap, EdgeOptions};
 pub use fingerprint::fingerprint;
 pub use novel::{NovelPicture, NovelView, turned_about_vertical};
-pub use outline::{MeshEdge, MeshEdges, OutlineKind, Segment2, outline_segments};
+pub use outline::{OUTLINE_CREASE_DEG, OutlineKind, Segment2, outline_segments};
 pub use raster::{Mask, NO_FACE, Render, RenderOptions, Renderer, render};
 pub use shaded::{normals_rgba, shaded_rgba};

@@ -9,8 +9,8 @@
 //! parts of the image. Ties in score keep the lower index first (stable), so the result is a pure
 //! function of the input.
 
-use crate::eval::metric::pose_error;
 use crate::geometry::Point3;
+use crate::geometry::pose_error::pose_error;
 use crate::score::features::Candidate;
 
 /// Thresholds of [`non_maximum_suppression`].

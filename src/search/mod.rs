@@ -11,11 +11,13 @@ pub use ransac::{
 };
 
 use crate::geometry::camera::ModelToCamera;
+use crate::geometry::pose_error::pose_error;
 use crate::geometry::{Point3, Real};
 
 /// Eq. 9: `Σᵢ ‖E_b Xᵢ − E_a Xᵢ‖ / Σᵢ ‖E_a Xᵢ‖` over the model points (camera space), with `a` the
 /// reference. 0 for identical poses; `Real::INFINITY` when there are no points or a zero denominator.
-/// The evaluator's [`crate::eval::metric::pose_error`], with the arguments in search order.
+/// [`crate::geometry::pose_error::pose_error`] (also the evaluator's), with the arguments in search
+/// order.
 pub(crate) fn pose_distance(vertices: &[Point3], a: &ModelToCamera, b: &ModelToCamera) -> Real {
-    crate::eval::metric::pose_error(vertices, b, a)
+    pose_error(vertices, b, a)
 }

@@ -227,7 +227,7 @@ pub fn run(a: DetectArgs) -> Result<(), String> {
                 finepose::render::draw_outline(
                     &mut img,
                     mesh,
-                    &finepose::render::MeshEdges::new(mesh),
+                    &finepose::model::edges::MeshEdges::new(mesh),
                     &cam,
                     crate::overlay::DET_COLOUR,
                     line,

@@ -1,7 +1,8 @@
 //! `finepose outline`: the outline of a model at a slider pose, as JSON (what the page draws).
 
+use finepose::model::edges::MeshEdges;
 use finepose::preview::{PreviewView, outline_flat, preview_camera};
-use finepose::render::{MeshEdges, Renderer};
+use finepose::render::Renderer;
 use std::path::PathBuf;
 
 /// Arguments of `finepose outline`.

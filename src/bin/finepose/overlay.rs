@@ -2,7 +2,8 @@
 //! magenta, the best one thickest) — the first thing a person looks at.
 
 use finepose::eval::contract::{read_detections, read_ground_truth};
-use finepose::render::{MeshEdges, draw_outline};
+use finepose::model::edges::MeshEdges;
+use finepose::render::draw_outline;
 use finepose::{Camera, Intrinsics};
 use std::path::PathBuf;
 

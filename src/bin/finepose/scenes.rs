@@ -157,7 +157,7 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
             finepose::render::draw_outline(
                 &mut tile,
                 mesh,
-                &finepose::render::MeshEdges::new(mesh),
+                &finepose::model::edges::MeshEdges::new(mesh),
                 &cam,
                 crate::overlay::GT_COLOUR,
                 1.5,
