@@ -23,7 +23,7 @@ fn extra(
     renderer: &mut Renderer,
     mesh: &finepose::Mesh,
     photo: &PhotoFeatures,
-    c: &finepose::score::Candidate,
+    c: &finepose::score::Proposal,
 ) -> Vec<f64> {
     let (w, h) = (photo.width, photo.height);
     let (Ok(cam), Some(roi)) = (c.camera(w, h), window(mesh, c, w, h)) else {
@@ -88,7 +88,7 @@ fn covered(
     renderer: &mut Renderer,
     mesh: &finepose::Mesh,
     photo: &PhotoFeatures,
-    c: &finepose::score::Candidate,
+    c: &finepose::score::Proposal,
 ) -> Vec<([u32; 2], bool)> {
     let (w, h) = (photo.width, photo.height);
     let (Ok(cam), Some(roi)) = (c.camera(w, h), window(mesh, c, w, h)) else {

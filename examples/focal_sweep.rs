@@ -6,7 +6,7 @@ mod common;
 
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::render::Renderer;
-use finepose::score::features::Candidate;
+use finepose::score::features::Proposal;
 use finepose::score::refine::{RefineOptions, oriented_coverages, refine_pose};
 
 fn main() {
@@ -58,7 +58,7 @@ fn main() {
             // Scale the depth of the centre; keep its projection.
             let c = pose.apply(&centre).coords;
             pose.translation += c * (k - 1.0);
-            let start = Candidate {
+            let start = Proposal {
                 pose,
                 focal_px: start_f * scale * k,
             };

@@ -7,7 +7,7 @@ mod common;
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::geometry::{Vector3, exp_so3};
 use finepose::render::Renderer;
-use finepose::score::features::Candidate;
+use finepose::score::features::Proposal;
 use finepose::score::refine::{RefineOptions, oriented_coverages, refine_pose};
 use finepose::session::SessionOptions;
 
@@ -72,7 +72,7 @@ fn main() {
                 + c * (k - 1.0)
                 + Vector3::new(0.01, -0.01, 0.0) * (c.z * amp);
             pose.translation *= focal_factor;
-            let start = Candidate {
+            let start = Proposal {
                 pose,
                 focal_px: o.focal_px * scale * focal_factor,
             };

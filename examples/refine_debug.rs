@@ -3,7 +3,7 @@ use finepose::eval::metric::pose_error;
 use finepose::eval::scenes::fixture::catalog_scene;
 use finepose::render::Renderer;
 use finepose::score::refine::Refiner;
-use finepose::score::{Candidate, PhotoFeatures, RefineOptions};
+use finepose::score::{PhotoFeatures, Proposal, RefineOptions};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -17,7 +17,7 @@ fn main() {
         rotation: nudge * truth.rotation,
         translation: truth.translation + finepose::geometry::Vector3::new(0.03, -0.02, 0.03),
     };
-    let c = Candidate {
+    let c = Proposal {
         pose: start,
         focal_px: scene.object.focal_px,
     };

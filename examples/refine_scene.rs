@@ -142,10 +142,10 @@ fn coverage_search(
     r: &mut Renderer,
     mesh: &finepose::Mesh,
     pf: &finepose::score::PhotoFeatures,
-    c: &finepose::score::Candidate,
-) -> (finepose::score::Candidate, usize) {
+    c: &finepose::score::Proposal,
+) -> (finepose::score::Proposal, usize) {
     use finepose::geometry::{Vector3, exp_so3};
-    let objective = |r: &mut Renderer, c: &finepose::score::Candidate| -> f64 {
+    let objective = |r: &mut Renderer, c: &finepose::score::Proposal| -> f64 {
         oriented_coverages(r, mesh, pf, c, &[1.5, 3.0]).map_or(0.0, |v| v[0] + 0.5 * v[1])
     };
     let centre_model = mesh.bounds().centre();

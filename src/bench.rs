@@ -14,7 +14,7 @@ use crate::detect::lda::{LdaOptions, LdaSolver, train_cluster};
 use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
 use crate::error::Error;
 use crate::geometry::det;
-use crate::image::canny::{CannyParams, EdgeMap as ImageEdgeMap, canny, canny_auto};
+use crate::image::canny::{CannyParams, EdgeMap, canny, canny_auto};
 use crate::image::distance::distance_transform;
 use crate::image::gaussian::gaussian_blur;
 use crate::image::gradient::sobel;
@@ -165,7 +165,7 @@ pub struct FeatureBench {
     /// Grey quantised to 8 bits, the input OpenCV's Canny gets.
     gray8: GrayF32,
     /// Canny 50/150 of `gray8`: the input of the distance transform and Hough stages.
-    edges: ImageEdgeMap,
+    edges: EdgeMap,
     /// The automatic-threshold edge map as an image: the input of the HOG stages.
     edge_image: GrayF32,
     lines: Vec<PolarLine>,

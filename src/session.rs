@@ -43,9 +43,7 @@
 
 use crate::detect::lda::{LdaOptions, LdaSolver, Template, TemplateBank};
 use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
-use crate::detect::{
-    BackgroundStats, Correspondence as Detection2d, DetectOptions, Matcher, pyramid_params,
-};
+use crate::detect::{BackgroundStats, DetectOptions, Matcher, TemplateHit, pyramid_params};
 use crate::detection::{BBox, Detection, Detections};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::geometry::pnp::FocalRange;
@@ -71,8 +69,8 @@ use crate::score::refine::{
     Refiner, diagonal, oriented_coverage_counts, oriented_coverages, render_coverage_counts,
 };
 use crate::score::{
-    Calibration, Candidate as Proposal, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures,
-    RefineOptions, non_maximum_suppression,
+    Calibration, GlobalScorer, LinearSvm, NmsOptions, PhotoFeatures, Proposal, RefineOptions,
+    non_maximum_suppression,
 };
 use crate::search::{Correspondence, FocalMode, Search, SearchCamera, SearchConfig};
 
@@ -582,7 +580,7 @@ pub struct Session {
     templates: Vec<Template>,
     bank: Option<TemplateBank>,
     matcher: Option<Matcher>,
-    detections2d: Vec<Detection2d>,
+    detections2d: Vec<TemplateHit>,
     searches: Vec<Search>,
     raw: Vec<(Proposal, usize, f64)>,
     /// The coverages and outline contrast of `raw[i]` ([`ScoredCandidate::coverages`],
@@ -1186,7 +1184,7 @@ impl Session {
             crate::geometry::det::pow(2.0, 1.5 / pyramid_params().levels_per_octave as f64) as f32;
         let mut groups: Vec<(f64, usize, f32)> = Vec::new();
         for cluster in &self.clusters {
-            let mine: Vec<&Detection2d> = self
+            let mine: Vec<&TemplateHit> = self
                 .detections2d
                 .iter()
                 .filter(|d| d.cluster == cluster.id)
@@ -1195,7 +1193,7 @@ impl Session {
             scales.sort_by(f32::total_cmp);
             scales.dedup();
             for &sc in &scales {
-                let members: Vec<&&Detection2d> = mine
+                let members: Vec<&&TemplateHit> = mine
                     .iter()
                     .filter(|d| d.scale >= sc / step && d.scale <= sc * step)
                     .collect();
@@ -1895,7 +1893,7 @@ impl Session {
         &self.points
     }
     /// The 2D detections of the LDA templates, once matched.
-    pub fn correspondences(&self) -> &[Detection2d] {
+    pub fn correspondences(&self) -> &[TemplateHit] {
         &self.detections2d
     }
     /// The LDA templates with their points and clusters, once all are trained (from the

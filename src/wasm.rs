@@ -647,7 +647,7 @@ struct TemplateInfoJs {
 }
 
 /// Detections as `[x, y, point, score, ...]` (working pixels).
-fn flat_hits(found: &[crate::detect::Correspondence]) -> Vec<f32> {
+fn flat_hits(found: &[crate::detect::TemplateHit]) -> Vec<f32> {
     found
         .iter()
         .flat_map(|c| [c.pixel.x as f32, c.pixel.y as f32, c.point as f32, c.score])

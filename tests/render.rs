@@ -7,7 +7,7 @@
 use finepose::geometry::{Point2, Point3, Vector3, exp_so3};
 use finepose::model::edges::MeshEdges;
 use finepose::render::{
-    EdgeMap, EdgeOptions, OutlineKind, RenderOptions, Renderer, outline_segments, render,
+    EdgeOptions, OutlineKind, RenderOptions, RenderedEdges, Renderer, outline_segments, render,
 };
 use finepose::rng::Pcg32;
 use finepose::{Camera, Intrinsics, Mesh, ModelToCamera, Orbit};
@@ -452,13 +452,21 @@ fn the_box_edge_map_has_its_silhouette_and_creases() {
                         nx >= 0 && ny >= 0 && nx < 320 && ny < 240 && !m.get(nx as u32, ny as u32)
                     });
             let i = (y * 320 + x) as usize;
-            assert_eq!(border, e.data[i] & EdgeMap::SILHOUETTE != 0, "({x},{y})");
+            assert_eq!(
+                border,
+                e.data[i] & RenderedEdges::SILHOUETTE != 0,
+                "({x},{y})"
+            );
         }
     }
     // Creases: the three visible internal box edges, about as many pixels as their projected length
     // (a 1-px line of length L has between L/√2 and L pixels marked), and none from the two-triangle
     // splits of the faces (which are flat).
-    let crease = e.data.iter().filter(|&&v| v & EdgeMap::CREASE != 0).count() as f64;
+    let crease = e
+        .data
+        .iter()
+        .filter(|&&v| v & RenderedEdges::CREASE != 0)
+        .count() as f64;
     let edges = MeshEdges::new(&mesh);
     let segs = outline_segments(&mesh, &edges, &r, 30.0);
     let crease_len: f64 = segs
@@ -471,7 +479,10 @@ fn the_box_edge_map_has_its_silhouette_and_creases() {
         "{crease} px vs {crease_len} px"
     );
     assert_eq!(
-        e.data.iter().filter(|&&v| v & EdgeMap::DEPTH != 0).count(),
+        e.data
+            .iter()
+            .filter(|&&v| v & RenderedEdges::DEPTH != 0)
+            .count(),
         0,
         "a convex box has no depth discontinuity"
     );
@@ -480,7 +491,7 @@ fn the_box_edge_map_has_its_silhouette_and_creases() {
         r.edge_map(&EdgeOptions::default().crease_deg(100.0))
             .data
             .iter()
-            .filter(|&&v| v & EdgeMap::CREASE != 0)
+            .filter(|&&v| v & RenderedEdges::CREASE != 0)
             .count(),
         0
     );
@@ -507,7 +518,7 @@ fn a_box_in_front_of_a_wall_gives_a_depth_discontinuity() {
     let depth_px: Vec<[u32; 2]> = e
         .pixels()
         .into_iter()
-        .filter(|p| e.data[(p[1] * 200 + p[0]) as usize] & EdgeMap::DEPTH != 0)
+        .filter(|p| e.data[(p[1] * 200 + p[0]) as usize] & RenderedEdges::DEPTH != 0)
         .collect();
     assert!(depth_px.len() > 100, "{}", depth_px.len());
     for [x, y] in depth_px {
@@ -682,11 +693,11 @@ fn golden_images_of_a_small_table() {
             Some(_) => [60, 120, 200],
         };
         let f = e.data[i];
-        if f & EdgeMap::SILHOUETTE != 0 {
+        if f & RenderedEdges::SILHOUETTE != 0 {
             image::Rgb([255, 255, 255])
-        } else if f & EdgeMap::DEPTH != 0 {
+        } else if f & RenderedEdges::DEPTH != 0 {
             image::Rgb([255, 0, 0])
-        } else if f & EdgeMap::CREASE != 0 {
+        } else if f & RenderedEdges::CREASE != 0 {
             image::Rgb([255, 255, 0])
         } else {
             image::Rgb(base)

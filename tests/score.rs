@@ -12,7 +12,7 @@ use finepose::image::hog::hog;
 use finepose::image::superpixels::Superpixels;
 use finepose::render::{EdgeOptions, Renderer, render};
 use finepose::rng::Pcg32;
-use finepose::score::features::{CHAMFER_INDEX, Candidate, GlobalScorer, window};
+use finepose::score::features::{CHAMFER_INDEX, GlobalScorer, Proposal, window};
 use finepose::score::image_side::FINE_SBIN;
 use finepose::score::refine::{RefineOptions, refine_pose};
 use finepose::score::{LinearSvm, PhotoFeatures};
@@ -58,11 +58,11 @@ fn scene(model: &str, index: u64) -> (finepose::Mesh, finepose::eval::scenes::Sc
     (m.mesh, s)
 }
 
-fn shifted(mesh: &finepose::Mesh, c: &Candidate, dx: f64, dy: f64) -> Candidate {
+fn shifted(mesh: &finepose::Mesh, c: &Proposal, dx: f64, dy: f64) -> Proposal {
     let k = c.camera(640, 480).unwrap().intrinsics;
     let anchor = mesh.bounds().centre();
     let px = k.project(&c.pose.apply(&anchor)).unwrap();
-    Candidate {
+    Proposal {
         pose: c
             .pose
             .shifted_to_pixel(&k, &anchor, &Point2::new(px.x + dx, px.y + dy)),
@@ -76,7 +76,7 @@ fn the_truth_beats_a_ten_pixel_shift_feature_by_feature() {
     for (model, index) in [("lack", 0), ("kallax", 1), ("micke", 2)] {
         let (mesh, s) = scene(model, index);
         let photo = PhotoFeatures::new(&s.image).unwrap();
-        let truth = Candidate {
+        let truth = Proposal {
             pose: s.object.pose,
             focal_px: s.object.focal_px,
         };
@@ -117,7 +117,7 @@ fn the_truth_beats_a_ten_pixel_shift_feature_by_feature() {
 #[test]
 fn identical_edge_maps_have_zero_chamfer_and_one_superpixel_has_region_one() {
     let (mesh, s) = scene("lack", 3);
-    let truth = Candidate {
+    let truth = Proposal {
         pose: s.object.pose,
         focal_px: s.object.focal_px,
     };
@@ -192,7 +192,7 @@ fn refine_converges_from_a_perturbed_start_on_a_clean_scene() {
             &mut renderer,
             &mesh,
             &photo,
-            &Candidate {
+            &Proposal {
                 pose: start,
                 focal_px: f0,
             },
@@ -224,7 +224,7 @@ fn quick_refine_moves_a_rough_start_nearer_and_measures_both_ends() {
             rotation: r * truth.rotation,
             translation: r * (truth.translation - c) + c + Vector3::new(0.008, -0.005, 0.03) * c.z,
         };
-        let start = Candidate {
+        let start = Proposal {
             pose: start,
             focal_px: s.object.focal_px,
         };
@@ -340,7 +340,7 @@ fn the_true_pose_has_more_outline_contrast_than_a_shifted_one() {
     let mut renderer = Renderer::new();
     for (model, index) in [("lack", 0), ("kallax", 1), ("micke", 2)] {
         let (mesh, s) = scene(model, index);
-        let truth = Candidate {
+        let truth = Proposal {
             pose: s.object.pose,
             focal_px: s.object.focal_px,
         };

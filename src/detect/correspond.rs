@@ -25,9 +25,9 @@ use super::lda::TemplateBank;
 use crate::geometry::{Point2, Point3};
 use crate::image::hog::{HOG_DIMS, HogPyramid};
 
-/// A scored detection of one 3D interest point (one template's window).
+/// A template hit: a scored detection of one 3D interest point (one template's window).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Correspondence {
+pub struct TemplateHit {
     /// 3D interest point id (into [`TemplateBank::points`]).
     pub point: usize,
     /// The interest point, model frame (metres).
@@ -121,7 +121,7 @@ pub struct Progress {
 pub struct Matcher {
     options: DetectOptions,
     next: usize,
-    found: Vec<Correspondence>,
+    found: Vec<TemplateHit>,
 }
 
 /// Multiply-adds one template costs over one pyramid (the unit of [`Matcher::step`]'s budget).
@@ -174,12 +174,12 @@ impl Matcher {
     }
 
     /// The correspondences so far, template by template, best first within each.
-    pub fn correspondences(&self) -> &[Correspondence] {
+    pub fn correspondences(&self) -> &[TemplateHit] {
         &self.found
     }
 
     /// The correspondences, consuming the matcher.
-    pub fn into_correspondences(self) -> Vec<Correspondence> {
+    pub fn into_correspondences(self) -> Vec<TemplateHit> {
         self.found
     }
 }
@@ -189,7 +189,7 @@ pub fn detect(
     bank: &TemplateBank,
     pyramid: &HogPyramid,
     options: &DetectOptions,
-) -> Vec<Correspondence> {
+) -> Vec<TemplateHit> {
     let mut m = Matcher::new(*options);
     m.step(bank, pyramid, u64::MAX);
     m.into_correspondences()
@@ -201,7 +201,7 @@ pub fn detect_template(
     index: usize,
     pyramid: &HogPyramid,
     o: &DetectOptions,
-) -> Vec<Correspondence> {
+) -> Vec<TemplateHit> {
     let Some(t) = bank.templates.get(index) else {
         return Vec::new();
     };
@@ -210,8 +210,8 @@ pub fn detect_template(
     };
     let c = t.cells as usize;
     let row_len = c * HOG_DIMS;
-    let mut cands: Vec<Correspondence> = Vec::new();
-    let mut kept: Vec<Correspondence> = Vec::new();
+    let mut cands: Vec<TemplateHit> = Vec::new();
+    let mut kept: Vec<TemplateHit> = Vec::new();
     let mut scores: Vec<f32> = Vec::new();
     let per_level = DetectOptions {
         keep: o.keep_per_level,
@@ -277,7 +277,7 @@ pub fn detect_template(
                     (cy + 1 < wy).then(|| at(cx, cy + 1)),
                 );
                 let centre = |k: f64, r: f64| ((k + 1.0) * sbin + c as f64 * sbin / 2.0) * r;
-                cands.push(Correspondence {
+                cands.push(TemplateHit {
                     point: t.point,
                     model_xyz: t.model_xyz,
                     cluster: t.cluster,
@@ -297,18 +297,14 @@ pub fn detect_template(
 }
 
 /// Greedy NMS (module docs), best first, at most `o.keep`.
-pub fn nms(
-    mut cands: Vec<Correspondence>,
-    window_px: f32,
-    o: &DetectOptions,
-) -> Vec<Correspondence> {
+pub fn nms(mut cands: Vec<TemplateHit>, window_px: f32, o: &DetectOptions) -> Vec<TemplateHit> {
     cands.sort_by(|a, b| {
         b.score
             .total_cmp(&a.score)
             .then(a.pixel.x.total_cmp(&b.pixel.x))
             .then(a.pixel.y.total_cmp(&b.pixel.y))
     });
-    let mut kept: Vec<Correspondence> = Vec::new();
+    let mut kept: Vec<TemplateHit> = Vec::new();
     for d in cands {
         if kept.len() >= o.keep {
             break;
@@ -328,13 +324,13 @@ pub fn nms(
 /// template window `window_px` (level-0 side at scale 1) and cut to the best `keep`: entry `i` is
 /// point `i`'s ranked list (what Fig. 6 counts "per 3D point").
 pub fn per_point(
-    found: &[Correspondence],
+    found: &[TemplateHit],
     n_points: usize,
     window_px: f32,
     keep: usize,
     nms_fraction: f32,
-) -> Vec<Vec<Correspondence>> {
-    let mut by_point: Vec<Vec<Correspondence>> = vec![Vec::new(); n_points];
+) -> Vec<Vec<TemplateHit>> {
+    let mut by_point: Vec<Vec<TemplateHit>> = vec![Vec::new(); n_points];
     for c in found {
         if let Some(v) = by_point.get_mut(c.point) {
             v.push(*c);

@@ -8,7 +8,7 @@
 //! - [`lda`]: Σ assembled from Γ, factored once per template size; one template β = Σ⁻¹(Φ − μ)
 //!   per (interest point, cluster).
 //! - [`correspond`]: every template over the pyramid, non-maximum suppression, the top k per
-//!   template → scored 2D↔3D [`Correspondence`]s; resumable ([`correspond::Matcher::step`]).
+//!   template → scored 2D↔3D [`TemplateHit`]s; resumable ([`correspond::Matcher::step`]).
 //! - [`harris`]: the Harris-corner baseline of Fig. 6.
 //! - [`views`]: what the page shows of them (each point's top k, its template as a picture).
 //! - [`visibility`]: which interest points a render of the model sees.
@@ -29,7 +29,7 @@ pub mod views;
 pub mod visibility;
 
 pub use background::{BackgroundError, BackgroundStats};
-pub use correspond::{Correspondence, DetectOptions, Matcher};
+pub use correspond::{DetectOptions, Matcher, TemplateHit};
 pub use lda::{LdaOptions, Template, TemplateBank};
 pub use viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
 

@@ -4,7 +4,7 @@
 //! weights β⁺, [`crate::image::views::filter_glyphs_rgba`]).
 
 use super::SBIN;
-use super::correspond::{Correspondence, DetectOptions, per_point};
+use super::correspond::{DetectOptions, TemplateHit, per_point};
 use super::lda::{Template, TemplateBank};
 use super::visibility::visible_in;
 use crate::geometry::camera::{Camera, CameraError, Intrinsics, ModelToCamera, Orbit};
@@ -16,11 +16,7 @@ use crate::render::Render;
 /// Each point's best `k` detections over all its templates (clusters), merged by the NMS that
 /// Fig. 6 counts with ([`per_point`], the template window, [`DetectOptions::default`]'s
 /// fraction): point by point, best first within a point.
-pub fn hits_per_point(
-    bank: &TemplateBank,
-    found: &[Correspondence],
-    k: usize,
-) -> Vec<Correspondence> {
+pub fn hits_per_point(bank: &TemplateBank, found: &[TemplateHit], k: usize) -> Vec<TemplateHit> {
     let window_px = (bank.options.cells * SBIN) as f32;
     per_point(
         found,
@@ -37,11 +33,7 @@ pub fn hits_per_point(
 /// The template that stands for point `point` on the page: the one behind the point's
 /// best-scoring detection in `found` (its best viewpoint cluster in this photo), else the point's
 /// template that scores highest on its own patch; `None` when the point has no template.
-pub fn point_template(
-    bank: &TemplateBank,
-    found: &[Correspondence],
-    point: usize,
-) -> Option<usize> {
+pub fn point_template(bank: &TemplateBank, found: &[TemplateHit], point: usize) -> Option<usize> {
     let best_hit = found
         .iter()
         .filter(|c| c.point == point && c.template < bank.templates.len())
@@ -173,12 +165,12 @@ mod tests {
     fn fewer_hits_per_point_at_smaller_k() {
         let bank = lack_bank();
         // Synthetic detections: 12 far-apart hits per template, scores by position.
-        let found: Vec<Correspondence> = bank
+        let found: Vec<TemplateHit> = bank
             .templates
             .iter()
             .enumerate()
             .flat_map(|(ti, t)| {
-                (0..12).map(move |j| Correspondence {
+                (0..12).map(move |j| TemplateHit {
                     point: t.point,
                     model_xyz: t.model_xyz,
                     cluster: t.cluster,

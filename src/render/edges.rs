@@ -60,10 +60,10 @@ impl EdgeOptions {
     }
 }
 
-/// Edge pixels of a render, one byte of flags per pixel ([`EdgeMap::SILHOUETTE`], [`EdgeMap::CREASE`],
-/// [`EdgeMap::DEPTH`]); 0 = not an edge. Row-major, `y · width + x`, same grid as the [`Render`].
+/// Edge pixels of a render, one byte of flags per pixel ([`RenderedEdges::SILHOUETTE`], [`RenderedEdges::CREASE`],
+/// [`RenderedEdges::DEPTH`]); 0 = not an edge. Row-major, `y · width + x`, same grid as the [`Render`].
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct EdgeMap {
+pub struct RenderedEdges {
     /// Columns.
     pub width: u32,
     /// Rows.
@@ -72,7 +72,7 @@ pub struct EdgeMap {
     pub data: Vec<u8>,
 }
 
-impl EdgeMap {
+impl RenderedEdges {
     /// On the silhouette (covered pixel next to an empty one).
     pub const SILHOUETTE: u8 = 1;
     /// On a crease between faces turning by more than the crease angle.
@@ -118,8 +118,8 @@ impl EdgeMap {
 
 impl Render {
     /// The edge map of this render (module docs of [`crate::render::edges`]).
-    pub fn edge_map(&self, options: &EdgeOptions) -> EdgeMap {
-        let mut e = EdgeMap {
+    pub fn edge_map(&self, options: &EdgeOptions) -> RenderedEdges {
+        let mut e = RenderedEdges {
             width: 0,
             height: 0,
             data: Vec::new(),
@@ -129,7 +129,7 @@ impl Render {
     }
 
     /// [`Render::edge_map`] into an existing map, reusing its buffer.
-    pub fn edge_map_into(&self, options: &EdgeOptions, out: &mut EdgeMap) {
+    pub fn edge_map_into(&self, options: &EdgeOptions, out: &mut RenderedEdges) {
         let (w, h) = (self.width as usize, self.height as usize);
         out.width = self.width;
         out.height = self.height;
@@ -160,7 +160,7 @@ impl Render {
     #[inline]
     fn mark_pair(
         &self,
-        out: &mut EdgeMap,
+        out: &mut RenderedEdges,
         options: &EdgeOptions,
         [x, y, p]: [usize; 3],
         [qx, qy, q]: [usize; 3],
@@ -170,7 +170,7 @@ impl Render {
         let (fp, fq) = (self.face[p], self.face[q]);
         if fp == NO_FACE || fq == NO_FACE {
             if options.silhouette {
-                out.data[if fp == NO_FACE { q } else { p }] |= EdgeMap::SILHOUETTE;
+                out.data[if fp == NO_FACE { q } else { p }] |= RenderedEdges::SILHOUETTE;
             }
             return;
         }
@@ -220,13 +220,13 @@ impl Render {
             let wqp = self.inv_depth_of(q[2], p[0], p[1]);
             let far = |w: f64, z: f64| !(w > 0.0) || (1.0 / w - z).abs() > rel * z;
             if far(wpq, zq) && far(wqp, zp) {
-                return EdgeMap::DEPTH;
+                return RenderedEdges::DEPTH;
             }
         }
         if options.creases {
             let (a, b) = (self.facing_normal(p[2]), self.facing_normal(q[2]));
             if a[0] * b[0] + a[1] * b[1] + a[2] * b[2] < cos_crease {
-                return EdgeMap::CREASE;
+                return RenderedEdges::CREASE;
             }
         }
         0

@@ -9,7 +9,7 @@
 //!
 //! - [`raster`]: scan conversion with a z-buffer, the top-left fill rule, near-plane clipping
 //!   → [`Render`] (depth, face ids), [`Mask`].
-//! - [`edges`]: the edge map of a render: silhouette, creases, depth discontinuities → [`EdgeMap`].
+//! - [`edges`]: the edge map of a render: silhouette, creases, depth discontinuities → [`RenderedEdges`].
 //! - [`shaded`]: a headlight-shaded RGBA picture of a render (the labelling tool's model view) and
 //!   the colour-coded normal map (the paper's Fig. 9, middle).
 //! - [`novel`]: the model turned about its vertical axis with the photo projected onto it as
@@ -26,7 +26,7 @@ pub mod raster;
 pub mod shaded;
 
 pub use draw::{draw_outline, draw_segments};
-pub use edges::{EdgeMap, EdgeOptions};
+pub use edges::{EdgeOptions, RenderedEdges};
 pub use fingerprint::fingerprint;
 pub use novel::{NovelPicture, NovelView, turned_about_vertical};
 pub use outline::{OUTLINE_CREASE_DEG, OutlineKind, Segment2, outline_segments};

@@ -10,8 +10,9 @@
 //! difference ≤ [`SAME_SURFACE`]); points the photo does not show are shaded grey.
 
 use super::raster::{NO_FACE, Render, Renderer};
+use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::geometry::{Matrix3, Point2, Point3, Vector3, axis_angle};
-use crate::{Camera, Intrinsics, Mesh, ModelToCamera};
+use crate::model::mesh::Mesh;
 use image::RgbImage;
 
 /// Relative inverse-depth difference under which a surface point counts as the one the photo shows

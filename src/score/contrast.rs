@@ -241,7 +241,7 @@ pub fn pose_contrast(
     renderer: &mut crate::render::Renderer,
     mesh: &crate::model::mesh::Mesh,
     rgb: &RgbImage,
-    candidate: &super::Candidate,
+    candidate: &super::Proposal,
 ) -> [f64; CONTRAST_DIM] {
     let (w, h) = rgb.dimensions();
     let (Some(roi), Ok(cam)) = (

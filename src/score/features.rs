@@ -26,13 +26,13 @@
 use super::ScoreError;
 use super::image_side::{FINE_SBIN, PhotoFeatures};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
-use crate::image::canny::EdgeMap as PixelEdges;
+use crate::image::canny::EdgeMap;
 use crate::image::distance::{CHAMFER_TAUS, distance_transform};
 use crate::image::gray::GrayF32;
 use crate::image::hog::{HOG_DIMS, HogCellMask, HogMap, cosine, hog, hog_masked};
 use crate::image::lbp::{chi2, silhouette_bands};
 use crate::model::mesh::Mesh;
-use crate::render::{EdgeMap, EdgeOptions, Mask, RenderOptions, Renderer};
+use crate::render::{EdgeOptions, Mask, RenderOptions, RenderedEdges, Renderer};
 
 /// Number of f_corr entries.
 pub const CORR_BITS: usize = 6;
@@ -66,16 +66,17 @@ pub const REGION_OVERLAP: f64 = 0.1;
 /// Fraction of a HOG cell the mask must cover for the cell to count in Eq. 6's second term.
 pub const HOG_MASK_FRACTION: f32 = 0.25;
 
-/// A candidate: the pose of the model and the focal length it is seen with.
+/// A proposal (a candidate pose to score): the pose of the model and the focal length it is seen
+/// with. Not [`crate::search::Candidate`], the search's pose with its support.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Candidate {
+pub struct Proposal {
     /// Model-to-camera pose ([`crate::geometry::camera`]).
     pub pose: ModelToCamera,
     /// Focal length in pixels.
     pub focal_px: f64,
 }
 
-impl Candidate {
+impl Proposal {
     /// The camera of this candidate for an image of `width × height` pixels.
     pub fn camera(&self, width: u32, height: u32) -> Result<Camera, ScoreError> {
         let intrinsics = Intrinsics::new(self.focal_px, width, height)
@@ -106,7 +107,7 @@ impl Candidate {
 
 /// The window (module docs) for a candidate: `[x0, y0, x1, y1)` in image pixels, `x0`, `y0` even;
 /// `None` when it would be empty. When a box corner is behind the camera the window is the image.
-pub fn window(mesh: &Mesh, candidate: &Candidate, width: u32, height: u32) -> Option<[u32; 4]> {
+pub fn window(mesh: &Mesh, candidate: &Proposal, width: u32, height: u32) -> Option<[u32; 4]> {
     let [x0, y0, x1, y1] = match candidate.projected_box(mesh, width, height) {
         Some(b) => {
             let m = (0.15 * (b[2] - b[0]).max(b[3] - b[1])).max(12.0);
@@ -125,7 +126,7 @@ pub fn window(mesh: &Mesh, candidate: &Candidate, width: u32, height: u32) -> Op
 pub struct GlobalScorer {
     renderer: Renderer,
     edge_options: EdgeOptions,
-    render_edges: EdgeMap,
+    render_edges: RenderedEdges,
     mask: Mask,
     region_counts: Vec<u32>,
     /// A G(P) in progress ([`Self::begin`], [`Self::resume`]) and its render's HOG.
@@ -149,7 +150,7 @@ impl Default for GlobalScorer {
         Self {
             renderer: Renderer::new(),
             edge_options: EdgeOptions::default(),
-            render_edges: EdgeMap {
+            render_edges: RenderedEdges {
                 width: 0,
                 height: 0,
                 data: Vec::new(),
@@ -193,7 +194,7 @@ impl GlobalScorer {
     /// pose need not render it again; `None` otherwise.
     pub fn render_at(
         &self,
-        candidate: &Candidate,
+        candidate: &Proposal,
         width: u32,
         height: u32,
     ) -> Option<&crate::render::Render> {
@@ -208,7 +209,7 @@ impl GlobalScorer {
         &mut self,
         mesh: &Mesh,
         photo: &PhotoFeatures,
-        candidate: &Candidate,
+        candidate: &Proposal,
         good_correspondences: u32,
     ) -> Result<[f64; FEATURE_DIM], ScoreError> {
         if let Some(out) = self.begin(mesh, photo, candidate, good_correspondences)? {
@@ -231,7 +232,7 @@ impl GlobalScorer {
         &mut self,
         mesh: &Mesh,
         photo: &PhotoFeatures,
-        candidate: &Candidate,
+        candidate: &Proposal,
         good_correspondences: u32,
     ) -> Result<Option<[f64; FEATURE_DIM]>, ScoreError> {
         self.pending = None;
@@ -285,7 +286,7 @@ impl GlobalScorer {
                     .into_iter()
                     .map(|[x, y]| (x, y))
                     .collect();
-                let render_px = PixelEdges::from_raw(rw, rh, self.render_edges.data.clone())?;
+                let render_px = EdgeMap::from_raw(rw, rh, self.render_edges.data.clone())?;
                 let dt_render = distance_transform(&render_px);
                 let b: Vec<(u32, u32)> = (0..rh)
                     .flat_map(|y| (0..rw).map(move |x| (x, y)))
@@ -315,7 +316,7 @@ impl GlobalScorer {
                 }
             }
             1 => {
-                let render_px = PixelEdges::from_raw(rw, rh, self.render_edges.data.clone())?;
+                let render_px = EdgeMap::from_raw(rw, rh, self.render_edges.data.clone())?;
                 // Eq. 6: fine HOG of both edge maps over the window.
                 let render_hog = hog(&render_px.to_gray(), FINE_SBIN)?;
                 let (cx0, cy0) = (ox / FINE_SBIN, oy / FINE_SBIN);

@@ -18,7 +18,7 @@ pub mod refine;
 pub mod svm;
 
 pub use confidence::Calibration;
-pub use features::{Candidate, FEATURE_DIM, FEATURE_NAMES, GlobalScorer};
+pub use features::{FEATURE_DIM, FEATURE_NAMES, GlobalScorer, Proposal};
 pub use image_side::{PhotoFeatures, PhotoParams};
 pub use nms::{NmsOptions, non_maximum_suppression};
 pub use refine::{RefineOptions, RefineOutcome, Termination, refine_and_keep_better, refine_pose};

@@ -11,7 +11,7 @@
 
 use crate::geometry::Point3;
 use crate::geometry::pose_error::pose_error;
-use crate::score::features::Candidate;
+use crate::score::features::Proposal;
 
 /// Thresholds of [`non_maximum_suppression`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,7 +43,7 @@ impl Default for NmsOptions {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scored {
     /// The candidate.
-    pub candidate: Candidate,
+    pub candidate: Proposal,
     /// Its score (higher is better).
     pub score: f64,
     /// Its projected box in pixels.
@@ -107,7 +107,7 @@ mod tests {
     fn at(x: f64, score: f64, bbox: [f64; 4]) -> Scored {
         let pose = ModelToCamera::new(Matrix3::identity(), Vector3::new(x, 0.0, 5.0)).unwrap();
         Scored {
-            candidate: Candidate {
+            candidate: Proposal {
                 pose,
                 focal_px: 500.0,
             },

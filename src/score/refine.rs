@@ -34,21 +34,21 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::ScoreError;
-use super::features::{Candidate, GlobalScorer, window};
+use super::features::{GlobalScorer, Proposal, window};
 use super::image_side::PhotoFeatures;
 use super::svm::LinearSvm;
 use crate::geometry::camera::Intrinsics;
 use crate::geometry::{Point2, Point3, Vector2, Vector3, exp_so3};
-use crate::image::canny::EdgeMap as PixelEdges;
+use crate::image::canny::EdgeMap;
 use crate::image::distance::distance_transform;
 use crate::model::mesh::Mesh;
-use crate::render::{EdgeMap, EdgeOptions, RenderOptions, Renderer};
+use crate::render::{EdgeOptions, RenderOptions, RenderedEdges, Renderer};
 
 /// The largest factor by which refinement may change the projected box diagonal (module docs).
 pub const MAX_SIZE_CHANGE: f64 = 1.25;
 
 /// The projected box diagonal of a candidate, pixels.
-pub(crate) fn diagonal(mesh: &Mesh, c: &Candidate, w: u32, h: u32) -> Option<f64> {
+pub(crate) fn diagonal(mesh: &Mesh, c: &Proposal, w: u32, h: u32) -> Option<f64> {
     let b = c.projected_box(mesh, w, h)?;
     Some(((b[2] - b[0]).powi(2) + (b[3] - b[1]).powi(2)).sqrt())
 }
@@ -109,7 +109,7 @@ pub enum Termination {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefineOutcome {
     /// The refined candidate (the best iterate by mean truncated edge distance).
-    pub candidate: Candidate,
+    pub candidate: Proposal,
     /// Mean truncated edge distance (pixels) at the start.
     pub cost_before: f64,
     /// Mean truncated edge distance (pixels) of the returned candidate.
@@ -131,11 +131,11 @@ struct Match {
 /// The candidate after the step `delta = (ω, τ, φ)` about the camera-frame centre `centre`
 /// (module docs, step 5); φ is ignored unless `with_focal`.
 pub(crate) fn apply_step(
-    c: &Candidate,
+    c: &Proposal,
     centre: &Vector3,
     delta: &[f64; 7],
     with_focal: bool,
-) -> Candidate {
+) -> Proposal {
     let r = exp_so3(&Vector3::new(delta[0], delta[1], delta[2]));
     let tau = Vector3::new(delta[3], delta[4], delta[5]);
     let mut out = *c;
@@ -178,7 +178,7 @@ pub const MIN_NORMAL_COS: f64 = 0.8;
 /// The unit normal of the rendered edge through pixel (x, y) of `edges`: the minor axis of the
 /// scatter of edge pixels in the 5 × 5 window around it; `None` with fewer than 3 neighbours or an
 /// isotropic scatter (a corner).
-fn edge_normal(edges: &EdgeMap, x: u32, y: u32) -> Option<Vector2> {
+fn edge_normal(edges: &RenderedEdges, x: u32, y: u32) -> Option<Vector2> {
     let (mut sxx, mut sxy, mut syy, mut n) = (0.0f64, 0.0f64, 0.0f64, 0u32);
     for dy in -2i64..=2 {
         for dx in -2i64..=2 {
@@ -236,7 +236,7 @@ fn search_along_normal(
 
 /// [`search_along_normal`] over an edge map and its gradient images.
 fn search_edges_along(
-    edges: &PixelEdges,
+    edges: &EdgeMap,
     gxs: &[f32],
     gys: &[f32],
     pixel: &Point2,
@@ -288,7 +288,7 @@ fn full_cost(
     renderer: &mut Renderer,
     mesh: &Mesh,
     photo: &PhotoFeatures,
-    c: &Candidate,
+    c: &Proposal,
     tau: f32,
 ) -> Option<f64> {
     let cam = c.camera(photo.width, photo.height).ok()?;
@@ -304,7 +304,12 @@ fn full_cost(
 
 /// [`full_cost`] of a render's edge map (all kinds, [`EdgeOptions::default`]) with its origin in
 /// the photo.
-fn edges_cost(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeatures, tau: f32) -> Option<f64> {
+fn edges_cost(
+    edges: &RenderedEdges,
+    origin: [u32; 2],
+    photo: &PhotoFeatures,
+    tau: f32,
+) -> Option<f64> {
     let [ox, oy] = origin;
     let px = edges.pixels();
     if px.is_empty() {
@@ -323,7 +328,7 @@ fn edges_cost(edges: &EdgeMap, origin: [u32; 2], photo: &PhotoFeatures, tau: f32
     for [x, y] in px.iter().copied() {
         half[((y / 2) * hw + x / 2) as usize] = 255;
     }
-    let dt = distance_transform(&PixelEdges::from_raw(hw, hh, half).ok()?);
+    let dt = distance_transform(&EdgeMap::from_raw(hw, hh, half).ok()?);
     let (mut sum, mut n) = (0.0f64, 0usize);
     for y in 0..edges.height {
         for x in 0..edges.width {
@@ -344,7 +349,7 @@ pub fn oriented_coverage(
     renderer: &mut Renderer,
     mesh: &Mesh,
     photo: &PhotoFeatures,
-    c: &Candidate,
+    c: &Proposal,
     radius_px: f32,
 ) -> Option<f64> {
     oriented_coverages(renderer, mesh, photo, c, &[radius_px]).map(|v| v[0])
@@ -355,7 +360,7 @@ pub fn oriented_coverages(
     renderer: &mut Renderer,
     mesh: &Mesh,
     photo: &PhotoFeatures,
-    c: &Candidate,
+    c: &Proposal,
     radii_px: &[f32],
 ) -> Option<Vec<f64>> {
     let (hits, n) = oriented_coverage_counts(renderer, mesh, photo, c, radii_px)?;
@@ -368,7 +373,7 @@ pub fn oriented_coverage_counts(
     renderer: &mut Renderer,
     mesh: &Mesh,
     photo: &PhotoFeatures,
-    c: &Candidate,
+    c: &Proposal,
     radii_px: &[f32],
 ) -> Option<(Vec<usize>, usize)> {
     let cam = c.camera(photo.width, photo.height).ok()?;
@@ -443,7 +448,7 @@ fn nearest_edge_agrees(photo: &PhotoFeatures, ix: u32, iy: u32, rn: Vector2) -> 
 
 /// [`render_coverage_counts`] of a render's edge map (all kinds) with its origin in the photo.
 fn edges_coverage_counts(
-    edges: &EdgeMap,
+    edges: &RenderedEdges,
     origin: [u32; 2],
     photo: &PhotoFeatures,
     radii_px: &[f32],
@@ -477,7 +482,7 @@ pub fn refine_pose(
     renderer: &mut Renderer,
     mesh: &Mesh,
     photo: &PhotoFeatures,
-    start: &Candidate,
+    start: &Proposal,
     options: &RefineOptions,
 ) -> Result<RefineOutcome, ScoreError> {
     let mut r = Refiner::new(mesh, photo, start, options)?;
@@ -492,7 +497,7 @@ pub struct QuickRefine {
     /// Covered rendered edge pixels per radius and rendered edge pixels with a normal, at the start.
     pub start_counts: Option<(Vec<usize>, usize)>,
     /// The last iterate (the start when the refinement left [`MAX_SIZE_CHANGE`] or could not begin).
-    pub end: Candidate,
+    pub end: Proposal,
     /// The counts at the end (the start's when the end is the start).
     pub end_counts: Option<(Vec<usize>, usize)>,
 }
@@ -506,7 +511,7 @@ pub fn quick_refine(
     renderer: &mut Renderer,
     mesh: &Mesh,
     photo: &PhotoFeatures,
-    start: &Candidate,
+    start: &Proposal,
     options: &RefineOptions,
     radii_px: &'static [f32],
 ) -> Result<QuickRefine, ScoreError> {
@@ -519,17 +524,17 @@ pub fn quick_refine(
 /// one render–match–solve iteration per slice.
 #[derive(Debug, Clone)]
 pub struct Refiner {
-    start: Candidate,
+    start: Proposal,
     options: RefineOptions,
-    current: Candidate,
+    current: Proposal,
     radius: f64,
     tau: f32,
-    best: Option<(f64, Candidate)>,
+    best: Option<(f64, Proposal)>,
     cost_before: f64,
     start_diagonal: f64,
     termination: Option<Termination>,
     iterations: u32,
-    edges: EdgeMap,
+    edges: RenderedEdges,
     matches: Vec<Match>,
     /// Screening mode ([`quick_refine`]): no cost per iterate, and the start's coverage counts at
     /// these radii from the first iteration's render.
@@ -542,7 +547,7 @@ impl Refiner {
     pub fn new(
         mesh: &Mesh,
         photo: &PhotoFeatures,
-        start: &Candidate,
+        start: &Proposal,
         options: &RefineOptions,
     ) -> Result<Self, ScoreError> {
         start.camera(photo.width, photo.height)?;
@@ -559,7 +564,7 @@ impl Refiner {
             start_diagonal: diagonal(mesh, start, photo.width, photo.height).unwrap_or(0.0),
             termination: None,
             iterations: 0,
-            edges: EdgeMap {
+            edges: RenderedEdges {
                 width: 0,
                 height: 0,
                 data: Vec::new(),
@@ -575,7 +580,7 @@ impl Refiner {
     pub fn quick(
         mesh: &Mesh,
         photo: &PhotoFeatures,
-        start: &Candidate,
+        start: &Proposal,
         options: &RefineOptions,
         radii_px: &'static [f32],
     ) -> Result<Self, ScoreError> {
@@ -611,7 +616,7 @@ impl Refiner {
     }
 
     /// Whether `c` stays local: its projected diagonal within [`MAX_SIZE_CHANGE`] of the start's.
-    fn local(&self, mesh: &Mesh, c: &Candidate, w: u32, h: u32) -> bool {
+    fn local(&self, mesh: &Mesh, c: &Proposal, w: u32, h: u32) -> bool {
         let d0 = self.start_diagonal;
         diagonal(mesh, c, w, h)
             .is_some_and(|d| d <= d0 * MAX_SIZE_CHANGE && d * MAX_SIZE_CHANGE >= d0)
@@ -634,7 +639,7 @@ impl Refiner {
     }
 
     /// The current iterate.
-    pub fn current(&self) -> &Candidate {
+    pub fn current(&self) -> &Proposal {
         &self.current
     }
 
@@ -735,7 +740,7 @@ impl Refiner {
         let centre_model = mesh.bounds().centre();
         let n_params = if options.refine_focal { 7 } else { 6 };
         let centre = current.pose.apply(&centre_model).coords;
-        let robust_cost = |cand: &Candidate| -> f64 {
+        let robust_cost = |cand: &Proposal| -> f64 {
             let kk = Intrinsics {
                 focal_px: cand.focal_px,
                 ..k
@@ -862,7 +867,7 @@ pub fn refine_and_keep_better(
     svm: &LinearSvm,
     mesh: &Mesh,
     photo: &PhotoFeatures,
-    start: &Candidate,
+    start: &Proposal,
     good_correspondences: u32,
     options: &RefineOptions,
 ) -> Result<(RefineOutcome, f64), ScoreError> {
@@ -901,7 +906,7 @@ mod tests {
             data[i] = 1;
             gx[i] = -50.0;
         }
-        let edges = PixelEdges::from_raw(w, h, data).unwrap();
+        let edges = EdgeMap::from_raw(w, h, data).unwrap();
         let from = Point2::new(26.5, 20.5);
         let (edge, normal) =
             search_edges_along(&edges, &gx, &gy, &from, &Vector2::new(1.0, 0.0), 24.0)
@@ -930,7 +935,7 @@ mod tests {
         let k = Intrinsics::new(650.0, 640, 480).unwrap();
         let pose = ModelToCamera::new(exp_so3(&V3::new(0.2, -0.4, 0.1)), V3::new(0.1, -0.05, 2.5))
             .unwrap();
-        let cand = Candidate {
+        let cand = Proposal {
             pose,
             focal_px: k.focal_px,
         };

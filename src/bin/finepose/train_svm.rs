@@ -17,7 +17,7 @@ use finepose::geometry::{Point2, Point3, Vector3, exp_so3};
 use finepose::render::Renderer;
 use finepose::rng::Pcg32;
 use finepose::score::PhotoFeatures;
-use finepose::score::features::{Candidate, FEATURE_NAMES, GlobalScorer};
+use finepose::score::features::{FEATURE_NAMES, GlobalScorer, Proposal};
 use finepose::score::refine::{RefineOptions, refine_and_keep_better, refine_pose};
 use finepose::score::svm::{LinearSvm, SvmParams};
 use std::collections::BTreeMap;
@@ -55,7 +55,7 @@ pub struct SvmArgs {
 struct LoadedScene {
     photo: PhotoFeatures,
     rgb: image::RgbImage,
-    truth: Candidate,
+    truth: Proposal,
     model: String,
 }
 
@@ -94,7 +94,7 @@ fn load_scenes(
         out.push(LoadedScene {
             photo,
             rgb,
-            truth: Candidate {
+            truth: Proposal {
                 pose: o.pose,
                 focal_px: o.focal_px,
             },
@@ -133,12 +133,12 @@ fn random_unit(rng: &mut Pcg32) -> Vector3 {
 /// 40 candidates around the truth (none equal to it): small, medium and large rotations and
 /// translations, focal changes, turns about the vertical axis, wrong depth, image shifts, random poses.
 pub fn perturbations(
-    truth: &Candidate,
+    truth: &Proposal,
     mesh: &finepose::Mesh,
     w: u32,
     h: u32,
     rng: &mut Pcg32,
-) -> Vec<Candidate> {
+) -> Vec<Proposal> {
     let centre_m = mesh.bounds().centre();
     let c = truth.pose.apply(&centre_m).coords;
     let depth = c.z;
@@ -150,19 +150,19 @@ pub fn perturbations(
         turned(&truth.pose, &axis, angle, &c, &dt)
     };
     for _ in 0..8 {
-        out.push(Candidate {
+        out.push(Proposal {
             pose: jitter(rng, (0.3, 3.0), (0.0, 0.01)),
             focal_px: truth.focal_px,
         });
     }
     for _ in 0..8 {
-        out.push(Candidate {
+        out.push(Proposal {
             pose: jitter(rng, (3.0, 10.0), (0.01, 0.04)),
             focal_px: truth.focal_px,
         });
     }
     for _ in 0..6 {
-        out.push(Candidate {
+        out.push(Proposal {
             pose: jitter(rng, (10.0, 45.0), (0.02, 0.15)),
             focal_px: truth.focal_px,
         });
@@ -171,7 +171,7 @@ pub fn perturbations(
         // Focal change with the object moved along its ray so that it keeps its image size.
         let s = rng.uniform(0.7, 1.4);
         let p = jitter(rng, (0.0, 1.0), (0.0, 0.0));
-        out.push(Candidate {
+        out.push(Proposal {
             pose: ModelToCamera {
                 translation: p.translation + c * (s - 1.0),
                 ..p
@@ -187,13 +187,13 @@ pub fn perturbations(
             rng.uniform(20.0, 60.0).to_radians()
         };
         let small = jitter(rng, (0.0, 1.0), (0.0, 0.003));
-        out.push(Candidate {
+        out.push(Proposal {
             pose: turned(&small, &up, angle, &c, &Vector3::zeros()),
             focal_px: truth.focal_px,
         });
     }
     for s in [0.75, 1.3, rng.uniform(0.85, 1.15)] {
-        out.push(Candidate {
+        out.push(Proposal {
             pose: ModelToCamera {
                 translation: truth.pose.translation + c * (s - 1.0),
                 ..truth.pose
@@ -212,7 +212,7 @@ pub fn perturbations(
             continue;
         };
         let shift = random_unit(rng).xy().normalize() * rng.uniform(10.0, 40.0);
-        out.push(Candidate {
+        out.push(Proposal {
             pose: truth
                 .pose
                 .shifted_to_pixel(&k, &anchor, &Point2::from(px.coords + shift)),
@@ -231,7 +231,7 @@ pub fn perturbations(
             rng.uniform(0.2, 0.8) * w as f64,
             rng.uniform(0.2, 0.8) * h as f64,
         );
-        out.push(Candidate {
+        out.push(Proposal {
             pose: ModelToCamera::look_at(&orbit).shifted_to_pixel(&k, &anchor, &px),
             focal_px: truth.focal_px,
         });
@@ -499,7 +499,7 @@ fn refine_study(
                 continue;
             }
             made += 1;
-            let start = Candidate {
+            let start = Proposal {
                 pose: ModelToCamera {
                     rotation: exp_so3(&Vector3::zeros()) * pose.rotation,
                     ..pose
