@@ -18,6 +18,7 @@ tier() {
 
 tier "cargo fmt --check" cargo fmt --all -- --check
 tier "clippy (native, wasm)" scripts/clippy.sh
+tier "layers" scripts/layers.sh
 [ -x scripts/prepare-test-data.sh ] && tier "test data" scripts/prepare-test-data.sh
 tier "native tests" cargo test --release --all-targets -q
 tier "fuzz targets (stable replay)" scripts/fuzz-smoke.sh

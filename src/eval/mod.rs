@@ -1,7 +1,7 @@
 //! Evaluation: the Eq. 9 pose error, pose and box AP, and the ground-truth / detections contracts.
 //!
 //! - [`contract`]: the JSON files of DESIGN.md (the one place they are read and written).
-//! - [`metric`]: Eq. 9.
+//! - [`metric`]: Eq. 9 (the geometry's, [`crate::geometry::pose_error`]).
 //! - [`symmetry`]: rotational symmetry about the vertical axis and the symmetry-aware Eq. 9.
 //! - [`ap`]: PASCAL-VOC average precision.
 //! - [`reliability`]: per-detection errors and how well `confidence` predicts them.
