@@ -14,7 +14,7 @@ use crate::detect::lda::{LdaOptions, LdaSolver, train_cluster};
 use crate::detect::viewpoints::{ViewpointCluster, ViewpointOptions, viewpoint_clusters};
 use crate::error::Error;
 use crate::geometry::det;
-use crate::image::canny::{CannyParams, EdgeMap as ImageEdgeMap, canny, canny_auto};
+use crate::image::canny::{CannyParams, EdgeMap, canny, canny_auto};
 use crate::image::distance::distance_transform;
 use crate::image::gaussian::gaussian_blur;
 use crate::image::gradient::sobel;
@@ -23,10 +23,11 @@ use crate::image::hog::{PyramidParams, hog, hog_pyramid};
 use crate::image::hough::{HoughParams, PolarLine, hough_lines, line_segments};
 use crate::image::lbp::{LbpMethod, local_binary_pattern};
 use crate::image::superpixels::{SuperpixelParams, felzenszwalb_rgb};
+use crate::model::edges::MeshEdges;
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
-use crate::preview::{OUTLINE_CREASE_DEG, PreviewView, preview_camera};
-use crate::render::{EdgeOptions, MeshEdges, Renderer, outline_segments};
+use crate::preview::{PreviewView, preview_camera};
+use crate::render::{EdgeOptions, OUTLINE_CREASE_DEG, Renderer, outline_segments};
 use image::RgbImage;
 
 /// Width of every benchmark render, pixels.
@@ -164,7 +165,7 @@ pub struct FeatureBench {
     /// Grey quantised to 8 bits, the input OpenCV's Canny gets.
     gray8: GrayF32,
     /// Canny 50/150 of `gray8`: the input of the distance transform and Hough stages.
-    edges: ImageEdgeMap,
+    edges: EdgeMap,
     /// The automatic-threshold edge map as an image: the input of the HOG stages.
     edge_image: GrayF32,
     lines: Vec<PolarLine>,

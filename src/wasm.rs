@@ -4,10 +4,11 @@
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 use crate::image::decode::{DecodeLimits, Photo as CorePhoto, decode_image, rgba_to_photo};
+use crate::model::edges::MeshEdges;
 use crate::model::gltf::load_model;
 use crate::model::mesh::Mesh;
 use crate::preview::{PreviewView, outline_flat, preview_camera};
-use crate::render::{MeshEdges, Renderer};
+use crate::render::Renderer;
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
@@ -646,7 +647,7 @@ struct TemplateInfoJs {
 }
 
 /// Detections as `[x, y, point, score, ...]` (working pixels).
-fn flat_hits(found: &[crate::detect::Correspondence]) -> Vec<f32> {
+fn flat_hits(found: &[crate::detect::TemplateHit]) -> Vec<f32> {
     found
         .iter()
         .flat_map(|c| [c.pixel.x as f32, c.pixel.y as f32, c.point as f32, c.score])

@@ -9,13 +9,13 @@
 //!
 //! - [`raster`]: scan conversion with a z-buffer, the top-left fill rule, near-plane clipping
 //!   → [`Render`] (depth, face ids), [`Mask`].
-//! - [`edges`]: the edge map of a render: silhouette, creases, depth discontinuities → [`EdgeMap`].
+//! - [`edges`]: the edge map of a render: silhouette, creases, depth discontinuities → [`RenderedEdges`].
 //! - [`shaded`]: a headlight-shaded RGBA picture of a render (the labelling tool's model view) and
 //!   the colour-coded normal map (the paper's Fig. 9, middle).
 //! - [`novel`]: the model turned about its vertical axis with the photo projected onto it as
 //!   texture (the paper's Fig. 9, right).
-//! - [`outline`]: mesh edge analysis once per mesh ([`MeshEdges`]) and the visible projected crease
-//!   and silhouette segments for drawing outlines as vector lines ([`outline_segments`]).
+//! - [`outline`]: the visible projected crease and silhouette segments of a mesh's edges
+//!   ([`crate::model::edges::MeshEdges`]) for drawing outlines as vector lines ([`outline_segments`]).
 
 pub mod draw;
 pub mod edges;
@@ -26,9 +26,9 @@ pub mod raster;
 pub mod shaded;
 
 pub use draw::{draw_outline, draw_segments};
-pub use edges::{EdgeMap, EdgeOptions};
+pub use edges::{EdgeOptions, RenderedEdges};
 pub use fingerprint::fingerprint;
 pub use novel::{NovelPicture, NovelView, turned_about_vertical};
-pub use outline::{MeshEdge, MeshEdges, OutlineKind, Segment2, outline_segments};
+pub use outline::{OUTLINE_CREASE_DEG, OutlineKind, Segment2, outline_segments};
 pub use raster::{Mask, NO_FACE, Render, RenderOptions, Renderer, render};
 pub use shaded::{normals_rgba, shaded_rgba};
