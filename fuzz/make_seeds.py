@@ -6,7 +6,7 @@ fuzz_gltf: three catalog .glb files, the trimesh exporter files of tests/data/mo
 as `JSON \\0BIN\\0 BIN` (the target's structured form), a .gltf with a data: URI and one with an
 external buffer. fuzz_image: 6 parameter bytes (see fuzz_targets/fuzz_image.rs) + PNGs written here by
 hand (1x1, 16-bit RGB, 16-bit grey+alpha, grey+alpha, 1-bit grey, palette with tRNS, RGBA) and the JPEG fixtures of
-tests/data/images/. fuzz_contract: the DESIGN.md examples and variants. Only the standard library.
+tests/data/images/. fuzz_contract: the docs/METHOD.md examples and variants. Only the standard library.
 """
 import base64, json, os, struct, sys, zlib
 

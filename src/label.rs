@@ -7,7 +7,7 @@
 //!   ([`crate::geometry::pnp`]: P3P on a spread triplet, then Levenberg–Marquardt on Eq. 4's point
 //!   term over all pairs), with each pair's reprojection residual in pixels. The paper's authors
 //!   report that 5 pairs usually suffice; 4 are the minimum with a known f, 5 without.
-//! - [`write_label`] / [`read_label`]: DESIGN.md's ground-truth JSON, with the clicked pairs kept
+//! - [`write_label`] / [`read_label`]: docs/METHOD.md's ground-truth JSON, with the clicked pairs kept
 //!   beside the objects under a `"label"` key (which the ground-truth reader ignores), so a labelled
 //!   file is both a ground truth for `finepose eval` and a session to go on with.
 //!
@@ -360,7 +360,7 @@ pub struct PhotoFrame {
     pub scale: Real,
 }
 
-/// The ground-truth JSON of DESIGN.md for `model` (its file name) at `pose` with focal length
+/// The ground-truth JSON of docs/METHOD.md for `model` (its file name) at `pose` with focal length
 /// `focal_px` in a working image `working` (width, height), and the pairs (working pixels) under
 /// `"label"`. The box is that of the rendered model, in original pixels; `visible_fraction` is 1
 /// (the tool does not mark occluders).

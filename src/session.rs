@@ -2,7 +2,7 @@
 //! [`Session::step`] a bounded slice at a time, so that a browser runs it within its frame budget and
 //! the CLI runs the very same code to the end. Same inputs and seed, same detections, everywhere.
 //!
-//! Stages (PAPER.md, Algorithm 1 and Eq. 1), each resumable through a cursor, never by recursion:
+//! Stages (docs/METHOD.md, Algorithm 1 and Eq. 1), each resumable through a cursor, never by recursion:
 //! 1. **image**: grey, smoothed gradients, the plain Canny map (auto thresholds; the page's view,
 //!    and what a given start is refined on), the edge map every later stage reads (the same after
 //!    surround inhibition, [`CannyParams::inhibited`]), its distance transform, the fine HOG of

@@ -446,7 +446,7 @@ fn frame_of(photo: &Photo, image: &str) -> crate::label::PhotoFrame {
     }
 }
 
-/// The ground-truth JSON of DESIGN.md for `model` in `photo` (file name `image`) at `pose`
+/// The ground-truth JSON of docs/METHOD.md for `model` in `photo` (file name `image`) at `pose`
 /// (`{R, t, f}`, f in working pixels), with the pairs `[X, Y, Z, u, v, ...]` (working pixels) kept
 /// under `"label"`; the file's pixels are the original photo's.
 #[wasm_bindgen(js_name = exportLabel)]

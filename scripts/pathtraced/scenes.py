@@ -14,7 +14,7 @@ What makes them unlike the project's own scenes (src/eval/scenes/):
 
     python scenes.py --models DIR[,DIR] --backgrounds DIR --out OUT --seed S --count N [--spp 32]
 
-OUT gets images/NNNN.jpg, gt/NNNN.json (DESIGN.md's ground truth), models/ (the glb files named by
+OUT gets images/NNNN.jpg, gt/NNNN.json (docs/METHOD.md's ground truth), models/ (the glb files named by
 the ground truth), masks/NNNN.png (visible object pixels), scenes.json (how each scene was made).
 Each scene is a function of (seed, index) alone. The pose contract: X_cam = R X_model + t, OpenCV
 axes (x right, y down, z forward), principal point at the image centre.

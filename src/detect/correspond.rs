@@ -1,4 +1,4 @@
-//! Detection of the LDA templates over the HOG pyramid of the photo's edge map (PAPER.md Eq. 2):
+//! Detection of the LDA templates over the HOG pyramid of the photo's edge map (docs/METHOD.md, Eq. 2):
 //! scored 2D↔3D correspondences.
 //!
 //! For each template ([`super::lda::Template`]) and pyramid level, the score `wᵀx + b` of every

@@ -1,4 +1,4 @@
-//! LDA patch detectors (PAPER.md Eq. 3): `β = Σ⁻¹ (Φ − μ)` for each 3D interest point and
+//! LDA patch detectors (docs/METHOD.md, Eq. 3): `β = Σ⁻¹ (Φ − μ)` for each 3D interest point and
 //! viewpoint cluster where it is visible (Hariharan, Malik, Ramanan, ECCV 2012).
 //!
 //! - **Σ** for a template of `w × h` cells is block Toeplitz: block (i, j) between cells

@@ -1,4 +1,4 @@
-//! Local correspondences (PAPER.md, "L: local correspondence", Eqs. 2–3): LDA patch detectors for
+//! Local correspondences (docs/METHOD.md, "L: local correspondence", Eqs. 2–3): LDA patch detectors for
 //! the model's 3D interest points, trained at model load, run over the HOG pyramid of the photo's
 //! edge map.
 //!

@@ -1,4 +1,4 @@
-//! Viewpoint clusters: the seed poses of Algorithm 1 (PAPER.md, "Search and learning") and the
+//! Viewpoint clusters: the seed poses of Algorithm 1 (docs/METHOD.md, "Search and learning") and the
 //! views the LDA templates are rendered from.
 //!
 //! Views lie on a grid over the upper hemisphere: `elevations_deg × azimuth_steps` (azimuths evenly

@@ -1,4 +1,4 @@
-//! The ground-truth and detections JSON contracts of DESIGN.md, and the one place they are read and
+//! The ground-truth and detections JSON contracts of docs/METHOD.md, and the one place they are read and
 //! written (the scene generator, the detector and the evaluator all go through here).
 //!
 //! Ground truth, one file per image:
@@ -281,7 +281,7 @@ pub fn read_detections(bytes: &[u8], file_name: &str) -> Result<Detections, Eval
     })
 }
 
-/// The ground-truth JSON of DESIGN.md (pretty-printed, keys as the contract spells them).
+/// The ground-truth JSON of docs/METHOD.md (pretty-printed, keys as the contract spells them).
 ///
 /// Every value is checked first, as [`read_ground_truth`] checks it (R a rotation, numbers finite
 /// and of sane size, boxes ordered, `visible_fraction` in [0, 1]), so a NaN never reaches a file
@@ -340,7 +340,7 @@ pub fn write_ground_truth(gt: &GroundTruth) -> Result<String, EvalError> {
     serde_json::to_string_pretty(&raw).map_err(|e| unwritable(0, e.to_string()))
 }
 
-/// The detections JSON of DESIGN.md (pretty-printed).
+/// The detections JSON of docs/METHOD.md (pretty-printed).
 ///
 /// Every value is checked first, as [`read_detections`] checks it, and every timing must be finite:
 /// a NaN score, pose or timing is an error here instead of a `null` in the file.

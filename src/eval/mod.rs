@@ -1,6 +1,6 @@
 //! Evaluation: the Eq. 9 pose error, pose and box AP, and the ground-truth / detections contracts.
 //!
-//! - [`contract`]: the JSON files of DESIGN.md (the one place they are read and written).
+//! - [`contract`]: the JSON files of docs/METHOD.md (the one place they are read and written).
 //! - [`metric`]: Eq. 9 (the geometry's, [`crate::geometry::pose_error`]).
 //! - [`symmetry`]: rotational symmetry about the vertical axis and the symmetry-aware Eq. 9.
 //! - [`ap`]: PASCAL-VOC average precision.
@@ -282,7 +282,7 @@ fn number(x: Real) -> serde_json::Value {
 }
 
 impl Figures {
-    /// The figures under DESIGN.md's keys (`AP_pose@0.1`, ...); non-finite values are `null`.
+    /// The figures under docs/METHOD.md's keys (`AP_pose@0.1`, ...); non-finite values are `null`.
     pub fn to_json(&self) -> serde_json::Value {
         let mut o = serde_json::Map::new();
         for (t, v) in POSE_THRESHOLDS.iter().zip(self.ap_pose) {

@@ -1,6 +1,6 @@
 //! How well the detections' `confidence` predicts correctness: one row per detection (its error
 //! to the nearest ground-truth object of its model), the reliability diagram (confidence bins
-//! against the share correct) and the two figures the confidence targets name (DESIGN.md): of the
+//! against the share correct) and the two figures the confidence targets name (docs/METHOD.md): of the
 //! top detections at confidence ≥ 0.5, the share correct; of the correct tops, the share at ≥ 0.5.
 //!
 //! "Correct" is the symmetric Eq. 9 error below [`super::TOP1_THRESHOLD`] (0.1) when the figures

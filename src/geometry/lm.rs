@@ -1,4 +1,4 @@
-//! Levenberg–Marquardt on the geometric distance D of Eq. 4 (PAPER.md), points and lines.
+//! Levenberg–Marquardt on the geometric distance D of Eq. 4 (docs/METHOD.md), points and lines.
 //!
 //! Residuals, in pixels:
 //! - each 3D point X matched to a pixel x: the reprojection `P(X) − x` (2 per point; Eq. 4, first term);

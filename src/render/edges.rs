@@ -1,7 +1,7 @@
 //! The edge map of a render: which pixels lie on the silhouette, on a crease, or on a depth
 //! discontinuity.
 //!
-//! The rendered model has no appearance, so the pipeline compares edge maps (PAPER.md: the modality
+//! The rendered model has no appearance, so the pipeline compares edge maps (docs/METHOD.md: the modality
 //! gap; Eq. 6 HOG of edge maps, Eq. 8 chamfer). From the face-id and depth buffers, each pair of
 //! 4-neighbouring pixels (p, q) is classified:
 //! - **silhouette**: one is covered and the other empty; the covered pixel is marked;

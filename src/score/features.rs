@@ -1,4 +1,4 @@
-//! G(P): the global alignment features of one candidate pose (PAPER.md, Eqs. 5–8), from a render
+//! G(P): the global alignment features of one candidate pose (docs/METHOD.md, Eqs. 5–8), from a render
 //! of the model at P over a region of interest around the candidate's projected box.
 //!
 //! **The feature vector** (this is the one place that defines it; [`FEATURE_NAMES`] spells it):
@@ -7,7 +7,7 @@
 //! |---|---|---|
 //! | 0 | `hog_cos` | Eq. 6, first term: cosine of the fine HOG (2-px cells) of the photo's edge map and of the render's edge map over the window |
 //! | 1 | `hog_cos_masked` | Eq. 6, second term: the same with the photo's HOG computed by `hog_masked` inside the rendered mask only (cells at least 25 % covered), so it is normalised within the proposal |
-//! | 2 | `region` | Eq. 7 (reading of PAPER.md): \|R_P\| / Σ \|R_j\| over superpixels R_j with \|R_P ∩ R_j\| > 0.1 \|R_j\|; 1 when superpixels stay inside the outline |
+//! | 2 | `region` | Eq. 7 (reading of docs/METHOD.md): \|R_P\| / Σ \|R_j\| over superpixels R_j with \|R_P ∩ R_j\| > 0.1 \|R_j\|; 1 when superpixels stay inside the outline |
 //! | 3–6 | `chamfer_10`, `_25`, `_50`, `_inf` | Eq. 8: truncated symmetric chamfer in pixels between rendered edges A and photo edges B in the window, τ = 10, 25, 50, ∞ (lower is better) |
 //! | 7 | `texture_chi2` | f_texture: χ² distance between uniform-LBP histograms of a 3-px band inside the rendered outline and a 3-px band outside it (higher = the outline separates textures) |
 //! | 8–13 | `corr_gt0` … `corr_gt5` | f_corr: entry i is 1 when more than i good correspondences support P, else 0 (the caller's count) |

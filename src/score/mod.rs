@@ -1,4 +1,4 @@
-//! Scoring candidates by global alignment (PAPER.md, "G: global alignment", Eqs. 5–8, and "Search
+//! Scoring candidates by global alignment (docs/METHOD.md, "G: global alignment", Eqs. 5–8, and "Search
 //! and learning", steps 4–5): the features of a render at a candidate pose against the photograph,
 //! a linear SVM over them (Eq. 1, higher is better), non-maximum suppression, and the local
 //! refinement that turns a near pose into a fine one.

@@ -1,4 +1,4 @@
-//! Greedy non-maximum suppression over scored candidates (PAPER.md, Search step 4).
+//! Greedy non-maximum suppression over scored candidates (docs/METHOD.md, Search step 4).
 //!
 //! Candidates are visited best score first; one is kept unless a kept candidate is *the same
 //! detection*: its pose is within [`NmsOptions::max_pose_error`] of it by Eq. 9 (measured with the

@@ -1,4 +1,4 @@
-//! Pose search (PAPER.md, "Search and learning", Algorithm 1): candidate poses from scored 2D↔3D
+//! Pose search (docs/METHOD.md, "Search and learning", Algorithm 1): candidate poses from scored 2D↔3D
 //! correspondences by RANSAC, each polished by Levenberg–Marquardt on D (Eq. 4).
 //!
 //! - [`ransac`]: the resumable candidate generator ([`ransac::Search`]).

@@ -1,4 +1,4 @@
-//! Algorithm 1 (PAPER.md, "Search and learning"): RANSAC over scored 2D↔3D correspondences.
+//! Algorithm 1 (docs/METHOD.md, "Search and learning"): RANSAC over scored 2D↔3D correspondences.
 //!
 //! One iteration: pick a random 3D interest point and one of its detections; up to
 //! [`SearchConfig::extra_correspondences`] times add a random detection of a *different* 3D point

@@ -139,7 +139,7 @@ try {
   const exported = (await state()).exported;
   const file = JSON.parse(exported ?? "null");
   t.ok(file?.objects?.length === 1 && file.objects[0].model === "kallax.glb" && file.width === 640 && file.label?.pairs?.length === PAIRS,
-    "the export is DESIGN.md's ground truth with the pairs beside it", (exported ?? "").slice(0, 200));
+    "the export is docs/METHOD.md's ground truth with the pairs beside it", (exported ?? "").slice(0, 200));
   const errKnown = eq9(file.objects[0]);
   t.ok(errKnown < 0.01, "exported pose, known f: Eq. 9 < 0.01 against the ground truth", String(errKnown));
   console.log(`  info known f: Eq. 9 = ${errKnown.toExponential(2)} with ${PAIRS} pairs`);

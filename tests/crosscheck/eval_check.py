@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """Independent cross-check of `finepose eval`: Eq. 9 and PASCAL-VOC AP from scratch, numpy only.
 
-Written from the definitions (PAPER.md Eq. 9; VOC2010+ all-point AP as in VOCdevkit's VOCap.m),
+Written from the definitions (docs/METHOD.md, Eq. 9; VOC2010+ all-point AP as in VOCdevkit's VOCap.m),
 not from the Rust code. Used by tests/eval_crosscheck.rs; runnable by hand:
 
     python3 eval_check.py --gt DIR --det DIR --models models.json [--symmetric]
 
 models.json: {"name.glb": {"vertices": [[x, y, z], ...], "order": k, "axis": [x, z]}}; "order" and
 "axis" describe a k-fold symmetry about the vertical line x = axis[0], z = axis[1] (k = 1: none).
-Prints {"mean": {...}, "per_model": {...}} with the keys of DESIGN.md; infinities print as null.
+Prints {"mean": {...}, "per_model": {...}} with the keys of docs/METHOD.md; infinities print as null.
 """
 import argparse
 import json

@@ -91,7 +91,7 @@ pub struct SceneModel<'a> {
     pub mesh: &'a Mesh,
 }
 
-/// The placed object and its ground truth (DESIGN.md's contract).
+/// The placed object and its ground truth (docs/METHOD.md's contract).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneObject {
     /// Model file name.
