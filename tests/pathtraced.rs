@@ -15,9 +15,11 @@ use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::model::catalog::catalog;
 use finepose::score::confidence::FOUND_CONFIDENCE;
 
-/// Correct tops (symmetric Eq. 9 below 0.1) of the nine scenes, as measured: 6 (billy, frosta,
-/// ivar_chair, lack, linnmon, lisabo_round; kallax 0.215, malm 0.594, micke 3.297 wrong).
-const CORRECT_FLOOR: usize = 6;
+/// Correct tops (symmetric Eq. 9 below 0.1) of the nine scenes through the CLI, as measured: 5
+/// (billy 0.015, frosta 0.004, lack 0.004, linnmon 0.014, lisabo_round 0.003; ivar_chair 0.159,
+/// kallax 0.215, malm 0.125, micke 0.646 wrong). The models are the `.glb` files `finepose models`
+/// writes (f32 positions), as a user has them; the in-memory catalog meshes gave 6 (ivar_chair 0.011).
+const CORRECT_FLOOR: usize = 5;
 
 /// Wrong tops at or above [`FOUND_CONFIDENCE`], as measured: 1 (kallax, 0.65; a calibrated
 /// confidence of 0.65 is wrong about a third of the time, so one is what the calibration predicts).

@@ -407,6 +407,20 @@ mod tests {
       "objects": [{"model": "lack.glb", "R": [[1,0,0],[0,1,0],[0,0,1]], "t": [0.0, 0.1, 3.0],
                    "f": 700.0, "bbox": [10, 20, 110, 220], "visible_fraction": 0.75}]}"#;
 
+    /// Found by the fuzz smoke tier (fuzz_contract): a long decimal score read, written and read
+    /// back changed in its last bit, because serde_json's default float parser is not correctly
+    /// rounded for every input (the `float_roundtrip` feature makes it so).
+    #[test]
+    fn a_long_decimal_score_survives_the_round_trip_exactly() {
+        let text = r#"{"detections": [{"model": "lack.glb", "score": 555555555555555555555555555555555.7,
+            "R": [[1, 0, 0], [0, 0, -1], [0, 1, 0]], "t": [0.1, 0.0, 2.0], "f": 700.0,
+            "bbox": [1, 2, 3, 4]}], "timings_ms": {}}"#;
+        let det = read_detections(text.as_bytes(), "fuzz.json").unwrap();
+        assert_eq!(det.detections[0].score, 555555555555555555555555555555555.7_f64);
+        let back = read_detections(write_detections(&det).unwrap().as_bytes(), "back.json").unwrap();
+        assert_eq!(back.detections[0].score, det.detections[0].score);
+    }
+
     #[test]
     fn the_design_example_reads_and_round_trips() {
         let gt = read_ground_truth(GT.as_bytes(), "0001.json").unwrap();

@@ -66,7 +66,8 @@ impl Calibration {
         if !z.is_finite() {
             return 0.0;
         }
-        1.0 / (1.0 + (-z).exp())
+        // The deterministic exp: the same last bits natively and in wasm (tests compare them).
+        1.0 / (1.0 + crate::geometry::det::exp(-z))
     }
 
     /// The confidences of scores reported together (one photo, one model), in their order: each
