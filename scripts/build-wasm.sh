@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Builds the wasm package into pkg/ (wasm-pack, target web), then shrinks it with npm binaryen's wasm-opt
-# when it is installed (Debian's binaryen 108 breaks current wasm-bindgen output: never use it).
+# when it is installed (Debian's binaryen 108 breaks current wasm-bindgen output: never use it), then
+# makes pkg/ the npm package `finepose` (scripts/package/write-package.mjs: package.json from Cargo.toml,
+# the package README). The page, the workers and www/cli.mjs import pkg/finepose.js directly.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 profile=${1:---release}
@@ -11,4 +13,5 @@ if [ "$profile" = --release ] && [ -x "$opt" ]; then
     --enable-mutable-globals --enable-reference-types --enable-multivalue \
     pkg/finepose_bg.wasm -o pkg/finepose_bg.wasm.opt && mv pkg/finepose_bg.wasm.opt pkg/finepose_bg.wasm
 fi
+node scripts/package/write-package.mjs
 printf 'pkg/finepose_bg.wasm: %s bytes (%s gzipped)\n' "$(wc -c < pkg/finepose_bg.wasm)" "$(gzip -9c pkg/finepose_bg.wasm | wc -c)" >&2

@@ -2,7 +2,8 @@
 # README command 2: installs what is missing, then runs every test tier:
 #   1. native `cargo test` (unit, integration, reference comparisons, validator),
 #   2. `wasm-pack test --node` (the facade in Node),
-#   3. the page in headless Chromium (playwright-core).
+#   3. the npm package packed, installed in an empty project and run by name (scripts/npm-package-test.sh),
+#   4. the page in headless Chromium (playwright-core).
 # The last line is the verdict: "N passed, M failed" over the tiers.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -24,6 +25,7 @@ tier "native tests" cargo test --release --all-targets -q
 tier "fuzz targets (stable replay)" scripts/fuzz-smoke.sh
 tier "wasm tests (node)" wasm-pack test --node --release -- --test wasm
 tier "wasm package" scripts/build-wasm.sh --release
+tier "npm package" scripts/npm-package-test.sh
 for t in tests/browser/*.test.mjs; do
   tier "browser: $(basename "$t")" node "$t"
 done

@@ -12,6 +12,148 @@ use crate::render::Renderer;
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
+/// The shapes the exports take and return as plain objects, for pkg/finepose.d.ts (the exports name
+/// them with `unchecked_param_type` / `unchecked_return_type`).
+#[wasm_bindgen(typescript_custom_section)]
+const TS_SHAPES: &str = r#"
+/** A 3 × 3 matrix, row by row. */
+export type Matrix3 = [[number, number, number], [number, number, number], [number, number, number]];
+/** A 3-vector. */
+export type Vec3 = [number, number, number];
+
+/** A pose: model-to-camera rotation `R` (rows) and translation `t` (metres), focal length `f` in pixels. */
+export interface Pose {
+  R: Matrix3;
+  t: Vec3;
+  f: number;
+}
+
+/** A pose with the image size it is meant for. */
+export interface SizedPose extends Pose {
+  width: number;
+  height: number;
+}
+
+/** What the demo page's sliders say (`poseFromOrbit`): degrees, metres, pixels of `width × height`. */
+export interface OrbitView {
+  azimuth: number;
+  elevation: number;
+  roll: number;
+  distance: number;
+  focal: number;
+  width: number;
+  height: number;
+  x: number;
+  y: number;
+}
+
+/** `Model.info()`: sizes in model units (metres). */
+export interface ModelInfo {
+  name: string;
+  triangles: number;
+  vertices: number;
+  parts: number;
+  size: Vec3;
+  min: Vec3;
+  max: Vec3;
+  notes: string[];
+}
+
+/** The options of `new Detector(model, photo, options)`; an unknown field throws, naming it. */
+export interface DetectorOptions {
+  /** The focal length in the photo's original pixels; absent: from Exif with `useExif`, else estimated. */
+  focal?: number;
+  /** The random seed (default 1). */
+  seed?: number;
+  /** How many detections to report (default 5). */
+  top?: number;
+  /** A starting pose (working pixels), e.g. `fitPose`'s. */
+  initial?: Pose;
+  /** Without `focal`, use the focal length the photo's Exif states, when it states one (default false). */
+  useExif?: boolean;
+}
+
+/** A stage of the pipeline, in order. */
+export type Stage = "image" | "model" | "detectors" | "correspondences" | "candidates" | "scoring" | "refinement" | "done";
+
+/** `Detector.step()`: where the session is. */
+export interface Progress {
+  /** The stage the last unit of work belonged to. */
+  stage: Stage;
+  /** Units done in that stage. */
+  done: number;
+  /** Units in that stage (may grow). */
+  total: number;
+  /** Whether the whole session has finished. */
+  finished: boolean;
+}
+
+/** Where the focal length came from. */
+export type FocalSource = "given" | "exif" | "estimated";
+
+/** One detection, in the photo's original pixels. */
+export interface Detection {
+  /** The model's name (as given to `Model.fromBytes`). */
+  model: string;
+  /** The verification score. */
+  score: number;
+  /** The calibrated probability that the detection is right, in [0, 1]. */
+  confidence?: number;
+  /** Model-to-camera rotation (rows). */
+  R: Matrix3;
+  /** Model-to-camera translation, metres. */
+  t: Vec3;
+  /** Focal length, original pixels. */
+  f: number;
+  /** `[x0, y0, x1, y1]`, original pixels. */
+  bbox: [number, number, number, number];
+}
+
+/** `JSON.parse(detector.result())`: the native CLI's detections JSON. */
+export interface Detections {
+  /** Best first. */
+  detections: Detection[];
+  /** Milliseconds per stage. */
+  timings_ms: Record<string, number>;
+  focal_source: FocalSource;
+}
+
+/** `Detector.scoreTerms(n)`: `terms[i] = weights[i] · features[i]`, summing to `score`. */
+export interface ScoreTerms {
+  names: string[];
+  weights: number[];
+  detections: { rank: number; score: number; features: number[]; terms: number[] }[];
+}
+
+/** `Detector.templateInfo(point)`. */
+export interface TemplateInfo {
+  template: number;
+  cluster: number;
+  cells: number;
+  selfScore: number;
+  hits: number;
+}
+
+/** `Labeller.pick()`: the model point under a pixel. */
+export interface Picked {
+  point: Vec3;
+  snap: "interest" | "vertex" | "surface";
+}
+
+/** `fitPose()`: the pose from clicked pairs, residuals per pair in pixels. */
+export interface PoseFit extends Pose {
+  residuals: number[];
+  rms: number;
+}
+
+/** `importLabel()`: a ground-truth file read back (working pixels). */
+export interface ImportedLabel {
+  pose: SizedPose;
+  pairs: number[];
+  focalKnown: boolean;
+}
+"#;
+
 /// Installs the panic hook once, so that a panic (there should be none) reaches the console with its
 /// message instead of "unreachable".
 #[wasm_bindgen(start)]
@@ -80,6 +222,7 @@ impl Model {
     }
 
     /// `{name, triangles, vertices, parts, size, min, max, notes}`; sizes in model units (metres).
+    #[wasm_bindgen(unchecked_return_type = "ModelInfo")]
     pub fn info(&self) -> Result<JsValue, JsError> {
         let b = self.mesh.bounds();
         let s = b.size();
@@ -176,8 +319,11 @@ struct PoseJs {
 
 /// The pose the page's sliders describe: `view` is `{azimuth, elevation, roll, distance, focal,
 /// width, height, x, y}`; returns `{R, t, f, width, height}` (the pose contract of the core).
-#[wasm_bindgen(js_name = poseFromOrbit)]
-pub fn pose_from_orbit(model: &Model, view: JsValue) -> Result<JsValue, JsError> {
+#[wasm_bindgen(js_name = poseFromOrbit, unchecked_return_type = "SizedPose")]
+pub fn pose_from_orbit(
+    model: &Model,
+    #[wasm_bindgen(unchecked_param_type = "OrbitView")] view: JsValue,
+) -> Result<JsValue, JsError> {
     let v: PreviewView = serde_wasm_bindgen::from_value(view).map_err(js_error)?;
     check_view_size(v.width, v.height)?;
     let cam = preview_camera(&model.mesh, &v).map_err(js_error)?;
@@ -245,7 +391,7 @@ impl Viewer {
     pub fn outline(
         &mut self,
         model: &Model,
-        pose: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "Pose")] pose: JsValue,
         width: u32,
         height: u32,
     ) -> Result<Vec<f32>, JsError> {
@@ -262,7 +408,7 @@ impl Viewer {
     pub fn fingerprint(
         &mut self,
         model: &Model,
-        pose: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "Pose")] pose: JsValue,
         width: u32,
         height: u32,
     ) -> Result<String, JsError> {
@@ -314,7 +460,7 @@ impl Labeller {
     pub fn shade(
         &mut self,
         model: &Model,
-        pose: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "Pose")] pose: JsValue,
         width: u32,
         height: u32,
     ) -> Result<Vec<u8>, JsError> {
@@ -329,6 +475,7 @@ impl Labeller {
     /// The model point under pixel (x, y) of the last [`Labeller::shade`] of `model`, snapped to an
     /// interest point or vertex within 8 px when `snap`: `{point: [x, y, z], snap: "interest" |
     /// "vertex" | "surface"}`, or `null` when there is nothing there.
+    #[wasm_bindgen(unchecked_return_type = "Picked | null")]
     pub fn pick(&self, model: &Model, x: f64, y: f64, snap: bool) -> Result<JsValue, JsError> {
         if !self.shaded {
             return Ok(JsValue::NULL);
@@ -373,7 +520,7 @@ pub fn lbp_palette(p: u32) -> Vec<u8> {
 /// `[u, v, ...]` in pixels, NaN for a point behind the camera.
 #[wasm_bindgen(js_name = projectPoints)]
 pub fn project_points(
-    pose: JsValue,
+    #[wasm_bindgen(unchecked_param_type = "Pose")] pose: JsValue,
     width: u32,
     height: u32,
     xyz: &[f64],
@@ -419,7 +566,7 @@ struct FitJs {
 /// `width × height`, with the focal length `focal` (working pixels) or estimated when absent:
 /// `{R, t, f, residuals, rms}` (residuals per pair in pixels). Fewer than 4 pairs (5 with an
 /// unknown focal length) or degenerate pairs throw.
-#[wasm_bindgen(js_name = fitPose)]
+#[wasm_bindgen(js_name = fitPose, unchecked_return_type = "PoseFit")]
 pub fn fit_pose(
     pairs: &[f64],
     width: u32,
@@ -454,7 +601,7 @@ pub fn export_label(
     model: &Model,
     photo: &Photo,
     image: &str,
-    pose: JsValue,
+    #[wasm_bindgen(unchecked_param_type = "Pose")] pose: JsValue,
     pairs: &[f64],
     focal_known: bool,
 ) -> Result<String, JsError> {
@@ -485,7 +632,7 @@ struct LabelJs {
 /// Reads a ground-truth file `text` (named `file_name`) for `model` in `photo`, with or without
 /// clicked pairs: `{pose: {R, t, f, width, height}, pairs: [X, Y, Z, u, v, ...], focalKnown}` in
 /// working pixels.
-#[wasm_bindgen(js_name = importLabel)]
+#[wasm_bindgen(js_name = importLabel, unchecked_return_type = "ImportedLabel")]
 pub fn import_label(
     model: &Model,
     photo: &Photo,
@@ -542,14 +689,31 @@ fn now_ms() -> f64 {
     js_sys::Date::now()
 }
 
+/// The options of `new Detector(model, photo, options)` (TypeScript: `DetectorOptions`). An unknown
+/// field (a misspelt one, `focalPx`) throws, naming it.
 #[derive(serde::Deserialize, Default)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields, rename_all = "camelCase")]
 struct DetectorOptions {
     focal: Option<f64>,
     seed: Option<u64>,
     top: Option<usize>,
     /// A starting pose `{R, t, f}` (working pixels), e.g. the labelling tool's fit.
     initial: Option<PoseIn>,
+    /// Without `focal`, take the focal length the photo's Exif states, when it states one (the
+    /// native CLI's default); the result's `focal_source` is then `"exif"`.
+    use_exif: Option<bool>,
+}
+
+/// Reads `new Detector`'s options, refusing unknown fields. serde-wasm-bindgen reads a struct by
+/// looking up its known fields only, so `deny_unknown_fields` would never fire there: the object
+/// goes through a JSON value (undefined fields become null, read as absent) and serde_json reads it.
+fn detector_options(options: JsValue) -> Result<DetectorOptions, JsError> {
+    if options.is_undefined() || options.is_null() {
+        return Ok(DetectorOptions::default());
+    }
+    let value: serde_json::Value = serde_wasm_bindgen::from_value(options).map_err(js_error)?;
+    serde_json::from_value(value)
+        .map_err(|e| JsError::new(&format!("the Detector's options are not understood: {e}")))
 }
 
 /// The whole detection pipeline, run in slices (the page's worker, www/session-worker.js, or a slice per
@@ -564,6 +728,8 @@ pub struct Detector {
     novel: Option<(usize, crate::render::NovelView)>,
     /// The photo's Hough segments, once asked for (computed once).
     hough: Option<Vec<f32>>,
+    /// Whether the focal length came from the photo's Exif (`useExif`): the result says `"exif"`.
+    exif_focal: bool,
 }
 
 /// The scored candidate behind reported detection `rank` (0 = best): the one with the same pose and
@@ -673,19 +839,26 @@ impl Detector {
 
 #[wasm_bindgen]
 impl Detector {
-    /// A detector for `model` in `photo`; `options` is `{focal?, seed?, top?}` (focal in the photo's
-    /// original pixels; absent = estimated).
+    /// A detector for `model` in `photo`; `options` is `{focal?, seed?, top?, initial?, useExif?}`
+    /// (`DetectorOptions`: focal in the photo's original pixels; absent = from Exif with `useExif`,
+    /// else estimated). An unknown option throws, naming it.
     #[wasm_bindgen(constructor)]
-    pub fn new(model: &Model, photo: &Photo, options: JsValue) -> Result<Detector, JsError> {
-        let o: DetectorOptions = if options.is_undefined() || options.is_null() {
-            DetectorOptions::default()
+    pub fn new(
+        model: &Model,
+        photo: &Photo,
+        #[wasm_bindgen(unchecked_param_type = "DetectorOptions | undefined | null")]
+        options: JsValue,
+    ) -> Result<Detector, JsError> {
+        let o = detector_options(options)?;
+        let exif = if o.focal.is_none() && o.use_exif == Some(true) {
+            photo.photo.exif_focal
         } else {
-            serde_wasm_bindgen::from_value(options).map_err(js_error)?
+            None
         };
         let defaults = crate::session::SessionOptions::default();
         let options = crate::session::SessionOptions {
             model_name: model.name.clone(),
-            focal_px: o.focal,
+            focal_px: o.focal.or(exif.map(|e| e.focal_px)),
             seed: o.seed.unwrap_or(defaults.seed),
             report_top: o.top.unwrap_or(defaults.report_top),
             initial: match o.initial {
@@ -705,11 +878,13 @@ impl Detector {
             timings: Default::default(),
             novel: None,
             hough: None,
+            exif_focal: exif.is_some(),
         })
     }
 
     /// Works for about `budget_ms` milliseconds (at least one indivisible unit); returns
     /// `{stage, done, total, finished}`. The slice's time is counted to the stage it started in.
+    #[wasm_bindgen(unchecked_return_type = "Progress")]
     pub fn step(&mut self, budget_ms: f64) -> Result<JsValue, JsError> {
         let start = now_ms();
         let stage = self.session.stage();
@@ -720,13 +895,17 @@ impl Detector {
         to_js(&p)
     }
 
-    /// The detections JSON (the CLI's format) once finished, else `null`.
+    /// The detections JSON once finished (the native CLI's format, `Detections` in TypeScript, with
+    /// `focal_source` `"given"`, `"exif"` or `"estimated"`), else `undefined`.
     pub fn result(&self) -> Result<Option<String>, JsError> {
         let Some(r) = self.session.result() else {
             return Ok(None);
         };
         let mut r = r.clone();
         r.timings_ms = self.timings.clone();
+        if self.exif_focal {
+            r.focal_source = Some("exif".to_owned());
+        }
         crate::eval::contract::write_detections(&r)
             .map(Some)
             .map_err(js_error)
@@ -735,7 +914,7 @@ impl Detector {
     /// The verification score of the first `n` reported detections broken down by term, once
     /// finished: `{names, weights, detections: [{rank, score, features, terms}]}` with
     /// `terms[i] = weights[i] · features[i]` summing to `score` (the reported score).
-    #[wasm_bindgen(js_name = scoreTerms)]
+    #[wasm_bindgen(js_name = scoreTerms, unchecked_return_type = "ScoreTerms")]
     pub fn score_terms(&self, n: usize) -> Result<JsValue, JsError> {
         to_js(&score_terms(&self.session, n))
     }
@@ -912,7 +1091,7 @@ impl Detector {
     /// the one behind its best detection, else its best on its own patch) once the detectors are
     /// trained: `{template, cluster, cells, selfScore, hits}` (`hits`: the point's detections), or
     /// `null` when the point has no template.
-    #[wasm_bindgen(js_name = templateInfo)]
+    #[wasm_bindgen(js_name = templateInfo, unchecked_return_type = "TemplateInfo | null")]
     pub fn template_info(&self, point: usize) -> Result<JsValue, JsError> {
         let Some((i, t)) = self.point_template(point) else {
             return Ok(JsValue::NULL);

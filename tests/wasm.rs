@@ -507,6 +507,10 @@ fn the_result_views_and_the_score_terms_of_a_finished_detector() {
         serde_json::from_str(&d.result().expect("result").expect("finished")).expect("JSON");
     let reported = result["detections"].as_array().expect("detections");
     assert!(!reported.is_empty());
+    assert_eq!(
+        result["focal_source"], "given",
+        "the result says where the focal length came from, as the native CLI does"
+    );
 
     // Score terms: one per verification feature, summing to each reported score.
     let terms = from_js(d.score_terms(3).expect("terms"));
@@ -646,4 +650,30 @@ fn the_result_views_and_the_score_terms_of_a_finished_detector() {
         d.template_picture(points + 5, 12).is_none()
             && d.template_info(points + 5).expect("null").is_null()
     );
+}
+
+#[wasm_bindgen_test]
+fn a_misspelt_detector_option_throws_naming_it() {
+    use finepose::wasm::Detector;
+    let photo = Photo::from_rgba(&[128; 64 * 48 * 4], 64, 48).expect("photo");
+    let model = lack();
+    for (options, names) in [
+        (serde_json::json!({"focalPx": 800}), "focalPx"),
+        (serde_json::json!({"focal": 800, "sead": 3}), "sead"),
+        (serde_json::json!({"use_exif": true}), "use_exif"),
+    ] {
+        let text = message(
+            Detector::new(&model, &photo, js(&options)),
+            &options.to_string(),
+        );
+        assert!(text.contains(names), "{options}: {text}");
+    }
+    // The right spellings are accepted (and undefined or null is no options at all).
+    for options in [
+        js(&serde_json::json!({"focal": 800, "seed": 3, "top": 2, "useExif": true})),
+        JsValue::UNDEFINED,
+        JsValue::NULL,
+    ] {
+        assert!(Detector::new(&model, &photo, options).is_ok());
+    }
 }

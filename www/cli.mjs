@@ -26,18 +26,18 @@ try {
   initSync({ module: readFileSync(join(here, "..", "pkg", "finepose_bg.wasm")) });
   const model = Model.fromBytes(readFileSync(a.model), basename(a.model));
   const photo = Photo.decode(readFileSync(a.image));
-  const exif = !a.focal && !a["ignore-exif"] ? photo.exifFocal : undefined;
-  if (exif) process.stderr.write(`focal length ${photo.exifFocalNote}\n`);
-  const focal = a.focal ? Number(a.focal) : exif;
-  const detector = new Detector(model, photo, { focal, seed: a.seed ? Number(a.seed) : 1 });
+  const focal = a.focal ? Number(a.focal) : undefined;
+  const useExif = !a["ignore-exif"];
+  if (focal === undefined && useExif && photo.exifFocal !== undefined) process.stderr.write(`focal length ${photo.exifFocalNote}\n`);
+  const detector = new Detector(model, photo, { focal, useExif, seed: a.seed ? Number(a.seed) : 1 });
   let p;
   do {
     p = detector.step(1000);
     process.stderr.write(`\r${p.stage}: ${p.done}/${p.total}          `);
   } while (!p.finished);
   process.stderr.write("\n");
-  let json = detector.result();
-  if (exif) json = JSON.stringify({ ...JSON.parse(json), focal_source: "exif" }, null, 2);
+  const json = detector.result(); // focal_source included ("given", "exif" or "estimated")
+  detector.free(); photo.free(); model.free();
   if (a.out) writeFileSync(a.out, json); else process.stdout.write(json + "\n");
 } catch (e) {
   process.stderr.write(`finepose: ${e.message ?? e}\n`);
