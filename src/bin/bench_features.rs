@@ -95,8 +95,14 @@ fn main() {
         .cloned()
         .unwrap_or_else(|| "tests/data/fetched/photos/stuff.jpg".into());
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(21);
-    let rgb = match image::open(&photo) {
-        Ok(i) => i.to_rgb8(),
+    // Through the pipeline's decoder (Exif orientation, limits): the working image it times.
+    let rgb = match std::fs::read(&photo)
+        .map_err(|e| e.to_string())
+        .and_then(|b| {
+            finepose::image::decode::decode_image(&b, &Default::default())
+                .map_err(|e| e.to_string())
+        }) {
+        Ok(p) => p.rgb,
         Err(e) => {
             eprintln!("cannot read {photo}: {e} (run scripts/fetch_photos.sh first)");
             std::process::exit(1);

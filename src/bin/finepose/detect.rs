@@ -209,9 +209,8 @@ pub fn run(a: DetectArgs) -> Result<(), String> {
             None => println!("{json}"),
         }
         if let Some(path) = &a.overlay {
-            let mut img = image::open(image)
-                .map_err(|e| format!("cannot read {}: {e}", image.display()))?
-                .to_rgb8();
+            // The detections are in the upright original's pixels (not the working image's).
+            let mut img = crate::read_photo(image)?;
             let (w, h) = img.dimensions();
             if let Some(best) = det.detections.first() {
                 let (_, mesh) = models

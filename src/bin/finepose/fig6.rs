@@ -111,9 +111,7 @@ pub fn run(a: Fig6Args) -> Result<(), String> {
         let bank = &banks[&obj.model];
         *models_seen.entry(obj.model.clone()).or_default() += 1;
         let img_path = a.scenes.join("images").join(&gt.image);
-        let rgb = image::open(&img_path)
-            .map_err(|e| format!("cannot read {}: {e}", img_path.display()))?
-            .to_rgb8();
+        let rgb = crate::read_photo(&img_path)?;
         let gray = finepose::image::gray::rgb_to_gray(&rgb).map_err(|e| e.to_string())?;
         let t0 = Instant::now();
         let pyramid = photo_pyramid(&gray).map_err(|e| e.to_string())?;

@@ -106,6 +106,23 @@ pub fn load_mesh(path: &Path) -> Result<finepose::Mesh, String> {
         .map_err(|e| format!("cannot load the model {}: {e}", path.display()))
 }
 
+/// Reads a photo through the pipeline's decoder ([`finepose::image::decode::decode_image`]: the Exif
+/// orientation applied, the pixel and memory limits checked) at its full upright size, the pixels
+/// that poses and ground truth are stated in (not downscaled to the working size).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn read_photo(path: &Path) -> Result<image::RgbImage, String> {
+    use finepose::image::decode::{DecodeLimits, decode_image};
+    let bytes = std::fs::read(path)
+        .map_err(|e| format!("cannot read the image {}: {e}", path.display()))?;
+    let limits = DecodeLimits {
+        max_long_side: u32::MAX,
+        ..DecodeLimits::default()
+    };
+    decode_image(&bytes, &limits)
+        .map(|p| p.rgb)
+        .map_err(|e| format!("cannot read the image {}: {e}", path.display()))
+}
+
 #[cfg(not(target_arch = "wasm32"))]
 fn main() -> ExitCode {
     let cli = Cli::parse();

@@ -36,9 +36,8 @@ pub struct OverlayArgs {
 pub fn run(a: OverlayArgs) -> Result<(), String> {
     let mesh = crate::load_mesh(&a.model)?;
     let edges = MeshEdges::new(&mesh);
-    let mut img = image::open(&a.image)
-        .map_err(|e| format!("cannot read the image {}: {e}", a.image.display()))?
-        .to_rgb8();
+    // Upright and at full size: poses are stated in the upright original's pixels.
+    let mut img = crate::read_photo(&a.image)?;
     let (w, h) = img.dimensions();
     let line = (w.max(h) as f64 / 320.0).max(1.5);
     let model_name = a

@@ -85,9 +85,7 @@ fn load_scenes(
             models.insert(o.model.clone(), (mesh, em));
         }
         let img_path = dir.join("images").join(&gt.image);
-        let rgb = image::open(&img_path)
-            .map_err(|e| format!("cannot read {}: {e}", img_path.display()))?
-            .to_rgb8();
+        let rgb = crate::read_photo(&img_path)?;
         let t0 = Instant::now();
         let photo = PhotoFeatures::new(&rgb).map_err(|e| format!("{}: {e}", img_path.display()))?;
         timing.push(t0.elapsed().as_secs_f64() * 1e3);
