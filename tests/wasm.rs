@@ -677,3 +677,48 @@ fn a_misspelt_detector_option_throws_naming_it() {
         assert!(Detector::new(&model, &photo, options).is_ok());
     }
 }
+
+/// FNV-1a (64-bit) over RGB bytes, as tests/photos.rs computes it.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+#[wasm_bindgen_test]
+fn jpegs_decode_to_the_native_decoders_pixels() {
+    use finepose::image::decode::{DecodeLimits, decode_image};
+    // The native decoder's checksums, measured and asserted in tests/photos.rs (FNV_0000 and
+    // FNV_0000_ORIENTATION_6 there): the wasm decoder must give the very same pixels.
+    const NATIVE_0000: u64 = 0xf8b0_c8ac_1830_ea5c;
+    const NATIVE_0000_ORIENTATION_6: u64 = 0x13e7_9536_9ab3_d9f6;
+    let jpeg: &[u8] = include_bytes!("data/pathtraced/images/0000.jpg");
+    // The same file with a minimal Exif APP1 (Orientation 6) after SOI, as tests/photos.rs makes it.
+    let mut turned = vec![0xFF, 0xD8, 0xFF, 0xE1, 0, 34];
+    turned.extend_from_slice(
+        b"Exif\0\0II*\0\x08\0\0\0\x01\0\x12\x01\x03\0\x01\0\0\0\x06\0\0\0\0\0\0\0",
+    );
+    turned.extend_from_slice(&jpeg[2..]);
+    for (bytes, size, native, what) in [
+        (jpeg, (640, 480), NATIVE_0000, "0000.jpg"),
+        (
+            &turned[..],
+            (480, 640),
+            NATIVE_0000_ORIENTATION_6,
+            "0000.jpg with Orientation 6",
+        ),
+    ] {
+        let photo = decode_image(bytes, &DecodeLimits::default()).expect("decodes");
+        assert_eq!(photo.rgb.dimensions(), size, "{what}");
+        assert_eq!(
+            fnv1a(photo.rgb.as_raw()),
+            native,
+            "{what}: not the native pixels"
+        );
+        // Through the facade too (what the page calls).
+        let p = Photo::decode(bytes)
+            .map_err(JsValue::from)
+            .expect("facade decodes");
+        assert_eq!((p.width(), p.height()), size, "{what} through the facade");
+    }
+}
