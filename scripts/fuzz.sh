@@ -16,6 +16,8 @@ cargo fuzz --version >/dev/null 2>&1 || cargo install cargo-fuzz
 # arithmetic overflow is a crash; a full rebuild of every dependency, ~17 min on 2 busy cores).
 # The bins of fuzz_targets/ need the feature `libfuzzer` (the stable replay builds without it).
 flags="-O --features libfuzzer ${FUZZ_FLAGS:-}"
+# FUZZ_ARGS: extra libFuzzer flags, e.g. "-runs=1000000" (stop at that many executions, or at
+# SECONDS, whichever comes first).
 cargo +nightly fuzz build $flags || exit 1
 summary=()
 status=0
@@ -25,7 +27,7 @@ for t in $targets; do
   echo "== $t for ${secs}s (log: fuzz/$log)"
   # rss_limit: a hostile file must not make the loader allocate gigabytes; timeout: nor hang.
   cargo +nightly fuzz run $flags "$t" "corpus/$t" -- \
-    -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 >"$log" 2>&1
+    -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 ${FUZZ_ARGS:-} >"$log" 2>&1
   rc=$?
   [ $rc -eq 0 ] || status=1
   last=$(grep -E '^#[0-9]+' "$log" | tail -1)
