@@ -11,10 +11,10 @@
 //! Invariants checked on success: at most `TRIANGLE_CAP` triangles, finite positions, indices in
 //! range, a finite outline.
 
+use finepose::model::edges::MeshEdges;
 use finepose::model::gltf::load_model;
 use finepose::model::mesh::TRIANGLE_CAP;
 use finepose::preview::{PreviewView, outline_flat, preview_camera};
-use finepose::model::edges::MeshEdges;
 use finepose::render::Renderer;
 
 const SEP: &[u8] = b"\0BIN\0";

@@ -416,8 +416,12 @@ mod tests {
             "R": [[1, 0, 0], [0, 0, -1], [0, 1, 0]], "t": [0.1, 0.0, 2.0], "f": 700.0,
             "bbox": [1, 2, 3, 4]}], "timings_ms": {}}"#;
         let det = read_detections(text.as_bytes(), "fuzz.json").unwrap();
-        assert_eq!(det.detections[0].score, 555555555555555555555555555555555.7_f64);
-        let back = read_detections(write_detections(&det).unwrap().as_bytes(), "back.json").unwrap();
+        assert_eq!(
+            det.detections[0].score,
+            555555555555555555555555555555555.7_f64
+        );
+        let back =
+            read_detections(write_detections(&det).unwrap().as_bytes(), "back.json").unwrap();
         assert_eq!(back.detections[0].score, det.detections[0].score);
     }
 
