@@ -39,39 +39,8 @@ mod tests {
     use super::*;
     use crate::geometry::Point3;
     use crate::model::edges::MeshEdges;
+    use crate::model::interest::tests::boxes;
     use crate::model::interest::{InterestOptions, interest_points};
-    use crate::model::mesh::Mesh;
-
-    /// An axis-aligned box [x0,x1]×[y0,y1]×[z0,z1] as 12 outward triangles appended to `p`/`t`.
-    fn push_box(p: &mut Vec<Point3>, t: &mut Vec<[u32; 3]>, lo: [f64; 3], hi: [f64; 3]) {
-        let base = p.len() as u32;
-        for i in 0..8 {
-            p.push(Point3::new(
-                if i & 1 == 0 { lo[0] } else { hi[0] },
-                if i & 2 == 0 { lo[1] } else { hi[1] },
-                if i & 4 == 0 { lo[2] } else { hi[2] },
-            ));
-        }
-        for q in [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ] {
-            t.push([base + q[0], base + q[1], base + q[2]]);
-            t.push([base + q[0], base + q[2], base + q[3]]);
-        }
-    }
-
-    fn boxes(list: &[([f64; 3], [f64; 3])]) -> Mesh {
-        let (mut p, mut t) = (Vec::new(), Vec::new());
-        for (lo, hi) in list {
-            push_box(&mut p, &mut t, *lo, *hi);
-        }
-        Mesh::new(p, t, vec![], vec![]).expect("valid mesh")
-    }
 
     #[test]
     fn visibility_follows_the_depth_buffer() {

@@ -255,7 +255,7 @@ pub fn lines(mesh: &Mesh, edges: &MeshEdges, o: &InterestOptions) -> Vec<Line3> 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// An axis-aligned box [x0,x1]×[y0,y1]×[z0,z1] as 12 outward triangles appended to `p`/`t`.
@@ -281,7 +281,8 @@ mod tests {
         }
     }
 
-    fn boxes(list: &[([f64; 3], [f64; 3])]) -> Mesh {
+    /// A mesh of axis-aligned boxes (also used by `detect::visibility`'s tests).
+    pub(crate) fn boxes(list: &[([f64; 3], [f64; 3])]) -> Mesh {
         let (mut p, mut t) = (Vec::new(), Vec::new());
         for (lo, hi) in list {
             push_box(&mut p, &mut t, *lo, *hi);
