@@ -608,16 +608,19 @@ impl Target<'_> {
         let (depth, face) = (&mut *self.depth, &mut *self.face);
         let [a, b, c] = plane;
         for k in 1..pts.len() - 1 {
-            scan_triangle([pts[0], pts[k], pts[k + 1]], rect, |x, y| {
-                let inv_z = a * (x as f64 + 0.5 - cx) + b * (y as f64 + 0.5 - cy) + c;
-                let i = (y - rect[1]) as usize * w + (x - rect[0]) as usize;
-                if let Some(dz) = depth.get_mut(i) {
-                    let inv = inv_z as f32;
+            scan_spans([pts[0], pts[k], pts[k + 1]], rect, |y, xa, xb| {
+                let row = (y - rect[1]) as usize * w;
+                let (ia, ib) = (row + (xa - rect[0]) as usize, row + (xb - rect[0]) as usize);
+                let (Some(ds), Some(fs)) = (depth.get_mut(ia..=ib), face.get_mut(ia..=ib)) else {
+                    return;
+                };
+                let by = b * (y as f64 + 0.5 - cy);
+                for ((dz, fc), x) in ds.iter_mut().zip(fs).zip(xa..) {
+                    // The same expression per pixel as the per-pixel scan had (equal renders).
+                    let inv = (a * (x as f64 + 0.5 - cx) + by + c) as f32;
                     if inv > *dz {
                         *dz = inv;
-                        if let Some(fc) = face.get_mut(i) {
-                            *fc = t;
-                        }
+                        *fc = t;
                     }
                 }
             });
@@ -676,7 +679,20 @@ fn clip_to_rect(poly: &[[f64; 2]], r: [f64; 4], out: &mut [[f64; 2]; 16]) -> usi
 /// Visits every image pixel (x, y) inside `rect = [x0, y0, x1, y1)` whose centre (x + 0.5, y + 0.5)
 /// the triangle covers under the top-left rule, after snapping the vertices (image pixels, within the
 /// guard band) to the 1/256-pixel grid. Either winding; zero-area triangles cover nothing.
+#[cfg(test)]
 pub(crate) fn scan_triangle(v: [[f64; 2]; 3], rect: [i64; 4], mut visit: impl FnMut(i64, i64)) {
+    scan_spans(v, rect, |y, xa, xb| (xa..=xb).for_each(|x| visit(x, y)));
+}
+
+/// [`scan_triangle`]'s pixels as row spans: `visit(y, xa, xb)` for each row y with covered pixels
+/// xa..=xb (a triangle's pixels in a row are contiguous).
+///
+/// The span's ends are solved from the three edge functions by exact integer division, so the
+/// pixels are those of the per-pixel test `E₀, E₁, E₂ ≥ 0` over the bounding box (the test module
+/// checks it), at the cost of the covered pixels instead of the box's: about half of a quad's
+/// box, much less for the long thin triangles of CAD meshes. Written by hand (no rasteriser crate
+/// gives fixed-point top-left coverage with a per-span callback on wasm32).
+pub(crate) fn scan_spans(v: [[f64; 2]; 3], rect: [i64; 4], mut visit: impl FnMut(i64, i64, i64)) {
     // Round half away from zero by truncation (exact for |x| < 2^52; `f64::round` is a libm call on
     // baseline x86-64 and showed up in profiles).
     let round = |x: f64| (x + 0.5f64.copysign(x)) as i64;
@@ -718,15 +734,22 @@ pub(crate) fn scan_triangle(v: [[f64; 2]; 3], rect: [i64; 4], mut visit: impl Fn
         step_x[e] = -dy * SUB;
         step_y[e] = dx * SUB;
     }
+    let width = xe - xs;
     for y in ys..=ye {
-        let mut w = row;
-        for x in xs..=xe {
-            if (w[0] | w[1] | w[2]) >= 0 {
-                visit(x, y);
+        // Pixel xs + k is covered when row[e] + k·step_x[e] ≥ 0 for every edge.
+        let (mut k0, mut k1) = (0i64, width);
+        for e in 0..3 {
+            let (r, s) = (row[e], step_x[e]);
+            if s > 0 {
+                k0 = k0.max(ceil_div(-r, s));
+            } else if s < 0 {
+                k1 = k1.min(r.div_euclid(-s));
+            } else if r < 0 {
+                k1 = -1;
             }
-            w[0] += step_x[0];
-            w[1] += step_x[1];
-            w[2] += step_x[2];
+        }
+        if k0 <= k1 {
+            visit(y, xs + k0, xs + k1);
         }
         row[0] += step_y[0];
         row[1] += step_y[1];
@@ -852,6 +875,85 @@ mod tests {
                 "splitting {p:?} at {m:?} changed the coverage"
             );
         }
+    }
+
+    /// The per-pixel test the spans replace: every pixel of the snapped bounding box whose three
+    /// edge functions are non-negative.
+    fn scan_per_pixel(v: [[f64; 2]; 3], rect: [i64; 4], mut visit: impl FnMut(i64, i64)) {
+        let round = |x: f64| (x + 0.5f64.copysign(x)) as i64;
+        let mut q = v.map(|p| [round(p[0] * SUB as f64), round(p[1] * SUB as f64)]);
+        let area =
+            (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
+        if area == 0 {
+            return;
+        }
+        if area < 0 {
+            q.swap(1, 2);
+        }
+        let lo = |i: usize| q[0][i].min(q[1][i]).min(q[2][i]);
+        let hi = |i: usize| q[0][i].max(q[1][i]).max(q[2][i]);
+        let xs = ceil_div(lo(0) - HALF, SUB).max(rect[0]);
+        let xe = (hi(0) - HALF).div_euclid(SUB).min(rect[2] - 1);
+        let ys = ceil_div(lo(1) - HALF, SUB).max(rect[1]);
+        let ye = (hi(1) - HALF).div_euclid(SUB).min(rect[3] - 1);
+        for y in ys..=ye {
+            for x in xs..=xe {
+                let (px, py) = (x * SUB + HALF, y * SUB + HALF);
+                let inside = (0..3).all(|e| {
+                    let (a, b) = (q[e], q[(e + 1) % 3]);
+                    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                    let bias = if dy < 0 || (dy == 0 && dx > 0) { 0 } else { -1 };
+                    dx * (py - a[1]) - dy * (px - a[0]) + bias >= 0
+                });
+                if inside {
+                    visit(x, y);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn spans_cover_the_pixels_of_the_per_pixel_test() {
+        let mut rng = Pcg32::new(29, 3);
+        let mut total = 0;
+        for round in 0..4000 {
+            // Half the triangles on the half-pixel grid (centres on edges), half anywhere; some
+            // thin slivers, some far outside the 48 × 48 rectangle.
+            let scale = if round % 5 == 0 { 400.0 } else { 60.0 };
+            let pt = |r: &mut Pcg32| {
+                let v = r.uniform(-scale, scale) + 24.0;
+                if round % 2 == 0 {
+                    (v * 2.0).round() / 2.0
+                } else {
+                    v
+                }
+            };
+            let mut t = [
+                [pt(&mut rng), pt(&mut rng)],
+                [pt(&mut rng), pt(&mut rng)],
+                [0.0; 2],
+            ];
+            t[2] = if round % 3 == 0 {
+                // A sliver: the third vertex near the segment of the first two.
+                let u = rng.uniform(0.0, 1.0);
+                [
+                    t[0][0] + u * (t[1][0] - t[0][0]) + rng.uniform(-0.7, 0.7),
+                    t[0][1] + u * (t[1][1] - t[0][1]) + rng.uniform(-0.7, 0.7),
+                ]
+            } else {
+                [pt(&mut rng), pt(&mut rng)]
+            };
+            let rect = [3, 5, 45, 40];
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            scan_triangle(t, rect, |x, y| a.push((x, y)));
+            scan_per_pixel(t, rect, |x, y| b.push((x, y)));
+            assert_eq!(a, b, "{t:?}");
+            total += a.len();
+        }
+        assert!(
+            total > 100_000,
+            "the triangles covered too little to test: {total}"
+        );
     }
 
     #[test]
