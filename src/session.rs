@@ -62,6 +62,7 @@ use crate::model::edges::MeshEdges;
 use crate::model::interest::{InterestOptions, InterestPoint, interest_points};
 use crate::model::mesh::Mesh;
 use crate::render::Renderer;
+use crate::render::stand_in::{StandInCheck, stand_in};
 use crate::rng::Pcg32;
 use crate::score::contrast::{CONTRAST_DIM, outline_contrast, pose_contrast};
 use crate::score::image_side::{FINE_SBIN, PhotoParams};
@@ -553,7 +554,14 @@ pub const VERIFY_NAMES: [&str; VERIFY_DIM] = [
 
 /// A detection of one model in one photo, run in slices (module docs).
 pub struct Session {
+    /// The model as given: its interest points, its vertices for the pose distances of RANSAC and
+    /// NMS, what [`Session::mesh`] returns.
     mesh: Mesh,
+    /// What the pipeline renders: the model, or for a heavy model its checked stand-in
+    /// ([`crate::render::stand_in`], chosen in the model stage).
+    rendered: Mesh,
+    /// How the stand-in compares with the model, when there is one.
+    stand_in: Option<StandInCheck>,
     photo: Photo,
     options: SessionOptions,
     cursor: Cursor,
@@ -650,7 +658,9 @@ impl Session {
         let svm = LinearSvm::shipped().map_err(|e| stage_err("scoring")(&e))?;
         let calibration = Calibration::shipped().map_err(|e| stage_err("scoring")(&e))?;
         Ok(Self {
+            rendered: mesh.clone(),
             mesh,
+            stand_in: None,
             photo,
             options,
             cursor: Cursor::Image(0),
@@ -1122,10 +1132,17 @@ impl Session {
         Ok(true)
     }
 
+    /// The model's interest points, viewpoint clusters and edges, and for a heavy model the stand-in
+    /// the rest of the pipeline renders (one unit: 40–140 ms natively for models of 5 000–32 000
+    /// triangles, nothing for lighter ones).
     fn model_unit(&mut self) -> Result<(), SessionError> {
         let edges = MeshEdges::new(&self.mesh);
         self.points = interest_points(&self.mesh, &edges, &InterestOptions::default());
         self.clusters = viewpoint_clusters(&self.mesh, &ViewpointOptions::default());
+        if let Some((lighter, check)) = stand_in(&self.mesh) {
+            self.rendered = lighter;
+            self.stand_in = Some(check);
+        }
         let lda = LdaOptions::default();
         self.solver = Some(
             LdaSolver::new(&self.stats, lda.cells, lda.lambda)
@@ -1141,7 +1158,7 @@ impl Session {
             .as_ref()
             .ok_or_else(|| stage_err("detectors")(&"no LDA solver"))?;
         crate::detect::lda::train_cluster(
-            &self.mesh,
+            &self.rendered,
             &self.points,
             &self.clusters[c],
             solver,
@@ -1237,7 +1254,7 @@ impl Session {
             let Some(cluster) = self.clusters.iter().find(|c| c.id == cluster_id) else {
                 continue;
             };
-            let target = self.mesh.bounds().centre();
+            let target = self.rendered.bounds().centre();
             let z = cluster.pose.apply(&target).z;
             let k = sc as f64 * f_guess / cluster.focal_px();
             let mut seed = cluster.pose;
@@ -1272,7 +1289,8 @@ impl Session {
     fn admissible(&self, p: &Proposal) -> bool {
         let (w, h) = self.size();
         let range = FocalRange::for_image(w, h);
-        plausible(&self.mesh, p, w, h) && (self.known_focal().is_some() || range.admits(p.focal_px))
+        plausible(&self.rendered, p, w, h)
+            && (self.known_focal().is_some() || range.admits(p.focal_px))
     }
 
     /// All RANSAC candidates, best by (inliers, D) first, the top `score_top` kept.
@@ -1387,16 +1405,22 @@ impl Session {
                     max_iterations: self.options.screen_iterations,
                     ..RefineOptions::default()
                 };
-                Refiner::quick(&self.mesh, features, &pose, &options, &COVERAGE_RADII_PX)
+                Refiner::quick(
+                    &self.rendered,
+                    features,
+                    &pose,
+                    &options,
+                    &COVERAGE_RADII_PX,
+                )
             }
         };
         // One refinement iteration per unit; the refinement's end is judged in the unit of its
         // last iteration.
         let q = refiner.and_then(|mut r| {
-            if r.step(&mut self.renderer, &self.mesh, features)? || r.is_spent() {
+            if r.step(&mut self.renderer, &self.rendered, features)? || r.is_spent() {
                 return Ok(Some(r.finish_quick(
                     &mut self.renderer,
-                    &self.mesh,
+                    &self.rendered,
                     features,
                 )));
             }
@@ -1412,13 +1436,13 @@ impl Session {
             }
         };
         let (w, h) = self.size();
-        let start = coverage_entries(&self.mesh, &pose, q.start_counts.as_ref(), w, h);
+        let start = coverage_entries(&self.rendered, &pose, q.start_counts.as_ref(), w, h);
         if q.end == pose || !self.admissible(&q.end) {
             return Ok(Some((pose, (start, self.pose_contrast(&pose)))));
         }
         // The end's render is the renderer's last.
         let end = (
-            coverage_entries(&self.mesh, &q.end, q.end_counts.as_ref(), w, h),
+            coverage_entries(&self.rendered, &q.end, q.end_counts.as_ref(), w, h),
             self.pose_contrast(&q.end),
         );
         self.screen_pending = Some((q.end, end, start));
@@ -1428,7 +1452,7 @@ impl Session {
     /// The outline contrast of `pose` ([`pose_contrast`]: the renderer's last render when it was
     /// made at `pose` over its window).
     fn pose_contrast(&mut self, pose: &Proposal) -> [f64; CONTRAST_DIM] {
-        pose_contrast(&mut self.renderer, &self.mesh, &self.photo.rgb, pose)
+        pose_contrast(&mut self.renderer, &self.rendered, &self.photo.rgb, pose)
     }
 
     /// Keeps the [`SessionOptions::full_top`] candidates best by the screening score (a given start
@@ -1461,7 +1485,7 @@ impl Session {
             job.started = true;
             job.features = self
                 .scorer
-                .begin(&self.mesh, features, &job.proposal, job.inliers as u32)
+                .begin(&self.rendered, features, &job.proposal, job.inliers as u32)
                 .map_err(|x| e(&x))?;
             return Ok(None);
         }
@@ -1514,7 +1538,7 @@ impl Session {
                     score: key(s),
                     bbox: s
                         .proposal
-                        .projected_box(&self.mesh, w, h)
+                        .projected_box(&self.rendered, w, h)
                         .unwrap_or([0.0; 4]),
                 }
             })
@@ -1589,7 +1613,7 @@ impl Session {
                 .get(self.refine_start)
                 .copied()
                 .unwrap_or(1.0);
-            self.refiner = Refiner::new(&self.mesh, features, &from, &options).ok();
+            self.refiner = Refiner::new(&self.rendered, features, &from, &options).ok();
             if self.refiner.is_none() {
                 // The start cannot be refined (no camera): verified as it is.
                 self.refine_start = 0;
@@ -1604,7 +1628,7 @@ impl Session {
             return Ok(false);
         };
         let finished = refiner
-            .step(&mut self.renderer, &self.mesh, features)
+            .step(&mut self.renderer, &self.rendered, features)
             .unwrap_or(true);
         if !finished {
             return Ok(false);
@@ -1612,7 +1636,7 @@ impl Session {
         let Some(refiner) = self.refiner.take() else {
             return Ok(true);
         };
-        let out = refiner.finish(&mut self.renderer, &self.mesh, features);
+        let out = refiner.finish(&mut self.renderer, &self.rendered, features);
         // With f estimated every refined candidate gets the starts (the first 8 only: 15 → 13 of 90).
         let top = if self.known_focal().is_some() {
             self.options.refine_starts_top
@@ -1631,7 +1655,7 @@ impl Session {
             let coverage = if starts > 1 {
                 oriented_coverages(
                     &mut self.renderer,
-                    &self.mesh,
+                    &self.rendered,
                     features,
                     &out.candidate,
                     &COVERAGE_RADII_PX[..1],
@@ -1671,13 +1695,19 @@ impl Session {
             Some(render) => render_coverage_counts(render, features, &COVERAGE_RADII_PX),
             None => oriented_coverage_counts(
                 &mut self.renderer,
-                &self.mesh,
+                &self.rendered,
                 features,
                 pose,
                 &COVERAGE_RADII_PX,
             ),
         };
-        Ok(coverage_entries(&self.mesh, pose, counts.as_ref(), w, h))
+        Ok(coverage_entries(
+            &self.rendered,
+            pose,
+            counts.as_ref(),
+            w,
+            h,
+        ))
     }
 
     /// The candidates refined in the refinement proper (before the turns).
@@ -1716,7 +1746,7 @@ impl Session {
                 .total_cmp(&self.scored[a].coverage.unwrap_or(0.0))
                 .then(a.cmp(&b))
         });
-        let centre = self.mesh.bounds().centre();
+        let centre = self.rendered.bounds().centre();
         let mut turns = Vec::new();
         for &i in parents.iter().take(self.options.turn_parents) {
             let c = &self.scored[i];
@@ -1830,7 +1860,7 @@ impl Session {
                     intrinsics: Intrinsics::new(c.proposal.focal_px, w, h).ok()?,
                     pose: c.proposal.pose,
                 };
-                let r = self.renderer.render(&self.mesh, &cam);
+                let r = self.renderer.render(&self.rendered, &cam);
                 let b = r.image_bbox()?;
                 // Report in the original photo's pixels: the pose is unchanged, f and boxes scale.
                 Some(Detection {
@@ -1993,9 +2023,17 @@ impl Session {
     pub fn photo_features(&self) -> Option<&PhotoFeatures> {
         self.features.as_ref()
     }
-    /// The mesh.
+    /// The model as given.
     pub fn mesh(&self) -> &Mesh {
         &self.mesh
+    }
+    /// What the pipeline renders in place of a heavy model, once the model stage has run: its
+    /// triangles and how it compares with the model ([`crate::render::stand_in`]); `None` for a model
+    /// rendered as it is.
+    pub fn stand_in(&self) -> Option<(usize, &StandInCheck)> {
+        self.stand_in
+            .as_ref()
+            .map(|c| (self.rendered.triangles().len(), c))
     }
     /// The working photo.
     pub fn photo(&self) -> &Photo {

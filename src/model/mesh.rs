@@ -188,6 +188,25 @@ impl Mesh {
         })
     }
 
+    /// A reduced version of this mesh (fewer or simplified triangles, [`crate::model::simplify`]):
+    /// checked as [`Mesh::new`] with these part names, and with this mesh's box, so that what is
+    /// measured against the model's box (render windows, projected boxes) does not move.
+    pub fn reduced(
+        &self,
+        positions: Vec<Point3>,
+        triangles: Vec<[u32; 3]>,
+        triangle_parts: Vec<u32>,
+    ) -> Result<Self, MeshError> {
+        let mut m = Self::new(
+            positions,
+            triangles,
+            triangle_parts,
+            self.part_names.clone(),
+        )?;
+        m.bounds = self.bounds;
+        Ok(m)
+    }
+
     /// Vertex positions, model frame, metres.
     pub fn positions(&self) -> &[Point3] {
         &self.positions

@@ -8,6 +8,7 @@ pub mod gltf;
 pub mod interest;
 pub mod mesh;
 pub mod shapes;
+pub mod simplify;
 
 pub use edges::{MeshEdge, MeshEdges};
 pub use mesh::{Aabb, Mesh, MeshError};

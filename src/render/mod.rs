@@ -16,6 +16,7 @@
 //!   texture (the paper's Fig. 9, right).
 //! - [`outline`]: the visible projected crease and silhouette segments of a mesh's edges
 //!   ([`crate::model::edges::MeshEdges`]) for drawing outlines as vector lines ([`outline_segments`]).
+//! - [`stand_in`]: a simplified mesh for a heavy model, checked to render like it.
 
 pub mod draw;
 pub mod edges;
@@ -24,6 +25,7 @@ pub mod novel;
 pub mod outline;
 pub mod raster;
 pub mod shaded;
+pub mod stand_in;
 
 pub use draw::{draw_outline, draw_segments};
 pub use edges::{EdgeOptions, RenderedEdges};

@@ -100,58 +100,9 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
         (0.1 * diag).clamp(4.0, WIDE_MAX_PX)
     };
     const CAP: u16 = 3 * (WIDE_MAX_PX as u16 + 1);
-    let mut d = vec![CAP; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
-            let v = m[i] != 0;
-            let differs = (x > 0 && (m[i - 1] != 0) != v)
-                || (x + 1 < w && (m[i + 1] != 0) != v)
-                || (y > 0 && (m[i - w] != 0) != v)
-                || (y + 1 < h && (m[i + w] != 0) != v);
-            if differs {
-                d[i] = 0;
-            }
-        }
-    }
-    for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
-            let mut v = d[i];
-            if x > 0 {
-                v = v.min(d[i - 1] + 3);
-            }
-            if y > 0 {
-                v = v.min(d[i - w] + 3);
-                if x > 0 {
-                    v = v.min(d[i - w - 1] + 4);
-                }
-                if x + 1 < w {
-                    v = v.min(d[i - w + 1] + 4);
-                }
-            }
-            d[i] = v.min(CAP);
-        }
-    }
-    for y in (0..h).rev() {
-        for x in (0..w).rev() {
-            let i = y * w + x;
-            let mut v = d[i];
-            if x + 1 < w {
-                v = v.min(d[i + 1] + 3);
-            }
-            if y + 1 < h {
-                v = v.min(d[i + w] + 3);
-                if x + 1 < w {
-                    v = v.min(d[i + w + 1] + 4);
-                }
-                if x > 0 {
-                    v = v.min(d[i + w - 1] + 4);
-                }
-            }
-            d[i] = v.min(CAP);
-        }
-    }
+    let d = chamfer_to_outline(m, w, h, CAP);
+    // The padded buffer's row stride; window pixel (x, y) is d[(y + 1) · stride + x + 1].
+    let stride = w + 2;
 
     let (thin, wide3) = ((3.0 * BAND_THIN_PX) as u16, 3.0 * wide);
     const NB: usize = BINS * BINS * BINS;
@@ -168,7 +119,7 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
     for y in 0..y_end {
         for x in 0..x_end {
             let i = y * w + x;
-            let di = d[i];
+            let di = d[(y + 1) * stride + x + 1];
             if di >= CAP {
                 continue;
             }
@@ -231,6 +182,58 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
         0.0
     };
     out
+}
+
+/// The 3-4 chamfer distance (thirds of a pixel, capped at `cap`) from each pixel of the `w` × `h`
+/// mask `m` to its outline (the pixels with a 4-neighbour of the other value inside the window), in
+/// a buffer padded by one pixel of `cap` on every side (stride `w + 2`): the padding stands for
+/// the neighbours outside the window, which no pass may use, so the passes need no bounds tests.
+fn chamfer_to_outline(m: &[u8], w: usize, h: usize, cap: u16) -> Vec<u16> {
+    let stride = w + 2;
+    let mut d = vec![cap; stride * (h + 2)];
+    for y in 0..h {
+        let row = &m[y * w..(y + 1) * w];
+        let above = (y > 0).then(|| &m[(y - 1) * w..y * w]);
+        let below = (y + 1 < h).then(|| &m[(y + 1) * w..(y + 2) * w]);
+        let out = &mut d[(y + 1) * stride + 1..(y + 1) * stride + 1 + w];
+        for x in 0..w {
+            let v = row[x] != 0;
+            let differs = (x > 0 && (row[x - 1] != 0) != v)
+                || (x + 1 < w && (row[x + 1] != 0) != v)
+                || above.is_some_and(|r| (r[x] != 0) != v)
+                || below.is_some_and(|r| (r[x] != 0) != v);
+            if differs {
+                out[x] = 0;
+            }
+        }
+    }
+    for y in 1..=h {
+        let (before, rest) = d.split_at_mut(y * stride);
+        let above = &before[(y - 1) * stride..];
+        let row = &mut rest[..stride];
+        for x in 1..=w {
+            let v = row[x]
+                .min(row[x - 1] + 3)
+                .min(above[x] + 3)
+                .min(above[x - 1] + 4)
+                .min(above[x + 1] + 4);
+            row[x] = v.min(cap);
+        }
+    }
+    for y in (1..=h).rev() {
+        let (upto, after) = d.split_at_mut((y + 1) * stride);
+        let row = &mut upto[y * stride..];
+        let below = &after[..stride];
+        for x in (1..=w).rev() {
+            let v = row[x]
+                .min(row[x + 1] + 3)
+                .min(below[x] + 3)
+                .min(below[x + 1] + 4)
+                .min(below[x - 1] + 4);
+            row[x] = v.min(cap);
+        }
+    }
+    d
 }
 
 /// [`outline_contrast`] of `candidate` over its window ([`super::features::window`]): from

@@ -146,7 +146,18 @@ pub fn detect_one(
                 t = now;
                 stage = if p.finished { Stage::Done } else { p.stage };
             })
-            .map_err(|e| format!("{}: {e}", image.display()))?;
+            .map_err(|e| format!("{}: {e}", image.display()))?
+            .clone();
+        if let Some((triangles, check)) = session.stand_in() {
+            eprintln!(
+                "{name}: {} triangles, rendered as a stand-in of {triangles} (simplified within {:.2} % \
+                 of its size; silhouette IoU >= {:.3}, edges within 1 px {:.1} %)",
+                mesh.triangles().len(),
+                100.0 * check.error_rel,
+                check.worst_iou,
+                100.0 * check.edge_share
+            );
+        }
         all.detections.extend(result.detections.iter().cloned());
         for (s, ms) in timings {
             let key = if models.len() > 1 {
