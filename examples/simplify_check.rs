@@ -20,7 +20,7 @@ fn main() {
             t0.elapsed().as_secs_f64() * 1e3
         );
         for e in [0.0005, 0.001, 0.002, 0.004] {
-            let s = finepose::model::simplify::simplify(&mesh, e).expect("simplify");
+            let s = finepose::model::simplify::simplify(&mesh, e, false).expect("simplify");
             let (mut iou, mut near, mut worst) = (0.0, 0.0, 1.0f64);
             let views = 12;
             for k in 0..views {

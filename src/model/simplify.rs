@@ -21,7 +21,12 @@ pub const SIMPLIFY_ERROR_REL: f64 = 0.002;
 /// `mesh` with its triangles simplified part by part within `max_error_rel` × its largest extent
 /// (module docs); its box is the model's ([`Mesh::reduced`]). Parts the simplifier cannot reduce
 /// keep their triangles.
-pub fn simplify(mesh: &Mesh, max_error_rel: f64) -> Result<Mesh, MeshError> {
+///
+/// `regularize` asks the simplifier for its stronger positional regularisation: on some meshes
+/// (a wire shelf of 26 714 triangles) the plain quadric metric collapses visible parts under any
+/// bound (70 triangles left, silhouette IoU 0.46 at one view) and the regularised one does not
+/// (5 972 at 0.2 %, IoU ≥ 0.99); on others it keeps more triangles for the same look.
+pub fn simplify(mesh: &Mesh, max_error_rel: f64, regularize: bool) -> Result<Mesh, MeshError> {
     let size = mesh.bounds().size();
     let extent = size.x.max(size.y).max(size.z);
     let centre = mesh.bounds().centre();
@@ -60,7 +65,11 @@ pub fn simplify(mesh: &Mesh, max_error_rel: f64) -> Result<Mesh, MeshError> {
     let settings = SimplifySettings {
         target_index_count: 0,
         target_error: (max_error_rel * extent) as f32,
-        options: SimplifyOptions::ERROR_ABSOLUTE | SimplifyOptions::SPARSE,
+        options: if regularize {
+            SimplifyOptions::ERROR_ABSOLUTE | SimplifyOptions::SPARSE | SimplifyOptions::REGULARIZE
+        } else {
+            SimplifyOptions::ERROR_ABSOLUTE | SimplifyOptions::SPARSE
+        },
     };
     let mut workspace = Workspace::default();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
@@ -131,7 +140,7 @@ mod tests {
     #[test]
     fn a_dense_sphere_loses_most_triangles_and_keeps_its_silhouette() {
         let m = split_sphere(64, 128);
-        let s = simplify(&m, SIMPLIFY_ERROR_REL * 5.0).expect("simplified");
+        let s = simplify(&m, SIMPLIFY_ERROR_REL * 5.0, false).expect("simplified");
         assert_eq!(s.bounds(), m.bounds(), "the box is the model's");
         let (before, after) = (m.triangles().len(), s.triangles().len());
         assert!(after * 4 < before, "{before} -> {after} triangles");
@@ -170,7 +179,7 @@ mod tests {
     fn a_box_keeps_its_corners() {
         // Twelve triangles cannot lose one without changing the shape.
         let b = crate::model::interest::tests::boxes(&[([-0.5, 0.0, -0.5], [0.5, 1.0, 0.5])]);
-        let s = simplify(&b, SIMPLIFY_ERROR_REL).expect("simplified");
+        let s = simplify(&b, SIMPLIFY_ERROR_REL, false).expect("simplified");
         assert_eq!(s.triangles().len(), b.triangles().len());
         assert_eq!(s.bounds(), b.bounds());
     }

@@ -4,9 +4,10 @@
 //! The simplifier's error bound is geometric; what the pipeline reads are silhouettes and edge maps,
 //! and some meshes (wire shelving modelled as thin open strips, coincident double-sided panels)
 //! lose visible parts under a bound of a tenth of a millimetre. So [`stand_in`] renders the model
-//! and each simplification, coarsest first, at [`CHECK_VIEWS`] views with the model about 400 px
-//! across, and takes the first whose silhouette and edges agree with the model's
-//! ([`StandInCheck`]); none, when no level does or when none saves a third of the triangles.
+//! and each simplification (every level of [`STAND_IN_LEVELS`], plain and regularised), lightest
+//! first, at [`CHECK_VIEWS`] views with the model about 400 px across, and takes the first whose
+//! silhouette and edges agree with the model's ([`StandInCheck`]); none, when none does or none
+//! saves a third of the triangles.
 
 use super::edges::{EdgeOptions, RenderedEdges};
 use super::raster::Renderer;
@@ -36,6 +37,8 @@ pub const MIN_EDGE_SHARE: f64 = 0.985;
 pub struct StandInCheck {
     /// The simplification level (fraction of the model's largest extent).
     pub error_rel: f64,
+    /// Whether the simplifier's regularisation made it ([`simplify`]).
+    pub regularized: bool,
     /// The lowest silhouette IoU over the views.
     pub worst_iou: f64,
     /// The lower of the two edge shares (model's edges near the stand-in's, and the reverse).
@@ -48,21 +51,22 @@ pub fn stand_in(mesh: &Mesh) -> Option<(Mesh, StandInCheck)> {
     if n <= STAND_IN_ABOVE {
         return None;
     }
+    // Every level, plain and regularised ([`simplify`]), lightest first.
+    let mut tries: Vec<(Mesh, f64, bool)> = STAND_IN_LEVELS
+        .iter()
+        .flat_map(|&level| [(level, false), (level, true)])
+        .filter_map(|(level, reg)| Some((simplify(mesh, level, reg).ok()?, level, reg)))
+        .filter(|(s, _, _)| 3 * s.triangles().len() <= 2 * n)
+        .collect();
+    tries.sort_by_key(|(s, _, _)| s.triangles().len());
     let mut looks = Looks::of(mesh);
-    for &level in &STAND_IN_LEVELS {
-        let Ok(s) = simplify(mesh, level) else {
-            continue;
+    tries.into_iter().find_map(|(s, level, regularized)| {
+        let check = StandInCheck {
+            regularized,
+            ..looks.compare(&s, level)
         };
-        if 3 * s.triangles().len() > 2 * n {
-            // Finer levels keep even more.
-            return None;
-        }
-        let check = looks.compare(&s, level);
-        if check.passes() {
-            return Some((s, check));
-        }
-    }
-    None
+        check.passes().then_some((s, check))
+    })
 }
 
 impl StandInCheck {
@@ -114,6 +118,7 @@ impl Looks {
         let share = |k: usize| hits[k] as f64 / totals[k].max(1) as f64;
         StandInCheck {
             error_rel: level,
+            regularized: false,
             worst_iou,
             edge_share: share(0).min(share(1)),
         }

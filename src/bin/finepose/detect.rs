@@ -150,9 +150,14 @@ pub fn detect_one(
             .clone();
         if let Some((triangles, check)) = session.stand_in() {
             eprintln!(
-                "{name}: {} triangles, rendered as a stand-in of {triangles} (simplified within {:.2} % \
-                 of its size; silhouette IoU >= {:.3}, edges within 1 px {:.1} %)",
+                "{name}: {} triangles, rendered as a stand-in of {triangles} (simplified{} within \
+                 {:.2} % of its size; silhouette IoU >= {:.3}, edges within 1 px {:.1} %)",
                 mesh.triangles().len(),
+                if check.regularized {
+                    ", regularised,"
+                } else {
+                    ""
+                },
                 100.0 * check.error_rel,
                 check.worst_iou,
                 100.0 * check.edge_share
