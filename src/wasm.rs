@@ -118,6 +118,22 @@ export interface Detections {
   focal_source: FocalSource;
 }
 
+/** `Detector.standIn()`: the simplified mesh the pipeline renders in place of a heavy model. */
+export interface StandIn {
+  /** The model's triangles. */
+  modelTriangles: number;
+  /** The stand-in's. */
+  triangles: number;
+  /** The simplification bound, a fraction of the model's largest extent. */
+  errorRel: number;
+  /** Whether the simplifier's regularisation made it. */
+  regularized: boolean;
+  /** The lowest silhouette IoU with the model over the check's views. */
+  worstIou: number;
+  /** The share of edge pixels within 1 px of the other mesh's (the lower of the two ways). */
+  edgeShare: number;
+}
+
 /** `Detector.scoreTerms(n)`: `terms[i] = weights[i] · features[i]`, summing to `score`. */
 export interface ScoreTerms {
   names: string[];
@@ -803,6 +819,17 @@ fn score_terms(session: &crate::session::Session, n: usize) -> ScoreTermsJs {
 }
 
 #[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct StandInJs {
+    model_triangles: usize,
+    triangles: usize,
+    error_rel: f64,
+    regularized: bool,
+    worst_iou: f64,
+    edge_share: f64,
+}
+
+#[derive(Serialize)]
 struct TemplateInfoJs {
     template: usize,
     cluster: usize,
@@ -909,6 +936,24 @@ impl Detector {
         crate::eval::contract::write_detections(&r)
             .map(Some)
             .map_err(js_error)
+    }
+
+    /// The simplified mesh the pipeline renders in place of a heavy model
+    /// ([`crate::render::stand_in`]), once the model stage has run; `null` for a model rendered as
+    /// it is (up to 2 000 triangles, or when no simplification looks like it).
+    #[wasm_bindgen(js_name = standIn, unchecked_return_type = "StandIn | null")]
+    pub fn stand_in(&self) -> Result<JsValue, JsError> {
+        let Some((triangles, check)) = self.session.stand_in() else {
+            return Ok(JsValue::NULL);
+        };
+        to_js(&StandInJs {
+            model_triangles: self.session.mesh().triangles().len(),
+            triangles,
+            error_rel: check.error_rel,
+            regularized: check.regularized,
+            worst_iou: check.worst_iou,
+            edge_share: check.edge_share,
+        })
     }
 
     /// The verification score of the first `n` reported detections broken down by term, once

@@ -101,7 +101,7 @@ function mainSession(fp, model, photo, options) {
     mode: "main",
     step: (budgetMs) => detector.step(budgetMs),
     candidates: () => detector.candidateCount(),
-    result: () => ({ result: detector.result(), scores: detector.scoreTerms(SCORE_COLUMNS) }),
+    result: () => ({ result: detector.result(), scores: detector.scoreTerms(SCORE_COLUMNS), standIn: detector.standIn() }),
     view: (req) => viewData(detector, model, req).data,
     // After a panic inside wasm the handle may stay borrowed and refuse: it is dropped with the page's reference.
     stop() { try { detector.free(); } catch { /* already unusable */ } },
@@ -457,7 +457,13 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       ui.angle.disabled = false;
       showScores(detail.scores);
       setState("done");
-      status(`Done in ${Math.round(performance.now() - j.started)} ms: ${window.fineposeResult.detections.length} detections.`);
+      const st = detail.standIn;
+      const standIn = st
+        ? ` The model's ${st.modelTriangles.toLocaleString()} triangles were rendered through a stand-in of ${st.triangles.toLocaleString()}` +
+          ` (simplified within ${(100 * st.errorRel).toFixed(2)} % of its size; silhouette IoU ≥ ${st.worstIou.toFixed(3)}).`
+        : "";
+      app.standIn = st ?? null;
+      status(`Done in ${Math.round(performance.now() - j.started)} ms: ${window.fineposeResult.detections.length} detections.${standIn}`);
     } else {
       j.session?.stop();
       if (state === "cancelled") { setState("idle"); status("Cancelled."); } else setState("error", detail);

@@ -58,7 +58,7 @@ function slice() {
     type: "progress", progress: p, stageTimes: session.stageTimes, candidates: detector.candidateCount(),
     sliceMs: now - t0, sliceStage, memoryBytes: memory.buffer.byteLength, work,
   });
-  if (p.finished) postMessage({ type: "done", result: detector.result(), scores: detector.scoreTerms(session.scoreColumns) });
+  if (p.finished) postMessage({ type: "done", result: detector.result(), scores: detector.scoreTerms(session.scoreColumns), standIn: detector.standIn() });
   else tick.port2.postMessage(0);
 }
 
