@@ -674,7 +674,25 @@ impl Refiner {
             return self.stop(Termination::NothingRendered);
         };
         let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
-        render.edge_map_into(&EdgeOptions::default(), &mut self.edges);
+        // Coarse to fine: the silhouette alone first (unambiguous), then creases and depth edges.
+        let silhouette_only = it < options.silhouette_iterations;
+        let silhouette_options = EdgeOptions {
+            creases: false,
+            depth: false,
+            ..EdgeOptions::default()
+        };
+        // The whole map is needed for the cost (or the screening's start counts); a silhouette-only
+        // iteration that needs neither computes just the silhouette.
+        let full_needed = !silhouette_only || self.quick.is_none() || it == 0;
+        let all_kinds = EdgeOptions::default();
+        render.edge_map_into(
+            if full_needed {
+                &all_kinds
+            } else {
+                &silhouette_options
+            },
+            &mut self.edges,
+        );
         if let Some(radii) = self.quick {
             if it == 0 {
                 self.start_counts = edges_coverage_counts(&self.edges, render.origin, photo, radii);
@@ -691,17 +709,12 @@ impl Refiner {
                 self.best = Some((cost, current));
             }
         }
-        // Coarse to fine: the silhouette alone first (unambiguous), then creases and depth edges.
-        let silhouette_only = it < options.silhouette_iterations;
-        if silhouette_only {
-            render.edge_map_into(
-                &EdgeOptions {
-                    creases: false,
-                    depth: false,
-                    ..EdgeOptions::default()
-                },
-                &mut self.edges,
-            );
+        if silhouette_only && full_needed {
+            // The silhouette flags do not depend on the other kinds (render::edges), so the
+            // silhouette-only map is the whole map's silhouette bits.
+            for v in &mut self.edges.data {
+                *v &= RenderedEdges::SILHOUETTE;
+            }
         }
         let edges = &self.edges;
         let pixels = edges.pixels();
