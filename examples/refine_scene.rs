@@ -66,6 +66,7 @@ fn main() {
             detections: vec![detection],
             timings_ms: Default::default(),
             focal_source: None,
+            stopped: false,
         };
         std::fs::write(
             format!("{prefix}_{tag}.json"),

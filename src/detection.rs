@@ -68,6 +68,9 @@ pub struct Detections {
     /// Where the focal length came from: `"given"`, `"exif"` or `"estimated"` (JSON
     /// `focal_source`, omitted when unknown).
     pub focal_source: Option<String>,
+    /// Whether the run was stopped before its end and these are the best verified so far
+    /// ([`crate::session::Session::stop`]; JSON `stopped: true`, omitted when false).
+    pub stopped: bool,
 }
 
 /// One detection.

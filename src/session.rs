@@ -1890,7 +1890,41 @@ impl Session {
             detections,
             timings_ms: Default::default(),
             focal_source,
+            stopped: false,
         });
+    }
+
+    /// The best verified detection so far (by the verification score), while the refinement runs
+    /// and after: what the page draws before the end.
+    pub fn best_so_far(&self) -> Option<&ScoredCandidate> {
+        self.kept
+            .iter()
+            .chain(&self.turn_refine)
+            .filter_map(|&i| self.scored.get(i))
+            .filter(|c| c.coverage.is_some())
+            .max_by(|a, b| {
+                a.coverage
+                    .unwrap_or(0.0)
+                    .total_cmp(&b.coverage.unwrap_or(0.0))
+            })
+    }
+
+    /// Ends the run now, keeping what is verified: the detections are those of the end
+    /// (the final NMS, the confidences) over the candidates verified so far, marked
+    /// [`Detections::stopped`]; after the end, the result as it is. `None` (and the session goes on)
+    /// while nothing is verified yet.
+    pub fn stop(&mut self) -> Option<&Detections> {
+        if self.result.is_none() {
+            self.best_so_far()?;
+            self.job = None;
+            self.refiner = None;
+            self.finish();
+            if let Some(r) = self.result.as_mut() {
+                r.stopped = true;
+            }
+            self.cursor = Cursor::Done;
+        }
+        self.result.as_ref()
     }
 
     /// The detections, once finished (timings are the caller's to fill in).

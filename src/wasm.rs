@@ -116,6 +116,8 @@ export interface Detections {
   /** Milliseconds per stage. */
   timings_ms: Record<string, number>;
   focal_source: FocalSource;
+  /** Present (true) when the run was stopped early: the best verified so far (`Detector.stop()`). */
+  stopped?: boolean;
 }
 
 /** `Detector.standIn()`: the simplified mesh the pipeline renders in place of a heavy model. */
@@ -920,6 +922,40 @@ impl Detector {
         let p = self.session.step(&mut clock).map_err(js_error)?;
         *self.timings.entry(stage.name().to_owned()).or_default() += now_ms() - start;
         to_js(&p)
+    }
+
+    /// Ends the run now and keeps what is verified ([`crate::session::Session::stop`]): the
+    /// detections JSON of [`Self::result`] with `stopped: true` over the candidates verified so
+    /// far; after the end, the result as it is; `undefined` (and the run can go on) while nothing
+    /// is verified yet.
+    pub fn stop(&mut self) -> Result<Option<String>, JsError> {
+        if self.session.stop().is_none() {
+            return Ok(None);
+        }
+        self.result()
+    }
+
+    /// The outline of the best verified detection so far (segments `[x0, y0, x1, y1, ...]`, working
+    /// pixels), while the refinement runs and after; empty before anything is verified.
+    #[wasm_bindgen(js_name = bestSoFarOutline)]
+    pub fn best_so_far_outline(&self, model: &Model) -> Vec<f32> {
+        let photo = self.session.photo();
+        let (w, h) = (photo.rgb.width(), photo.rgb.height());
+        let Some(c) = self.session.best_so_far() else {
+            return Vec::new();
+        };
+        let Ok(intrinsics) = crate::Intrinsics::new(c.proposal.focal_px, w, h) else {
+            return Vec::new();
+        };
+        outline_flat(
+            &model.mesh,
+            &model.edges,
+            &mut Renderer::new(),
+            &crate::Camera {
+                intrinsics,
+                pose: c.proposal.pose,
+            },
+        )
     }
 
     /// The detections JSON once finished (the native CLI's format, `Detections` in TypeScript, with

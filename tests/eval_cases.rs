@@ -100,6 +100,7 @@ fn a_quarter_turn_of_a_square_table_is_right_only_with_symmetry() {
             detections: vec![det],
             timings_ms: BTreeMap::new(),
             focal_source: None,
+            stopped: false,
         },
     }];
     let models = BTreeMap::from([("table.glb".to_owned(), model)]);
@@ -174,6 +175,7 @@ fn a_missing_detection_file_is_no_detections() {
             detections: vec![perfect],
             timings_ms: BTreeMap::new(),
             focal_source: None,
+            stopped: false,
         })
         .unwrap(),
     )

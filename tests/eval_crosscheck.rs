@@ -167,6 +167,7 @@ fn write_set(dir: &Path, rng: &mut Pcg32, names: &[String]) {
             detections,
             timings_ms: BTreeMap::new(),
             focal_source: None,
+            stopped: false,
         };
         std::fs::write(
             dir.join("det").join(format!("{i:04}.json")),

@@ -151,3 +151,75 @@ fn a_session_started_from_a_nearby_pose_returns_a_correct_pose() {
         "top detection from a nearby start: {before:.4} -> {after:.4}"
     );
 }
+
+#[test]
+fn stop_keeps_the_best_verified_so_far_and_before_that_changes_nothing() {
+    let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
+    let (w, h) = scene.image.dimensions();
+    let session = || {
+        let photo = Photo {
+            rgb: scene.image.clone(),
+            scale: 1.0,
+            original_width: w,
+            original_height: h,
+            exif_focal: None,
+        };
+        let options = SessionOptions {
+            model_name: "lack.glb".into(),
+            focal_px: Some(scene.object.focal_px),
+            ..SessionOptions::default()
+        };
+        Session::new(mesh.clone(), photo, options).expect("session")
+    };
+    let full = {
+        let mut s = session();
+        s.run(|_| {}).expect("finished").clone()
+    };
+    assert!(!full.stopped, "a run to the end is not stopped");
+    // Stop asked in every unit until something is verified: nothing changes before that.
+    let mut s = session();
+    let mut asked_before = 0;
+    let stopped = loop {
+        if let Some(r) = s.stop() {
+            break r.clone();
+        }
+        asked_before += 1;
+        let p = s.step(&mut Units(0)).expect("step");
+        assert!(!p.finished, "the run ended before Stop could keep anything");
+    };
+    assert!(
+        asked_before > 100,
+        "Stop answered before the refinement ({asked_before} units)"
+    );
+    assert!(
+        stopped.stopped && !stopped.detections.is_empty(),
+        "{stopped:?}"
+    );
+    assert!(s.progress().finished, "a stopped session is finished");
+    assert_eq!(s.result().map(|r| r.stopped), Some(true));
+    // Stopped at the first verified detection: it is one the full run also verified, with a
+    // calibrated confidence.
+    let top = &stopped.detections[0];
+    assert!(top.confidence.is_some_and(|c| (0.0..=1.0).contains(&c)));
+    assert!(
+        stopped.detections.len() <= full.detections.len(),
+        "{} stopped, {} in full",
+        stopped.detections.len(),
+        full.detections.len()
+    );
+    // Stop asked and refused in every unit does not change the answer.
+    let mut t = session();
+    loop {
+        let p = t.step(&mut Units(0)).expect("step");
+        if p.finished {
+            break;
+        }
+        if t.result().is_none() && t.best_so_far().is_none() {
+            assert!(t.stop().is_none());
+        }
+    }
+    assert_eq!(
+        write_detections(t.result().expect("finished")).expect("writable"),
+        write_detections(&full).expect("writable")
+    );
+}

@@ -40,6 +40,9 @@ export function pointColour(p) {
   return `hsl(${(p * 47) % 360} 90% 55%)`;
 }
 
+/** What the status line says after a Stop before anything was verified (the run goes on). */
+const UNVERIFIED = " (Stop: nothing is verified yet, so the run goes on; Cancel ends it.)";
+
 /** What a view request is refused with once its session is stopped (not an error: nothing to draw). */
 const STOPPED = Symbol("stopped");
 
@@ -75,6 +78,8 @@ function workerSession(on) {
   const session = {
     mode: "worker", ready, sliceMs: undefined,
     start(inputs) { worker.postMessage({ type: "start", ...inputs }); },
+    /** Stop keeping the best: the worker answers "done" (stopped) or "unverified". */
+    keep() { worker.postMessage({ type: "stop" }); },
     view(req) {
       if (stopped) return Promise.reject(STOPPED);
       const id = ++nextId;
@@ -102,6 +107,11 @@ function mainSession(fp, model, photo, options) {
     step: (budgetMs) => detector.step(budgetMs),
     candidates: () => detector.candidateCount(),
     result: () => ({ result: detector.result(), scores: detector.scoreTerms(SCORE_COLUMNS), standIn: detector.standIn() }),
+    /** Stop keeping the best: the result (stopped), or null while nothing is verified. */
+    keep() {
+      const result = detector.stop();
+      return result === undefined ? null : { result, scores: detector.scoreTerms(SCORE_COLUMNS), standIn: detector.standIn() };
+    },
     view: (req) => viewData(detector, model, req).data,
     // After a panic inside wasm the handle may stay borrowed and refuse: it is dropped with the page's reference.
     stop() { try { detector.free(); } catch { /* already unusable */ } },
@@ -110,7 +120,7 @@ function mainSession(fp, model, photo, options) {
 
 export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw, useWorker = true }) {
   const ui = {
-    run: $("run"), cancel: $("cancel"), view: $("stage-view"), bars: $("stage-bars"),
+    run: $("run"), cancel: $("cancel"), stop: $("stop"), view: $("stage-view"), bars: $("stage-bars"),
     results: $("results"), exportJson: $("export-json"), exportPng: $("export-png"), useFocal: $("use-focal"),
     angle: $("novel-angle"), angleOut: $("novel-angle-out"), scores: $("score-breakdown"), scoreTable: $("score-table"),
     lbpLegend: $("lbp-legend"), lbpSwatches: $("lbp-swatches"),
@@ -429,7 +439,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   function drawProgress(j) {
     const { progress: p, stageTimes, candidates, work } = j.latest;
     showProgress(p, stageTimes);
-    status(`${p.stage}: ${p.done} / ${p.total} — ${candidates} candidates`);
+    status(`${p.stage}: ${p.done} / ${p.total} — ${candidates} candidates${j.note ?? ""}`);
     const now = performance.now();
     const view = ui.view.value;
     const every = Math.max(VIEW_REDRAW_MS, work?.views ? work.viewMs / work.views / VIEW_SHARE : 0);
@@ -448,7 +458,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     job = null;
     cancelAnimationFrame(j.frame);
     ui.run.disabled = false;
-    ui.cancel.disabled = true;
+    ui.cancel.disabled = ui.stop.disabled = true;
     if (state === "done") {
       lastResult = { session: j.session, json: detail.result };
       window.fineposeResult = showResults(detail.result);
@@ -463,7 +473,11 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
           ` (simplified within ${(100 * st.errorRel).toFixed(2)} % of its size; silhouette IoU ≥ ${st.worstIou.toFixed(3)}).`
         : "";
       app.standIn = st ?? null;
-      status(`Done in ${Math.round(performance.now() - j.started)} ms: ${window.fineposeResult.detections.length} detections.${standIn}`);
+      const n = window.fineposeResult.detections.length;
+      const ms = Math.round(performance.now() - j.started);
+      status(window.fineposeResult.stopped
+        ? `Stopped after ${ms} ms: kept the best ${n} detections verified so far.${standIn}`
+        : `Done in ${ms} ms: ${n} detections.${standIn}`);
     } else {
       j.session?.stop();
       if (state === "cancelled") { setState("idle"); status("Cancelled."); } else setState("error", detail);
@@ -529,6 +543,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
           });
         }),
         done: mine((m) => finish("done", m)),
+        unverified: mine(() => { j.note = UNVERIFIED; status(UNVERIFIED); }),
         error: mine((m) => finish("error", `${m.during === "start" ? "Cannot start" : "Detection failed"}: ${m.message}`)),
         failure: mine((message) => finish("error", `Detection failed: ${message}`)),
       });
@@ -572,13 +587,28 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     const options = { focal, seed: 1, initial };
     job = { session: null, started: performance.now(), latest: null, frame: 0, lastDraw: 0, lastDrawnStage: "", viewPending: false };
     ui.run.disabled = true;
-    ui.cancel.disabled = false;
+    ui.cancel.disabled = ui.stop.disabled = false;
     if (ui.view.value === "pose") ui.view.value = "candidates";
     setState("running");
     if (useWorker && !workersFailed && typeof Worker === "function") {
       startInWorker(job, options, { model: app.modelBytes, modelName: app.modelName, photo: app.photoBytes });
     } else startOnMain(job, options);
     drawView();
+  }
+
+  /** Stop: ends the run keeping the best detections verified so far; before any, says so. */
+  function stopKeeping() {
+    const j = job;
+    if (!j?.session) return;
+    if (j.session.mode === "worker") { j.session.keep(); return; }
+    let kept;
+    try {
+      kept = j.session.keep();
+    } catch (e) {
+      finish("error", `Detection failed: ${e.message ?? e}`);
+      return;
+    }
+    if (kept) finish("done", kept); else { j.note = UNVERIFIED; status(UNVERIFIED); }
   }
 
   function download(name, blob) {
@@ -591,6 +621,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
 
   ui.run.addEventListener("click", () => start());
   ui.cancel.addEventListener("click", () => finish("cancelled"));
+  ui.stop.addEventListener("click", stopKeeping);
   ui.view.addEventListener("change", drawView);
   // "[" and "]" step through the stage views (not while typing in a field; in label mode they
   // select pairs, label.js).

@@ -48,6 +48,7 @@ export function viewData(d, model, req) {
     case "result": {
       // Outlines as [k, x0, y0, x1, y1 (k times), k, ...], best first: the reported best detection
       // once finished (result), the best-scored candidates so far while running.
+      // While running, the best verified detection so far (once there is one) comes first.
       const best = view === "result" ? d.detectionOutline(model, 0) : null;
       let flat;
       if (best) {
@@ -55,7 +56,14 @@ export function viewData(d, model, req) {
         flat[0] = best.length / 4;
         flat.set(best, 1);
       } else {
-        flat = d.candidateOutlines(model, view === "result" ? 1 : req.candidates);
+        const rest = d.candidateOutlines(model, view === "result" ? 1 : req.candidates);
+        const verified = view === "result" ? new Float32Array(0) : d.bestSoFarOutline(model);
+        if (verified.length) {
+          flat = new Float32Array(1 + verified.length + rest.length);
+          flat[0] = verified.length / 4;
+          flat.set(verified, 1);
+          flat.set(rest, 1 + verified.length);
+        } else flat = rest;
       }
       return { data: { outlines: flat }, transfer: [flat.buffer] };
     }

@@ -6,10 +6,12 @@
 // a new run) by terminating the worker, which releases all of its memory.
 //
 // Page → worker: {type: "start", model, modelName, photo, options, scoreColumns} (model and photo the
-//   files' bytes; options the Detector's), {type: "view", id, req} (session-views.js).
+//   files' bytes; options the Detector's), {type: "view", id, req} (session-views.js), {type: "stop"}
+//   (end now, keeping the best verified detections).
 // Worker → page: {type: "ready", sliceMs}, {type: "fatal", message} (no wasm: the page falls back to the main
 //   thread), {type: "progress", progress, stageTimes, candidates, sliceMs, sliceStage, memoryBytes},
-//   {type: "done", result, scores}, {type: "error", during: "start" | "step", message},
+//   {type: "done", result, scores, standIn}, {type: "unverified"} (a Stop before anything was verified),
+//   {type: "error", during: "start" | "step", message},
 //   {type: "reply", id, data} or {type: "reply", id, error}.
 import init, * as fp from "../pkg/finepose.js";
 import { viewData } from "./session-views.js";
@@ -34,7 +36,7 @@ const tick = new MessageChannel();
 tick.port1.onmessage = slice;
 
 function slice() {
-  if (!session) return;
+  if (!session || session.ended) return;
   const { detector } = session;
   const t0 = performance.now();
   const sliceStage = session.lastStage;
@@ -58,7 +60,10 @@ function slice() {
     type: "progress", progress: p, stageTimes: session.stageTimes, candidates: detector.candidateCount(),
     sliceMs: now - t0, sliceStage, memoryBytes: memory.buffer.byteLength, work,
   });
-  if (p.finished) postMessage({ type: "done", result: detector.result(), scores: detector.scoreTerms(session.scoreColumns), standIn: detector.standIn() });
+  if (p.finished) {
+    session.ended = true;
+    postMessage({ type: "done", result: detector.result(), scores: detector.scoreTerms(session.scoreColumns), standIn: detector.standIn() });
+  }
   else tick.port2.postMessage(0);
 }
 
@@ -81,7 +86,26 @@ self.onmessage = async ({ data: m }) => {
   if (!memory) return; // "fatal" was posted; the page does not use this worker
   if (m.type === "start") start(m);
   else if (m.type === "view") answer(m);
+  else if (m.type === "stop") stopKeeping();
 };
+
+/** Stop: ends the run keeping the best verified detections ("done", `stopped` in the result), or
+ * says there are none yet ("unverified"; the run goes on). */
+function stopKeeping() {
+  if (!session || session.ended) return;
+  const { detector } = session;
+  let result;
+  try {
+    result = detector.stop();
+  } catch (e) {
+    session = null;
+    postMessage({ type: "error", during: "step", message: String(e?.message ?? e) });
+    return;
+  }
+  if (result === undefined) { postMessage({ type: "unverified" }); return; }
+  session.ended = true;
+  postMessage({ type: "done", result, scores: detector.scoreTerms(session.scoreColumns), standIn: detector.standIn() });
+}
 
 function start(m) {
   const t0 = performance.now();

@@ -138,6 +138,8 @@ struct RawDetections {
     timings_ms: BTreeMap<String, Real>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     focal_source: Option<String>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    stopped: bool,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -278,6 +280,7 @@ pub fn read_detections(bytes: &[u8], file_name: &str) -> Result<Detections, Eval
         detections,
         timings_ms: raw.timings_ms,
         focal_source: raw.focal_source,
+        stopped: raw.stopped,
     })
 }
 
@@ -394,6 +397,7 @@ pub fn write_detections(det: &Detections) -> Result<String, EvalError> {
         detections,
         timings_ms: det.timings_ms.clone(),
         focal_source: det.focal_source.clone(),
+        stopped: det.stopped,
     };
     serde_json::to_string_pretty(&raw).map_err(|e| unwritable("detection", 0, e.to_string()))
 }
@@ -481,9 +485,16 @@ mod tests {
             }],
             timings_ms: timings,
             focal_source: Some("exif".into()),
+            stopped: true,
         };
         let back = read_detections(write_detections(&d).unwrap().as_bytes(), "d.json").unwrap();
         assert_eq!(back.timings_ms, d.timings_ms);
+        assert!(back.stopped, "a stopped run reads back stopped");
+        assert!(
+            !read_detections(br#"{"detections": []}"#, "e.json")
+                .unwrap()
+                .stopped
+        );
         assert!(
             (back.detections[0].pose.rotation - pose.rotation)
                 .abs()
@@ -559,6 +570,7 @@ mod tests {
                 }],
                 timings_ms: BTreeMap::new(),
                 focal_source: None,
+                stopped: false,
             };
             f(&mut d);
             write_detections(&d)

@@ -383,6 +383,32 @@ try {
   await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
   const again = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult }));
   t.ok(again.state === "done" && JSON.stringify(again.result.detections) === JSON.stringify(d), "a second run gives the same detections");
+  // Stop: before anything is verified the run goes on (and says so); once the refinement has
+  // verified a detection, Stop ends the run at once with the best so far, marked stopped.
+  await page.click("#run");
+  await page.waitForFunction(() => document.body.dataset.state === "running" && (window.fineposeSteps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
+  await page.click("#stop");
+  await page.waitForFunction(() => /nothing is verified yet/.test(document.getElementById("status").textContent), null, { timeout: 10000 });
+  const early = await page.evaluate(() => document.body.dataset.state);
+  t.ok(early === "running", "Stop before anything is verified leaves the run going", early);
+  await page.waitForFunction(() => /^refinement:/.test(document.getElementById("status").textContent), null, { timeout: 120000, polling: 20 });
+  const stopped = await page.evaluate(() => new Promise((resolve) => {
+    const t0 = performance.now();
+    const press = () => {
+      if (document.body.dataset.state !== "running") {
+        resolve({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent, ms: performance.now() - t0 });
+        return;
+      }
+      document.getElementById("stop").click();
+      setTimeout(press, 100);
+    };
+    press();
+  }));
+  console.log(`  info Stop in the refinement: ${stopped.ms.toFixed(0)} ms to ${stopped.state}; ${stopped.status}`);
+  t.ok(stopped.state === "done" && stopped.result?.stopped === true && stopped.result.detections.length > 0,
+    "Stop in the refinement ends the run with the best verified detections, marked stopped", JSON.stringify({ state: stopped.state, stopped: stopped.result?.stopped, n: stopped.result?.detections?.length }));
+  t.ok(/^Stopped after/.test(stopped.status), "... and the page says so", stopped.status);
+  t.ok(JSON.stringify(again.result.stopped) === undefined, "a run to the end is not marked stopped");
   t.ok(errors.length === 0, "no console errors", errors.join(" | "));
 
   // The fallback: without Workers, the session runs on the main thread, a slice per animation frame,

@@ -92,6 +92,7 @@ pub fn detect_one(
         detections: Vec::new(),
         timings_ms: BTreeMap::new(),
         focal_source: None,
+        stopped: false,
     };
     let focal = match &a.focal_from_gt {
         Some(dir) => {
