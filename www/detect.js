@@ -476,7 +476,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       const n = window.fineposeResult.detections.length;
       const ms = Math.round(performance.now() - j.started);
       status(window.fineposeResult.stopped
-        ? `Stopped after ${ms} ms: kept the best ${n} detections verified so far.${standIn}`
+        ? `Stopped after ${ms} ms: kept the best ${n === 1 ? "detection" : `${n} detections`} verified so far.${standIn}`
         : `Done in ${ms} ms: ${n} detections.${standIn}`);
     } else {
       j.session?.stop();
