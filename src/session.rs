@@ -112,7 +112,10 @@ pub struct SessionOptions {
     /// RANSAC samples per seed group. Default: 150.
     pub iterations_per_seed: usize,
     /// Candidates (best by inliers, then D) that are screened ([`SessionOptions::full_top`]).
-    /// Default: 192 (session 6, with three refinement starts, on 90 validation scenes with f known:
+    /// Default: 128 (session 15, `scripts/bench/curve.sh`, f known, RANSAC seeds 1 / 2: own
+    /// validation batches clean, 1, 2 56 / 56 correct tops of 72 with 192, 58 / 57 with 128, 58 /
+    /// 54 with 96; path-traced validation 19 / 22 of 30 with each; median time per image 0.85× and
+    /// 0.80× of 192's on the two domains. Before: 192, from session 6, with three refinement starts, on 90 validation scenes with f known:
     /// 39 correct tops with 96, 43 with 192, 44 with 320; scoring 535 → 714 ms per image; before the
     /// screening cascade, when all of them got G(P): sym AP@0.1 0.40 / 0.56 with 64, 0.51 / 0.67 with
     /// 96, 0.43 / 0.61 with 160 on 36 scenes).
@@ -170,7 +173,7 @@ impl Default for SessionOptions {
             seed: 1,
             candidates_per_seed: 40,
             iterations_per_seed: 150,
-            score_top: 192,
+            score_top: 128,
             full_top: 32,
             screen_iterations: SCREEN_ITERATIONS,
             refine_top: 16,
