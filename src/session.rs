@@ -561,10 +561,12 @@ pub struct Session {
     /// NMS, what [`Session::mesh`] returns.
     mesh: Mesh,
     /// What the pipeline renders: the model, or for a heavy model its checked stand-in
-    /// ([`crate::render::stand_in`], chosen in the model stage).
+    /// ([`crate::render::stand_in`], chosen in the model stage) through the detectors, the
+    /// candidates, the screening and the scoring; the model itself from the refinement on, so that
+    /// the reported poses and scores are the model's.
     rendered: Mesh,
-    /// How the stand-in compares with the model, when there is one.
-    stand_in: Option<StandInCheck>,
+    /// How the stand-in compares with the model and its triangles, when there is one.
+    stand_in: Option<(StandInCheck, usize)>,
     photo: Photo,
     options: SessionOptions,
     cursor: Cursor,
@@ -923,6 +925,11 @@ impl Session {
             }
             Cursor::Nms => {
                 self.kept = self.suppress();
+                // The refinement and the verification work on the model itself: the stand-in
+                // only chooses which candidates get there.
+                if self.stand_in.is_some() {
+                    self.rendered = self.mesh.clone();
+                }
                 Cursor::Refinement(0)
             }
             Cursor::Refinement(i) => {
@@ -1143,8 +1150,8 @@ impl Session {
         self.points = interest_points(&self.mesh, &edges, &InterestOptions::default());
         self.clusters = viewpoint_clusters(&self.mesh, &ViewpointOptions::default());
         if let Some((lighter, check)) = stand_in(&self.mesh) {
+            self.stand_in = Some((check, lighter.triangles().len()));
             self.rendered = lighter;
-            self.stand_in = Some(check);
         }
         let lda = LdaOptions::default();
         self.solver = Some(
@@ -2064,13 +2071,11 @@ impl Session {
     pub fn mesh(&self) -> &Mesh {
         &self.mesh
     }
-    /// What the pipeline renders in place of a heavy model, once the model stage has run: its
-    /// triangles and how it compares with the model ([`crate::render::stand_in`]); `None` for a model
-    /// rendered as it is.
+    /// What the pipeline renders in place of a heavy model up to the refinement, once the model
+    /// stage has run: its triangles and how it compares with the model
+    /// ([`crate::render::stand_in`]); `None` for a model rendered as it is.
     pub fn stand_in(&self) -> Option<(usize, &StandInCheck)> {
-        self.stand_in
-            .as_ref()
-            .map(|c| (self.rendered.triangles().len(), c))
+        self.stand_in.as_ref().map(|(c, n)| (*n, c))
     }
     /// The working photo.
     pub fn photo(&self) -> &Photo {
