@@ -23,6 +23,28 @@ try {
 }
 t.ok(failed, "a bad model is an error with a message and exit code 1");
 
+// --help, a misspelt option, a malformed number; --time-limit keeps the best verified so far.
+const cli = (...argv) => {
+  try {
+    return { status: 0, stdout: execFileSync("node", [join(ROOT, "www/cli.mjs"), ...argv], { encoding: "utf8", stdio: ["ignore", "pipe", "pipe"] }) };
+  } catch (e) {
+    return { status: e.status, stdout: String(e.stdout), stderr: String(e.stderr) };
+  }
+};
+const help = cli("--help");
+t.ok(help.status === 0 && /Usage: node www\/cli\.mjs/.test(help.stdout) && /--time-limit/.test(help.stdout), "--help prints the usage and every option", help.stdout.slice(0, 80));
+const typo = cli("--model", model, "--image", image, "--focl", focal);
+t.ok(typo.status === 1 && /--focl/.test(typo.stderr), "a misspelt option is an error naming it", typo.stderr);
+const badSeed = cli("--model", model, "--image", image, "--seed", "one");
+t.ok(badSeed.status === 1 && /--seed must be an integer/.test(badSeed.stderr), "a malformed number is an error saying what is wanted", badSeed.stderr);
+const early = cli("--model", model, "--image", image, "--focal", focal, "--time-limit", "0.001");
+const earlyJson = early.status === 0 ? JSON.parse(early.stdout) : null;
+t.ok(earlyJson?.stopped === true && earlyJson.detections.length > 0 && earlyJson.detections.length <= wasm.detections.length,
+  "--time-limit stops at the first verified detections, marked stopped", JSON.stringify({ status: early.status, stopped: earlyJson?.stopped, n: earlyJson?.detections?.length }));
+t.ok(wasm.stopped === undefined, "a run to its end is not marked stopped");
+const nativeEarly = JSON.parse(execFileSync(join(ROOT, "target/release/finepose"), ["detect", "--model", model, "--image", image, "--focal", focal, "--time-limit", "0"], { encoding: "utf8", stdio: ["ignore", "pipe", "ignore"] }));
+t.ok(nativeEarly.stopped === true && nativeEarly.detections.length > 0, "finepose detect --time-limit does the same natively", JSON.stringify({ stopped: nativeEarly.stopped, n: nativeEarly.detections.length }));
+
 // A photo whose Exif states a 35 mm equivalent focal length: both entry points use it, in original
 // pixels (f = 35 mm · diagonal / 43.27 mm), and say so.
 const photoPath = join(ROOT, "tests/data/fetched/photos/val/home.jpg");

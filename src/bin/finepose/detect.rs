@@ -3,7 +3,7 @@
 
 use finepose::eval::contract::{Detections, write_detections};
 use finepose::image::decode::{DecodeLimits, decode_image};
-use finepose::session::{Session, SessionOptions, Stage};
+use finepose::session::{Session, SessionOptions, Stage, Units};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -76,6 +76,10 @@ pub struct DetectArgs {
     /// Process only the i-th of n deterministic slices of --images (e.g. 2/8), for fanning out.
     #[arg(long)]
     shard: Option<String>,
+    /// Stop each model's run after this many seconds, keeping the best detections verified so far
+    /// (the JSON then says "stopped": true; before anything is verified the run goes on)
+    #[arg(long)]
+    time_limit: Option<f64>,
 }
 
 /// One photo, every model: detections sorted best first, with per-stage timings.
@@ -140,14 +144,26 @@ pub fn detect_one(
         let mut timings: BTreeMap<Stage, f64> = BTreeMap::new();
         let mut t = Instant::now();
         let mut stage = session.stage();
+        let started = Instant::now();
+        let limit = a.time_limit.filter(|s| s.is_finite() && *s >= 0.0);
+        loop {
+            let p = session
+                .step(&mut Units(0))
+                .map_err(|e| format!("{}: {e}", image.display()))?;
+            let now = Instant::now();
+            *timings.entry(stage).or_default() += (now - t).as_secs_f64() * 1e3;
+            t = now;
+            stage = if p.finished { Stage::Done } else { p.stage };
+            if p.finished
+                || limit.is_some_and(|s| started.elapsed().as_secs_f64() >= s)
+                    && session.stop().is_some()
+            {
+                break;
+            }
+        }
         let result = session
-            .run(|p| {
-                let now = Instant::now();
-                *timings.entry(stage).or_default() += (now - t).as_secs_f64() * 1e3;
-                t = now;
-                stage = if p.finished { Stage::Done } else { p.stage };
-            })
-            .map_err(|e| format!("{}: {e}", image.display()))?
+            .result()
+            .ok_or_else(|| format!("{}: the run ended without a result", image.display()))?
             .clone();
         if let Some((triangles, check)) = session.stand_in() {
             eprintln!(
@@ -165,6 +181,7 @@ pub fn detect_one(
             );
         }
         all.detections.extend(result.detections.iter().cloned());
+        all.stopped |= result.stopped;
         for (s, ms) in timings {
             let key = if models.len() > 1 {
                 format!("{} ({name})", s.name())
