@@ -310,7 +310,11 @@ pub fn run(a: DetectArgs) -> Result<(), String> {
             Ok(det) => {
                 let target = out.join(json_name(p));
                 let tmp = target.with_extension("json.partial");
-                if let Err(e) = write_detections(&det).map_err(std::io::Error::other).and_then(|j| std::fs::write(&tmp, j)).and_then(|_| std::fs::rename(&tmp, &target)) {
+                if let Err(e) = write_detections(&det)
+                    .map_err(std::io::Error::other)
+                    .and_then(|j| std::fs::write(&tmp, j))
+                    .and_then(|_| std::fs::rename(&tmp, &target))
+                {
                     eprintln!("\nfinepose: cannot write {}: {e}", target.display());
                     failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 }
@@ -323,9 +327,13 @@ pub fn run(a: DetectArgs) -> Result<(), String> {
         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         let el = start.elapsed().as_secs_f64();
         let eta = el / n as f64 * (todo.len() - n) as f64;
-        eprint!("\rdetect: {n}/{} images ({skipped} already done), {:.1} s/image, about {eta:.0} s left   ", todo.len(), el / n as f64);
+        crate::progress(format_args!(
+            "detect: {n}/{} images ({skipped} already done), {:.1} s/image, about {eta:.0} s left",
+            todo.len(),
+            el / n as f64
+        ));
     });
-    eprintln!();
+    crate::progress_done();
     let f = failed.into_inner();
     if f > 0 {
         Err(format!(

@@ -78,6 +78,25 @@ enum Command {
     Version,
 }
 
+/// A progress line on stderr: rewritten in place (`\r`) on a terminal, one line each otherwise, so
+/// that a log file gets readable lines instead of carriage returns.
+pub fn progress(line: std::fmt::Arguments) {
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        eprint!("\r{line}   ");
+    } else {
+        eprintln!("{line}");
+    }
+}
+
+/// Ends a run of [`progress`] lines (the newline a terminal's rewritten line still needs).
+pub fn progress_done() {
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        eprintln!();
+    }
+}
+
 /// Loads a .glb or .gltf file; external buffers are read from files next to it.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn load_mesh(path: &Path) -> Result<finepose::Mesh, String> {

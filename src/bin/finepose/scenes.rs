@@ -165,9 +165,9 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
             sheet_tiles.push(tile);
         }
         summary.push(serde_json::json!({"image": format!("{stem}.png"), "model": o.model, "visible_fraction": o.visible_fraction, "notes": scene.notes}));
-        eprint!("\rscenes: {}/{}", i - a.first + 1, a.count);
+        crate::progress(format_args!("scenes: {}/{}", i - a.first + 1, a.count));
     }
-    eprintln!();
+    crate::progress_done();
     if let Some(path) = &a.sheet {
         write_sheet(&sheet_tiles, path)?;
     }

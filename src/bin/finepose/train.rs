@@ -39,9 +39,13 @@ pub fn run(what: TrainWhat) -> Result<(), String> {
                 let gray = finepose::image::gray::rgb_to_gray(rgb).map_err(|e| e.to_string())?;
                 let p = finepose::detect::photo_pyramid(&gray).map_err(|e| e.to_string())?;
                 acc.add(&p);
-                eprint!("\rbackground: {}/{} photos", i + 1, images.len());
+                crate::progress(format_args!(
+                    "background: {}/{} photos",
+                    i + 1,
+                    images.len()
+                ));
             }
-            eprintln!();
+            crate::progress_done();
             let stats = acc.finish().map_err(|e| e.to_string())?;
             let bytes = stats.to_bytes();
             std::fs::write(&out, &bytes)

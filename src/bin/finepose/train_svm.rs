@@ -98,9 +98,13 @@ fn load_scenes(
             },
             model: o.model.clone(),
         });
-        eprint!("\rphoto features: {} ({})", out.len(), dir.display());
+        crate::progress(format_args!(
+            "photo features: {} ({})",
+            out.len(),
+            dir.display()
+        ));
     }
-    eprintln!();
+    crate::progress_done();
     Ok(out)
 }
 
@@ -298,9 +302,9 @@ fn rows_of(
             }
         }
         out.push(rows);
-        eprint!("\rfeatures: scene {}/{}", i + 1, scenes.len());
+        crate::progress(format_args!("features: scene {}/{}", i + 1, scenes.len()));
     }
-    eprintln!();
+    crate::progress_done();
     Ok(out)
 }
 
@@ -540,8 +544,8 @@ fn refine_study(
                 &s.truth.pose,
             ));
         }
-        eprint!("\rrefine: scene {}/{}", i + 1, scenes.len());
+        crate::progress(format_args!("refine: scene {}/{}", i + 1, scenes.len()));
     }
-    eprintln!();
+    crate::progress_done();
     Ok((before, after, total_ms / total_it.max(1) as f64, kept))
 }
