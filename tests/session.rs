@@ -4,20 +4,12 @@
 #![cfg(not(target_arch = "wasm32"))] // native tests (files, processes); tests/wasm.rs runs in Node
 
 use finepose::eval::contract::{read_detections, write_detections};
-use finepose::eval::scenes::fixture::catalog_scene;
-use finepose::image::decode::Photo;
+use finepose::eval::scenes::fixture::{catalog_scene, scene_photo};
 use finepose::session::{Session, SessionOptions, Stage, Units};
 
 fn run(known_focal: bool) -> (String, Vec<Stage>) {
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
-    let (w, h) = scene.image.dimensions();
-    let photo = Photo {
-        rgb: scene.image.clone(),
-        scale: 1.0,
-        original_width: w,
-        original_height: h,
-        exif_focal: None,
-    };
+    let photo = scene_photo(&scene);
     let options = SessionOptions {
         model_name: "lack.glb".into(),
         focal_px: known_focal.then_some(scene.object.focal_px),
@@ -106,14 +98,7 @@ fn unknown_focal_runs_and_reports_a_focal_length() {
 fn a_session_started_from_a_nearby_pose_returns_a_correct_pose() {
     // The labelling tool's "refine with the detector": a start 2° and 3 cm off the truth.
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
-    let (w, h) = scene.image.dimensions();
-    let photo = Photo {
-        rgb: scene.image.clone(),
-        scale: 1.0,
-        original_width: w,
-        original_height: h,
-        exif_focal: None,
-    };
+    let photo = scene_photo(&scene);
     let truth = scene.object.pose;
     let nudge = finepose::geometry::exp_so3(&finepose::geometry::Vector3::new(0.02, -0.025, 0.01));
     let start = finepose::ModelToCamera {
@@ -155,15 +140,8 @@ fn a_session_started_from_a_nearby_pose_returns_a_correct_pose() {
 #[test]
 fn stop_keeps_the_best_verified_so_far_and_before_that_changes_nothing() {
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
-    let (w, h) = scene.image.dimensions();
     let session = || {
-        let photo = Photo {
-            rgb: scene.image.clone(),
-            scale: 1.0,
-            original_width: w,
-            original_height: h,
-            exif_focal: None,
-        };
+        let photo = scene_photo(&scene);
         let options = SessionOptions {
             model_name: "lack.glb".into(),
             focal_px: Some(scene.object.focal_px),

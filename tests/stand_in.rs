@@ -2,10 +2,9 @@
 //! split into 64 (5 888 triangles, the look unchanged) on the golden session's scene.
 #![cfg(not(target_arch = "wasm32"))]
 
-use finepose::eval::scenes::fixture::catalog_scene;
+use finepose::eval::scenes::fixture::{catalog_scene, scene_photo};
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::geometry::Point3;
-use finepose::image::decode::Photo;
 use finepose::model::mesh::Mesh;
 use finepose::session::{Session, SessionOptions};
 
@@ -38,15 +37,8 @@ fn a_subdivided_model_is_rendered_through_a_stand_in_and_found_at_the_same_pose(
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
     let heavy = subdivided(&mesh, 3);
     assert_eq!(heavy.triangles().len(), 64 * mesh.triangles().len());
-    let (w, h) = scene.image.dimensions();
     let run = |m: Mesh| {
-        let photo = Photo {
-            rgb: scene.image.clone(),
-            scale: 1.0,
-            original_width: w,
-            original_height: h,
-            exif_focal: None,
-        };
+        let photo = scene_photo(&scene);
         let options = SessionOptions {
             model_name: "lack.glb".into(),
             focal_px: Some(scene.object.focal_px),

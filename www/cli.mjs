@@ -53,7 +53,7 @@ try {
   const focal = number("focal", a.focal, { min: 1e-9 });
   const seed = number("seed", a.seed, { integer: true }) ?? 1;
   const top = number("top", a.top, { integer: true, min: 1 });
-  const limitMs = number("time-limit", a["time-limit"]) === undefined ? Infinity : 1000 * Number(a["time-limit"]);
+  const limitMs = 1000 * (number("time-limit", a["time-limit"]) ?? Infinity);
   const here = dirname(fileURLToPath(import.meta.url));
   initSync({ module: readFileSync(join(here, "..", "pkg", "finepose_bg.wasm")) });
   const model = Model.fromBytes(readFileSync(a.model), basename(a.model));

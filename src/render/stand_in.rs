@@ -58,6 +58,9 @@ pub fn stand_in(mesh: &Mesh) -> Option<(Mesh, StandInCheck)> {
         .filter_map(|(level, reg)| Some((simplify(mesh, level, reg).ok()?, level, reg)))
         .filter(|(s, _, _)| 3 * s.triangles().len() <= 2 * n)
         .collect();
+    if tries.is_empty() {
+        return None;
+    }
     tries.sort_by_key(|(s, _, _)| s.triangles().len());
     let mut looks = Looks::of(mesh);
     tries.into_iter().find_map(|(s, level, regularized)| {

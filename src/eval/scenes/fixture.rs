@@ -21,6 +21,18 @@ pub fn synthetic_backgrounds() -> Vec<image::RgbImage> {
         .collect()
 }
 
+/// `scene`'s picture as a session's photo: the working size is the original, no Exif.
+pub fn scene_photo(scene: &Scene) -> crate::image::decode::Photo {
+    let (w, h) = scene.image.dimensions();
+    crate::image::decode::Photo {
+        rgb: scene.image.clone(),
+        scale: 1.0,
+        original_width: w,
+        original_height: h,
+        exif_focal: None,
+    }
+}
+
 /// Clean scene `index` of catalog model `name` (no blur, noise, JPEG or occluder), or `None` when
 /// the model is not in the catalog.
 pub fn catalog_scene(
