@@ -131,11 +131,18 @@ pub struct SessionOptions {
     /// screened out before it could be refined. 0: the candidates as RANSAC gave them. Default:
     /// [`SCREEN_ITERATIONS`].
     pub screen_iterations: u32,
+    /// Of the screening's refinement iterations, those after the first that render at half
+    /// resolution ([`RefineOptions::coarse_iterations`]; the evidence the screening measures, at
+    /// the start and the end, stays at full resolution). Default: 0.
+    pub screen_coarse: u32,
     /// Candidates refined on the global alignment after NMS; only refined candidates are
     /// reported. Default: 16.
     pub refine_top: usize,
     /// Refinement iterations per candidate and start. Default: 10.
     pub refine_iterations: u32,
+    /// Of those, the iterations after the first that render at half resolution
+    /// ([`RefineOptions::coarse_iterations`]). Default: 0.
+    pub refine_coarse: u32,
     /// Starts refined per candidate, of [`REFINE_DEPTH_STARTS`] (1: the candidate only). The
     /// refined pose with the best oriented edge coverage at 1.5 px is kept. Default: 3.
     pub refine_starts: usize,
@@ -176,8 +183,10 @@ impl Default for SessionOptions {
             score_top: 128,
             full_top: 32,
             screen_iterations: SCREEN_ITERATIONS,
+            screen_coarse: 0,
             refine_top: 16,
             refine_iterations: 10,
+            refine_coarse: 0,
             refine_starts: 3,
             refine_starts_top: 8,
             turn_parents: 2,
@@ -601,9 +610,9 @@ pub struct Session {
     screen: Vec<([f64; 5], [f64; CONTRAST_DIM])>,
     /// How many candidates the screening measured.
     screened: usize,
-    /// The screened candidate whose refined end is measured and whose start's contrast is not
-    /// yet ([`Session::screen_unit`]'s second unit): the end, its evidence, the start's coverages.
-    screen_pending: Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]), [f64; 5])>,
+    /// The outline contrast of the start of the screening's refinement in progress, from its
+    /// first iteration's render ([`Session::screen_pose`]).
+    screen_start_contrast: Option<[f64; CONTRAST_DIM]>,
     /// The screening's refinement in progress (one iteration per unit).
     screener: Option<Refiner>,
     scored: Vec<ScoredCandidate>,
@@ -690,7 +699,7 @@ impl Session {
             raw: Vec::new(),
             screen: Vec::new(),
             screened: 0,
-            screen_pending: None,
+            screen_start_contrast: None,
             screener: None,
             scored: Vec::new(),
             kept: Vec::new(),
@@ -1362,11 +1371,11 @@ impl Session {
 
     /// Screens `raw[i]`: [`SessionOptions::screen_iterations`] of refinement ([`quick_refine`](crate::score::refine::quick_refine)),
     /// the refined pose replacing the candidate when it is admissible and screens better, and the
-    /// coverages and outline contrast of the pose kept (the end's contrast from the render that
-    /// measured its coverage, the start's from one more). A unit per refinement iteration (the
-    /// last also renders the end for its evidence), then, when the end is a new pose, one for the
-    /// start's contrast and the choice: no unit holds more than two renders (the whole refinement
-    /// in one unit took up to 58 ms in wasm); `None` until the last. A given start (always kept)
+    /// coverages and outline contrast of the pose kept (the end's from the render that measured its
+    /// coverage, the start's from the first iteration's). A unit per refinement iteration, the
+    /// last also rendering the end for its evidence and making the choice: no unit holds more than
+    /// two renders (the whole refinement in one unit took up to 58 ms in wasm); `None` until the
+    /// last. A given start (always kept)
     /// is measured as it is: its refinement is on the plain map ([`Self::image_unit`] 10).
     fn screen_unit(
         &mut self,
@@ -1384,21 +1393,14 @@ impl Session {
     }
 
     /// [`Self::screen_unit`] of any pose with `inliers`: the pose kept (the start or the refined
-    /// end) and its evidence, `None` until its last unit.
+    /// end) and its evidence, `None` until its last unit. The start's contrast is taken from the
+    /// first iteration's render (made at the start over its window), the end's from the render
+    /// that measures the end's coverage: no render of its own.
     fn screen_pose(
         &mut self,
         pose: Proposal,
         inliers: usize,
     ) -> Result<Option<(Proposal, ([f64; 5], [f64; CONTRAST_DIM]))>, SessionError> {
-        if let Some((end_pose, end, start_coverages)) = self.screen_pending.take() {
-            let start = (start_coverages, self.pose_contrast(&pose));
-            if self.screening_score_of(end_pose, inliers, Some(end))
-                > self.screening_score_of(pose, inliers, Some(start))
-            {
-                return Ok(Some((end_pose, end)));
-            }
-            return Ok(Some((pose, start)));
-        }
         if self.options.screen_iterations == 0 {
             let coverages = self.coverages(&pose, false)?;
             return Ok(Some((pose, (coverages, self.pose_contrast(&pose)))));
@@ -1410,9 +1412,11 @@ impl Session {
         let refiner = match self.screener.take() {
             Some(r) => Ok(r),
             None => {
+                self.screen_start_contrast = None;
                 let options = RefineOptions {
                     refine_focal: self.known_focal().is_none(),
                     max_iterations: self.options.screen_iterations,
+                    coarse_iterations: self.options.screen_coarse,
                     ..RefineOptions::default()
                 };
                 Refiner::quick(
@@ -1427,7 +1431,18 @@ impl Session {
         // One refinement iteration per unit; the refinement's end is judged in the unit of its
         // last iteration.
         let q = refiner.and_then(|mut r| {
-            if r.step(&mut self.renderer, &self.rendered, features)? || r.is_spent() {
+            let done = r.step(&mut self.renderer, &self.rendered, features)? || r.is_spent();
+            if r.iterations() == 1 {
+                // The renderer's last render is the first iteration's, of the start (when the
+                // first iteration rendered at all: `pose_contrast` checks).
+                self.screen_start_contrast = Some(pose_contrast(
+                    &mut self.renderer,
+                    &self.rendered,
+                    &self.photo.rgb,
+                    &pose,
+                ));
+            }
+            if done {
                 return Ok(Some(r.finish_quick(
                     &mut self.renderer,
                     &self.rendered,
@@ -1437,26 +1452,37 @@ impl Session {
             self.screener = Some(r);
             Ok(None)
         });
+        let start_contrast = |s: &mut Self| match s.screen_start_contrast.take() {
+            Some(k) => k,
+            None => s.pose_contrast(&pose),
+        };
         let q = match q {
             Ok(Some(q)) => q,
             Ok(None) => return Ok(None),
             Err(_) => {
                 let coverages = self.coverages(&pose, false)?;
-                return Ok(Some((pose, (coverages, self.pose_contrast(&pose)))));
+                return Ok(Some((pose, (coverages, start_contrast(self)))));
             }
         };
         let (w, h) = self.size();
-        let start = coverage_entries(&self.rendered, &pose, q.start_counts.as_ref(), w, h);
+        let start = (
+            coverage_entries(&self.rendered, &pose, q.start_counts.as_ref(), w, h),
+            start_contrast(self),
+        );
         if q.end == pose || !self.admissible(&q.end) {
-            return Ok(Some((pose, (start, self.pose_contrast(&pose)))));
+            return Ok(Some((pose, start)));
         }
         // The end's render is the renderer's last.
         let end = (
             coverage_entries(&self.rendered, &q.end, q.end_counts.as_ref(), w, h),
             self.pose_contrast(&q.end),
         );
-        self.screen_pending = Some((q.end, end, start));
-        Ok(None)
+        if self.screening_score_of(q.end, inliers, Some(end))
+            > self.screening_score_of(pose, inliers, Some(start))
+        {
+            return Ok(Some((q.end, end)));
+        }
+        Ok(Some((pose, start)))
     }
 
     /// The outline contrast of `pose` ([`pose_contrast`]: the renderer's last render when it was
@@ -1616,6 +1642,7 @@ impl Session {
             let options = RefineOptions {
                 refine_focal: self.known_focal().is_none(),
                 max_iterations: self.options.refine_iterations,
+                coarse_iterations: self.options.refine_coarse,
                 ..RefineOptions::default()
             };
             let mut from = start.proposal;

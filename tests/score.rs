@@ -166,7 +166,13 @@ fn identical_edge_maps_have_zero_chamfer_and_one_superpixel_has_region_one() {
 fn refine_converges_from_a_perturbed_start_on_a_clean_scene() {
     let mut renderer = Renderer::new();
     // Known weak (see the report): kallax (scene 7) and billy (scene 5) drift to Eq. 9 ≈ 0.07–0.19 from such starts.
-    for (model, index, focal) in [("lack", 4, false), ("micke", 6, false)] {
+    // Iterations 1–5 at half resolution must converge as well (the last ones at full resolution).
+    for (model, index, focal, coarse) in [
+        ("lack", 4, false, 0),
+        ("micke", 6, false, 0),
+        ("lack", 4, false, 5),
+        ("micke", 6, false, 5),
+    ] {
         let (mesh, s) = scene(model, index);
         let photo = PhotoFeatures::new(&s.image).unwrap();
         let truth = s.object.pose;
@@ -186,6 +192,7 @@ fn refine_converges_from_a_perturbed_start_on_a_clean_scene() {
         assert!(e0 > 0.03, "{model}: the start must be off ({e0})");
         let opts = RefineOptions {
             refine_focal: focal,
+            coarse_iterations: coarse,
             ..RefineOptions::default()
         };
         let out = refine_pose(
@@ -201,7 +208,7 @@ fn refine_converges_from_a_perturbed_start_on_a_clean_scene() {
         .unwrap();
         let e1 = pose_error(mesh.positions(), &out.candidate.pose, &truth);
         eprintln!(
-            "{model}: Eq. 9 {e0:.4} → {e1:.4} {:?} {}",
+            "{model} (coarse {coarse}): Eq. 9 {e0:.4} → {e1:.4} {:?} {}",
             out.termination, out.iterations
         );
         assert!(e1 < 0.01, "{model}: Eq. 9 {e0:.4} → {e1:.4} ({out:?})");
@@ -214,7 +221,14 @@ fn quick_refine_moves_a_rough_start_nearer_and_measures_both_ends() {
     use finepose::score::refine::{oriented_coverage_counts, quick_refine};
     static RADII: [f32; 3] = [1.5, 3.0, 5.0];
     let mut renderer = Renderer::new();
-    for (model, index) in [("lack", 4), ("micke", 6)] {
+    // All iterations at full resolution, and iterations 1–3 at half resolution (the matches and the
+    // counts on the full-resolution photo): both must get nearer.
+    for (model, index, coarse) in [
+        ("lack", 4, 0),
+        ("micke", 6, 0),
+        ("lack", 4, 3),
+        ("micke", 6, 3),
+    ] {
         let (mesh, s) = scene(model, index);
         let photo = PhotoFeatures::new(&s.image).unwrap();
         let truth = s.object.pose;
@@ -230,6 +244,7 @@ fn quick_refine_moves_a_rough_start_nearer_and_measures_both_ends() {
         };
         let opts = RefineOptions {
             max_iterations: 4,
+            coarse_iterations: coarse,
             ..RefineOptions::default()
         };
         let q = quick_refine(&mut renderer, &mesh, &photo, &start, &opts, &RADII).unwrap();
@@ -254,7 +269,7 @@ fn quick_refine_moves_a_rough_start_nearer_and_measures_both_ends() {
                 .map_or(0.0, |(h, n)| h[2] as f64 / *n as f64)
         };
         eprintln!(
-            "{model}: Eq. 9 {e0:.4} → {e1:.4}, coverage at 5 px {:.2} → {:.2}",
+            "{model} (coarse {coarse}): Eq. 9 {e0:.4} → {e1:.4}, coverage at 5 px {:.2} → {:.2}",
             cov(&q.start_counts),
             cov(&q.end_counts)
         );

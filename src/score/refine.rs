@@ -37,7 +37,7 @@ use super::ScoreError;
 use super::features::{GlobalScorer, Proposal, window};
 use super::image_side::PhotoFeatures;
 use super::svm::LinearSvm;
-use crate::geometry::camera::Intrinsics;
+use crate::geometry::camera::{Camera, Intrinsics};
 use crate::geometry::{Point2, Point3, Vector2, Vector3, exp_so3};
 use crate::image::canny::EdgeMap;
 use crate::image::distance::distance_transform;
@@ -55,6 +55,58 @@ pub(crate) fn diagonal(mesh: &Mesh, c: &Proposal, w: u32, h: u32) -> Option<f64>
 
 /// Huber threshold in pixels.
 pub const HUBER_PX: f64 = 2.0;
+
+/// The camera and window an iteration renders with: the photo's, or both at half resolution
+/// ([`RefineOptions::coarse_iterations`]).
+struct Frame {
+    camera: Camera,
+    roi: [u32; 4],
+    /// Photo coordinates of a render pixel: `scale · (u − c_render) + c_photo`.
+    scale: f64,
+    offset: Vector2,
+}
+
+impl Frame {
+    fn full(camera: &Camera, roi: [u32; 4]) -> Self {
+        Self {
+            camera: *camera,
+            roi,
+            scale: 1.0,
+            offset: Vector2::zeros(),
+        }
+    }
+
+    /// The camera of an image half the photo's size (rounded up) with the same pose, and the
+    /// window's half; `to_photo` maps through both principal points, so an odd side costs nothing.
+    fn half(camera: &Camera, roi: [u32; 4]) -> Self {
+        let k = camera.intrinsics;
+        let (hw, hh) = (k.width.div_ceil(2), k.height.div_ceil(2));
+        let half = Intrinsics {
+            focal_px: 0.5 * k.focal_px,
+            width: hw,
+            height: hh,
+        };
+        let roi = [
+            roi[0] / 2,
+            roi[1] / 2,
+            roi[2].div_ceil(2).min(hw),
+            roi[3].div_ceil(2).min(hh),
+        ];
+        Self {
+            camera: Camera {
+                intrinsics: half,
+                pose: camera.pose,
+            },
+            roi,
+            scale: 2.0,
+            offset: k.principal().coords - 2.0 * half.principal().coords,
+        }
+    }
+
+    fn to_photo(&self, p: Point2) -> Point2 {
+        Point2::from(self.scale * p.coords + self.offset)
+    }
+}
 
 /// Options of [`refine_pose`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,6 +127,14 @@ pub struct RefineOptions {
     pub silhouette_iterations: u32,
     /// Convergence: rotation (rad) + translation / depth below this ends the search. Default: 2e-5.
     pub min_step: f64,
+    /// Iterations after the first that render at half the photo's resolution (iterations 1 to
+    /// this, coarse to fine): a quarter of the pixels to rasterise and trace, while the matches,
+    /// the solve and every measurement stay on the full-resolution photo (each half-resolution
+    /// edge pixel is mapped exactly into the photo through the two cameras). The first iteration,
+    /// which measures the start, and the later ones render at full resolution; a half-resolution
+    /// iterate's cost is not measured (the best iterate is chosen among full-resolution ones).
+    /// Default: 0.
+    pub coarse_iterations: u32,
 }
 
 impl Default for RefineOptions {
@@ -88,6 +148,7 @@ impl Default for RefineOptions {
             max_points: 800,
             silhouette_iterations: 2,
             min_step: 2e-5,
+            coarse_iterations: 0,
         }
     }
 }
@@ -673,7 +734,17 @@ impl Refiner {
         let Some(roi) = window(mesh, &current, w, h) else {
             return self.stop(Termination::NothingRendered);
         };
-        let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
+        let coarse = it >= 1 && it <= options.coarse_iterations;
+        let frame = if coarse {
+            Frame::half(&cam, roi)
+        } else {
+            Frame::full(&cam, roi)
+        };
+        let render = renderer.render_with(
+            mesh,
+            &frame.camera,
+            &RenderOptions::default().roi(frame.roi),
+        );
         // Coarse to fine: the silhouette alone first (unambiguous), then creases and depth edges.
         let silhouette_only = it < options.silhouette_iterations;
         let silhouette_options = EdgeOptions {
@@ -683,7 +754,7 @@ impl Refiner {
         };
         // The whole map is needed for the cost (or the screening's start counts); a silhouette-only
         // iteration that needs neither computes just the silhouette.
-        let full_needed = !silhouette_only || self.quick.is_none() || it == 0;
+        let full_needed = !silhouette_only || (self.quick.is_none() && !coarse) || it == 0;
         let all_kinds = EdgeOptions::default();
         render.edge_map_into(
             if full_needed {
@@ -697,7 +768,7 @@ impl Refiner {
             if it == 0 {
                 self.start_counts = edges_coverage_counts(&self.edges, render.origin, photo, radii);
             }
-        } else {
+        } else if !coarse {
             // The iterate's cost, from the render (and the edge map) the matching uses.
             let cost = edges_cost(&self.edges, render.origin, photo, self.tau);
             if it == 0 {
@@ -735,7 +806,7 @@ impl Refiner {
             let Some(rn) = edge_normal(edges, x, y) else {
                 continue;
             };
-            let pixel = Intrinsics::pixel_centre(x + ox, y + oy);
+            let pixel = frame.to_photo(Intrinsics::pixel_centre(x + ox, y + oy));
             let Some((edge, normal)) = search_along_normal(photo, &pixel, &rn, radius) else {
                 continue;
             };
@@ -941,6 +1012,36 @@ mod tests {
         assert!(
             search_edges_along(&edges, &gx, &gy, &from, &Vector2::new(1.0, 0.0), 12.0).is_none()
         );
+    }
+
+    #[test]
+    fn a_half_resolution_pixel_maps_to_where_the_photo_sees_the_point() {
+        // Odd and even sides: the half camera's principal point is not the photo's halved when a
+        // side is odd, and the mapping goes through both.
+        for (w, h) in [(640, 480), (641, 427), (99, 1)] {
+            let k = Intrinsics::new(700.0, w, h).unwrap();
+            let pose =
+                ModelToCamera::new(exp_so3(&V3::new(0.1, 0.3, -0.2)), V3::new(0.05, -0.1, 3.0))
+                    .unwrap();
+            let cam = Camera {
+                intrinsics: k,
+                pose,
+            };
+            let frame = Frame::half(&cam, [10, 20, w.min(101), h.min(77)]);
+            let half = frame.camera.intrinsics;
+            assert_eq!((half.width, half.height), (w.div_ceil(2), h.div_ceil(2)));
+            assert!(frame.roi[2] <= half.width && frame.roi[3] <= half.height);
+            assert_eq!([frame.roi[0], frame.roi[1]], [5, 10]);
+            for p in [Point3::new(0.3, -0.2, 0.1), Point3::new(-0.4, 0.25, -0.3)] {
+                let x = pose.apply(&p);
+                let full = k.project(&x).unwrap();
+                let mapped = frame.to_photo(half.project(&x).unwrap());
+                assert!(
+                    (full - mapped).norm() < 1e-9,
+                    "{w} × {h}: {full} vs {mapped}"
+                );
+            }
+        }
     }
 
     #[test]

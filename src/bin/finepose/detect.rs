@@ -55,6 +55,12 @@ pub struct DetectArgs {
     /// Refinement iterations each screened candidate gets before the screening measures it; 0: none (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().screen_iterations)]
     screen_iterations: u32,
+    /// Of the screening's iterations, those after the first rendered at half resolution (speed/accuracy).
+    #[arg(long, default_value_t = SessionOptions::default().screen_coarse)]
+    screen_coarse: u32,
+    /// Of the refinement's iterations, those after the first rendered at half resolution (speed/accuracy).
+    #[arg(long, default_value_t = SessionOptions::default().refine_coarse)]
+    refine_coarse: u32,
     /// Candidates refined and verified after NMS (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().refine_top)]
     refine_top: usize,
@@ -131,6 +137,8 @@ pub fn detect_one(
             score_top: a.score_top.max(1),
             full_top: a.full_top.max(1),
             screen_iterations: a.screen_iterations,
+            screen_coarse: a.screen_coarse,
+            refine_coarse: a.refine_coarse,
             refine_top: a.refine_top.max(1),
             refine_iterations: a.refine_iterations.max(1),
             refine_starts: a.refine_starts,
