@@ -25,7 +25,7 @@ execFileSync(join(ROOT, "target/release/finepose"), ["scenes", "--out", SHOTS, "
   "--backgrounds", join(ROOT, "tests/data/fetched/photos/val"), "--occluded", "0", "--clean"], { stdio: ["ignore", "ignore", "inherit"] });
 const gt = JSON.parse(readFileSync(join(SHOTS, "gt/0000.json"), "utf8"));
 const object = gt.objects[0];
-const server = await serve();
+const server = await serve({ layout: "www" }); // the repository root: its scenes are in target/
 const { context, close } = await browser();
 try {
   const page = await context.newPage();

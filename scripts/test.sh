@@ -3,7 +3,8 @@
 #   1. native `cargo test` (unit, integration, reference comparisons, validator),
 #   2. `wasm-pack test --node` (the facade in Node),
 #   3. the npm package packed, installed in an empty project and run by name (scripts/npm-package-test.sh),
-#   4. the page in headless Chromium (playwright-core).
+#   4. the page in headless Chromium (playwright-core), as the deployable site (scripts/build-site.sh)
+#      served from a sub-path; FINEPOSE_PAGE=www runs it from the repository's www/ instead.
 # The last line is the verdict: "N passed, M failed" over the tiers.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -25,6 +26,7 @@ tier "native tests" cargo test --release --all-targets -q
 tier "fuzz targets (stable replay)" scripts/fuzz-smoke.sh
 tier "wasm tests (node)" wasm-pack test --node --release -- --test wasm
 tier "wasm package" scripts/build-wasm.sh --release
+tier "site" scripts/build-site.sh
 tier "npm package" scripts/npm-package-test.sh
 for t in tests/browser/*.test.mjs; do
   tier "browser: $(basename "$t")" node "$t"

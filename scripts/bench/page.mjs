@@ -48,7 +48,7 @@ execFileSync(bin, ["scenes", "--out", join(dir, "scenes"), "--seed", seed, "--co
 const stems = readdirSync(join(dir, "scenes/images")).map((f) => f.replace(/\.png$/, "")).sort();
 
 console.log(`load average before: ${load()} (${cpus().length} cores); ${n} scenes of seed ${seed}, f ${known ? "known" : "unknown"}${onMain ? ", ?worker=0" : ""}`);
-const server = await serve();
+const server = await serve({ layout: "www" }); // the repository root: its scenes are in target/
 const { context, close } = await browser();
 const rows = [];
 try {

@@ -24,7 +24,6 @@ const SEED = process.env.CATALOG_SEED ?? "8101";
 const FLOOR = 8;
 
 const names = JSON.parse(readFileSync(join(ROOT, "www/assets/models/catalog.json"), "utf8")).models.map((m) => m.file);
-const sceneRoot = join(ROOT, "target", `catalog-test-${process.pid}`);
 const work = mkdtempSync(join(tmpdir(), "finepose-catalog-"));
 const backgrounds = join(ROOT, "tests/data/fetched/photos/val");
 
@@ -41,6 +40,9 @@ function topError(dir, detections) {
 
 const t = checks();
 const server = await serve();
+// The scenes go where the page can fetch them by a relative URL (inside the site's folder when the
+// site is under test).
+const sceneRoot = join(server.scratch, "catalog");
 const { context, close } = await browser();
 try {
   const page = await context.newPage();
@@ -60,11 +62,11 @@ try {
     execFileSync(FINEPOSE, ["scenes", "--out", dir, "--seed", SEED, "--count", "1", "--models", join(ROOT, "www/assets/models", name),
       "--backgrounds", backgrounds, "--occluded", "0", "--clean"], { stdio: "ignore" });
     const gt = JSON.parse(readFileSync(join(dir, "gt/0000.json"), "utf8")).objects[0];
-    const rel = relative(join(ROOT, "www"), dir);
+    const rel = relative(server.pageDir, dir);
     const image = readdirSync(join(dir, "images"))[0];
     const q = new URLSearchParams({ model: `${rel}/models/${name}`, image: `${rel}/images/${image}`, focal: String(gt.f), run: "1" });
     const t0 = Date.now();
-    await page.goto(`${server.url}/www/?${q}`);
+    await page.goto(`${server.page}?${q}`);
     await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 180000 });
     const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), sawRunning: window.__runningAt < Infinity }));
     const d = r.result?.detections ?? [];

@@ -8,7 +8,7 @@
 // table breaks the top scores into VERIFY_DIM terms that sum to them, and Cancel stops a run that
 // can then be started again. Without Workers the page runs the session on its main thread (the
 // fallback) and gets the same detections.
-import { ROOT, serve, browser, checks } from "./harness.mjs";
+import { ROOT, serve, browser, checks, watchRequests } from "./harness.mjs";
 import { readFileSync } from "node:fs";
 import { execFileSync } from "node:child_process";
 import { join } from "node:path";
@@ -25,6 +25,7 @@ const FALLBACK_TASK_MS = 150;
 const t = checks();
 const server = await serve();
 const { context, close } = await browser();
+const requests = watchRequests(context);
 try {
   const page = await context.newPage();
   const errors = [];
@@ -50,7 +51,7 @@ try {
   await page.addInitScript(observe);
   const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
   const q = new URLSearchParams({ model: pair.model, image: pair.image, focal: String(pair.view.focal), run: "1" });
-  await page.goto(`${server.url}/www/?${q}`);
+  await page.goto(`${server.page}?${q}`);
   await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 30000 });
   t.ok(true, "?run=1 starts a detection");
   await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
@@ -410,6 +411,9 @@ try {
   t.ok(/^Stopped after/.test(stopped.status), "... and the page says so", stopped.status);
   t.ok(JSON.stringify(again.result.stopped) === undefined, "a run to the end is not marked stopped");
   t.ok(errors.length === 0, "no console errors", errors.join(" | "));
+  // The worker and everything it loads come from the page's folder (a sub-path, for the site).
+  t.ok(requests.urls.includes(`${server.page}session-worker.js`) && requests.outside(server.scope).length === 0,
+    `the worker loads from ${server.page} and no request of the runs leaves ${server.scope}`, JSON.stringify(requests.outside(server.scope)));
 
   // The fallback: without Workers, the session runs on the main thread, a slice per animation frame,
   // and gives the same detections; its views are drawn too.
@@ -419,7 +423,7 @@ try {
   fallback.on("pageerror", (e) => fallbackErrors.push(String(e)));
   await fallback.addInitScript(observe);
   await fallback.addInitScript(() => { delete window.Worker; });
-  await fallback.goto(`${server.url}/www/?${q}`);
+  await fallback.goto(`${server.page}?${q}`);
   await fallback.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
   await fallback.waitForTimeout(200);
   const fb = await fallback.evaluate(async () => {

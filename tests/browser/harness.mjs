@@ -1,7 +1,7 @@
 // Shared set-up for the browser tests: a static server on 127.0.0.1 and Debian's Chromium driven by
 // playwright-core (never a downloaded browser).
 import { spawn } from "node:child_process";
-import { mkdtempSync, rmSync } from "node:fs";
+import { cpSync, existsSync, mkdirSync, mkdtempSync, readdirSync, rmSync, statSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join, dirname } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -18,17 +18,85 @@ async function freePort() {
   });
 }
 
-/** Serves the repository root; returns {url, stop}. */
-export async function serve() {
+/** The page under test: the deployable site (scripts/build-site.sh) unless FINEPOSE_PAGE=www. */
+export const LAYOUT = process.env.FINEPOSE_PAGE ?? "site";
+// The sub-path the site is served from: two levels, as on a project page of a static host, so that a
+// URL that leaves the folder (root-absolute, or "../") misses.
+const SUB_PATH = "demo/finepose/";
+
+/** The newest modification time of the files under `path`, except those named in `skip`, ms. */
+function newest(path, skip = []) {
+  const st = statSync(path);
+  if (!st.isDirectory()) return st.mtimeMs;
+  return Math.max(0, ...readdirSync(path).filter((e) => !skip.includes(e)).map((e) => newest(join(path, e))));
+}
+
+/**
+ * Serves the page on 127.0.0.1 and returns
+ *   {url: the origin, page: the page's URL (ends in "/"), pageDir: the folder served as the page,
+ *    scope: the URL prefix every request of the page must stay under, pkg: finepose.js relative to
+ *    the page, scratch: a fresh folder in the served tree for the test's files (relative(pageDir, f)
+ *    is a file's URL from the page), stop}.
+ * By default (FINEPOSE_PAGE=site) a copy of site/ sits at /demo/finepose/ of a temporary root, scope
+ * being that sub-path; the copy keeps the tests' files out of site/. With FINEPOSE_PAGE=www (the
+ * layout of scripts/demo.sh, or `layout: "www"`) the repository root is served, the page at /www/.
+ */
+export async function serve({ layout = LAYOUT } = {}) {
+  let root, pageDir, pagePath, scratch, pkg, tmp = null;
+  if (layout === "site") {
+    const site = join(ROOT, "site");
+    if (!existsSync(join(site, "index.html"))) throw new Error("site/ is not built: run scripts/build-site.sh (or set FINEPOSE_PAGE=www)");
+    // A site older than its sources would test yesterday's page.
+    const sources = Math.max(newest(join(ROOT, "www"), ["cli.mjs"]), newest(join(ROOT, "pkg/finepose.js")), newest(join(ROOT, "pkg/finepose_bg.wasm")));
+    if (sources > newest(site) + 1) throw new Error("site/ is older than www/ or pkg/: run scripts/build-site.sh (or set FINEPOSE_PAGE=www)");
+    tmp = mkdtempSync(join(tmpdir(), "finepose-site-"));
+    root = tmp;
+    pagePath = `/${SUB_PATH}`;
+    pageDir = join(tmp, SUB_PATH);
+    cpSync(site, pageDir, { recursive: true });
+    scratch = join(pageDir, "test-files");
+    pkg = "pkg/finepose.js";
+  } else if (layout === "www") {
+    root = ROOT;
+    pagePath = "/www/";
+    pageDir = join(ROOT, "www");
+    scratch = join(ROOT, "target", `browser-test-${process.pid}`); // inside the served root, ignored by git
+    pkg = "../pkg/finepose.js";
+  } else {
+    throw new Error(`FINEPOSE_PAGE must be "site" or "www", not "${layout}"`);
+  }
+  mkdirSync(scratch, { recursive: true });
   const port = await freePort();
-  const server = spawn("python3", ["-m", "http.server", String(port), "--bind", "127.0.0.1"], { cwd: ROOT, stdio: "ignore" });
+  const server = spawn("python3", ["-m", "http.server", String(port), "--bind", "127.0.0.1"], { cwd: root, stdio: "ignore" });
   const url = `http://127.0.0.1:${port}`;
+  const page = `${url}${pagePath}`;
+  const cleanUp = () => {
+    server.kill();
+    rmSync(tmp ?? scratch, { recursive: true, force: true });
+  };
+  // A test that throws before its finally block must not leave the server or the files behind.
+  process.once("exit", cleanUp);
   for (let i = 0; i < 100; i++) {
-    try { if ((await fetch(`${url}/www/index.html`)).ok) return { url, stop: () => server.kill() }; } catch { /* not up yet */ }
+    try {
+      if ((await fetch(`${page}index.html`)).ok) {
+        return { url, page, pageDir, scope: layout === "site" ? page : `${url}/`, pkg, scratch, stop: cleanUp };
+      }
+    } catch { /* not up yet */ }
     await new Promise((r) => setTimeout(r, 100));
   }
-  server.kill();
+  cleanUp();
   throw new Error("the static server did not start");
+}
+
+/**
+ * Records the URL of every http(s) request the browser context makes (its pages and their workers);
+ * `outside(scope)` lists those not under `scope` (serve()'s: the site's sub-path when the site is
+ * under test, where a URL that left the folder would fail on a real host).
+ */
+export function watchRequests(context) {
+  const urls = [];
+  context.on("request", (r) => { const u = r.url(); if (/^https?:/.test(u)) urls.push(u); });
+  return { urls, outside: (scope) => urls.filter((u) => !u.startsWith(scope)) };
 }
 
 /** Launches headless Chromium with a fresh profile; returns {context, close}. */

@@ -89,7 +89,7 @@ try {
   const errors = [];
   page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
   page.on("pageerror", (e) => errors.push(`uncaught: ${e}`));
-  await page.goto(`${server.url}/www/`);
+  await page.goto(server.page);
   await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state), null, { timeout: 30000 });
   t.ok(await page.evaluate(() => document.body.dataset.state) === "idle", "the page opens with the bundled pair");
 
@@ -205,9 +205,10 @@ try {
   // wrapper worker patches the Detector of the worker's wasm module, then runs the real worker script),
   // and on the main thread without Workers (the fallback), where the handle also refuses to be freed
   // (a panic leaves it borrowed). Each run is reported as failed, and a new one starts.
-  await page.evaluate(() => {
+  // The wasm module by the URL the page itself imports it from (one module instance to patch).
+  await page.evaluate((pkgPath) => {
     const Real = window.Worker;
-    const pkg = new URL("/pkg/finepose.js", location.href).href;
+    const pkg = new URL(pkgPath, location.href).href;
     window.Worker = class extends Real {
       constructor(url, options) {
         const src = `const m = await import(${JSON.stringify(pkg)});
@@ -217,21 +218,21 @@ try {
       }
     };
     window.__restoreWorker = () => { window.Worker = Real; };
-  });
+  }, server.pkg);
   await page.click("#run");
   const panicked = await shownError("Detection failed");
   t.ok(/unreachable/.test(panicked) && await page.evaluate(() => document.body.dataset.state === "error" && !document.getElementById("run").disabled),
     "a panic inside wasm (in the worker) is reported and Run is enabled again", panicked);
-  await page.evaluate(async () => {
+  await page.evaluate(async (pkgPath) => {
     window.__restoreWorker();
     const Real = window.Worker;
     delete window.Worker;
-    const m = await import("/pkg/finepose.js");
+    const m = await import(new URL(pkgPath, location.href).href);
     const { step, free } = m.Detector.prototype;
     m.Detector.prototype.step = function () { throw new WebAssembly.RuntimeError("unreachable"); };
     m.Detector.prototype.free = function () { throw new Error("recursive use of an object detected which would lead to unsafe aliasing in rust"); };
     window.__restoreDetector = () => { Object.assign(m.Detector.prototype, { step, free }); window.Worker = Real; };
-  });
+  }, server.pkg);
   await page.click("#run");
   const panickedMain = await shownError("Detection failed");
   t.ok(/unreachable/.test(panickedMain) && await page.evaluate(() => document.body.dataset.state === "error" && !document.getElementById("run").disabled && window.fineposeSteps.mode === "main"),

@@ -14,8 +14,10 @@ const FINEPOSE = join(ROOT, "target/release/finepose");
 const PAIRS = 8;
 const ZOOM = 16; // the photo zoom of the unknown-f run's clicks
 
-// A clean scene of KALLAX (many corners) over the bundled photo; served from the repository root.
-const sceneDir = join(ROOT, "target", `label-test-${process.pid}`);
+// A clean scene of KALLAX (many corners) over the bundled photo, in the served tree (the server's
+// scratch folder).
+const server = await serve();
+const sceneDir = join(server.scratch, "label");
 const work = mkdtempSync(join(tmpdir(), "finepose-label-"));
 mkdirSync(join(work, "bg"));
 copyFileSync(join(ROOT, "www/assets/default.png"), join(work, "bg/default.png"));
@@ -44,16 +46,15 @@ function eq9(pose) {
 const fmt = (errs) => Object.entries(errs).filter(([, e]) => typeof e === "number").map(([n, e]) => `${n}: ${e.toExponential(1)}`).join(", ");
 
 const t = checks();
-const server = await serve();
 const { context, close } = await browser();
 try {
   const page = await context.newPage();
   const errors = [];
   page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
   page.on("pageerror", (e) => errors.push(String(e)));
-  const rel = relative(join(ROOT, "www"), sceneDir);
+  const rel = relative(server.pageDir, sceneDir);
   const q = new URLSearchParams({ model: `${rel}/models/kallax.glb`, image: `${rel}/images/0000.png`, mode: "label" });
-  await page.goto(`${server.url}/www/?${q}`);
+  await page.goto(`${server.page}?${q}`);
   await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state) && window.fineposeLabel, null, { timeout: 30000 });
   const start = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, mode: document.body.dataset.mode }));
   t.ok(start.state === "idle" && start.mode === "label", "?mode=label opens the labelling tool on the scene", JSON.stringify(start));

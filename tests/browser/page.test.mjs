@@ -3,11 +3,12 @@
 import { execFileSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
-import { ROOT, serve, browser, checks, withExif35mm } from "./harness.mjs";
+import { ROOT, serve, browser, checks, watchRequests, withExif35mm } from "./harness.mjs";
 
 const t = checks();
 const server = await serve();
 const { context, close } = await browser();
+const requests = watchRequests(context);
 try {
   const page = await context.newPage();
   const consoleErrors = [];
@@ -16,7 +17,7 @@ try {
 
   const view = { azimuth: 35, elevation: 22, roll: 2, distance: 3.2, focal: 720, x: 300, y: 260 };
   const query = new URLSearchParams({ model: "assets/models/kallax.glb", image: "assets/default.png", ...view });
-  await page.goto(`${server.url}/www/?${query}`);
+  await page.goto(`${server.page}?${query}`);
   await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state), null, { timeout: 30000 });
   const state = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error }));
   t.ok(state.state === "idle", "page reaches idle with the model and photo from its URL", JSON.stringify(state));
@@ -60,7 +61,7 @@ try {
   t.ok(kept === drawn.segments.length, "the previous model is kept after an error");
 
   // The bundled pair opens at its true pose: the outline lies on the object.
-  await page.goto(`${server.url}/www/`);
+  await page.goto(server.page);
   await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state));
   const def = await page.evaluate(() => ({ state: document.body.dataset.state, n: window.fineposeOutline?.segments.length ?? 0 }));
   t.ok(def.state === "idle" && def.n > 40, "the page opens with the bundled model and photo", JSON.stringify(def));
@@ -73,7 +74,7 @@ try {
   // pixels) and ticks "focal length known".
   const jpeg = withExif35mm(readFileSync(join(ROOT, "tests/data/fetched/photos/val/home.jpg")), 28);
   await page.route("**/exif-photo.jpg", (route) => route.fulfill({ body: jpeg, contentType: "image/jpeg" }));
-  await page.goto(`${server.url}/www/?${new URLSearchParams({ model: "assets/models/kallax.glb", image: "exif-photo.jpg" })}`);
+  await page.goto(`${server.page}?${new URLSearchParams({ model: "assets/models/kallax.glb", image: "exif-photo.jpg" })}`);
   await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state));
   const exif = await page.evaluate(() => ({
     state: document.body.dataset.state, focal: Number(document.getElementById("s-focal").value),
@@ -85,6 +86,12 @@ try {
   t.ok(exif.state === "idle" && exif.known && Math.abs(exif.focal - expected) <= 1 && /Exif/.test(exif.info),
     "a focal length in the photo's Exif becomes the known focal length", `${JSON.stringify(exif)} vs ${expected}`);
   t.ok(consoleErrors.length === 0, "no console errors", consoleErrors.join(" | "));
+  // Served from a sub-path (the site, by default), the page fetched its modules, the wasm and the
+  // assets from its own folder and nothing from outside it (a root-absolute or "../" URL would).
+  const wasmUrl = new URL("finepose_bg.wasm", new URL(server.pkg, server.page)).href;
+  t.ok(requests.urls.includes(wasmUrl) && requests.urls.includes(`${server.page}assets/default.json`),
+    `the page loads the wasm and its assets from ${server.page}`, JSON.stringify(requests.urls.slice(0, 12)));
+  t.ok(requests.outside(server.scope).length === 0, `no request leaves ${server.scope}`, JSON.stringify(requests.outside(server.scope)));
 } finally {
   await close();
   server.stop();
