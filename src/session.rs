@@ -163,6 +163,14 @@ pub struct SessionOptions {
     /// Default: 2 (all
     /// eleven gave the same correct tops on 72 validation scenes, 52, at five times the turns' cost).
     pub turn_keep: usize,
+    /// Work that stops when the answer is clear: once at least [`SessionOptions::stop_after`]
+    /// candidates are refined and verified, the rest of the refinement and the turns are skipped
+    /// when the best verified detection so far has at least this calibrated confidence against the
+    /// others verified so far ([`Calibration`](crate::score::confidence::Calibration)). `None`:
+    /// never. Default: `None`.
+    pub stop_confidence: Option<f64>,
+    /// Refinements verified before [`SessionOptions::stop_confidence`] is asked. Default: 4.
+    pub stop_after: usize,
     /// Detections reported. Default: 5.
     pub report_top: usize,
     /// A starting pose and focal length (working pixels), e.g. from the labelling tool: it joins
@@ -191,6 +199,8 @@ impl Default for SessionOptions {
             refine_starts_top: 8,
             turn_parents: 2,
             turn_keep: 2,
+            stop_confidence: None,
+            stop_after: 4,
             report_top: 5,
             initial: None,
         }
@@ -944,7 +954,11 @@ impl Session {
             Cursor::Refinement(i) => {
                 if i < self.refinements() {
                     if self.refine_unit(self.kept[i], i)? {
-                        Cursor::Refinement(i + 1)
+                        if self.answer_is_clear(i + 1) {
+                            Cursor::Finish
+                        } else {
+                            Cursor::Refinement(i + 1)
+                        }
                     } else {
                         Cursor::Refinement(i)
                     }
@@ -1854,6 +1868,37 @@ impl Session {
             };
         }
         self.scored[index] = s;
+    }
+
+    /// Whether the run may end after `refined` refinements ([`SessionOptions::stop_confidence`]):
+    /// the confidence the end would report for the best of the verified so far (after their
+    /// NMS), against the best other.
+    fn answer_is_clear(&self, refined: usize) -> bool {
+        let Some(threshold) = self.options.stop_confidence else {
+            return false;
+        };
+        if refined < self.options.stop_after.max(1) || self.options.initial.is_some() {
+            return false;
+        }
+        let verified: Vec<usize> = self.kept[..refined.min(self.kept.len())]
+            .iter()
+            .copied()
+            .filter(|&i| self.scored[i].coverage.is_some())
+            .collect();
+        let order = self.suppress_by(
+            &verified,
+            |s| s.coverage.unwrap_or(0.0),
+            &NmsOptions::default(),
+        );
+        let scores: Vec<f64> = order
+            .iter()
+            .take(2)
+            .map(|&i| self.scored[i].coverage.unwrap_or(0.0))
+            .collect();
+        self.calibration
+            .confidences(&scores)
+            .first()
+            .is_some_and(|&c| c >= threshold)
     }
 
     fn finish(&mut self) {
