@@ -201,3 +201,64 @@ fn stop_keeps_the_best_verified_so_far_and_before_that_changes_nothing() {
         write_detections(&full).expect("writable")
     );
 }
+
+#[test]
+fn a_clear_answer_ends_the_refinement_early_and_an_unreachable_bar_changes_nothing() {
+    let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
+    let run = |stop_confidence: Option<f64>| {
+        let options = SessionOptions {
+            model_name: "lack.glb".into(),
+            focal_px: Some(scene.object.focal_px),
+            stop_confidence,
+            stop_after: 2,
+            ..SessionOptions::default()
+        };
+        let mut s = Session::new(mesh.clone(), scene_photo(&scene), options).expect("session");
+        let mut refinement_units = 0usize;
+        loop {
+            let p = s.step(&mut Units(0)).expect("step");
+            if p.stage == Stage::Refinement {
+                refinement_units += 1;
+            }
+            if p.finished {
+                break;
+            }
+        }
+        (s.result().expect("finished").clone(), refinement_units)
+    };
+    let (full, full_units) = run(None);
+    // A bar no confidence reaches: the same run, unit for unit.
+    let (never, never_units) = run(Some(1.5));
+    assert_eq!(never_units, full_units);
+    assert_eq!(
+        write_detections(&never).expect("writable"),
+        write_detections(&full).expect("writable")
+    );
+    // This scene's top is found with confidence (else the test would not test the stop).
+    let sym = finepose::eval::symmetry::detect_symmetry(&mesh);
+    let err = |p: &finepose::ModelToCamera| {
+        finepose::eval::symmetry::symmetric_pose_error(
+            mesh.positions(),
+            &sym,
+            p,
+            &scene.object.pose,
+        )
+    };
+    let top = &full.detections[0];
+    assert!(
+        top.confidence.is_some_and(|c| c >= 0.5) && err(&top.pose) < 0.1,
+        "the full run's top: {top:?}"
+    );
+    // With the bar at 0.5 the run ends after two refinements, most of the refinement skipped,
+    // and reports a correct pose that clears the bar.
+    let (early, early_units) = run(Some(0.5));
+    eprintln!("refinement units: {full_units} in full, {early_units} with the early stop");
+    assert!(
+        early_units * 3 < full_units,
+        "{early_units} refinement units with the stop, {full_units} without"
+    );
+    let first = early.detections.first().expect("a detection");
+    assert!(first.confidence.is_some_and(|c| c >= 0.5), "{first:?}");
+    assert!(err(&first.pose) < 0.1, "Eq. 9 {}", err(&first.pose));
+    assert!(!early.stopped, "an answer that is clear is not a Stop");
+}
