@@ -192,6 +192,55 @@ pub fn found_confidence() -> f64 {
     crate::score::confidence::FOUND_CONFIDENCE
 }
 
+/// The detections of several models on one photo merged as `finepose detect` with several
+/// `--model` merges them ([`crate::detection::Detections::merge_models`]): `results` are the
+/// models' `Detector.result()` JSON in run order, `models` the names of every model of the run
+/// (fewer results than models: the rest were skipped, and the merge is `stopped`). One object
+/// region is explained by one model: a detection whose box overlaps a better-scored detection of
+/// another model by more than [`crate::detection::CROSS_MODEL_MAX_IOU`] (IoU 0.5) is dropped. Returns
+/// the merged detections JSON (`Detections`); throws on a result that is not detections JSON or on
+/// more results than models.
+#[wasm_bindgen(js_name = mergeDetections)]
+pub fn merge_detections(results: Vec<String>, models: Vec<String>) -> Result<String, JsError> {
+    if results.len() > models.len() {
+        return Err(JsError::new(&format!(
+            "mergeDetections: {} results for {} models",
+            results.len(),
+            models.len()
+        )));
+    }
+    let parts = results
+        .iter()
+        .zip(&models)
+        .map(|(json, name)| {
+            let file = format!("the detections of {name}");
+            let mut d =
+                crate::eval::contract::read_detections(json.as_bytes(), &file).map_err(js_error)?;
+            // The reader re-orthonormalises R (for the maths downstream); the merge passes every
+            // detection on unchanged, number for number as the model's Detector and the CLI wrote it.
+            let exact: ExactRotations = serde_json::from_str(json).map_err(js_error)?;
+            for (det, r) in d.detections.iter_mut().zip(exact.detections) {
+                det.pose.rotation = crate::geometry::Matrix3::from_fn(|i, j| r.r[i][j]);
+            }
+            Ok((name.clone(), d))
+        })
+        .collect::<Result<Vec<_>, JsError>>()?;
+    let merged = crate::detection::Detections::merge_models(parts, models.len());
+    crate::eval::contract::write_detections(&merged).map_err(js_error)
+}
+
+/// The rotations of a detections JSON as written (see [`merge_detections`]).
+#[derive(serde::Deserialize)]
+struct ExactRotations {
+    detections: Vec<ExactRotation>,
+}
+
+#[derive(serde::Deserialize)]
+struct ExactRotation {
+    #[serde(rename = "R")]
+    r: [[f64; 3]; 3],
+}
+
 fn js_error(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
 }

@@ -2,7 +2,8 @@
 //! scene is the same alone or in a batch, and the camera ranges of the issue hold.
 #![cfg(not(target_arch = "wasm32"))] // native tests (files, processes); tests/wasm.rs runs in Node
 
-use finepose::eval::scenes::{SceneConfig, SceneModel, generate, mask_bbox};
+use finepose::eval::scenes::{SceneConfig, SceneModel, generate, generate_group, mask_bbox};
+use finepose::geometry::{Point3, Vector3};
 use finepose::model::catalog::catalog;
 use finepose::{Camera, Intrinsics};
 
@@ -143,5 +144,88 @@ fn a_third_of_scenes_are_occluded_hiding_10_to_60_percent() {
     for s in occluded {
         let hidden = 1.0 - s.object.visible_fraction;
         assert!((0.1..=0.6).contains(&hidden), "hidden {hidden}");
+    }
+}
+
+#[test]
+fn group_scenes_place_each_object_apart_on_one_floor_with_exact_truth() {
+    let cat = catalog();
+    let names: Vec<String> = cat.iter().map(|m| format!("{}.glb", m.name)).collect();
+    let models: Vec<SceneModel<'_>> = cat
+        .iter()
+        .zip(&names)
+        .map(|(m, name)| SceneModel {
+            name,
+            mesh: &m.mesh,
+        })
+        .collect();
+    let bgs = backgrounds();
+    let config = SceneConfig::default();
+    for index in 0..6u64 {
+        let scene = generate_group(&models, &bgs, &config, 31, index, 2).expect("scene");
+        let (w, h) = (scene.image.width(), scene.image.height());
+        let [a, b] = &scene.objects[..] else {
+            panic!("{} objects", scene.objects.len())
+        };
+        assert_ne!(a.model, b.model, "scene {index}: two different models");
+        assert_eq!(a.focal_px, b.focal_px, "one camera");
+        // One floor: the same up in the camera, and the second's origin on the first's floor (y = 0).
+        let up = |o: &finepose::eval::scenes::SceneObject| o.pose.apply_vector(&Vector3::y());
+        assert!((up(a) - up(b)).norm() < 1e-9, "scene {index}: one up");
+        let origin_b = a.pose.unapply(&Point3::from(b.pose.translation));
+        assert!(origin_b.y.abs() < 1e-9, "scene {index}: {origin_b:?}");
+        let mut union = vec![0u8; (w * h) as usize];
+        let mut boxes = Vec::new();
+        for o in &scene.objects {
+            let mesh = &cat[names
+                .iter()
+                .position(|n| *n == o.model)
+                .expect("a catalog model")]
+            .mesh;
+            let cam = Camera {
+                intrinsics: Intrinsics::new(o.focal_px, w, h).expect("valid"),
+                pose: o.pose,
+            };
+            let own: Vec<u8> = finepose::render::render(mesh, &cam)
+                .face
+                .iter()
+                .map(|&f| u8::from(f != u32::MAX))
+                .collect();
+            let bbox = mask_bbox(&own, w as usize).expect("in sight");
+            assert_eq!(
+                o.bbox, bbox,
+                "scene {index} {}: the box of its pixels",
+                o.model
+            );
+            assert!(
+                bbox[0] > 0.0 && bbox[1] > 0.0 && bbox[2] < w as f64 && bbox[3] < h as f64,
+                "{}: {bbox:?} touches the border",
+                o.model
+            );
+            assert_eq!(o.visible_fraction, 1.0);
+            for (u, v) in union.iter_mut().zip(&own) {
+                *u |= v;
+            }
+            boxes.push(bbox);
+        }
+        assert_eq!(
+            union, scene.mask,
+            "scene {index}: the mask is the objects' union"
+        );
+        // Apart (the generator keeps the projected boxes of the meshes' corners more than 8 px apart,
+        // so the boxes of their pixels, within half a pixel of those, more than 7): none hides the other.
+        let (p, q) = (boxes[0], boxes[1]);
+        let gap = (p[0] - q[2])
+            .max(q[0] - p[2])
+            .max(p[1] - q[3])
+            .max(q[1] - p[3]);
+        assert!(
+            gap > 7.0,
+            "scene {index}: boxes {p:?} and {q:?} {gap} px apart"
+        );
+        // A pure function of (seed, index).
+        let again = generate_group(&models, &bgs, &config, 31, index, 2).expect("scene");
+        assert_eq!(again.image, scene.image);
+        assert_eq!(again.objects, scene.objects);
     }
 }

@@ -207,7 +207,12 @@ pub fn detect_one(
             *all.timings_ms.entry(key).or_default() += ms;
         }
     }
-    all.detections.sort_by(|x, y| y.score.total_cmp(&x.score));
+    // Best first; with several models, one object region is explained by one model (the better
+    // score wins: finepose::detection::CROSS_MODEL_MAX_IOU says when two boxes are one region).
+    all.detections = finepose::detection::one_model_per_region(
+        std::mem::take(&mut all.detections),
+        finepose::detection::CROSS_MODEL_MAX_IOU,
+    );
     all.focal_source = Some(
         if exif.is_some() {
             "exif"

@@ -1,6 +1,6 @@
 //! `finepose scenes`: synthetic scenes with ground truth (see `finepose::eval::scenes`).
 
-use finepose::eval::scenes::{SceneConfig, SceneModel, generate};
+use finepose::eval::scenes::{SceneConfig, SceneModel, SceneObject, generate, generate_group};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `finepose scenes`.
@@ -44,6 +44,11 @@ pub struct ScenesArgs {
     /// The object's projected height range in pixels, `MIN,MAX` (at a height of 480). Default: 100,400.
     #[arg(long, value_delimiter = ',')]
     object_height: Option<Vec<f64>>,
+    /// Objects per scene: with more than one, that many different models stand apart on one floor
+    /// (their boxes at least 8 px apart, none hidden, no occluder: --occluded is not used), and the
+    /// ground truth lists each; the masks are their union.
+    #[arg(long, default_value_t = 1)]
+    objects: usize,
     /// Also write a contact sheet of the first 16 scenes with their ground-truth outlines.
     #[arg(long)]
     sheet: Option<PathBuf>,
@@ -62,6 +67,9 @@ fn range(name: &str, v: &Option<Vec<f64>>, default: (f64, f64)) -> Result<(f64, 
 
 /// Writes the scenes.
 pub fn run(a: ScenesArgs) -> Result<(), String> {
+    if a.objects == 0 {
+        return Err("--objects must be at least 1".to_owned());
+    }
     let base = SceneConfig::default();
     let focal = range("focal", &a.focal, base.focal_px)?;
     let object_height = range("object-height", &a.object_height, base.height_px)?;
@@ -103,8 +111,27 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
     let mut summary = Vec::new();
     let mut sheet_tiles = Vec::new();
     for i in a.first..a.first + a.count {
-        let scene = generate(&scene_models, &backgrounds, &config, a.seed, i)
-            .map_err(|e| format!("scene {i}: {e}"))?;
+        let scene = if a.objects > 1 {
+            let g = generate_group(&scene_models, &backgrounds, &config, a.seed, i, a.objects)
+                .map_err(|e| format!("scene {i}: {e}"))?;
+            Made {
+                image: g.image,
+                objects: g.objects,
+                full_mask: g.mask.clone(),
+                visible_mask: g.mask,
+                notes: g.notes,
+            }
+        } else {
+            let s = generate(&scene_models, &backgrounds, &config, a.seed, i)
+                .map_err(|e| format!("scene {i}: {e}"))?;
+            Made {
+                image: s.image,
+                objects: vec![s.object],
+                full_mask: s.full_mask,
+                visible_mask: s.visible_mask,
+                notes: s.notes,
+            }
+        };
         let stem = format!("{i:04}");
         let save = |path: PathBuf, r: image::ImageResult<()>| {
             r.map_err(|e| format!("cannot write {}: {e}", path.display()))
@@ -118,23 +145,26 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
                 .ok_or("mask size mismatch")?;
             save(p.clone(), img.save(&p))?;
         }
-        let o = &scene.object;
         let gt = finepose::eval::contract::GroundTruth {
             image: format!("{stem}.png"),
             width: w,
             height: h,
-            objects: vec![finepose::eval::contract::GtObject {
-                model: o.model.clone(),
-                pose: o.pose,
-                focal_px: o.focal_px,
-                bbox: finepose::eval::contract::BBox {
-                    x0: o.bbox[0],
-                    y0: o.bbox[1],
-                    x1: o.bbox[2],
-                    y1: o.bbox[3],
-                },
-                visible_fraction: o.visible_fraction,
-            }],
+            objects: scene
+                .objects
+                .iter()
+                .map(|o| finepose::eval::contract::GtObject {
+                    model: o.model.clone(),
+                    pose: o.pose,
+                    focal_px: o.focal_px,
+                    bbox: finepose::eval::contract::BBox {
+                        x0: o.bbox[0],
+                        y0: o.bbox[1],
+                        x1: o.bbox[2],
+                        y1: o.bbox[3],
+                    },
+                    visible_fraction: o.visible_fraction,
+                })
+                .collect(),
         };
         let gt_path = a.out.join("gt").join(format!("{stem}.json"));
         std::fs::write(
@@ -144,27 +174,34 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
         .map_err(|e| format!("cannot write {}: {e}", gt_path.display()))?;
         if a.sheet.is_some() && sheet_tiles.len() < 16 {
             let mut tile = scene.image.clone();
-            let mesh = &models
-                .iter()
-                .find(|(n, _)| *n == o.model)
-                .ok_or("model lost")?
-                .1;
-            let cam = finepose::Camera {
-                intrinsics: finepose::Intrinsics::new(o.focal_px, w, h)
-                    .map_err(|e| e.to_string())?,
-                pose: o.pose,
-            };
-            finepose::render::draw_outline(
-                &mut tile,
-                mesh,
-                &finepose::model::edges::MeshEdges::new(mesh),
-                &cam,
-                crate::overlay::GT_COLOUR,
-                1.5,
-            );
+            for o in &scene.objects {
+                let mesh = &models
+                    .iter()
+                    .find(|(n, _)| *n == o.model)
+                    .ok_or("model lost")?
+                    .1;
+                let cam = finepose::Camera {
+                    intrinsics: finepose::Intrinsics::new(o.focal_px, w, h)
+                        .map_err(|e| e.to_string())?,
+                    pose: o.pose,
+                };
+                finepose::render::draw_outline(
+                    &mut tile,
+                    mesh,
+                    &finepose::model::edges::MeshEdges::new(mesh),
+                    &cam,
+                    crate::overlay::GT_COLOUR,
+                    1.5,
+                );
+            }
             sheet_tiles.push(tile);
         }
-        summary.push(serde_json::json!({"image": format!("{stem}.png"), "model": o.model, "visible_fraction": o.visible_fraction, "notes": scene.notes}));
+        let o = &scene.objects[0];
+        let mut row = serde_json::json!({"image": format!("{stem}.png"), "model": o.model, "visible_fraction": o.visible_fraction, "notes": scene.notes});
+        if scene.objects.len() > 1 {
+            row["models"] = scene.objects.iter().map(|o| o.model.clone()).collect();
+        }
+        summary.push(row);
         crate::progress(format_args!("scenes: {}/{}", i - a.first + 1, a.count));
     }
     crate::progress_done();
@@ -175,6 +212,15 @@ pub fn run(a: ScenesArgs) -> Result<(), String> {
     let p = a.out.join("scenes.json");
     std::fs::write(&p, serde_json::to_string_pretty(&s).unwrap_or_default())
         .map_err(|e| format!("cannot write {}: {e}", p.display()))
+}
+
+/// A scene as written: one object ([`generate`]) or several ([`generate_group`]).
+struct Made {
+    image: image::RgbImage,
+    objects: Vec<SceneObject>,
+    full_mask: Vec<u8>,
+    visible_mask: Vec<u8>,
+    notes: finepose::eval::scenes::SceneNotes,
 }
 
 fn file_name(p: &Path) -> String {

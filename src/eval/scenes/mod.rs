@@ -277,6 +277,234 @@ pub fn generate(
     })
 }
 
+/// A generated scene of several objects (see [`generate_group`]).
+#[derive(Debug, Clone)]
+pub struct GroupScene {
+    /// The picture.
+    pub image: image::RgbImage,
+    /// The objects and their ground truth, in the order they were placed.
+    pub objects: Vec<SceneObject>,
+    /// Every pixel an object covers (1) at its true pose: the union of the objects' masks (they
+    /// do not overlap, and there is no occluder, so this is also what is visible).
+    pub mask: Vec<u8>,
+    /// How it was made (`occluder` is always `None`).
+    pub notes: SceneNotes,
+}
+
+/// The closest two objects' boxes of a [`generate_group`] scene may come, in pixels.
+const GROUP_GAP_PX: f64 = 8.0;
+
+/// Makes scene `index` of the batch `seed` with `count` objects standing apart on one floor, seen
+/// by one camera (a pure function of its arguments): `count` models drawn without repetition (with
+/// repetition once every model is used), the first framed as [`generate`] frames its object but with
+/// its projected height range divided by `count` so that the others fit beside it, and each further
+/// one turned about the vertical at random and moved along the floor (in the first's model frame:
+/// same floor, same up) until its projected box lies wholly in the frame and at least 8 px from every
+/// other's. The boxes being apart, no object hides another and the ground truth of each is exact; no
+/// occluder is added. The look (background, clutter, lights, finishes, degradation) is drawn as in
+/// [`generate`], one lighting for the room and a finish per object.
+pub fn generate_group(
+    models: &[SceneModel<'_>],
+    backgrounds: &[image::RgbImage],
+    config: &SceneConfig,
+    seed: u64,
+    index: u64,
+    count: usize,
+) -> Result<GroupScene, SceneError> {
+    if models.is_empty() || count == 0 {
+        return Err(SceneError::NoModels);
+    }
+    if backgrounds.is_empty() {
+        return Err(SceneError::NoBackgrounds);
+    }
+    // A stream of its own: scene i of a group batch is not scene i of a one-object batch.
+    let mut rng = Pcg32::new(
+        seed ^ 0x6a09_e667_f3bc_c909,
+        index.wrapping_mul(2).wrapping_add(1),
+    );
+    let mut order: Vec<usize> = (0..models.len()).collect();
+    for i in (1..order.len()).rev() {
+        order.swap(i, rng.below(i as u32 + 1) as usize);
+    }
+    let chosen: Vec<SceneModel<'_>> = (0..count).map(|k| models[order[k % order.len()]]).collect();
+    let (w, h, s) = (config.width, config.height, config.supersample.max(1));
+    let small = SceneConfig {
+        height_px: (
+            config.height_px.0.min(config.height_px.1 / count as f64),
+            config.height_px.1 / count as f64,
+        ),
+        ..config.clone()
+    };
+    let mut cameras = None;
+    for _ in 0..20 {
+        let first = place_camera(chosen[0], &small, &mut rng)?;
+        if let Some(all) = place_beside(&chosen, &first, &mut rng) {
+            cameras = Some(all);
+            break;
+        }
+    }
+    let cameras = cameras.ok_or_else(|| {
+        SceneError::CannotFrame(
+            chosen
+                .iter()
+                .map(|m| m.name)
+                .collect::<Vec<_>>()
+                .join(" + "),
+        )
+    })?;
+    let big = |c: &Camera| scaled_camera(c, s);
+
+    let bg_index = rng.below(backgrounds.len() as u32) as usize;
+    let mut canvas = photo_crop(
+        &backgrounds[bg_index],
+        (w * s) as usize,
+        (h * s) as usize,
+        &mut rng,
+    );
+    add_clutter(&mut canvas, backgrounds, &mut rng);
+    for (m, c) in chosen.iter().zip(&cameras) {
+        contact_shadow(
+            &mut canvas,
+            m.mesh,
+            &big(c),
+            c.intrinsics.focal_px,
+            &mut rng,
+        );
+    }
+    let up_cam = cameras[0].pose.apply_vector(&Vector3::y());
+    let lighting = Lighting::random(&up_cam, &mut rng);
+    let mut finishes = Vec::new();
+    for (m, c) in chosen.iter().zip(&cameras) {
+        let cam = big(c);
+        let (finish, materials) = part_materials(m.mesh, &mut rng);
+        paint_mesh(
+            &mut canvas,
+            &render(m.mesh, &cam),
+            m.mesh,
+            &cam,
+            &materials,
+            &lighting,
+        );
+        finishes.push(format!("{finish:?}"));
+    }
+
+    let mut mask = vec![0u8; (w * h) as usize];
+    let mut objects = Vec::with_capacity(count);
+    for (m, c) in chosen.iter().zip(&cameras) {
+        let own: Vec<u8> = render(m.mesh, c)
+            .face
+            .iter()
+            .map(|&f| u8::from(f != u32::MAX))
+            .collect();
+        for (u, v) in mask.iter_mut().zip(&own) {
+            *u |= *v;
+        }
+        objects.push(SceneObject {
+            model: m.name.to_owned(),
+            pose: c.pose,
+            focal_px: c.intrinsics.focal_px,
+            bbox: mask_bbox(&own, w as usize).unwrap_or([0.0; 4]),
+            visible_fraction: 1.0,
+        });
+    }
+
+    let mut img = canvas.downsample(s as usize);
+    let mut notes = SceneNotes {
+        background: bg_index,
+        finish: finishes.join(", "),
+        lights: lighting.lights.len(),
+        occluder: None,
+        blur_px: 0.0,
+        noise: 0.0,
+        jpeg_quality: None,
+    };
+    if config.degrade {
+        if rng.chance(0.4) {
+            notes.blur_px = rng.uniform(0.3, 1.2) as f32;
+            img = img.blur(notes.blur_px);
+        }
+        if rng.chance(0.6) {
+            notes.noise = rng.uniform(1.0, 7.0) as f32;
+            img.add_noise(notes.noise / 255.0, &mut rng);
+        }
+    }
+    let mut image = img.to_rgb8();
+    if config.degrade && rng.chance(0.6) {
+        let q = 40 + rng.below(56) as u8;
+        notes.jpeg_quality = Some(q);
+        image = jpeg_round_trip(&image, q);
+    }
+    Ok(GroupScene {
+        image,
+        objects,
+        mask,
+        notes,
+    })
+}
+
+/// The cameras of `models` (the first's is `first`): each further model turned about the vertical
+/// and moved along the first's floor until its projected box is in the frame and apart from the
+/// others' (see [`generate_group`]); `None` when one does not fit in 200 tries.
+fn place_beside(models: &[SceneModel<'_>], first: &Camera, rng: &mut Pcg32) -> Option<Vec<Camera>> {
+    let k = first.intrinsics;
+    let (w, h) = (f64::from(k.width), f64::from(k.height));
+    let margin = 4.0;
+    let project_box = |m: &SceneModel<'_>, c: &Camera| {
+        box_of(m.mesh.bounds().corners().iter().map(|p| c.project(p)))
+    };
+    let r = first.pose.rotation;
+    // The camera's right and forward along the first model's floor (its x–z plane).
+    let along = |row: usize| {
+        let v = Vector3::new(r[(row, 0)], 0.0, r[(row, 2)]);
+        (v.norm() > 1e-9).then(|| v.normalize())
+    };
+    let (right, forward) = (along(0)?, along(2)?);
+    let extent = models
+        .iter()
+        .map(|m| {
+            let s = m.mesh.bounds().size();
+            s.x.hypot(s.z)
+        })
+        .fold(0.0, f64::max);
+    let mut cameras = vec![*first];
+    let mut boxes = vec![project_box(&models[0], first)?];
+    for m in &models[1..] {
+        let mut placed = None;
+        for _ in 0..200 {
+            let side = if rng.chance(0.5) { 1.0 } else { -1.0 };
+            let d = right * (side * rng.uniform(0.6, 2.5) * extent)
+                + forward * (rng.uniform(-0.5, 0.5) * extent);
+            let turn = exp_so3(&Vector3::new(0.0, rng.uniform(-3.1, 3.1), 0.0));
+            let camera = Camera {
+                intrinsics: k,
+                pose: ModelToCamera {
+                    rotation: r * turn,
+                    translation: r * d + first.pose.translation,
+                },
+            };
+            let Some(b) = project_box(m, &camera) else {
+                continue;
+            };
+            let inside =
+                b[0] >= margin && b[1] >= margin && b[2] <= w - margin && b[3] <= h - margin;
+            let apart = boxes.iter().all(|o| {
+                b[0] > o[2] + GROUP_GAP_PX
+                    || o[0] > b[2] + GROUP_GAP_PX
+                    || b[1] > o[3] + GROUP_GAP_PX
+                    || o[1] > b[3] + GROUP_GAP_PX
+            });
+            if inside && apart {
+                placed = Some((camera, b));
+                break;
+            }
+        }
+        let (camera, b) = placed?;
+        cameras.push(camera);
+        boxes.push(b);
+    }
+    Some(cameras)
+}
+
 /// The box [x0, y0, x1, y1] (pixel edges) of the set pixels of a mask.
 pub fn mask_bbox(mask: &[u8], width: usize) -> Option<[f64; 4]> {
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
