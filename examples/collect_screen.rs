@@ -1,8 +1,9 @@
 //! Screening-score data: every screened candidate (the first `score_top` by inliers, after the
 //! screening's refinement) of the session on each scene of a folder, one JSON line each (kind
-//! `pre`): scene, model, symmetric Eq. 9 error and `verification_features` (src/session.rs: the
-//! screening's coverages, inliers, size and the outline's colour evidence; G(P) too, which the
-//! screening does not read). The data of SCREEN_WEIGHTS (`scripts/train_verify.py --kind pre`).
+//! `pre`): scene, model, symmetric Eq. 9 error and `verification_features`
+//! (src/session/weights.rs: the screening's coverages, inliers, size and the outline's colour
+//! evidence; G(P) too, which the screening does not read). The data of the screening weights
+//! (`screen` of data/score_weights.json, `scripts/train_verify.py --kind pre --columns ...`).
 //! `collect_screen SCENES N known|unknown [FIRST] > out.jsonl`
 mod common;
 

@@ -1,11 +1,11 @@
 //! Verification-score data: the candidates of the session on each scene of a folder, one JSON line
 //! each: scene, kind (`pre`: a scored candidate before refinement, with `err_refined` when it was
 //! refined; `refined`: a refined, verified candidate, with its pose: R column-major, then t),
-//! symmetric Eq. 9 error, and the candidate's features (`verification_features` in src/session.rs),
-//! with `extra`, evidence under test that the session does not use ([`extra`]); `pair`: for the
-//! verification's best [`PAIR_TOP`] refined candidates, every pair's errors, scores and the evidence
-//! of the edges each has and the other lacks ([`own_edges`]). Neither helped (docs/RESULTS.md,
-//! session 11).
+//! symmetric Eq. 9 error, and the candidate's features (`verification_features` in
+//! src/session/weights.rs), with `extra`, evidence under test that the session does not use
+//! ([`extra`]); `pair`: for the verification's best [`PAIR_TOP`] refined candidates, every pair's
+//! errors, scores and the evidence of the edges each has and the other lacks ([`own_edges`]).
+//! Neither helped (docs/RESULTS.md, session 11).
 //! `collect_verify SCENES N known|unknown [FIRST] > out.jsonl`
 mod common;
 

@@ -6,7 +6,7 @@
 mod common;
 
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
-use finepose::session::{SCREEN_WEIGHTS, Session, SessionOptions, Stage, Units, VERIFY_DIM};
+use finepose::session::{Session, SessionOptions, Stage, Units, VERIFY_DIM, screen_weights};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -42,7 +42,7 @@ fn main() {
                 let f = s.verification_features(c).unwrap_or([0.0; VERIFY_DIM]);
                 let screen: f64 = f
                     .iter()
-                    .zip(SCREEN_WEIGHTS.iter())
+                    .zip(screen_weights().iter())
                     .map(|(a, b)| a * b)
                     .sum();
                 (

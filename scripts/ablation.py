@@ -3,7 +3,7 @@
 
 Input: JSON lines of refined candidates from `examples/collect_verify` (training scenes, then
 validation scenes; the same features the session's verification score reads, VERIFY_NAMES in
-src/session.rs). For each feature subset a logistic verification score is learnt on the training
+src/session/weights.rs). For each feature subset a logistic verification score is learnt on the training
 lines only (scripts/train_verify.py's fit, fixed regularisation) and the validation scenes are ranked
 by it: a scene counts as correct when its top candidate's symmetric Eq. 9 error is below 0.1 (or
 0.05), and "top-1 AP" is the average precision of those top candidates over scenes, ranked by their

@@ -2,8 +2,8 @@
 # The layer check of ARCHITECTURE.md (a tier of scripts/test.sh): fails, naming file:line, when a
 # module of src/ uses a module of a layer above its own.
 #
-# Each top-level module of src/ (a directory or a file: src/score/ and src/session.rs are the
-# modules `score` and `session`) has a rank, below. A module may use its own code and modules of a
+# Each top-level module of src/ (a directory or a file: src/score/ and src/label.rs are the
+# modules `score` and `label`) has a rank, below. A module may use its own code and modules of a
 # lower rank only; modules of one rank do not use each other. The faces (the top rank) may use
 # anything, each other included, and are not checked; neither are the crate root src/lib.rs and the
 # CLI src/bin/ (its own crate, which sees the library as `finepose::`).

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Learns the verification score of src/session.rs (VERIFY_WEIGHTS) from refined candidates.
+"""Learns the session's scores (src/session/weights.rs, data/score_weights.json) from candidates.
 
 Input: JSON lines from `cargo run --release --example collect_verify -- SCENES N known` (training
 scenes only), and validation lines to report on. A candidate is positive when its symmetric Eq. 9
@@ -7,12 +7,22 @@ error is below 0.1. The model is a logistic regression on the features (pointwis
 comparable across photos, as AP needs), L2-regularised; the regularisation is chosen on the
 validation lines by the number of scenes whose top candidate is correct.
 
-    scripts/train_verify.py [--kind refined|pre] [--threshold T] [--k K] [--columns 0,1,2] TRAIN.jsonl[,TRAIN2.jsonl] VAL.jsonl [VAL2.jsonl ...]
+    scripts/train_verify.py [--kind refined|pre] [--threshold T] [--k K] [--columns 0,1,2] [--write data/score_weights.json [--key KEY]] TRAIN.jsonl[,TRAIN2.jsonl] VAL.jsonl [VAL2.jsonl ...]
 
 `--lambda L` forces the regularisation (one of the grid's values); `--columns` learns on a subset of the
-features (SCREEN_WEIGHTS: `--kind pre --k 24 --columns 0,1,2,11,13,14`, the features known before G(P)). `--kind refined` (the default) learns VERIFY_WEIGHTS from refined candidates; `--kind pre` learns
-PRESELECT_WEIGHTS from the scored candidates before refinement (positive: error below T, default
-0.1), chosen by the number of scenes with a positive among their top K (default 16).
+features (the screening weights: `--kind pre --k 32 --lambda 0.001 --columns 0,1,2,11,13,14,15,16,17`,
+the features known before G(P)). `--kind refined` (the default) learns the verification weights from
+refined candidates; `--kind pre` learns the preselection weights from the scored candidates before
+refinement (positive: error below T, default 0.1), chosen by the number of scenes with a positive
+among their top K (default 16).
+
+The chosen weights are printed; `--write data/score_weights.json` also stores them in the file the
+session reads (compiled in by src/session/weights.rs: rebuild after writing), rounded to the six
+significant digits printed, under the key of their kind: `known_focal.verify` (`--kind refined`),
+`known_focal.preselect` (`--kind pre`) or `screen` (`--columns`). `--key` names another, e.g.
+`unknown_focal.verify` for weights learnt on unknown-f sessions (the file's `"unknown_focal":
+"known_focal"`, the known mode's weights serving both, is then replaced by a copy of them with that
+entry changed). The other entries of the file are left as they are.
 """
 import json
 import sys
@@ -23,6 +33,31 @@ import numpy as np
 KIND, THRESHOLD, K = "refined", 0.1, 1
 FORCED_LAMBDA = [None]
 COLUMNS = [None]  # --columns: learn on these feature columns (and the bias) only, the rest weigh 0
+WRITE = [None, None]  # --write PATH, --key KEY
+
+
+def dump_weights(data):
+    """The text of data/score_weights.json (the shipped file is written by this function)."""
+    return json.dumps(data, indent=2, ensure_ascii=False) + "\n"
+
+
+def write_weights(path, key, weights):
+    """Stores `weights` (rounded to the printed six significant digits) under `key` of the weights
+    file at `path`, e.g. "known_focal.verify"; every other entry keeps its text."""
+    with open(path) as f:
+        data = json.load(f)
+    *parents, last = key.split(".")
+    node = data
+    for p in parents:
+        if node.get(p) == "known_focal":  # the known mode's weights served: now a copy of its own
+            node[p] = json.loads(json.dumps(data["known_focal"]))
+        node = node[p]
+    if len(node[last]) != len(weights):
+        sys.exit(f"{path}: {key} has {len(node[last])} entries, the weights {len(weights)}")
+    node[last] = [float(f"{v:.6}") for v in weights]
+    with open(path, "w") as f:
+        f.write(dump_weights(data))
+    print(f"wrote {key} of {path}")
 
 
 def load(paths):
@@ -106,6 +141,10 @@ def main():
             FORCED_LAMBDA[0] = float(value)
         elif flag == "--columns":
             COLUMNS[0] = [int(c) for c in value.split(",")]
+        elif flag == "--write":
+            WRITE[0] = value
+        elif flag == "--key":
+            WRITE[1] = value
     if KIND == "pre" and "--k" not in sys.argv:
         K = 16
     xt, yt, st = load(args[0].split(","))
@@ -138,8 +177,10 @@ def main():
         tr, vl = top1(xt, yt, st, w), top1(xv, yv, sv, w)
         print(f"listwise lambda {lam:g}: train top-1 {tr[0]}/{tr[1]}, val top-1 {vl[0]}/{vl[1]}")
     print("chosen lambda", best[1])
-    name = "SCREEN_WEIGHTS" if COLUMNS[0] is not None else "PRESELECT_WEIGHTS" if KIND == "pre" else "VERIFY_WEIGHTS"
-    print(name + " = [" + ", ".join(f"{v:.6}" for v in best[2]) + "]")
+    key = "screen" if COLUMNS[0] is not None else "known_focal.preselect" if KIND == "pre" else "known_focal.verify"
+    print(key + " = [" + ", ".join(f"{v:.6}" for v in best[2]) + "]")
+    if WRITE[0] is not None:
+        write_weights(WRITE[0], WRITE[1] or key, best[2])
 
 
 if __name__ == "__main__":
