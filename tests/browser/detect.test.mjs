@@ -17,7 +17,7 @@ import { join } from "node:path";
 // also the Long Tasks API's threshold, so no long task may be reported at all.
 const LONGEST_TASK_MS = 50;
 // The longest task the main-thread fallback may have: a 12 ms slice ends after the session's longest
-// indivisible unit (30-45 ms in wasm: src/session.rs), but on this 2-core machine under load its
+// indivisible unit (30-45 ms in wasm: src/session/), but on this 2-core machine under load its
 // tasks reached 110 ms (scripts/bench/page.mjs with "main"); a unit that did a whole stage at once
 // took 90-260 ms, so this catches the worst of those only; the slice count is the sharper check.
 const FALLBACK_TASK_MS = 150;
@@ -276,7 +276,7 @@ try {
   t.ok(hk.value === "2" && hk.out === "2" && hk.hits.k === 2 && hk.hits.hits > hv.k1.hits, "the top-k slider answers the keyboard", JSON.stringify(hk));
 
   // ---- The result views (Fig. 9) and the score by term ----
-  const verifyDim = Number(/pub const VERIFY_DIM: usize = (\d+);/.exec(readFileSync(join(ROOT, "src/session.rs"), "utf8"))?.[1]);
+  const verifyDim = Number(/pub const VERIFY_DIM: usize = (\d+);/.exec(readFileSync(join(ROOT, "src/session/weights.rs"), "utf8"))?.[1]);
   const v = await page.evaluate(async ({ imageUrl }) => {
     const canvas = document.getElementById("view");
     const ctx = canvas.getContext("2d", { willReadFrequently: true });
