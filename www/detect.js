@@ -8,7 +8,12 @@
 // posts its progress; the main thread draws the progress once per animation frame and asks the worker
 // for the arrays of the view it shows (session-views.js), so no session work runs on the main thread.
 // Without module workers (or with ?worker=0) the session runs here, a slice per animation frame.
+//
+// Several models run one after the other on the same photo (model-run.js, in the worker or here);
+// their detections are merged by the core's rule (one object region, one model: the better-scored
+// wins) and the result view outlines each model's best kept detection in its colour, with a legend.
 import { viewData } from "./session-views.js";
+import { ModelRun } from "./model-run.js";
 
 const STAGES = ["image", "model", "detectors", "correspondences", "candidates", "scoring", "refinement"];
 // The worker's script, beside this module.
@@ -34,6 +39,16 @@ const FEATURE_VIEWS = ["hog", "distance", "hough", "superpixels", "lbp"];
 const TEMPLATE_CELL_PX = 16;
 // The novel view's background (no photo behind it, as in Fig. 9).
 const NOVEL_BACKGROUND = "#1b1f24";
+
+/**
+ * The colour of the `i`-th model of a run (the loaded models' order): its outline in the result
+ * view, its swatch in the legend and the model list. The first is the one-model result's magenta.
+ */
+export const MODEL_COLOURS = ["#ff2bd6", "#00e676", "#ff9100", "#2979ff", "#ffea00", "#d500f9", "#00e5ff", "#ff1744"];
+export function modelColour(i) { return MODEL_COLOURS[i % MODEL_COLOURS.length]; }
+
+/** A model's name as the progress line says it: its file name without the extension. */
+const shortName = (name) => name.replace(/\.(glb|gltf)$/i, "");
 
 /** The colour of 3D interest point `p`: its hits on the photo, its dot on the model, its template's frame. */
 export function pointColour(p) {
@@ -97,24 +112,22 @@ function workerSession(on) {
 }
 
 /**
- * The session on the main thread (the fallback): a Detector of the page's own wasm instance, stepped
- * by the caller; `view(req)` returns a view's data at once. Throws what the Detector's constructor throws.
+ * The session on the main thread (the fallback): a Detector per model of the page's own wasm
+ * instance (model-run.js), stepped by the caller; `view(req)` returns a view's data at once (of
+ * model `req.model`, default the current one). Throws what a Detector's constructor throws.
  */
-function mainSession(fp, model, photo, options) {
-  const detector = new fp.Detector(model, photo, options);
+function mainSession(fp, models, photo, options) {
+  const run = new ModelRun(fp, models, photo, options, SCORE_COLUMNS);
   return {
     mode: "main",
-    step: (budgetMs) => detector.step(budgetMs),
-    candidates: () => detector.candidateCount(),
-    result: () => ({ result: detector.result(), scores: detector.scoreTerms(SCORE_COLUMNS), standIn: detector.standIn() }),
-    /** Stop keeping the best: the result (stopped), or null while nothing is verified. */
-    keep() {
-      const result = detector.stop();
-      return result === undefined ? null : { result, scores: detector.scoreTerms(SCORE_COLUMNS), standIn: detector.standIn() };
-    },
-    view: (req) => viewData(detector, model, req).data,
-    // After a panic inside wasm the handle may stay borrowed and refuse: it is dropped with the page's reference.
-    stop() { try { detector.free(); } catch { /* already unusable */ } },
+    step: (budgetMs) => run.step(budgetMs),
+    candidates: () => run.candidates(),
+    result: () => run.outcome(),
+    /** Stop keeping the best: the outcome (stopped), or null while nothing is verified. */
+    keep: () => run.stop(),
+    view: (req) => { const i = req.model ?? run.current; return viewData(run.detector(i), run.model(i), req).data; },
+    // After a panic inside wasm a handle may stay borrowed and refuse: it is dropped with the page's reference.
+    stop() { run.free(); },
   };
 }
 
@@ -123,11 +136,11 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     run: $("run"), cancel: $("cancel"), stop: $("stop"), view: $("stage-view"), bars: $("stage-bars"),
     results: $("results"), exportJson: $("export-json"), exportPng: $("export-png"), useFocal: $("use-focal"),
     angle: $("novel-angle"), angleOut: $("novel-angle-out"), scores: $("score-breakdown"), scoreTable: $("score-table"),
-    lbpLegend: $("lbp-legend"), lbpSwatches: $("lbp-swatches"),
+    lbpLegend: $("lbp-legend"), lbpSwatches: $("lbp-swatches"), modelLegend: $("model-legend"), modelSwatches: $("model-swatches"),
     hitsPanel: $("hits-panel"), hitsK: $("hits-k"), hitsKOut: $("hits-k-out"), hitsModel: $("hits-model"), hitsTemplates: $("hits-templates"),
   };
-  // What the hits panel shows, so that it is drawn once per session and stage (not every redraw).
-  let panel = { session: null, overview: false, templatesKey: "" };
+  // What the hits panel shows, so that it is drawn once per session, model and stage (not every redraw).
+  let panel = { session: null, model: -1, overview: false, templatesKey: "" };
   // An off-screen canvas for the RGBA layers the core draws (normals, novel view), composited over the photo.
   const layer = document.createElement("canvas");
   const layerCtx = layer.getContext("2d");
@@ -137,7 +150,9 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   window.fineposeDrawing = Promise.resolve();
   // The running detection: {session, started, latest (progress message), frame, steps, ...}.
   let job = null;
-  let lastResult = null; // {session, json}: the finished run, whose session answers the views
+  // {session, json, models (names), shown (each model's outlined rank), focus}: the finished run,
+  // whose session answers the views (of model `focus`, the best detection's, for the per-model views).
+  let lastResult = null;
   let viewSeq = 0; // the number of the view last asked for; older answers are not drawn
   let workersFailed = false; // a module worker could not start once: the main thread from then on
 
@@ -165,20 +180,26 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     const k = STAGES.indexOf(p.stage);
     STAGES.forEach((s, i) => {
       const bar = $(`p-${s}`);
-      bar.value = i < k || p.finished ? 1 : i === k ? (p.total ? p.done / p.total : 0) : 0;
+      bar.value = i < k || p.finished || p.modelFinished ? 1 : i === k ? (p.total ? p.done / p.total : 0) : 0;
       $(`t-${s}`).value = times[s] ? `${Math.round(times[s])} ms` : "";
     });
   }
 
   // ---- The views: a request to the session, its answer drawn ----
 
-  /** The request for the view the page shows, or null when it draws no session data. */
+  /**
+   * The request for the view the page shows: of the running model, or once finished of the best
+   * detection's model (`focus`) at its rank.
+   */
   function viewRequest(session) {
     const { width, height } = app.photo;
     const view = ui.view.value;
     const req = { view, width, height };
+    const done = !job && !!lastResult && lastResult.session === session;
+    if (done && lastResult.models.length > 1) { req.model = lastResult.focus; req.rank = Math.max(0, lastResult.shown[lastResult.focus] ?? 0); }
+    const model = req.model ?? job?.latest?.progress.model ?? 0;
     if (view === "hits") {
-      const same = panel.session === session;
+      const same = panel.session === session && panel.model === model;
       Object.assign(req, {
         k: Number(ui.hitsK.value), cell: TEMPLATE_CELL_PX, templatesKey: same ? panel.templatesKey : "",
         overview: same && panel.overview ? null : { width: ui.hitsModel.width, height: ui.hitsModel.height },
@@ -199,10 +220,13 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     const session = job?.session ?? lastResult?.session;
     ui.hitsPanel.hidden = view !== "hits" || !session || !app.photo;
     ui.lbpLegend.hidden = view !== "lbp" || !session || !app.photo;
+    const several = !job && !!lastResult && lastResult.session === session && lastResult.models.length > 1;
+    ui.modelLegend.hidden = view !== "result" || !several || !app.photo;
     let drawn = Promise.resolve();
     if (app.photo && app.image) {
       if (view === "pose" || !job && !lastResult) redraw();
       else if (!session?.view) ctx.putImageData(app.image, 0, 0); // the worker is still starting
+      else if (view === "result" && several) drawn = drawModelOutlines(seq, session);
       else {
         const req = viewRequest(session);
         const t0 = performance.now();
@@ -222,6 +246,50 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     }
     window.fineposeDrawing = drawn;
     return drawn;
+  }
+
+  /**
+   * The result view of several models: each model's best kept detection outlined in its colour
+   * (models whose detections were all explained by others draw nothing), asked of the session per
+   * model. Returns a promise that settles when drawn.
+   */
+  function drawModelOutlines(seq, session) {
+    const { width, height } = app.photo;
+    const { shown } = lastResult;
+    const asks = shown.flatMap((rank, model) => (rank < 0 ? [] : [{ model, req: { view: "result", width, height, model, rank } }]));
+    const t0 = performance.now();
+    const answers = asks.map(({ req }) => (session.mode === "main" ? Promise.resolve().then(() => session.view(req)) : session.view(req)));
+    return Promise.all(answers).then((data) => {
+      if (seq !== viewSeq) return;
+      ctx.putImageData(app.image, 0, 0);
+      data.forEach((d, k) => {
+        const flat = d?.outlines ?? new Float32Array(0);
+        ctx.strokeStyle = modelColour(asks[k].model);
+        ctx.lineWidth = 2.5;
+        ctx.beginPath();
+        // One outline: [k, x0, y0, x1, y1 (k times)].
+        for (let i = 1; i + 3 < flat.length; i += 4) { ctx.moveTo(flat[i], flat[i + 1]); ctx.lineTo(flat[i + 2], flat[i + 3]); }
+        ctx.stroke();
+      });
+      window.fineposeViewTimes.result = performance.now() - t0;
+    }, (e) => { if (e !== STOPPED && seq === viewSeq) showViewError("result", e); });
+  }
+
+  /** The legend of a run of several models: a swatch per model, and what became of it. */
+  function showLegend(names, det) {
+    const line = fp.foundConfidence();
+    ui.modelSwatches.replaceChildren(...names.map((name, i) => {
+      const span = document.createElement("span");
+      const swatch = document.createElement("i");
+      const colour = modelColour(i);
+      swatch.style.background = colour;
+      const best = det.detections.find((d) => d.model === name);
+      span.dataset.model = name;
+      span.dataset.colour = colour;
+      const what = !best ? "no detection kept" : `${(best.confidence ?? 0) >= line ? "found" : "unsure"}, confidence ${(100 * (best.confidence ?? 0)).toFixed(0)} %`;
+      span.append(swatch, `${name} (${what})`);
+      return span;
+    }));
   }
 
   /** A view that cannot be drawn is reported; a running detection goes on. */
@@ -280,8 +348,9 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
    * and each point's template as a picture. Counts go to window.fineposeHits.
    */
   function paintHits(req, data, session) {
-    if (panel.session !== session) {
-      panel = { session, overview: false, templatesKey: "" };
+    const model = req.model ?? job?.latest?.progress.model ?? 0;
+    if (panel.session !== session || panel.model !== model) {
+      panel = { session, model, overview: false, templatesKey: "" };
       ui.hitsTemplates.replaceChildren();
       const m = ui.hitsModel.getContext("2d");
       m.fillStyle = "#222";
@@ -352,6 +421,8 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     const fmt = (v) => (v >= 0 ? "+" : "−") + Math.abs(v).toFixed(2);
     const head = document.createElement("tr");
     head.innerHTML = `<th scope="col">term</th>${cols.map((c) => `<th scope="col">#${c.rank + 1}</th>`).join("")}`;
+    // Several models: each column names its detection's model.
+    cols.forEach((c, k) => { if (c.model) head.children[k + 1].append(` ${shortName(c.model)}`); });
     const rows = s.names.map((name, i) => {
       const tr = document.createElement("tr");
       const th = document.createElement("th");
@@ -391,8 +462,9 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     ui.scores.hidden = false;
   }
 
-  function showResults(json) {
+  function showResults(json, names) {
     const det = JSON.parse(json);
+    const several = names.length > 1;
     ui.results.replaceChildren(...det.detections.map((d, i) => {
       const li = document.createElement("li");
       // The calibrated confidence (P(correct), src/score/confidence.rs) at or above the core's
@@ -403,12 +475,20 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       const verdict = confidence >= line ? "found" : "unsure";
       li.dataset.verdict = verdict;
       li.dataset.confidence = String(confidence);
-      li.textContent = `#${i + 1} ${verdict}: confidence ${(100 * confidence).toFixed(0)} %, score ${d.score.toFixed(3)}, f ${d.f.toFixed(0)} px, box [${d.bbox.map((v) => v.toFixed(0)).join(", ")}]`;
+      li.textContent = `#${i + 1} ${several ? `${d.model} ` : ""}${verdict}: confidence ${(100 * confidence).toFixed(0)} %, score ${d.score.toFixed(3)}, f ${d.f.toFixed(0)} px, box [${d.bbox.map((v) => v.toFixed(0)).join(", ")}]`;
+      if (several) {
+        li.dataset.model = d.model;
+        const swatch = document.createElement("i");
+        swatch.className = "swatch";
+        swatch.style.background = modelColour(names.indexOf(d.model));
+        li.prepend(swatch);
+      }
       li.title = `confidence: the estimated probability that this pose is right (symmetric Eq. 9 below 0.1), `
         + `calibrated on training scenes of two renderers and on photos without the object; found from ${100 * line} %`;
       return li;
     }));
     ui.exportJson.disabled = ui.exportPng.disabled = false;
+    if (several) showLegend(names, det);
     return det;
   }
 
@@ -439,14 +519,17 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   function drawProgress(j) {
     const { progress: p, stageTimes, candidates, work } = j.latest;
     showProgress(p, stageTimes);
-    status(`${p.stage}: ${p.done} / ${p.total} — ${candidates} candidates${j.note ?? ""}`);
+    // Several models: which one, e.g. "model 2 of 3: kallax — scoring: 3 / 32 — ...".
+    const which = j.models.length > 1 ? `model ${(p.model ?? 0) + 1} of ${j.models.length}: ${shortName(j.models[p.model ?? 0])} — ` : "";
+    status(`${which}${p.stage}: ${p.done} / ${p.total} — ${candidates} candidates${j.note ?? ""}`);
     const now = performance.now();
     const view = ui.view.value;
     const every = Math.max(VIEW_REDRAW_MS, work?.views ? work.viewMs / work.views / VIEW_SHARE : 0);
-    const due = p.finished || p.stage !== j.lastDrawnStage || LIVE_VIEWS.includes(view) && now - j.lastDraw >= every;
+    const stageKey = `${p.model ?? 0}:${p.stage}`;
+    const due = p.finished || stageKey !== j.lastDrawnStage || LIVE_VIEWS.includes(view) && now - j.lastDraw >= every;
     if (view !== "pose" && !j.viewPending && due) {
       j.lastDraw = now;
-      j.lastDrawnStage = p.stage;
+      j.lastDrawnStage = stageKey;
       j.viewPending = true;
       drawView().finally(() => { j.viewPending = false; });
     }
@@ -460,24 +543,35 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     ui.run.disabled = false;
     ui.cancel.disabled = ui.stop.disabled = true;
     if (state === "done") {
-      lastResult = { session: j.session, json: detail.result };
-      window.fineposeResult = showResults(detail.result);
+      const det = JSON.parse(detail.result);
+      // The per-model views show the best detection's model (the first, with no detection at all).
+      const focus = Math.max(0, j.models.indexOf(det.detections[0]?.model));
+      lastResult = { session: j.session, json: detail.result, models: j.models, shown: detail.shown ?? [0], focus };
+      window.fineposeResult = showResults(detail.result, j.models);
       if (j.latest) showProgress(j.latest.progress, j.latest.stageTimes);
       ui.view.value = "result";
       ui.angle.disabled = false;
       showScores(detail.scores);
       setState("done");
-      const st = detail.standIn;
-      const standIn = st
-        ? ` The model's ${st.modelTriangles.toLocaleString()} triangles were rendered through a stand-in of ${st.triangles.toLocaleString()}` +
+      const several = j.models.length > 1;
+      const standIns = several ? detail.standIn : [detail.standIn];
+      const standIn = standIns.map((st, i) => (st
+        ? ` ${several ? `${j.models[i]}: its` : "The model's"} ${st.modelTriangles.toLocaleString()} triangles were rendered through a stand-in of ${st.triangles.toLocaleString()}` +
           ` (simplified within ${(100 * st.errorRel).toFixed(2)} % of its size; silhouette IoU ≥ ${st.worstIou.toFixed(3)}).`
-        : "";
-      app.standIn = st ?? null;
+        : "")).join("");
+      app.standIn = several ? standIns : (detail.standIn ?? null);
       const n = window.fineposeResult.detections.length;
       const ms = Math.round(performance.now() - j.started);
+      // Several models stopped: which one was stopped and which were skipped.
+      const at = j.latest?.progress.model ?? 0;
+      const skipped = j.models.slice(at + 1);
+      const where = several && window.fineposeResult.stopped
+        ? ` (in model ${at + 1} of ${j.models.length}, ${j.models[at]}${skipped.length ? `; skipped: ${skipped.join(", ")}` : ""})`
+        : "";
+      const of = several ? ` of ${j.models.length} models` : "";
       status(window.fineposeResult.stopped
-        ? `Stopped after ${ms} ms: kept the best ${n === 1 ? "detection" : `${n} detections`} verified so far.${standIn}`
-        : `Done in ${ms} ms: ${n} detections.${standIn}`);
+        ? `Stopped after ${ms} ms${where}: kept the best ${n === 1 ? "detection" : `${n} detections`} verified so far.${standIn}`
+        : `Done in ${ms} ms: ${n} detections${of}.${standIn}`);
     } else {
       j.session?.stop();
       if (state === "cancelled") { setState("idle"); status("Cancelled."); } else setState("error", detail);
@@ -496,6 +590,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       j.latest = { progress: p, stageTimes: j.stageTimes(p), candidates: j.session.candidates() };
       drawProgress(j);
       j.steps.draw(performance.now() - t0);
+      if (p.modelFinished && !p.finished) j.resetTimes(); // the next model's bars start afresh
       if (p.finished) { finish("done", j.session.result()); return; }
       j.frame = requestAnimationFrame(() => mainFrame(j));
     } catch (e) {
@@ -506,13 +601,13 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
   function startOnMain(j, options) {
     j.steps = runFigures("main");
     try {
-      j.session = mainSession(fp, app.model, app.photo, options);
+      j.session = mainSession(fp, app.models.map(({ model, name }) => ({ model, name })), app.photo, options);
     } catch (e) {
       finish("error", `Cannot start: ${e.message ?? e}`);
       return;
     }
     // Wall time per stage for the progress bars: each frame's time to the stage it ended in.
-    const marks = {};
+    let marks = {};
     let last = performance.now(), lastStage = "image";
     j.stageTimes = (p) => {
       const now = performance.now();
@@ -520,6 +615,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       last = now; lastStage = p.stage;
       return marks;
     };
+    j.resetTimes = () => { marks = {}; lastStage = "image"; };
     j.frame = requestAnimationFrame(() => mainFrame(j));
   }
 
@@ -571,6 +667,8 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     lastResult = null;
     window.fineposeResult = undefined;
     ui.results.replaceChildren();
+    ui.modelSwatches.replaceChildren();
+    ui.modelLegend.hidden = true;
     ui.scores.hidden = true;
     ui.scoreTable.replaceChildren();
     ui.angle.disabled = true;
@@ -579,19 +677,20 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
 
   /** Starts a detection; `initial` ({R, t, f}, working pixels) seeds it with a pose (the labelling tool). */
   function start({ initial } = {}) {
-    if (!app.model || !app.photo) return;
+    if (!app.models.length || !app.photo) return;
     if (job) finish("cancelled");
     dropResult();
     resetBars();
     const focal = ui.useFocal.checked ? (app.focalGiven ?? Number($("s-focal").value)) : undefined;
     const options = { focal, seed: 1, initial };
-    job = { session: null, started: performance.now(), latest: null, frame: 0, lastDraw: 0, lastDrawnStage: "", viewPending: false };
+    const models = app.models.map((m) => m.name);
+    job = { session: null, models, started: performance.now(), latest: null, frame: 0, lastDraw: 0, lastDrawnStage: "", viewPending: false };
     ui.run.disabled = true;
     ui.cancel.disabled = ui.stop.disabled = false;
     if (ui.view.value === "pose") ui.view.value = "candidates";
     setState("running");
     if (useWorker && !workersFailed && typeof Worker === "function") {
-      startInWorker(job, options, { model: app.modelBytes, modelName: app.modelName, photo: app.photoBytes });
+      startInWorker(job, options, { models: app.models.map(({ bytes, name }) => ({ bytes, name })), photo: app.photoBytes });
     } else startOnMain(job, options);
     drawView();
   }
@@ -652,7 +751,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     if (!lastResult) return;
     dropResult();
     ui.view.value = "pose";
-    ui.hitsPanel.hidden = ui.lbpLegend.hidden = true;
+    ui.hitsPanel.hidden = ui.lbpLegend.hidden = ui.modelLegend.hidden = true;
   }
 
   return { start, reset, cancel: () => finish("cancelled"), isRunning: () => !!job };

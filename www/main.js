@@ -1,7 +1,7 @@
 // The page: loads inputs, schedules work and draws. It holds no vision logic: every number that
 // matters (poses, projections, outlines) comes from the wasm core.
 import init, * as fp from "../pkg/finepose.js";
-import { setupDetection } from "./detect.js";
+import { setupDetection, modelColour } from "./detect.js";
 import { setupLabel } from "./label.js";
 
 // One table for the pose sliders: id, label, min, max, step, default. x/y are in photo pixels.
@@ -21,11 +21,13 @@ const DEFAULT_PAIR = "assets/default.json";
 const $ = (id) => document.getElementById(id);
 const canvas = $("view");
 const ctx = canvas.getContext("2d");
-// modelBytes and photoBytes are the loaded files, for the detection session's worker (which makes
-// its own model and photo from them).
+// models are the loaded models in run order, [{model, name, bytes}] (Run finds each, one after the
+// other); model, modelName and modelBytes are the active one's (the sliders' and the labelling tool's
+// model: the last loaded, or the one picked in the list). The bytes are for the detection session's
+// worker (which makes its own models and photo from them).
 // focalGiven is a focal length given exactly (the URL, the bundled pair, the photo's Exif): the
 // detection uses it as it is, not rounded to the slider's whole pixels, until the slider is moved.
-const app = { model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, image: null, viewer: null, focalGiven: null };
+const app = { models: [], model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, image: null, viewer: null, focalGiven: null };
 
 function showError(message) {
   document.body.dataset.error = message;
@@ -118,7 +120,11 @@ function fail(message) {
   status("");
 }
 
-/** Loads a model; returns null, or on failure the message (and the previous model stays). */
+/**
+ * Loads a model and adds it to the list (one of the same name is replaced: the detections name a
+ * model by its file name); it becomes the active model. Returns null, or on failure the message
+ * (and the models stay as they were).
+ */
 function loadModel(bytes, name) {
   let model;
   try {
@@ -126,18 +132,71 @@ function loadModel(bytes, name) {
   } catch (e) {
     return `Could not load the model “${name}”: ${e.message ?? e}`;
   }
-  app.model?.free();
-  app.model = model;
-  app.modelName = name;
-  app.modelBytes = bytes;
-  const info = model.info();
-  const size = info.size.map((v) => v.toFixed(3)).join(" × ");
-  showInfo($("model-info"), [
-    ["file", name], ["triangles", info.triangles.toLocaleString()], ["vertices", info.vertices.toLocaleString()],
-    ["parts", info.parts], ["size", `${size} m`], ...info.notes.map((n) => ["note", n]),
-  ]);
+  const entry = { model, name, bytes };
+  const k = app.models.findIndex((m) => m.name === name);
+  if (k >= 0) {
+    detection?.reset(); // a run or result on the main thread may still use the old handle
+    app.models[k].model.free();
+    app.models[k] = entry;
+  } else app.models.push(entry);
+  setActive(entry);
   return null;
 }
+
+/** Makes `entry` (of app.models) the active model: the sliders' outline, the labelling tool, the info panel. */
+function setActive(entry) {
+  app.model = entry.model;
+  app.modelName = entry.name;
+  app.modelBytes = entry.bytes;
+  const info = entry.model.info();
+  const size = info.size.map((v) => v.toFixed(3)).join(" × ");
+  showInfo($("model-info"), [
+    ["file", entry.name], ["triangles", info.triangles.toLocaleString()], ["vertices", info.vertices.toLocaleString()],
+    ["parts", info.parts], ["size", `${size} m`], ...info.notes.map((n) => ["note", n]),
+  ]);
+  showModelList();
+}
+
+/** The list of loaded models: each with its colour, a button making it active and one removing it (not the last). */
+function showModelList() {
+  $("model-list").replaceChildren(...app.models.map((m, i) => {
+    const li = document.createElement("li");
+    li.dataset.model = m.name;
+    const swatch = document.createElement("i");
+    swatch.className = "swatch";
+    swatch.style.background = modelColour(i);
+    const name = document.createElement("button");
+    name.type = "button";
+    name.className = "name";
+    name.textContent = m.name;
+    name.title = "Show this model's outline at the slider pose (and label it)";
+    name.setAttribute("aria-pressed", String(m.model === app.model));
+    name.addEventListener("click", () => { if (m.model !== app.model) { setActive(m); ready(); } });
+    const remove = document.createElement("button");
+    remove.type = "button";
+    remove.className = "remove";
+    remove.textContent = "×";
+    remove.title = `Remove ${m.name}`;
+    remove.setAttribute("aria-label", remove.title);
+    remove.disabled = app.models.length < 2;
+    remove.addEventListener("click", () => removeModel(m));
+    li.append(swatch, name, remove);
+    return li;
+  }));
+}
+
+/** Removes a model from the list (never the last one); a run or result with it is dropped first. */
+function removeModel(entry) {
+  const k = app.models.indexOf(entry);
+  if (k < 0 || app.models.length < 2) return;
+  detection?.reset(); // the run and the result may still use the model
+  app.models.splice(k, 1);
+  if (entry.model === app.model) setActive(app.models[Math.min(k, app.models.length - 1)]); else showModelList();
+  entry.model.free();
+  ready();
+}
+
+const modelNames = () => app.models.map((m) => m.name).join(", ");
 
 /** Loads a photo; returns null, or on failure the message (and the previous photo stays). */
 function loadPhoto(bytes, name, params = new URLSearchParams()) {
@@ -213,7 +272,7 @@ function ready() {
   setState("idle");
   status(label?.isActive()
     ? `${app.modelName} over ${app.photoName}: click a point on the model, then the same point in the photo.`
-    : `${app.modelName} over ${app.photoName}: move the sliders to lay the outline over the object.`);
+    : `${modelNames()} over ${app.photoName}: move the sliders to lay the outline over the object.`);
   redraw();
   if (label?.isActive()) label.reset();
 }
@@ -228,7 +287,7 @@ function setMode(mode) {
   if (app.model && app.photo) {
     status(mode === "label"
       ? "Click a point on the model, then the same point in the photo: from 4 pairs (5 with an unknown focal length) the pose is fitted."
-      : `${app.modelName} over ${app.photoName}: move the sliders to lay the outline over the object.`);
+      : `${modelNames()} over ${app.photoName}: move the sliders to lay the outline over the object.`);
   }
 }
 
@@ -276,20 +335,23 @@ async function main() {
     await init();
     app.viewer = new fp.Viewer();
     const pair = await (await fetch(DEFAULT_PAIR)).json();
-    const modelUrl = params.get("model") ?? pair.model;
+    // ?model=A&model=B (repeatable) loads several models, in that order.
+    const modelUrls = params.getAll("model").length ? params.getAll("model") : [pair.model];
     const imageUrl = params.get("image") ?? pair.image;
     if (!params.has("model") && !params.has("image")) {
       // The bundled pair opens at its true pose; URL values still win.
       for (const [id, value] of Object.entries(pair.view)) if (!params.has(id) && $(`s-${id}`)) params.set(id, value);
       for (const [id] of SLIDERS) if (params.has(id)) $(`s-${id}`).value = params.get(id);
     }
-    await fillCatalog(baseName(modelUrl));
+    await fillCatalog(baseName(modelUrls[0]));
     wireInputs();
     // ?worker=0 runs the session on the main thread (the fallback for browsers without module workers).
     detection = setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw, useWorker: params.get("worker") !== "0" });
     label = setupLabel({ fp, app, $, onRefine: (initial) => { setMode("pose"); detection?.start({ initial }); } });
-    const [modelBytes, imageBytes] = await Promise.all([fetchBytes(modelUrl), fetchBytes(imageUrl)]);
-    const error = loadModel(modelBytes, baseName(modelUrl)) ?? loadPhoto(imageBytes, baseName(imageUrl), params);
+    const [imageBytes, ...modelBytes] = await Promise.all([fetchBytes(imageUrl), ...modelUrls.map(fetchBytes)]);
+    let error = null;
+    modelUrls.forEach((url, i) => { error ??= loadModel(modelBytes[i], baseName(url)); });
+    error ??= loadPhoto(imageBytes, baseName(imageUrl), params);
     if (error) { fail(error); return; }
     ready();
     if (params.get("focal")) $("use-focal").checked = true;

@@ -16,7 +16,9 @@ const BOUNDARY_RGBA = [255, 230, 0, 255];
  * `req`: `{view, width, height}` (the working size), and per view: `k` (hits: each point's best k),
  * `overview` ({width, height} of the hits panel's model view, or null when the page has it drawn),
  * `templatesKey` (the key of the template pictures the page shows), `angle` (novel: degrees), `cell`
- * (hits: pixels per HOG cell in the template pictures), `candidates` (how many outlines).
+ * (hits: pixels per HOG cell in the template pictures), `candidates` (how many outlines), `rank`
+ * (result, normals, novel: which reported detection, default 0, the best; a result view asked for a
+ * rank draws that detection's outline or nothing).
  */
 export function viewData(d, model, req) {
   const { view, width, height } = req;
@@ -37,8 +39,8 @@ export function viewData(d, model, req) {
     case "distance": return rgba(d.distanceMap(DISTANCE_CAP_PX));
     case "lbp": return rgba(d.lbpMap());
     case "superpixels": return rgba(d.superpixelBoundaries(...BOUNDARY_RGBA));
-    case "normals": return rgba(d.normalMap(0));
-    case "novel": return rgba(d.novelView(0, req.angle));
+    case "normals": return rgba(d.normalMap(req.rank ?? 0));
+    case "novel": return rgba(d.novelView(req.rank ?? 0, req.angle));
     case "hough": {
       const segments = d.houghSegments();
       return segments ? { data: { segments }, transfer: [segments.buffer] } : rgba(null);
@@ -49,9 +51,10 @@ export function viewData(d, model, req) {
       // Outlines as [k, x0, y0, x1, y1 (k times), k, ...], best first: the reported best detection
       // once finished (result), the best-scored candidates so far while running.
       // While running, the best verified detection so far (once there is one) comes first.
-      const best = view === "result" ? d.detectionOutline(model, 0) : null;
+      const best = view === "result" ? d.detectionOutline(model, req.rank ?? 0) : null;
       let flat;
-      if (best) {
+      if (view === "result" && req.rank !== undefined && !best) flat = new Float32Array(0);
+      else if (best) {
         flat = new Float32Array(best.length + 1);
         flat[0] = best.length / 4;
         flat.set(best, 1);

@@ -1,20 +1,24 @@
 // The detection session in a dedicated module worker, so that the page's main thread only draws.
-// It loads its own wasm instance, makes the model, the photo and the Detector from the bytes the page
-// sends, and steps the session continuously in slices of about SLICE_MS, yielding to its message loop
-// between slices so that the page's view requests are answered within a slice. After each slice it
-// posts the progress; when the session finishes, the result. The page ends a run (Cancel, new inputs,
-// a new run) by terminating the worker, which releases all of its memory.
+// It loads its own wasm instance, makes the models, the photo and a Detector per model from the bytes
+// the page sends (model-run.js: the models one after the other), and steps the session continuously
+// in slices of about SLICE_MS, yielding to its message loop between slices so that the page's view
+// requests are answered within a slice. After each slice it posts the progress; when the last model
+// finishes, the result (several models: merged by the core's rule). The page ends a run (Cancel, new
+// inputs, a new run) by terminating the worker, which releases all of its memory.
 //
-// Page → worker: {type: "start", model, modelName, photo, options, scoreColumns} (model and photo the
-//   files' bytes; options the Detector's), {type: "view", id, req} (session-views.js), {type: "stop"}
-//   (end now, keeping the best verified detections).
+// Page → worker: {type: "start", models: [{bytes, name}], photo, options, scoreColumns} (the files'
+//   bytes; options the Detectors'), {type: "view", id, req} (session-views.js; `req.model` the
+//   model's index, default the current one), {type: "stop"} (end now, keeping the best verified
+//   detections: the current model's, skipping the rest).
 // Worker → page: {type: "ready", sliceMs}, {type: "fatal", message} (no wasm: the page falls back to the main
-//   thread), {type: "progress", progress, stageTimes, candidates, sliceMs, sliceStage, memoryBytes},
-//   {type: "done", result, scores, standIn}, {type: "unverified"} (a Stop before anything was verified),
+//   thread), {type: "progress", progress, stageTimes, candidates, sliceMs, sliceStage, memoryBytes}
+//   (progress.model, progress.models: which model of how many; stageTimes the current model's),
+//   {type: "done", result, scores, standIn, shown} (ModelRun.outcome()), {type: "unverified"} (a Stop before anything was verified),
 //   {type: "error", during: "start" | "step", message},
 //   {type: "reply", id, data} or {type: "reply", id, error}.
 import init, * as fp from "../pkg/finepose.js";
 import { viewData } from "./session-views.js";
+import { ModelRun } from "./model-run.js";
 
 // Work per slice, ms, made of Detector.step calls of STEP_MS each: the Detector counts each call's
 // time to the stage it started in, so short calls keep timings_ms per stage as sharp as the page's
@@ -22,8 +26,8 @@ import { viewData } from "./session-views.js";
 const SLICE_MS = 50;
 const STEP_MS = 10;
 
-// {detector, model, scoreColumns, stageTimes: {stage: ms}, last, lastStage, work}; work is where the
-// worker's time went since the start message, ms: {setupMs, sliceMs, viewMs, views, wallMs}.
+// {run (a ModelRun), stageTimes: {stage: ms} (the current model's), last, lastStage, lastModel, work};
+// work is where the worker's time went since the start message, ms: {setupMs, sliceMs, viewMs, views, wallMs}.
 let session = null;
 let memory = null;
 
@@ -37,12 +41,14 @@ tick.port1.onmessage = slice;
 
 function slice() {
   if (!session || session.ended) return;
-  const { detector } = session;
+  const { run } = session;
   const t0 = performance.now();
   const sliceStage = session.lastStage;
-  let p;
+  let p, candidates;
   try {
-    do p = detector.step(STEP_MS); while (!p.finished && performance.now() - t0 < SLICE_MS);
+    // A slice ends with its model: the next model's times and bars start afresh.
+    do p = run.step(STEP_MS); while (!p.modelFinished && performance.now() - t0 < SLICE_MS);
+    candidates = run.candidates();
   } catch (e) {
     session = null;
     postMessage({ type: "error", during: "step", message: String(e?.message ?? e) });
@@ -57,12 +63,13 @@ function slice() {
   work.sliceMs += now - t0;
   work.wallMs = now - work.t0;
   postMessage({
-    type: "progress", progress: p, stageTimes: session.stageTimes, candidates: detector.candidateCount(),
+    type: "progress", progress: p, stageTimes: session.stageTimes, candidates,
     sliceMs: now - t0, sliceStage, memoryBytes: memory.buffer.byteLength, work,
   });
+  if (p.modelFinished && !p.finished) { session.stageTimes = {}; session.lastStage = "image"; }
   if (p.finished) {
     session.ended = true;
-    postMessage({ type: "done", result: detector.result(), scores: detector.scoreTerms(session.scoreColumns), standIn: detector.standIn() });
+    postMessage({ type: "done", ...run.outcome() });
   }
   else tick.port2.postMessage(0);
 }
@@ -72,7 +79,8 @@ function answer({ id, req }) {
   if (!session) { postMessage({ type: "reply", id, data: null }); return; }
   const t0 = performance.now();
   try {
-    const { data, transfer } = viewData(session.detector, session.model, req);
+    const i = req.model ?? session.run.current;
+    const { data, transfer } = viewData(session.run.detector(i), session.run.model(i), req);
     postMessage({ type: "reply", id, data }, transfer);
   } catch (e) {
     postMessage({ type: "reply", id, error: String(e?.message ?? e) });
@@ -93,36 +101,36 @@ self.onmessage = async ({ data: m }) => {
  * says there are none yet ("unverified"; the run goes on). */
 function stopKeeping() {
   if (!session || session.ended) return;
-  const { detector } = session;
-  let result;
+  let outcome;
   try {
-    result = detector.stop();
+    outcome = session.run.stop();
   } catch (e) {
     session = null;
     postMessage({ type: "error", during: "step", message: String(e?.message ?? e) });
     return;
   }
-  if (result === undefined) { postMessage({ type: "unverified" }); return; }
+  if (!outcome) { postMessage({ type: "unverified" }); return; }
   session.ended = true;
-  postMessage({ type: "done", result, scores: detector.scoreTerms(session.scoreColumns), standIn: detector.standIn() });
+  postMessage({ type: "done", ...outcome });
 }
 
 function start(m) {
   const t0 = performance.now();
-  let model = null, photo = null;
+  const models = [];
+  let photo = null;
   try {
-    model = fp.Model.fromBytes(m.model, m.modelName);
+    for (const { bytes, name } of m.models) models.push({ model: fp.Model.fromBytes(bytes, name), name });
     photo = fp.Photo.decode(m.photo);
-    const detector = new fp.Detector(model, photo, m.options);
+    const run = new ModelRun(fp, models, photo, m.options, m.scoreColumns);
     const now = performance.now();
     const work = { t0, setupMs: now - t0, sliceMs: 0, viewMs: 0, views: 0, wallMs: 0 };
-    session = { detector, model, scoreColumns: m.scoreColumns, stageTimes: {}, last: now, lastStage: "image", work };
+    session = { run, stageTimes: {}, last: now, lastStage: "image", work };
   } catch (e) {
-    model?.free();
+    for (const { model } of models) model.free();
     postMessage({ type: "error", during: "start", message: String(e?.message ?? e) });
     return;
   } finally {
-    photo?.free(); // the Detector keeps its own copy
+    photo?.free(); // each Detector keeps its own copy
   }
   tick.port2.postMessage(0);
 }
