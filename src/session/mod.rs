@@ -59,7 +59,7 @@ mod search;
 mod turns;
 mod weights;
 
-pub use self::refine::REFINE_DEPTH_STARTS;
+pub use self::refine::{REFINE_DEPTH_STARTS, STOP_CONFIDENCE};
 pub use self::screen::SCREEN_ITERATIONS;
 pub use self::weights::{
     LearntWeights, ScoreWeights, VERIFY_DIM, VERIFY_NAMES, known_focal_weights, screen_weights,
@@ -160,7 +160,12 @@ pub struct SessionOptions {
     pub screen_iterations: u32,
     /// Of the screening's refinement iterations, those after the first that render at half
     /// resolution ([`RefineOptions::coarse_iterations`]; the evidence the screening measures, at
-    /// the start and the end, stays at full resolution). Default: 0.
+    /// the start and the end, stays at full resolution). Default: 0. Session 16,
+    /// `scripts/bench/curve.sh`, f known, RANSAC seeds 1 / 2, correct tops against 58 / 57 of the
+    /// own validation batches' 72 and 20 / 22 of the path-traced split's 30 with 0: 2 → 58 / 57
+    /// and 22 / 22; 3 → 56 / 57 and 21 / 22; 4 → 56 / 56 and 21 / 21; 5 → 55 / 56 and 20 / 19;
+    /// user time 0.89× with 4 on 10 scenes. 2 (about 0.95×) lost the golden LACK scene's
+    /// confident correct top (tests/session.rs): not worth a gain that small.
     pub screen_coarse: u32,
     /// Candidates refined on the global alignment after NMS; only refined candidates are
     /// reported. Default: 16.
@@ -168,7 +173,8 @@ pub struct SessionOptions {
     /// Refinement iterations per candidate and start. Default: 10.
     pub refine_iterations: u32,
     /// Of those, the iterations after the first that render at half resolution
-    /// ([`RefineOptions::coarse_iterations`]). Default: 0.
+    /// ([`RefineOptions::coarse_iterations`]). Default: 0 (5 lost tops on the path-traced
+    /// domain, 20 / 22 → 20 / 18, for 0.92× the user time; session 16).
     pub refine_coarse: u32,
     /// Starts refined per candidate, of [`REFINE_DEPTH_STARTS`] (1: the candidate only). The
     /// refined pose with the best oriented edge coverage at 1.5 px is kept. Default: 3.
@@ -194,7 +200,9 @@ pub struct SessionOptions {
     /// candidates are refined and verified, the rest of the refinement and the turns are skipped
     /// when the best verified detection so far has at least this calibrated confidence against the
     /// others verified so far ([`Calibration`](crate::score::confidence::Calibration)). `None`:
-    /// never. Default: `None`.
+    /// never. Default: [`STOP_CONFIDENCE`] (session 16, measured as [`SessionOptions::screen_coarse`]:
+    /// correct tops 58 / 57 and 20 / 22 with and without it; user time 0.91× on 10 scenes, a third
+    /// of the refinement where the answer is clear).
     pub stop_confidence: Option<f64>,
     /// Refinements verified before [`SessionOptions::stop_confidence`] is asked. Default: 4.
     pub stop_after: usize,
@@ -226,7 +234,7 @@ impl Default for SessionOptions {
             refine_starts_top: 8,
             turn_parents: 2,
             turn_keep: 2,
-            stop_confidence: None,
+            stop_confidence: Some(STOP_CONFIDENCE),
             stop_after: 4,
             report_top: 5,
             initial: None,

@@ -11,6 +11,11 @@ use super::{ScoredCandidate, Session, SessionError, stage_err};
 use crate::score::refine::{Refiner, oriented_coverages};
 use crate::score::{NmsOptions, RefineOptions};
 
+/// The default of [`SessionOptions::stop_confidence`](super::SessionOptions::stop_confidence):
+/// the calibrated confidence of the best verified detection at which the rest of the refinement
+/// and the turns are skipped.
+pub const STOP_CONFIDENCE: f64 = 0.9;
+
 /// The starts of a candidate's refinement: its translation scaled by these factors (the model moved
 /// along the ray through its origin: the same place in the image, 6 % nearer or farther). ICP on
 /// edges converges to the true pose from a start on one side of it in depth and stalls from the

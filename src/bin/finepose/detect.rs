@@ -61,9 +61,9 @@ pub struct DetectArgs {
     /// Of the refinement's iterations, those after the first rendered at half resolution (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().refine_coarse)]
     refine_coarse: u32,
-    /// End the refinement once the best verified detection has this confidence (speed/accuracy; default: never).
-    #[arg(long)]
-    stop_confidence: Option<f64>,
+    /// End the refinement once the best verified detection has this calibrated confidence (speed/accuracy; above 1: never).
+    #[arg(long, default_value_t = finepose::session::STOP_CONFIDENCE)]
+    stop_confidence: f64,
     /// Refinements verified before --stop-confidence is asked.
     #[arg(long, default_value_t = SessionOptions::default().stop_after)]
     stop_after: usize,
@@ -145,7 +145,7 @@ pub fn detect_one(
             screen_iterations: a.screen_iterations,
             screen_coarse: a.screen_coarse,
             refine_coarse: a.refine_coarse,
-            stop_confidence: a.stop_confidence,
+            stop_confidence: (a.stop_confidence <= 1.0).then_some(a.stop_confidence),
             stop_after: a.stop_after,
             refine_top: a.refine_top.max(1),
             refine_iterations: a.refine_iterations.max(1),
