@@ -6,7 +6,7 @@ use finepose::eval::scenes::fixture::{catalog_scene, scene_photo};
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
 use finepose::geometry::Point3;
 use finepose::model::mesh::Mesh;
-use finepose::session::{Session, SessionOptions};
+use finepose::session::{Session, SessionOptions, Stage, Units};
 
 /// `mesh` with each triangle split into four at its edges' midpoints, `levels` times (flat: the
 /// surface is unchanged; vertices repeated per triangle, as flat-shaded exports write them).
@@ -75,4 +75,24 @@ fn a_subdivided_model_is_rendered_through_a_stand_in_and_found_at_the_same_pose(
         error(&heavy_top, &light_top) < 0.05,
         "and at about the same pose (light {e_light}, heavy {e_heavy})"
     );
+}
+
+#[test]
+fn without_the_stand_in_option_a_heavy_model_is_rendered_as_it_is() {
+    let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
+    let heavy = subdivided(&mesh, 3);
+    let after_model_stage = |stand_in: bool| {
+        let options = SessionOptions {
+            focal_px: Some(scene.object.focal_px),
+            stand_in,
+            ..SessionOptions::default()
+        };
+        let mut s = Session::new(heavy.clone(), scene_photo(&scene), options).expect("session");
+        while s.stage() <= Stage::Model {
+            s.step(&mut Units(0)).expect("step");
+        }
+        s.stand_in().map(|(n, _)| n)
+    };
+    assert!(after_model_stage(true).is_some_and(|n| n < heavy.triangles().len()));
+    assert_eq!(after_model_stage(false), None);
 }

@@ -206,6 +206,11 @@ pub struct SessionOptions {
     pub stop_confidence: Option<f64>,
     /// Refinements verified before [`SessionOptions::stop_confidence`] is asked. Default: 4.
     pub stop_after: usize,
+    /// Render a heavy model (above [`STAND_IN_ABOVE`](crate::render::stand_in::STAND_IN_ABOVE)
+    /// triangles) through a checked simplified stand-in up to the refinement
+    /// ([`crate::render::stand_in`]); false renders the model itself everywhere (slower, for
+    /// comparison). Default: true.
+    pub stand_in: bool,
     /// Detections reported. Default: 5.
     pub report_top: usize,
     /// A starting pose and focal length (working pixels), e.g. from the labelling tool: it joins
@@ -236,6 +241,7 @@ impl Default for SessionOptions {
             turn_keep: 2,
             stop_confidence: Some(STOP_CONFIDENCE),
             stop_after: 4,
+            stand_in: true,
             report_top: 5,
             initial: None,
         }

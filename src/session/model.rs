@@ -33,7 +33,12 @@ impl Session {
         let edges = MeshEdges::new(&self.mesh);
         self.points = interest_points(&self.mesh, &edges, &InterestOptions::default());
         self.clusters = viewpoint_clusters(&self.mesh, &ViewpointOptions::default());
-        if let Some((lighter, check)) = stand_in(&self.mesh) {
+        if let Some((lighter, check)) = self
+            .options
+            .stand_in
+            .then(|| stand_in(&self.mesh))
+            .flatten()
+        {
             self.stand_in = Some((check, lighter.triangles().len()));
             self.rendered = lighter;
         }

@@ -67,6 +67,9 @@ pub struct DetectArgs {
     /// Refinements verified before --stop-confidence is asked.
     #[arg(long, default_value_t = SessionOptions::default().stop_after)]
     stop_after: usize,
+    /// Render a heavy model itself everywhere instead of through its checked simplified stand-in (slower).
+    #[arg(long)]
+    no_stand_in: bool,
     /// Candidates refined and verified after NMS (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().refine_top)]
     refine_top: usize,
@@ -147,6 +150,7 @@ pub fn detect_one(
             refine_coarse: a.refine_coarse,
             stop_confidence: (a.stop_confidence <= 1.0).then_some(a.stop_confidence),
             stop_after: a.stop_after,
+            stand_in: !a.no_stand_in,
             refine_top: a.refine_top.max(1),
             refine_iterations: a.refine_iterations.max(1),
             refine_starts: a.refine_starts,
