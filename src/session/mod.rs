@@ -164,8 +164,9 @@ pub struct SessionOptions {
     /// `scripts/bench/curve.sh`, f known, RANSAC seeds 1 / 2, correct tops against 58 / 57 of the
     /// own validation batches' 72 and 20 / 22 of the path-traced split's 30 with 0: 2 → 58 / 57
     /// and 22 / 22; 3 → 56 / 57 and 21 / 22; 4 → 56 / 56 and 21 / 21; 5 → 55 / 56 and 20 / 19;
-    /// user time 0.89× with 4 on 10 scenes. 2 (about 0.95×) lost the golden LACK scene's
-    /// confident correct top (tests/session.rs): not worth a gain that small.
+    /// user time 0.89× with 4 on 10 scenes. 2 (not timed: 2 of 7 renders at a quarter of the
+    /// pixels) lost the golden LACK scene's confident correct top (tests/session.rs): not worth a
+    /// gain that small.
     pub screen_coarse: u32,
     /// Candidates refined on the global alignment after NMS; only refined candidates are
     /// reported. Default: 16.
