@@ -690,7 +690,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     if (ui.view.value === "pose") ui.view.value = "candidates";
     setState("running");
     if (useWorker && !workersFailed && typeof Worker === "function") {
-      startInWorker(job, options, { models: app.models.map(({ bytes, name }) => ({ bytes, name })), photo: app.photoBytes });
+      startInWorker(job, options, { models: app.models.map(({ bytes, name }) => ({ bytes, name })), photo: app.photoBytes, photoPixels: app.photoPixels });
     } else startOnMain(job, options);
     drawView();
   }

@@ -27,7 +27,7 @@ const ctx = canvas.getContext("2d");
 // worker (which makes its own models and photo from them).
 // focalGiven is a focal length given exactly (the URL, the bundled pair, the photo's Exif): the
 // detection uses it as it is, not rounded to the slider's whole pixels, until the slider is moved.
-const app = { models: [], model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, image: null, viewer: null, focalGiven: null };
+const app = { models: [], model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, photoPixels: null, image: null, viewer: null, focalGiven: null };
 
 function showError(message) {
   document.body.dataset.error = message;
@@ -198,18 +198,71 @@ function removeModel(entry) {
 
 const modelNames = () => app.models.map((m) => m.name).join(", ");
 
-/** Loads a photo; returns null, or on failure the message (and the previous photo stays). */
-function loadPhoto(bytes, name, params = new URLSearchParams()) {
-  let photo;
+/**
+ * Whether the bytes are a format the browser decodes and the wasm decoder does not, by signature:
+ * WebP (RIFF…WEBP), AVIF/HEIF/HEIC (an ISO-BMFF `ftyp` box), GIF, BMP. Anything else, PNG and JPEG
+ * included, goes to the wasm decoder, whose messages say what is wrong with a broken file.
+ */
+function browserFormat(b) {
+  const ascii = (from, to) => String.fromCharCode(...b.subarray(from, to));
+  if (b.length >= 12 && ascii(0, 4) === "RIFF" && ascii(8, 12) === "WEBP") return "WebP";
+  if (b.length >= 12 && ascii(4, 8) === "ftyp") return ascii(8, 12).trim().toUpperCase();
+  if (b.length >= 6 && ascii(0, 4) === "GIF8") return "GIF";
+  if (b.length >= 14 && ascii(0, 2) === "BM") return "BMP";
+  return null;
+}
+
+/**
+ * Decodes a photo of `format` ([`browserFormat`]) with the browser's own decoder: its RGBA pixels, upright (`imageOrientation: "from-image"`).
+ * The pixel limit is checked before a canvas is made (the wasm side checks it again, and scales the
+ * photo to its working size).
+ */
+async function decodeInBrowser(bytes, format) {
+  if (typeof createImageBitmap !== "function") throw new Error(`a ${format} file, and this browser has no createImageBitmap to decode it`);
+  let bitmap;
   try {
-    photo = fp.Photo.decode(bytes);
+    bitmap = await createImageBitmap(new Blob([bytes]), { imageOrientation: "from-image" });
+  } catch {
+    throw new Error(`a ${format} file this browser cannot decode (broken, or a format it does not support)`);
+  }
+  try {
+    const { width, height } = bitmap;
+    if (width * height > 40_000_000) throw new Error(`${width} × ${height} pixels is over the 40-megapixel limit`);
+    const c = document.createElement("canvas");
+    c.width = width; c.height = height;
+    const g = c.getContext("2d", { willReadFrequently: true });
+    g.drawImage(bitmap, 0, 0);
+    return { rgba: new Uint8Array(g.getImageData(0, 0, width, height).data.buffer), width, height };
+  } finally {
+    bitmap.close();
+  }
+}
+
+/**
+ * Loads a photo; resolves to null, or on failure to the message (and the previous photo stays).
+ * PNG and JPEG go to the wasm decoder (Exif orientation and focal length read there); any other
+ * format the browser decodes goes in as pixels (`Photo.fromRgba`; no Exif focal length then).
+ */
+async function loadPhoto(bytes, name, params = new URLSearchParams()) {
+  let photo;
+  let pixels = null;
+  try {
+    const format = browserFormat(bytes);
+    if (!format) {
+      photo = fp.Photo.decode(bytes);
+    } else {
+      pixels = await decodeInBrowser(bytes, format);
+      photo = fp.Photo.fromRgba(pixels.rgba, pixels.width, pixels.height);
+    }
   } catch (e) {
     return `Could not read the photo “${name}”: ${e.message ?? e}`;
   }
   app.photo?.free();
   app.photo = photo;
   app.photoName = name;
-  app.photoBytes = bytes;
+  // What a run's worker decodes again: the file as given, or the browser's pixels.
+  app.photoBytes = pixels ? null : bytes;
+  app.photoPixels = pixels;
   app.image = new ImageData(new Uint8ClampedArray(photo.rgba()), photo.width, photo.height);
   fitSlidersToPhoto(photo, params);
   // A focal length in the photo's Exif is worth more than any estimate: it becomes the known one.
@@ -256,7 +309,7 @@ async function loadFiles(files) {
       continue;
     }
     const isModel = /\.(glb|gltf)$/i.test(file.name) || file.type.startsWith("model/");
-    const error = isModel ? loadModel(bytes, file.name) : loadPhoto(bytes, file.name);
+    const error = isModel ? loadModel(bytes, file.name) : await loadPhoto(bytes, file.name);
     if (error) failures.push(error); else loaded++;
   }
   // A new input ends a running detection (it no longer matches what is shown) and is drawn.
@@ -351,7 +404,7 @@ async function main() {
     const [imageBytes, ...modelBytes] = await Promise.all([fetchBytes(imageUrl), ...modelUrls.map(fetchBytes)]);
     let error = null;
     modelUrls.forEach((url, i) => { error ??= loadModel(modelBytes[i], baseName(url)); });
-    error ??= loadPhoto(imageBytes, baseName(imageUrl), params);
+    error ??= await loadPhoto(imageBytes, baseName(imageUrl), params);
     if (error) { fail(error); return; }
     ready();
     if (params.get("focal")) $("use-focal").checked = true;

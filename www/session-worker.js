@@ -120,7 +120,8 @@ function start(m) {
   let photo = null;
   try {
     for (const { bytes, name } of m.models) models.push({ model: fp.Model.fromBytes(bytes, name), name });
-    photo = fp.Photo.decode(m.photo);
+    // The page sends the file as given, or (formats the wasm decoder lacks) the browser's pixels.
+    photo = m.photo ? fp.Photo.decode(m.photo) : fp.Photo.fromRgba(m.photoPixels.rgba, m.photoPixels.width, m.photoPixels.height);
     const run = new ModelRun(fp, models, photo, m.options, m.scoreColumns);
     const now = performance.now();
     const work = { t0, setupMs: now - t0, sliceMs: 0, viewMs: 0, views: 0, wallMs: 0 };

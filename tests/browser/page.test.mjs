@@ -3,7 +3,7 @@
 import { execFileSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
-import { ROOT, serve, browser, checks, watchRequests, withExif35mm } from "./harness.mjs";
+import { ROOT, serve, browser, checks, watchRequests, withExif35mm, withOrientation } from "./harness.mjs";
 
 const t = checks();
 const server = await serve();
@@ -85,6 +85,53 @@ try {
   const expected = Math.round((28 * Math.hypot(ow, oh)) / Math.hypot(36, 24));
   t.ok(exif.state === "idle" && exif.known && Math.abs(exif.focal - expected) <= 1 && /Exif/.test(exif.info),
     "a focal length in the photo's Exif becomes the known focal length", `${JSON.stringify(exif)} vs ${expected}`);
+  // A phone photo taken turned (Exif Orientation 6 over the stored pixels) opens upright: width and
+  // height swapped, the outline's canvas that size too.
+  const turned = withOrientation(readFileSync(join(ROOT, "tests/data/fetched/photos/val/home.jpg")), 6);
+  await page.route("**/turned-photo.jpg", (route) => route.fulfill({ body: turned, contentType: "image/jpeg" }));
+  await page.goto(`${server.page}?${new URLSearchParams({ model: "assets/models/kallax.glb", image: "turned-photo.jpg" })}`);
+  await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state));
+  const upright = await page.evaluate(() => ({
+    state: document.body.dataset.state, info: document.getElementById("photo-info").textContent,
+    w: window.fineposeOutline?.width, h: window.fineposeOutline?.height,
+  }));
+  const [storedW, storedH] = [exif.w, exif.h]; // the same photo without the tag, above
+  t.ok(upright.state === "idle" && upright.info.includes(`${storedH} × ${storedW}`) && upright.w === storedH && upright.h === storedW,
+    "a photo with Exif Orientation 6 opens upright (width and height swapped)", JSON.stringify(upright));
+
+  // A photo in a format the wasm decoder lacks: the bundled PNG re-encoded as lossless WebP by
+  // Chromium itself. The browser decodes it, its pixels go in through Photo.fromRgba, and a run on
+  // it gives the detections of a run on the PNG (same pixels, so the same numbers).
+  await page.goto(server.page);
+  await page.waitForFunction(() => document.body.dataset.state === "idle");
+  const webp = await page.evaluate(async () => {
+    const img = await createImageBitmap(await (await fetch("assets/default.png")).blob());
+    const c = new OffscreenCanvas(img.width, img.height);
+    c.getContext("2d").drawImage(img, 0, 0);
+    const blob = await c.convertToBlob({ type: "image/webp", quality: 1 });
+    return { type: blob.type, bytes: Array.from(new Uint8Array(await blob.arrayBuffer())) };
+  });
+  const runOnce = async () => {
+    await page.click("#run");
+    await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
+    return page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error ?? "", result: JSON.stringify(window.fineposeResult?.detections ?? null) }));
+  };
+  // Both through the URL API with the bundled pair's focal length, so that only the file differs.
+  const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
+  const open = async (image) => {
+    await page.goto(`${server.page}?${new URLSearchParams({ model: pair.model, image, focal: String(pair.view.focal) })}`);
+    await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state));
+  };
+  await page.route("**/default.webp", (route) => route.fulfill({ body: Buffer.from(webp.bytes), contentType: "image/webp" }));
+  await open(pair.image);
+  const fromPng = await runOnce();
+  await open("default.webp");
+  const loaded = await page.evaluate(() => ({ info: document.getElementById("photo-info").textContent, state: document.body.dataset.state }));
+  t.ok(webp.type === "image/webp" && loaded.state === "idle" && /default\.webp/.test(loaded.info) && /640 × 480/.test(loaded.info),
+    "a WebP photo is decoded by the browser and shown at its size", JSON.stringify(loaded));
+  const fromWebp = await runOnce();
+  t.ok(fromPng.state === "done" && fromWebp.state === "done" && fromWebp.result !== "null" && fromWebp.result === fromPng.result,
+    "a run on the lossless WebP gives the PNG's detections", `${fromPng.state}/${fromWebp.state} ${fromWebp.error} ${fromWebp.result.slice(0, 160)} vs ${fromPng.result.slice(0, 160)}`);
   t.ok(consoleErrors.length === 0, "no console errors", consoleErrors.join(" | "));
   // Served from a sub-path (the site, by default), the page fetched its modules, the wasm and the
   // assets from its own folder and nothing from outside it (a root-absolute or "../" URL would).
