@@ -142,12 +142,7 @@ export function withExif35mm(jpeg, mm) {
   tiff.writeUInt16LE(1, 26); // Exif IFD: one entry
   tiff.writeUInt16LE(0xa405, 28); tiff.writeUInt16LE(3, 30); tiff.writeUInt32LE(1, 32); tiff.writeUInt16LE(mm, 36);
   tiff.writeUInt32LE(0, 40);
-  const payload = Buffer.concat([Buffer.from("Exif\0\0", "latin1"), tiff]);
-  const app1 = Buffer.alloc(4);
-  app1.writeUInt16BE(0xffe1, 0);
-  app1.writeUInt16BE(payload.length + 2, 2);
-  if (jpeg[0] !== 0xff || jpeg[1] !== 0xd8) throw new Error("not a JPEG");
-  return Buffer.concat([jpeg.subarray(0, 2), app1, payload, jpeg.subarray(2)]);
+  return withExif(jpeg, tiff);
 }
 
 /**
@@ -163,6 +158,11 @@ export function withOrientation(jpeg, orientation) {
   tiff.writeUInt16LE(1, 8); // IFD0: one entry
   tiff.writeUInt16LE(0x0112, 10); tiff.writeUInt16LE(3, 12); tiff.writeUInt32LE(1, 14); tiff.writeUInt16LE(orientation, 18);
   tiff.writeUInt32LE(0, 22); // no next IFD
+  return withExif(jpeg, tiff);
+}
+
+/** The JPEG `jpeg` with an APP1 Exif segment holding the TIFF block `tiff`, right after its SOI. */
+function withExif(jpeg, tiff) {
   const payload = Buffer.concat([Buffer.from("Exif\0\0", "latin1"), tiff]);
   const app1 = Buffer.alloc(4);
   app1.writeUInt16BE(0xffe1, 0);
