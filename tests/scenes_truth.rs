@@ -4,8 +4,24 @@
 
 use finepose::eval::scenes::{SceneConfig, SceneModel, generate, generate_group, mask_bbox};
 use finepose::geometry::{Point3, Vector3};
-use finepose::model::catalog::catalog;
+use finepose::model::catalog::{CatalogModel, catalog};
 use finepose::{Camera, Intrinsics};
+
+/// The catalog models' file names, as scenes name them.
+fn file_names(cat: &[CatalogModel]) -> Vec<String> {
+    cat.iter().map(|m| format!("{}.glb", m.name)).collect()
+}
+
+/// The catalog as the scene generator takes it, named by `names` ([`file_names`]).
+fn scene_models<'a>(cat: &'a [CatalogModel], names: &'a [String]) -> Vec<SceneModel<'a>> {
+    cat.iter()
+        .zip(names)
+        .map(|(m, name)| SceneModel {
+            name,
+            mesh: &m.mesh,
+        })
+        .collect()
+}
 
 /// Background "photographs" made in code (the real ones are fetched by the test command; this test
 /// must not depend on them).
@@ -16,7 +32,7 @@ fn backgrounds() -> Vec<image::RgbImage> {
 #[test]
 fn scenes_match_their_ground_truth_for_every_catalog_model() {
     let cat = catalog();
-    let names: Vec<String> = cat.iter().map(|m| format!("{}.glb", m.name)).collect();
+    let names = file_names(&cat);
     let bgs = backgrounds();
     let config = SceneConfig::default();
     for (i, (m, name)) in cat.iter().zip(&names).enumerate() {
@@ -90,15 +106,8 @@ fn scenes_match_their_ground_truth_for_every_catalog_model() {
 #[test]
 fn a_scene_is_the_same_alone_or_in_a_batch_and_seeds_differ() {
     let cat = catalog();
-    let names: Vec<String> = cat.iter().map(|m| format!("{}.glb", m.name)).collect();
-    let models: Vec<SceneModel<'_>> = cat
-        .iter()
-        .zip(&names)
-        .map(|(m, name)| SceneModel {
-            name,
-            mesh: &m.mesh,
-        })
-        .collect();
+    let names = file_names(&cat);
+    let models = scene_models(&cat, &names);
     let bgs = backgrounds();
     let c = SceneConfig::default();
     let batch: Vec<_> = (0..3)
@@ -115,15 +124,8 @@ fn a_scene_is_the_same_alone_or_in_a_batch_and_seeds_differ() {
 #[test]
 fn a_third_of_scenes_are_occluded_hiding_10_to_60_percent() {
     let cat = catalog();
-    let names: Vec<String> = cat.iter().map(|m| format!("{}.glb", m.name)).collect();
-    let models: Vec<SceneModel<'_>> = cat
-        .iter()
-        .zip(&names)
-        .map(|(m, name)| SceneModel {
-            name,
-            mesh: &m.mesh,
-        })
-        .collect();
+    let names = file_names(&cat);
+    let models = scene_models(&cat, &names);
     let bgs = backgrounds();
     let c = SceneConfig {
         degrade: false,
@@ -150,15 +152,8 @@ fn a_third_of_scenes_are_occluded_hiding_10_to_60_percent() {
 #[test]
 fn group_scenes_place_each_object_apart_on_one_floor_with_exact_truth() {
     let cat = catalog();
-    let names: Vec<String> = cat.iter().map(|m| format!("{}.glb", m.name)).collect();
-    let models: Vec<SceneModel<'_>> = cat
-        .iter()
-        .zip(&names)
-        .map(|(m, name)| SceneModel {
-            name,
-            mesh: &m.mesh,
-        })
-        .collect();
+    let names = file_names(&cat);
+    let models = scene_models(&cat, &names);
     let bgs = backgrounds();
     let config = SceneConfig::default();
     for index in 0..6u64 {

@@ -140,6 +140,33 @@ pub struct Scene {
     pub notes: SceneNotes,
 }
 
+/// The camera's degradations of a rendered scene when `degrade` holds (a blur, sensor noise, a
+/// JPEG round trip, each by chance), noted in `notes`; the pixels as 8-bit RGB.
+fn degraded(
+    mut img: RgbF,
+    degrade: bool,
+    notes: &mut SceneNotes,
+    rng: &mut Pcg32,
+) -> image::RgbImage {
+    if degrade {
+        if rng.chance(0.4) {
+            notes.blur_px = rng.uniform(0.3, 1.2) as f32;
+            img = img.blur(notes.blur_px);
+        }
+        if rng.chance(0.6) {
+            notes.noise = rng.uniform(1.0, 7.0) as f32;
+            img.add_noise(notes.noise / 255.0, rng);
+        }
+    }
+    let mut image = img.to_rgb8();
+    if degrade && rng.chance(0.6) {
+        let q = 40 + rng.below(56) as u8;
+        notes.jpeg_quality = Some(q);
+        image = jpeg_round_trip(&image, q);
+    }
+    image
+}
+
 /// Makes scene `index` of the batch `seed`: a pure function of its arguments.
 pub fn generate(
     models: &[SceneModel<'_>],
@@ -228,7 +255,7 @@ pub fn generate(
     }
 
     // Anti-alias and degrade.
-    let mut img = canvas.downsample(s as usize);
+    let img = canvas.downsample(s as usize);
     let mut notes = SceneNotes {
         background: bg_index,
         finish: format!("{finish:?}"),
@@ -238,22 +265,7 @@ pub fn generate(
         noise: 0.0,
         jpeg_quality: None,
     };
-    if config.degrade {
-        if rng.chance(0.4) {
-            notes.blur_px = rng.uniform(0.3, 1.2) as f32;
-            img = img.blur(notes.blur_px);
-        }
-        if rng.chance(0.6) {
-            notes.noise = rng.uniform(1.0, 7.0) as f32;
-            img.add_noise(notes.noise / 255.0, &mut rng);
-        }
-    }
-    let mut image = img.to_rgb8();
-    if config.degrade && rng.chance(0.6) {
-        let q = 40 + rng.below(56) as u8;
-        notes.jpeg_quality = Some(q);
-        image = jpeg_round_trip(&image, q);
-    }
+    let image = degraded(img, config.degrade, &mut notes, &mut rng);
 
     let full = full_mask.iter().filter(|&&v| v != 0).count();
     let visible = visible_mask.iter().filter(|&&v| v != 0).count();
@@ -408,7 +420,7 @@ pub fn generate_group(
         });
     }
 
-    let mut img = canvas.downsample(s as usize);
+    let img = canvas.downsample(s as usize);
     let mut notes = SceneNotes {
         background: bg_index,
         finish: finishes.join(", "),
@@ -418,22 +430,7 @@ pub fn generate_group(
         noise: 0.0,
         jpeg_quality: None,
     };
-    if config.degrade {
-        if rng.chance(0.4) {
-            notes.blur_px = rng.uniform(0.3, 1.2) as f32;
-            img = img.blur(notes.blur_px);
-        }
-        if rng.chance(0.6) {
-            notes.noise = rng.uniform(1.0, 7.0) as f32;
-            img.add_noise(notes.noise / 255.0, &mut rng);
-        }
-    }
-    let mut image = img.to_rgb8();
-    if config.degrade && rng.chance(0.6) {
-        let q = 40 + rng.below(56) as u8;
-        notes.jpeg_quality = Some(q);
-        image = jpeg_round_trip(&image, q);
-    }
+    let image = degraded(img, config.degrade, &mut notes, &mut rng);
     Ok(GroupScene {
         image,
         objects,
