@@ -131,7 +131,7 @@ function mainSession(fp, models, photo, options) {
   };
 }
 
-export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw, useWorker = true }) {
+export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw, useWorker = true, onResult = () => {} }) {
   const ui = {
     run: $("run"), cancel: $("cancel"), stop: $("stop"), view: $("stage-view"), bars: $("stage-bars"),
     results: $("results"), exportJson: $("export-json"), exportPng: $("export-png"), useFocal: $("use-focal"),
@@ -553,6 +553,7 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       ui.angle.disabled = false;
       showScores(detail.scores);
       setState("done");
+      onResult();
       const several = j.models.length > 1;
       const standIns = several ? detail.standIn : [detail.standIn];
       const standIn = standIns.map((st, i) => (st
@@ -663,8 +664,10 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
 
   /** Drops the last result (its session and its worker with it) and the views of it. */
   function dropResult() {
+    const had = !!lastResult;
     lastResult?.session.stop();
     lastResult = null;
+    if (had) onResult();
     window.fineposeResult = undefined;
     ui.results.replaceChildren();
     ui.modelSwatches.replaceChildren();
@@ -754,5 +757,15 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     ui.hitsPanel.hidden = ui.lbpLegend.hidden = ui.modelLegend.hidden = true;
   }
 
-  return { start, reset, cancel: () => finish("cancelled"), isRunning: () => !!job };
+  /**
+   * The finished run for teaching (teach.js): {session, focus (the best detection's model), models
+   * (names), json}, or null while running or before any result.
+   */
+  function teaching() {
+    if (job || !lastResult) return null;
+    const { session, focus, models, json } = lastResult;
+    return { session, focus, models, json };
+  }
+
+  return { start, reset, cancel: () => finish("cancelled"), isRunning: () => !!job, teaching };
 }

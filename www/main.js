@@ -3,6 +3,7 @@
 import init, * as fp from "../pkg/finepose.js";
 import { setupDetection, modelColour } from "./detect.js";
 import { setupLabel } from "./label.js";
+import { setupTeaching } from "./teach.js";
 
 // One table for the pose sliders: id, label, min, max, step, default. x/y are in photo pixels.
 const SLIDERS = [
@@ -319,6 +320,7 @@ async function loadFiles(files) {
 
 let detection = null;
 let label = null;
+let teach = null;
 
 function ready() {
   detection?.reset();
@@ -399,7 +401,12 @@ async function main() {
     await fillCatalog(baseName(modelUrls[0]));
     wireInputs();
     // ?worker=0 runs the session on the main thread (the fallback for browsers without module workers).
-    detection = setupDetection({ fp, app, $, canvas, ctx, setState, status, redraw, useWorker: params.get("worker") !== "0" });
+    detection = setupDetection({
+      fp, app, $, canvas, ctx, setState, status, redraw, useWorker: params.get("worker") !== "0", onResult: () => teach?.resultChanged(),
+    });
+    teach = setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw });
+    // The slider pose, once a run has finished, is scored live (teach.js).
+    $("pose").addEventListener("input", () => teach.poseChanged());
     label = setupLabel({ fp, app, $, onRefine: (initial) => { setMode("pose"); detection?.start({ initial }); } });
     const [imageBytes, ...modelBytes] = await Promise.all([fetchBytes(imageUrl), ...modelUrls.map(fetchBytes)]);
     let error = null;

@@ -18,7 +18,9 @@ const BOUNDARY_RGBA = [255, 230, 0, 255];
  * `templatesKey` (the key of the template pictures the page shows), `angle` (novel: degrees), `cell`
  * (hits: pixels per HOG cell in the template pictures), `candidates` (how many outlines), `rank`
  * (result, normals, novel: which reported detection, default 0, the best; a result view asked for a
- * rank draws that detection's outline or nothing).
+ * rank draws that detection's outline or nothing); and the teaching requests of a finished run
+ * (teach.js): `poseTerms` and `snap` (`pose`: {R, t, f}, working pixels), `candidateTerms`,
+ * `searchErrors` (`rank`), `walkCounts`.
  */
 export function viewData(d, model, req) {
   const { view, width, height } = req;
@@ -46,6 +48,15 @@ export function viewData(d, model, req) {
       return segments ? { data: { segments }, transfer: [segments.buffer] } : rgba(null);
     }
     case "hits": return hitsData(d, req);
+    // Teaching (teach.js), once finished: plain objects, nothing to transfer but Fig. 7's errors.
+    case "poseTerms": return { data: d.scorePose(req.pose), transfer: [] };
+    case "snap": return { data: d.snapPose(req.pose), transfer: [] };
+    case "candidateTerms": return { data: d.candidateTerms(), transfer: [] };
+    case "walkCounts": return { data: d.walkCounts(), transfer: [] };
+    case "searchErrors": {
+      const errors = d.searchErrors(req.rank ?? 0);
+      return { data: { errors }, transfer: [errors.buffer] };
+    }
     case "candidates":
     case "result": {
       // Outlines as [k, x0, y0, x1, y1 (k times), k, ...], best first: the reported best detection

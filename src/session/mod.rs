@@ -56,11 +56,13 @@ mod results;
 mod scoring;
 mod screen;
 mod search;
+mod teach;
 mod turns;
 mod weights;
 
 pub use self::refine::{REFINE_DEPTH_STARTS, STOP_CONFIDENCE};
 pub use self::screen::SCREEN_ITERATIONS;
+pub use self::teach::PoseScore;
 pub use self::weights::{
     LearntWeights, ScoreWeights, VERIFY_DIM, VERIFY_NAMES, known_focal_weights, screen_weights,
     unknown_focal_weights,
@@ -454,6 +456,11 @@ pub struct Session {
     learnt: &'static LearntWeights,
     stats: BackgroundStats,
     result: Option<Detections>,
+    /// The indices into `scored` of the reported detections, in their order.
+    reported: Vec<usize>,
+    /// Every admissible candidate of the search as RANSAC made it, in its order (inliers, then D),
+    /// before the cut to [`SessionOptions::score_top`] and the screening ([`Session::search_errors`]).
+    searched: Vec<Proposal>,
 }
 
 /// Multiply-adds per correspondence unit (about 2–5 ms natively).
@@ -523,6 +530,8 @@ impl Session {
             learnt,
             stats,
             result: None,
+            reported: Vec::new(),
+            searched: Vec::new(),
         })
     }
 

@@ -51,6 +51,7 @@ impl Session {
             .map(|&i| self.scored[i].coverage.unwrap_or(0.0))
             .collect();
         let confidences = self.calibration.confidences(&scores);
+        let mut reported = Vec::new();
         let detections = order
             .iter()
             .zip(confidences)
@@ -63,6 +64,7 @@ impl Session {
                 };
                 let r = self.renderer.render(&self.rendered, &cam);
                 let b = r.image_bbox()?;
+                reported.push(i);
                 // Report in the original photo's pixels: the pose is unchanged, f and boxes scale.
                 Some(Detection {
                     model: self.options.model_name.clone(),
@@ -79,6 +81,7 @@ impl Session {
                 })
             })
             .collect();
+        self.reported = reported;
         let focal_source = Some(
             if self.options.focal_px.is_some() {
                 "given"

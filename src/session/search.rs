@@ -233,6 +233,7 @@ impl Session {
                 .cmp(&a.inliers)
                 .then(a.d_cost.total_cmp(&b.d_cost))
         });
+        self.searched = all.iter().map(|c| c.proposal).collect();
         all.truncate(self.options.score_top);
         if let Some((pose, focal_px)) = self.options.initial {
             all.insert(

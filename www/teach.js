@@ -1,0 +1,365 @@
+// Teaching fine pose on the page (issue 29), once a run has finished: the score of the slider pose
+// term by term, live, beside the best detection's (the core scores it with the code that verified
+// the detections, in the session's worker); a snap (the refinement from the slider pose); the
+// ablation of the score's terms on this photo's verified candidates; the paper's Fig. 7 for this
+// photo (how far down the search's own order the first candidate near the detection came); and a
+// guided walk through the stages (texts in walk.js). Every number comes from the wasm core; this
+// module asks and draws.
+import { WALK } from "./walk.js";
+
+// The verification score's terms (VERIFY_NAMES of src/session/weights.rs, by index) in the groups
+// the ablation toggles; the bias (18) always counts.
+const GROUPS = [
+  { id: "corr", label: "correspondences: inliers and Eq. 1's SVM score (L + D)", terms: [11, 12] },
+  { id: "hog", label: "HOG (Eq. 6)", terms: [3, 4] },
+  { id: "region", label: "region (Eq. 7)", terms: [5] },
+  { id: "chamfer", label: "chamfer (Eq. 8)", terms: [6, 7, 8, 9] },
+  { id: "texture", label: "texture (LBP χ²)", terms: [10] },
+  { id: "coverage", label: "oriented edge coverage (finepose)", terms: [0, 1, 2, 13] },
+  { id: "size", label: "projected size", terms: [14] },
+  { id: "colour", label: "colour across the outline", terms: [15, 16, 17] },
+];
+// The paper's Table 1 rows, as groups of this score.
+const PRESETS = [
+  { id: "dl", label: "D + L", groups: ["corr"] },
+  { id: "hog", label: "+ HOG", groups: ["corr", "hog"] },
+  { id: "region", label: "+ Region", groups: ["corr", "hog", "region"] },
+  { id: "full", label: "full", groups: GROUPS.map((g) => g.id) },
+];
+// How many of the ranked candidates the ablation lists.
+const RANKED_SHOWN = 8;
+// Fig. 7's thresholds (Eq. 9).
+const THRESHOLDS = [0.1, 0.05];
+// The slider ids whose values fix the slider pose (main.js builds them).
+const SLIDER_IDS = ["azimuth", "elevation", "roll", "distance", "focal", "x", "y"];
+
+const fmt = (v) => (v >= 0 ? "+" : "−") + Math.abs(v).toFixed(2);
+
+/**
+ * Builds the teaching panel. `detection` is setupDetection's handle (its `teaching()` gives the
+ * finished run: {session, focus, models}); `currentPose()` the slider pose (working pixels);
+ * `redraw()` draws it. Returns {resultChanged(), poseChanged()} for the page to call.
+ */
+export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw }) {
+  const ui = {
+    box: $("teach"), liveTable: $("teach-live-table"), liveNote: $("teach-live-note"),
+    toDetection: $("teach-to-detection"), snap: $("teach-snap"), runFrom: $("teach-run-from"),
+    groups: $("teach-groups"), presets: $("teach-presets"), ranking: $("teach-ranking"), rankNote: $("teach-rank-note"),
+    plot: $("teach-fig7"), fig7Note: $("teach-fig7-note"),
+    walkStart: $("walk-start"), walk: $("walk"), walkTitle: $("walk-title"), walkText: $("walk-text"),
+    walkEquation: $("walk-equation"), walkNext: $("walk-next"), walkPaper: $("walk-paper"), walkStep: $("walk-step"),
+    walkBack: $("walk-back"), walkForward: $("walk-forward"), walkClose: $("walk-close"), stageView: $("stage-view"),
+  };
+  // The finished run this panel describes, and what it asked of it.
+  let t = null;
+  // The slider pose's request: one in flight at a time, the latest pose asked for next.
+  let inflight = false, dirty = false, liveSeq = 0;
+  // The exact pose the sliders were set to (their values are rounded to their steps): used while
+  // the sliders still read those values.
+  let exact = null;
+  // What the panel shows, for tests and curious users.
+  const empty = () => ({ live: null, ranking: null, fig7: null, walk: null, walkSteps: WALK.map((s) => ({ id: s.id, view: s.view })) });
+  window.fineposeTeach = empty();
+
+  const sliderKey = () => SLIDER_IDS.map((id) => $(`s-${id}`).value).join(",");
+
+  /** The finished run's session, if the slider model is its best detection's model. */
+  function usable() {
+    return t && app.model && t.modelName === app.modelName;
+  }
+
+  function ask(req) {
+    const { session, focus } = t;
+    const full = { ...req, model: focus, width: app.photo.width, height: app.photo.height };
+    return session.mode === "main" ? Promise.resolve().then(() => session.view(full)) : session.view(full);
+  }
+
+  // ---- The run changed ----
+
+  /** A run finished (or its result was dropped): the panel shows it, or hides. */
+  async function resultChanged() {
+    const info = detection.teaching();
+    stopWalk();
+    exact = null;
+    if (!info) { t = null; ui.box.hidden = true; window.fineposeTeach = empty(); return; }
+    const det = JSON.parse(info.json);
+    const modelName = info.models[info.focus];
+    const rank = Math.max(0, det.detections.findIndex((d) => d.model === modelName));
+    const mine = t = { ...info, det, modelName, rank, candidates: null, counts: null, groups: new Set(GROUPS.map((g) => g.id)) };
+    ui.box.hidden = false;
+    try {
+      const [terms, errors, counts] = await Promise.all([ask({ view: "candidateTerms" }), ask({ view: "searchErrors", rank: 0 }), ask({ view: "walkCounts" })]);
+      if (t !== mine) return;
+      Object.assign(t, { candidates: terms, counts, errors: errors.errors });
+      Object.assign(window.fineposeTeach, { candidates: terms, counts, errors: Array.from(errors.errors) });
+      t.best = terms.candidates.find((c) => c.reported === 0) ?? null;
+      showGroups();
+      showRanking();
+      showFig7();
+      showLive(null);
+    } catch (e) {
+      if (t === mine) ui.liveNote.textContent = `The teaching views could not be read: ${e?.message ?? e}`;
+    }
+  }
+
+  // ---- 1. The slider pose's score, live ----
+
+  /** The slider pose moved: its terms are asked for (the latest pose once the last answer is in). */
+  function poseChanged() {
+    if (!usable() || !t.best) return;
+    if (inflight) { dirty = true; return; }
+    inflight = true;
+    dirty = false;
+    const seq = ++liveSeq;
+    const atDetection = exact && exact.key === sliderKey();
+    const { R, t: tr, f } = atDetection ? exact.pose : currentPose();
+    const mine = t;
+    ask({ view: "poseTerms", pose: { R, t: tr, f } }).then((terms) => {
+      if (t === mine && seq === liveSeq) showLive(terms, atDetection ? exact.what : "");
+    }, (e) => {
+      if (t === mine) ui.liveNote.textContent = `The slider pose could not be scored: ${e?.message ?? e}`;
+    }).finally(() => {
+      inflight = false;
+      if (dirty) poseChanged();
+    });
+  }
+
+  /** Sets the sliders to `pose` (working pixels), remembering it exactly; `what` names it. */
+  function setSliders(pose, what) {
+    const s = app.photo.scale;
+    const v = fp.viewFromPose(app.model, pose, app.photo.width, app.photo.height);
+    const values = { azimuth: v.azimuth, elevation: v.elevation, roll: v.roll, distance: v.distance, focal: v.focal / s, x: v.x / s, y: v.y / s };
+    for (const id of SLIDER_IDS) $(`s-${id}`).value = String(values[id]);
+    ui.stageView.value = "pose";
+    redraw();
+    exact = { key: sliderKey(), pose, what };
+    poseChanged();
+  }
+
+  /** The live table: the slider pose's terms (when scored) beside the best detection's. */
+  function showLive(terms, what = "") {
+    const { names, weights } = t.candidates;
+    const best = t.best.features.map((x, i) => x * weights[i]);
+    const cols = [...(terms ? [{ label: "slider pose", terms: terms.terms, score: terms.score }] : []), { label: "#1", terms: best, score: t.best.score }];
+    const scale = Math.max(1e-9, ...names.slice(0, -1).map((_, i) => Math.max(...cols.map((c) => Math.abs(c.terms[i])))));
+    const head = document.createElement("tr");
+    head.innerHTML = `<th scope="col">term</th>${cols.map((c) => `<th scope="col">${c.label}</th>`).join("")}`;
+    const rows = names.map((name, i) => {
+      const tr = document.createElement("tr");
+      const th = document.createElement("th");
+      th.scope = "row";
+      th.textContent = name;
+      tr.append(th);
+      for (const [k, c] of cols.entries()) tr.append(termCell(c.terms[i], scale, `${name}: weight ${weights[i].toFixed(3)}`, k === 0 && terms ? "live" : "best"));
+      return tr;
+    });
+    const total = document.createElement("tr");
+    total.className = "total";
+    total.innerHTML = `<th scope="row">score</th>${cols.map((c) => `<td><span>${c.score.toFixed(3)}</span></td>`).join("")}`;
+    ui.liveTable.replaceChildren(head, ...rows, total);
+    if (terms) {
+      const gap = terms.score - t.best.score;
+      ui.liveNote.textContent = `${what ? `At ${what}. ` : ""}The slider pose scores ${terms.score.toFixed(3)}, `
+        + `${Math.abs(gap) < 5e-4 ? "the same as" : gap < 0 ? `${(-gap).toFixed(3)} below` : `${gap.toFixed(3)} above`} detection #1; `
+        + `${terms.inliers} correspondences agree with it.`;
+      window.fineposeTeach.live = { terms: terms.terms, features: terms.features, score: terms.score, inliers: terms.inliers, atDetection: what, best, bestScore: t.best.score, seq: liveSeq };
+    } else ui.liveNote.textContent = "Move the pose sliders (or set them to detection #1) to score the slider pose by term.";
+  }
+
+  /** One diverging bar cell (the score table's look). */
+  function termCell(v, scale, title, kind) {
+    const td = document.createElement("td");
+    td.className = "term";
+    td.dataset.kind = kind;
+    td.dataset.term = String(v);
+    td.title = `${title} → ${v.toFixed(4)}`;
+    const num = document.createElement("span");
+    num.className = "num";
+    num.textContent = fmt(v);
+    const track = document.createElement("span");
+    track.className = "track";
+    const bar = document.createElement("span");
+    const clipped = Math.abs(v) > scale;
+    bar.className = `bar ${v >= 0 ? "pos" : "neg"}${clipped ? " clipped" : ""}`;
+    bar.style.width = `${(50 * Math.min(Math.abs(v), scale)) / scale}%`;
+    track.append(bar);
+    const cell = document.createElement("div");
+    cell.className = "cell";
+    cell.append(num, track);
+    td.append(cell);
+    return td;
+  }
+
+  ui.toDetection.addEventListener("click", () => { if (usable() && t.best) setSliders(t.best.pose, "detection #1"); });
+  ui.snap.addEventListener("click", () => {
+    if (!usable()) return;
+    const { R, t: tr, f } = exact && exact.key === sliderKey() ? exact.pose : currentPose();
+    const mine = t;
+    ui.snap.disabled = true;
+    ask({ view: "snap", pose: { R, t: tr, f } }).then((p) => { if (t === mine) setSliders(p, "the snapped pose"); },
+      (e) => { ui.liveNote.textContent = `Snap failed: ${e?.message ?? e}`; }).finally(() => { ui.snap.disabled = false; });
+  });
+  ui.runFrom.addEventListener("click", () => {
+    if (!app.model || !app.photo) return;
+    const { R, t: tr, f } = exact && exact.key === sliderKey() ? exact.pose : currentPose();
+    detection.start({ initial: { R, t: tr, f } });
+  });
+
+  // ---- 3. The ablation ----
+
+  function showGroups() {
+    ui.groups.replaceChildren(...GROUPS.map((g) => {
+      const label = document.createElement("label");
+      label.className = "check";
+      const box = document.createElement("input");
+      box.type = "checkbox";
+      box.checked = t.groups.has(g.id);
+      box.dataset.group = g.id;
+      box.addEventListener("change", () => {
+        if (box.checked) t.groups.add(g.id); else t.groups.delete(g.id);
+        showRanking(true);
+      });
+      label.append(box, ` ${g.label}`);
+      return label;
+    }));
+    ui.presets.replaceChildren(...PRESETS.map((p) => {
+      const b = document.createElement("button");
+      b.type = "button";
+      b.textContent = p.label;
+      b.dataset.preset = p.id;
+      b.addEventListener("click", () => {
+        t.groups = new Set(p.groups);
+        for (const box of ui.groups.querySelectorAll("input")) box.checked = t.groups.has(box.dataset.group);
+        showRanking(true);
+      });
+      return b;
+    }));
+  }
+
+  /** The verified candidates ranked by the score with only the ticked groups' terms (and the bias). */
+  function ranked() {
+    const { weights, candidates } = t.candidates;
+    const on = new Set([weights.length - 1]);
+    for (const g of GROUPS) if (t.groups.has(g.id)) for (const i of g.terms) on.add(i);
+    return candidates
+      .map((c, index) => ({ index, reported: c.reported, full: c.score, score: c.features.reduce((s, x, i) => s + (on.has(i) ? x * weights[i] : 0), 0) }))
+      .sort((a, b) => b.score - a.score || a.index - b.index);
+  }
+
+  /** The ranking list under the ticked groups; `draw`: its best outlined over the photo too. */
+  function showRanking(draw = false) {
+    const order = ranked();
+    const bestAt = order.findIndex((c) => c.reported === 0);
+    ui.ranking.replaceChildren(...order.slice(0, RANKED_SHOWN).map((c) => {
+      const li = document.createElement("li");
+      li.dataset.index = String(c.index);
+      li.dataset.reported = String(c.reported);
+      const who = c.reported === 0 ? "detection #1" : c.reported > 0 ? `detection #${c.reported + 1}` : "not reported (a near-duplicate or below the top)";
+      li.textContent = `candidate ${c.index + 1}: ${c.score.toFixed(3)} — ${who}`;
+      if (c.reported === 0) li.className = "best";
+      return li;
+    }));
+    ui.rankNote.textContent = `With these terms, detection #1 (the full score's best) ranks ${bestAt + 1} of ${order.length} verified candidates.`;
+    window.fineposeTeach.ranking = { groups: [...t.groups], order: order.map((c) => c.index), bestRank: bestAt + 1 };
+    if (draw) drawAblation(order);
+  }
+
+  /** Over the photo: detection #1 (magenta) and the ablated score's best (orange, when another). */
+  function drawAblation(order) {
+    if (!usable() || !app.image || !order.length) return;
+    const { candidates } = t.candidates;
+    const { width, height } = app.photo;
+    const outline = (pose, colour, dash) => {
+      const seg = app.viewer.outline(app.model, { R: pose.R, t: pose.t, f: pose.f }, width, height);
+      ctx.save();
+      ctx.strokeStyle = colour;
+      ctx.lineWidth = 2.5;
+      ctx.setLineDash(dash);
+      ctx.beginPath();
+      for (let i = 0; i + 3 < seg.length; i += 4) { ctx.moveTo(seg[i], seg[i + 1]); ctx.lineTo(seg[i + 2], seg[i + 3]); }
+      ctx.stroke();
+      ctx.restore();
+    };
+    ctx.putImageData(app.image, 0, 0);
+    if (t.best) outline(t.best.pose, "#ff2bd6", []);
+    const top = candidates[order[0].index];
+    if (top !== t.best) outline(top.pose, "#ff9100", [6, 4]);
+  }
+
+  // ---- 4. Fig. 7 on this photo ----
+
+  function showFig7() {
+    const e = t.errors;
+    const c = ui.plot.getContext("2d");
+    const { width: W, height: H } = ui.plot;
+    const pad = { l: 44, r: 10, t: 10, b: 30 };
+    c.fillStyle = "#fff";
+    c.fillRect(0, 0, W, H);
+    const firsts = THRESHOLDS.map((th) => e.findIndex((x) => x < th));
+    window.fineposeTeach.fig7 = { candidates: e.length, first: Object.fromEntries(THRESHOLDS.map((th, k) => [th, firsts[k] + 1])) };
+    if (!e.length) { ui.fig7Note.textContent = "The search made no candidates."; return; }
+    // x: rank (log), y: the best Eq. 9 among the first k candidates (log, 0.001 to 1).
+    const xs = (k) => pad.l + (W - pad.l - pad.r) * Math.log10(k) / Math.log10(Math.max(10, e.length));
+    const ys = (v) => pad.t + (H - pad.t - pad.b) * (1 - (Math.log10(Math.min(1, Math.max(1e-3, v))) + 3) / 3);
+    c.strokeStyle = "#ccd";
+    c.fillStyle = "#556";
+    c.font = "11px system-ui, sans-serif";
+    for (const v of [1e-3, 1e-2, 0.1, 1]) { c.beginPath(); c.moveTo(pad.l, ys(v)); c.lineTo(W - pad.r, ys(v)); c.stroke(); c.fillText(String(v), 4, ys(v) + 4); }
+    for (let k = 1; k <= e.length; k *= 10) c.fillText(String(k), xs(k) - 4, H - pad.b + 14);
+    c.fillText("candidates of the search, in its order (log)", pad.l + 40, H - 4);
+    for (const [k, th] of THRESHOLDS.entries()) {
+      c.strokeStyle = k ? "#2f9e6b" : "#d0573f";
+      c.setLineDash([4, 3]);
+      c.beginPath(); c.moveTo(pad.l, ys(th)); c.lineTo(W - pad.r, ys(th)); c.stroke();
+      c.setLineDash([]);
+    }
+    c.strokeStyle = "#2563eb";
+    c.lineWidth = 2;
+    c.beginPath();
+    let best = Infinity;
+    e.forEach((v, i) => { best = Math.min(best, v); const x = xs(i + 1), y = ys(best); if (i) c.lineTo(x, y); else c.moveTo(x, y); });
+    c.stroke();
+    c.lineWidth = 1;
+    const say = (th, k) => (k < 0 ? `none within ${th}` : `the first within ${th} is candidate ${k + 1}`);
+    ui.fig7Note.textContent = `Of the search's ${e.length} candidates (by inliers, then D), ${THRESHOLDS.map((th, k) => say(th, firsts[k])).join(", ")} `
+      + `of detection #1 (Eq. 9; the detection stands in for the truth). The curve is the best error among the first k, as the paper's Fig. 7 counts recall.`;
+  }
+
+  // ---- 2. The guided walk ----
+
+  let walkAt = -1;
+
+  function fill(text) {
+    return text.replace(/\{(\w+)\}/g, (m, k) => (t?.counts && k in t.counts ? Number(t.counts[k]).toLocaleString("en") : m));
+  }
+
+  function showWalk(i) {
+    walkAt = Math.max(0, Math.min(WALK.length - 1, i));
+    const s = WALK[walkAt];
+    ui.walk.hidden = false;
+    ui.walkTitle.textContent = s.title;
+    ui.walkText.textContent = fill(s.text);
+    ui.walkEquation.textContent = s.equation;
+    ui.walkNext.textContent = fill(s.next);
+    ui.walkPaper.textContent = `The paper: ${s.paper}`;
+    ui.walkStep.textContent = `${walkAt + 1} of ${WALK.length}`;
+    ui.walkBack.disabled = walkAt === 0;
+    ui.walkForward.disabled = walkAt === WALK.length - 1;
+    ui.stageView.value = s.view;
+    ui.stageView.dispatchEvent(new Event("change"));
+    window.fineposeTeach.walk = { step: walkAt, id: s.id, view: s.view, text: ui.walkText.textContent };
+  }
+
+  function stopWalk() {
+    walkAt = -1;
+    ui.walk.hidden = true;
+    if (window.fineposeTeach) window.fineposeTeach.walk = null;
+  }
+
+  ui.walkStart.addEventListener("click", () => { if (t) showWalk(0); });
+  ui.walkBack.addEventListener("click", () => showWalk(walkAt - 1));
+  ui.walkForward.addEventListener("click", () => showWalk(walkAt + 1));
+  ui.walkClose.addEventListener("click", stopWalk);
+
+  return { resultChanged, poseChanged };
+}
