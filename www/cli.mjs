@@ -36,6 +36,21 @@ const number = (name, value, { integer = false, min = 0 } = {}) => {
   return x;
 };
 
+/** Reads the file at `path` and makes the `what` ("model" or "photo") of it; an error names the file. */
+const load = (what, path, make) => {
+  let bytes;
+  try {
+    bytes = readFileSync(path);
+  } catch (e) {
+    throw new Error(`cannot read the ${what} ${path}: ${e.code === "ENOENT" ? "no such file" : e.message}`);
+  }
+  try {
+    return make(bytes);
+  } catch (e) {
+    throw new Error(`cannot load the ${what} ${path}: ${e.message ?? e}`);
+  }
+};
+
 try {
   const { values: a } = parseArgs({
     options: {
@@ -56,8 +71,8 @@ try {
   const limitMs = 1000 * (number("time-limit", a["time-limit"]) ?? Infinity);
   const here = dirname(fileURLToPath(import.meta.url));
   initSync({ module: readFileSync(join(here, "..", "pkg", "finepose_bg.wasm")) });
-  const model = Model.fromBytes(readFileSync(a.model), basename(a.model));
-  const photo = Photo.decode(readFileSync(a.image));
+  const model = load("model", a.model, (bytes) => Model.fromBytes(bytes, basename(a.model)));
+  const photo = load("photo", a.image, (bytes) => Photo.decode(bytes));
   const useExif = !a["ignore-exif"];
   if (focal === undefined && useExif && photo.exifFocal !== undefined) process.stderr.write(`focal length ${photo.exifFocalNote}\n`);
   const detector = new Detector(model, photo, { focal, useExif, seed, ...(top === undefined ? {} : { top }) });

@@ -9,74 +9,12 @@
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
 import { ROOT, serve, browser, checks } from "./harness.mjs";
-
-// ---- Hostile files, made here (small buffers) -----------------------------------------------------
-
-function crc32(buf) {
-  let c = ~0;
-  for (const b of buf) {
-    c ^= b;
-    for (let k = 0; k < 8; k++) c = (c >>> 1) ^ (0xedb88320 & -(c & 1));
-  }
-  return ~c >>> 0;
-}
-
-function pngChunk(kind, data) {
-  const len = Buffer.alloc(4); len.writeUInt32BE(data.length);
-  const body = Buffer.concat([Buffer.from(kind, "latin1"), data]);
-  const crc = Buffer.alloc(4); crc.writeUInt32BE(crc32(body));
-  return Buffer.concat([len, body, crc]);
-}
-
-/** A PNG whose header claims `w` × `h` RGB pixels, with one tiny IDAT and IEND. */
-function pngHeader(w, h) {
-  const ihdr = Buffer.alloc(13);
-  ihdr.writeUInt32BE(w, 0); ihdr.writeUInt32BE(h, 4);
-  ihdr[8] = 8; ihdr[9] = 2; // 8-bit RGB
-  return Buffer.concat([Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]), pngChunk("IHDR", ihdr),
-    pngChunk("IDAT", Buffer.from([0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01])), pngChunk("IEND", Buffer.alloc(0))]);
-}
-
-/** A .glb of `json` and the binary chunk `bin`. */
-function glb(json, bin) {
-  const pad = (b, fill) => Buffer.concat([b, Buffer.alloc((4 - (b.length % 4)) % 4, fill)]);
-  const j = pad(Buffer.from(JSON.stringify(json)), 0x20);
-  const b = pad(bin, 0);
-  const head = Buffer.alloc(12);
-  head.write("glTF", 0, "latin1"); head.writeUInt32LE(2, 4); head.writeUInt32LE(12 + 8 + j.length + 8 + b.length, 8);
-  const chunkHead = (len, kind) => { const h = Buffer.alloc(8); h.writeUInt32LE(len, 0); h.write(kind, 4, "latin1"); return h; };
-  return Buffer.concat([head, chunkHead(j.length, "JSON"), j, chunkHead(b.length, "BIN\0"), b]);
-}
-
-/** One primitive of three vertices (no indices) in `mode` (4 = triangles, 0 = points). */
-function threeVertexGlb(positions, mode) {
-  const bin = Buffer.from(new Float32Array(positions).buffer);
-  return glb({
-    asset: { version: "2.0" }, scene: 0, scenes: [{ nodes: [0] }], nodes: [{ mesh: 0 }],
-    meshes: [{ primitives: [{ attributes: { POSITION: 0 }, mode }] }],
-    accessors: [{ bufferView: 0, componentType: 5126, count: 3, type: "VEC3" }],
-    bufferViews: [{ buffer: 0, byteLength: bin.length }], buffers: [{ byteLength: bin.length }],
-  }, bin);
-}
+// The hostile files: the page's ten of the shared corpus, [file name, kind, bytes, what the message
+// must mention] each (tests/hostile-corpus.mjs; tests/browser/faces.test.mjs gives all of it to every face).
+import { PAGE_HOSTILE as HOSTILE } from "../hostile-corpus.mjs";
 
 const lack = readFileSync(join(ROOT, "www/assets/models/lack.glb"));
-const jpeg = readFileSync(join(ROOT, "tests/data/images/quadrants_progressive.jpg"));
-const sos = jpeg.indexOf(Buffer.from([0xff, 0xda])); // cut before the first scan: no pixels at all
 const text = Buffer.from("These are my shopping notes, not a model and not a photograph.\n");
-
-// [file name, kind, bytes, what the message must mention]
-const HOSTILE = [
-  ["truncated.glb", "model", lack.subarray(0, 100), /truncated/i],
-  ["wrong-magic.glb", "model", Buffer.concat([Buffer.from("gLTX"), lack.subarray(4)]), /not glTF/i],
-  ["notes-renamed.glb", "model", text, /not glTF/i],
-  ["nan-positions.glb", "model", threeVertexGlb([NaN, 0, 0, 1, 0, 0, 0, 1, 0], 4), /NaN|finite/i],
-  ["no-triangles.glb", "model", threeVertexGlb([0, 0, 0, 1, 0, 0, 0, 1, 0], 0), /no triangles/i],
-  ["empty.glb", "model", Buffer.alloc(0), /empty/i],
-  ["huge-header.png", "photo", pngHeader(30000, 30000), /30000|pixels|too large|limit/i],
-  ["truncated.jpg", "photo", jpeg.subarray(0, sos), /truncated|end|incomplete|scan|corrupt|invalid|format/i],
-  ["notes-renamed.png", "photo", text, /not|unsupported|unknown|format|recogni/i],
-  ["empty.png", "photo", Buffer.alloc(0), /empty/i],
-];
 
 // ---- The page ---------------------------------------------------------------------------------------
 
