@@ -1,7 +1,7 @@
 //! The fixed inputs and the units of work of the benchmarks (issues 2, 4, 5 and 10), shared by the
 //! native bench programs (`src/bin/bench_render.rs`, `src/bin/bench_features.rs`,
 //! `src/bin/bench_train.rs`, `--json`) and the
-//! wasm bench exports (the end of `src/wasm.rs`, driven by `scripts/bench/*.mjs`), so that both
+//! wasm bench exports (`src/wasm/bench.rs`, driven by `scripts/bench/*.mjs`), so that both
 //! sides time exactly the same work on exactly the same inputs.
 //!
 //! Nothing here reads a clock: each method does its work once and returns a small figure (a

@@ -369,6 +369,39 @@ function wireInputs() {
   document.addEventListener("drop", (e) => loadFiles(e.dataTransfer.files));
   $("tab-pose").addEventListener("click", () => setMode("pose"));
   $("tab-label").addEventListener("click", () => setMode("label"));
+  wireDrag();
+}
+
+/**
+ * A drag on the picture moves the slider pose: across the photo (the x and y sliders), or with
+ * Shift turns it (azimuth and elevation, a quarter of a degree per pixel). The picture shows the
+ * slider pose while dragging; each move is one slider `input` (the outline redrawn, and after a
+ * run the pose scored live).
+ */
+function wireDrag() {
+  let from = null;
+  const to = (id, v) => {
+    const s = $(`s-${id}`);
+    s.value = String(Math.min(Number(s.max), Math.max(Number(s.min), v)));
+  };
+  canvas.addEventListener("pointerdown", (e) => {
+    if (!app.model || !app.photo || e.button !== 0) return;
+    from = { x: e.clientX, y: e.clientY, turn: e.shiftKey, values: Object.fromEntries(SLIDERS.map(([id]) => [id, slider(id)])) };
+    canvas.setPointerCapture(e.pointerId);
+    $("stage-view").value = "pose";
+  });
+  canvas.addEventListener("pointermove", (e) => {
+    if (!from) return;
+    // Canvas pixels (working size) per CSS pixel, then photo pixels (the sliders' unit).
+    const k = canvas.width / canvas.getBoundingClientRect().width / app.photo.scale;
+    const dx = (e.clientX - from.x) * k, dy = (e.clientY - from.y) * k;
+    if (from.turn) { to("azimuth", from.values.azimuth + dx / 4); to("elevation", from.values.elevation + dy / 4); }
+    else { to("x", from.values.x + dx); to("y", from.values.y + dy); }
+    $("s-x").dispatchEvent(new Event("input", { bubbles: true }));
+  });
+  const end = () => { from = null; };
+  canvas.addEventListener("pointerup", end);
+  canvas.addEventListener("pointercancel", end);
 }
 
 async function fillCatalog(selected) {

@@ -136,27 +136,36 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     poseChanged();
   }
 
-  /** The live table: the slider pose's terms (when scored) beside the best detection's. */
+  /**
+   * The live table: the slider pose's terms (when scored) beside the best detection's. Built once
+   * per set of columns, then updated in place (a slider move changes numbers and bar widths only).
+   */
   function showLive(terms, what = "") {
     const { names, weights } = t.candidates;
     const best = t.best.features.map((x, i) => x * weights[i]);
     const cols = [...(terms ? [{ label: "slider pose", terms: terms.terms, score: terms.score }] : []), { label: "#1", terms: best, score: t.best.score }];
     const scale = Math.max(1e-9, ...names.slice(0, -1).map((_, i) => Math.max(...cols.map((c) => Math.abs(c.terms[i])))));
-    const head = document.createElement("tr");
-    head.innerHTML = `<th scope="col">term</th>${cols.map((c) => `<th scope="col">${c.label}</th>`).join("")}`;
-    const rows = names.map((name, i) => {
-      const tr = document.createElement("tr");
-      const th = document.createElement("th");
-      th.scope = "row";
-      th.textContent = name;
-      tr.append(th);
-      for (const [k, c] of cols.entries()) tr.append(termCell(c.terms[i], scale, `${name}: weight ${weights[i].toFixed(3)}`, k === 0 && terms ? "live" : "best"));
-      return tr;
-    });
-    const total = document.createElement("tr");
-    total.className = "total";
-    total.innerHTML = `<th scope="row">score</th>${cols.map((c) => `<td><span>${c.score.toFixed(3)}</span></td>`).join("")}`;
-    ui.liveTable.replaceChildren(head, ...rows, total);
+    if (ui.liveTable.dataset.cols !== String(cols.length)) {
+      const head = document.createElement("tr");
+      head.innerHTML = `<th scope="col">term</th>${cols.map((c) => `<th scope="col">${c.label}</th>`).join("")}`;
+      const rows = names.map((name, i) => {
+        const tr = document.createElement("tr");
+        const th = document.createElement("th");
+        th.scope = "row";
+        th.textContent = name;
+        th.title = `weight ${weights[i].toFixed(3)}`;
+        tr.append(th, ...cols.map((_, k) => termCell(k === 0 && terms ? "live" : "best")));
+        return tr;
+      });
+      const total = document.createElement("tr");
+      total.className = "total";
+      total.innerHTML = `<th scope="row">score</th>${cols.map(() => "<td><span></span></td>").join("")}`;
+      ui.liveTable.replaceChildren(head, ...rows, total);
+      ui.liveTable.dataset.cols = String(cols.length);
+    }
+    const trs = ui.liveTable.rows;
+    names.forEach((name, i) => cols.forEach((c, k) => setCell(trs[i + 1].cells[k + 1], c.terms[i], scale, name, weights[i] ? c.terms[i] / weights[i] : 0)));
+    cols.forEach((c, k) => { trs[names.length + 1].cells[k + 1].firstChild.textContent = c.score.toFixed(3); });
     if (terms) {
       const gap = terms.score - t.best.score;
       ui.liveNote.textContent = `${what ? `At ${what}. ` : ""}The slider pose scores ${terms.score.toFixed(3)}, `
@@ -166,28 +175,33 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     } else ui.liveNote.textContent = "Move the pose sliders (or set them to detection #1) to score the slider pose by term.";
   }
 
-  /** One diverging bar cell (the score table's look). */
-  function termCell(v, scale, title, kind) {
+  /** An empty diverging bar cell (the score table's look), filled by setCell. */
+  function termCell(kind) {
     const td = document.createElement("td");
     td.className = "term";
     td.dataset.kind = kind;
-    td.dataset.term = String(v);
-    td.title = `${title} → ${v.toFixed(4)}`;
     const num = document.createElement("span");
     num.className = "num";
-    num.textContent = fmt(v);
     const track = document.createElement("span");
     track.className = "track";
-    const bar = document.createElement("span");
-    const clipped = Math.abs(v) > scale;
-    bar.className = `bar ${v >= 0 ? "pos" : "neg"}${clipped ? " clipped" : ""}`;
-    bar.style.width = `${(50 * Math.min(Math.abs(v), scale)) / scale}%`;
-    track.append(bar);
+    track.append(document.createElement("span"));
     const cell = document.createElement("div");
     cell.className = "cell";
     cell.append(num, track);
     td.append(cell);
     return td;
+  }
+
+  /** Cell `td` showing term value `v` (weight × `feature`) on the bar scale `scale`. */
+  function setCell(td, v, scale, name, feature) {
+    td.dataset.term = String(v);
+    td.title = `${name}: feature ${feature.toFixed(3)} → ${v.toFixed(4)}`;
+    const [num, track] = td.firstChild.children;
+    num.textContent = fmt(v);
+    const bar = track.firstChild;
+    const clipped = Math.abs(v) > scale;
+    bar.className = `bar ${v >= 0 ? "pos" : "neg"}${clipped ? " clipped" : ""}`;
+    bar.style.width = `${(50 * Math.min(Math.abs(v), scale)) / scale}%`;
   }
 
   ui.toDetection.addEventListener("click", () => { if (usable() && t.best) setSliders(t.best.pose, "detection #1"); });
@@ -313,6 +327,9 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
       c.beginPath(); c.moveTo(pad.l, ys(th)); c.lineTo(W - pad.r, ys(th)); c.stroke();
       c.setLineDash([]);
     }
+    // Each candidate's own error, a dot; the line the best so far.
+    c.fillStyle = "rgba(80, 90, 110, 0.35)";
+    e.forEach((v, i) => c.fillRect(xs(i + 1) - 1, ys(v) - 1, 2.5, 2.5));
     c.strokeStyle = "#2563eb";
     c.lineWidth = 2;
     c.beginPath();
@@ -322,7 +339,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     c.lineWidth = 1;
     const say = (th, k) => (k < 0 ? `none within ${th}` : `the first within ${th} is candidate ${k + 1}`);
     ui.fig7Note.textContent = `Of the search's ${e.length} candidates (by inliers, then D), ${THRESHOLDS.map((th, k) => say(th, firsts[k])).join(", ")} `
-      + `of detection #1 (Eq. 9; the detection stands in for the truth). The curve is the best error among the first k, as the paper's Fig. 7 counts recall.`;
+      + `of detection #1 (Eq. 9; the detection stands in for the truth). The dots are each candidate's error, the line the best among the first k, as the paper's Fig. 7 counts recall.`;
   }
 
   // ---- 2. The guided walk ----
@@ -356,7 +373,11 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     if (window.fineposeTeach) window.fineposeTeach.walk = null;
   }
 
-  ui.walkStart.addEventListener("click", () => { if (t) showWalk(0); });
+  ui.walkStart.addEventListener("click", () => {
+    if (!t) return;
+    showWalk(0);
+    ui.walk.scrollIntoView({ block: "nearest" });
+  });
   ui.walkBack.addEventListener("click", () => showWalk(walkAt - 1));
   ui.walkForward.addEventListener("click", () => showWalk(walkAt + 1));
   ui.walkClose.addEventListener("click", stopWalk);

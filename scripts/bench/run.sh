@@ -68,7 +68,7 @@ mkdir -p docs
   echo
   echo "Native: the release profile (as \`cargo run --release\`), one thread. wasm: the same crate built by wasm-pack"
   echo "(release, simd128 from .cargo/config.toml, wasm-opt -O3 as for the page), loaded into Node with \`initSync\`; timed from JS"
-  echo "with performance.now() around calls of the bench exports at the end of src/wasm.rs, which run the same"
+  echo "with performance.now() around calls of the bench exports of src/wasm/bench.rs, which run the same"
   echo "src/bench.rs work as the native programs (the core never reads a clock)."
   echo
   echo "$render"

@@ -20,7 +20,7 @@ for (const f of ["finepose.js", "finepose.d.ts", "finepose_bg.wasm", "finepose_b
 }
 // wasm-bindgen types the raw exports' externref parameters (in `InitOutput`, finepose_bg.wasm.d.ts)
 // `any`; they are opaque to a caller, so say `unknown`. Every export a user calls has its own type
-// (src/wasm.rs: unchecked_param_type / unchecked_return_type and the typescript_custom_section).
+// (src/wasm/: unchecked_param_type / unchecked_return_type and the typescript_custom_section).
 for (const f of ["finepose.d.ts", "finepose_bg.wasm.d.ts"]) {
   const text = readFileSync(join(pkg, f), "utf8");
   const fixed = text.replace(/^(\s*(?:readonly|export const) \w+: \(.*)$/gm, (line) => line.replace(/: any\b/g, ": unknown"));
