@@ -5,7 +5,7 @@
 //! src/session/weights.rs), with `extra`, evidence under test that the session does not use
 //! ([`extra`]); `pair`: for the verification's best [`PAIR_TOP`] refined candidates, every pair's
 //! errors, scores and the evidence of the edges each has and the other lacks ([`own_edges`]).
-//! Neither helped (docs/RESULTS.md, session 11).
+//! Neither helped (docs/history/RESULTS-log.md, session 11).
 //! `collect_verify SCENES N known|unknown [FIRST] > out.jsonl`
 mod common;
 

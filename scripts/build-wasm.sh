@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 profile=${1:---release}
 # The release package is built with link-time optimisation in one codegen unit (in a target folder
 # of its own, so that it does not evict the wasm tests' build): about 7 % faster in Node and 5 %
-# smaller than the plain release profile (docs/PERFORMANCE.md, session 16).
+# smaller than the plain release profile (docs/history/PERFORMANCE-log.md, session 16).
 if [ "$profile" = --release ]; then
   export CARGO_TARGET_DIR=${FINEPOSE_WASM_TARGET_DIR:-target/wasm-dist} CARGO_PROFILE_RELEASE_LTO=true CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1
 fi

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The validation set of record (docs/RESULTS.md, session 7): generates the scene batches if they are
-# missing, detects and evaluates each, and prints the number of correct top detections (symmetric
-# Eq. 9 below 0.1) per batch and in all. One run over 90 scenes moves by ±7 between settings that
-# should act smoothly, so judge a pipeline change on all 216 scenes, with two RANSAC seeds.
+# The validation set of record (docs/history/RESULTS-log.md, session 7): generates the scene
+# batches if they are missing, detects and evaluates each, and prints the number of correct top
+# detections (symmetric Eq. 9 below 0.1) per batch and in all. One run over 90 scenes moves by ±7
+# between settings that should act smoothly, so judge a pipeline change on all 216 scenes, with two
+# RANSAC seeds.
 #   scripts/eval-batches.sh OUT [known|unknown] [extra finepose detect args...]
 # Environment: SCENES_ROOT (default /tmp/finepose-batches), FINEPOSE_BIN (default
 # target/release/finepose), BATCHES (default: all; names as below).

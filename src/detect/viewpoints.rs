@@ -32,7 +32,7 @@ pub struct ViewpointOptions {
     /// and not adopted: close-ups gained (f known, 7 → 10 of 36 correct), far objects lost (the
     /// correspondence recall of `render_then_detect_finds_correct_correspondences_on_a_clean_scene`
     /// 0.35 → 0.24), and overall it was a wash (216 scenes, three RANSAC seeds: 300 → 316 correct
-    /// tops, but 84 → 73 on the 54 of them generated last; docs/RESULTS.md, session 7).
+    /// tops, but 84 → 73 on the 54 of them generated last; docs/history/RESULTS-log.md, session 7).
     pub focal_px: Real,
     /// Empty border around the projected sphere in the cluster's image, pixels. Default: 32.
     pub margin_px: u32,

@@ -125,7 +125,7 @@ impl Default for CannyParams {
 /// wood grain and patterned surfaces fade, outlines stay. With it for the detectors alone, the 216
 /// validation scenes (f known) gave 139 / 138 → 159 / 138 correct tops (RANSAC seeds 1 / 2); for the
 /// refinement, coverage and G(P) too 156 / 148, and 5 → 8 of the 9 catalog scenes of the page's test
-/// (docs/RESULTS.md, sessions 11 and 12). α 1 there: 6 of 9.
+/// (docs/history/RESULTS-log.md, sessions 11 and 12). α 1 there: 6 of 9.
 pub const SURROUND_ALPHA: f32 = 2.0;
 
 /// The Gaussian σ in pixels of the surround of [`SURROUND_ALPHA`] (grain lines lie 3–6 px apart at

@@ -14,7 +14,7 @@
 //!
 //! (A fourth entry, the colour concentration inside the mask, helped the verification less than
 //! the other three and rewards uniformly coloured objects, which the scene generator's finishes are
-//! and photographed furniture need not be: not used; docs/RESULTS.md, session 9.)
+//! and photographed furniture need not be: not used; docs/history/RESULTS-log.md, session 9.)
 
 use crate::render::Mask;
 use image::RgbImage;
