@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # README command 2: installs what is missing, then runs every test tier:
-#   1. native `cargo test` (unit, integration, reference comparisons, validator),
+#   1. native `cargo test` with `--include-ignored` (unit, integration, and the tests plain `cargo test`
+#      leaves out because they need the fetched photos, Python or Node: accuracy, references, validator),
 #   2. `wasm-pack test --node` (the facade in Node),
 #   3. the npm package packed, installed in an empty project and run by name (scripts/npm-package-test.sh),
 #   4. the page in headless Chromium (playwright-core), as the deployable site (scripts/build-site.sh)
@@ -22,7 +23,7 @@ tier "cargo fmt --check" cargo fmt --all -- --check
 tier "clippy (native, wasm)" scripts/clippy.sh
 tier "layers" scripts/layers.sh
 [ -x scripts/prepare-test-data.sh ] && tier "test data" scripts/prepare-test-data.sh
-tier "native tests" cargo test --release --all-targets -q
+tier "native tests" cargo test --release --all-targets -q -- --include-ignored
 tier "fuzz targets (stable replay)" scripts/fuzz-smoke.sh
 tier "wasm tests (node)" wasm-pack test --node --release -- --test wasm
 tier "wasm package" scripts/build-wasm.sh --release

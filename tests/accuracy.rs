@@ -1,6 +1,6 @@
 //! End to end accuracy: the whole session on generated scenes over the validation photographs
 //! (tests/data/fetched/photos/val, which neither the background statistics nor the SVM saw), with
-//! a seed no measurement in docs/RESULTS.md uses; the top detection is compared with the ground
+//! a seed no measurement in docs/history/RESULTS-log.md uses; the top detection is compared with the ground
 //! truth by the symmetric Eq. 9. The floors are the rates measured when the test was written,
 //! rounded down: a change that loses correct poses fails here.
 #![cfg(not(target_arch = "wasm32"))]
@@ -84,6 +84,7 @@ fn top1_errors_with(known_focal: bool, config: &SceneConfig, seed: u64) -> Vec<f
 }
 
 #[test]
+#[ignore = "needs the fetched validation photos (scripts/prepare-test-data.sh); scripts/test.sh runs it"]
 fn known_focal_top_detection_is_correct_in_a_quarter_of_the_scenes() {
     let errs = top1_errors(true);
     let correct = errs.iter().filter(|&&e| e < 0.1).count();
@@ -99,6 +100,7 @@ fn known_focal_top_detection_is_correct_in_a_quarter_of_the_scenes() {
 const KNOWN_FLOOR: usize = 2;
 
 #[test]
+#[ignore = "needs the fetched validation photos (scripts/prepare-test-data.sh); scripts/test.sh runs it"]
 fn unknown_focal_top_detection_is_near_at_the_measured_rate() {
     let errs = top1_errors(false);
     let correct = errs.iter().filter(|&&e| e < 0.1).count();
@@ -128,6 +130,7 @@ fn close_up() -> SceneConfig {
 }
 
 #[test]
+#[ignore = "needs the fetched validation photos (scripts/prepare-test-data.sh); scripts/test.sh runs it"]
 fn unknown_focal_close_ups_are_found_finely() {
     let errs = top1_errors_with(false, &close_up(), 7101);
     let fine = errs.iter().filter(|&&e| e < 0.05).count();
@@ -151,6 +154,7 @@ const CLOSE_UP_FINE_FLOOR: usize = 3;
 /// (same intrinsics, so the pasted pixels are exactly the second object seen by the first camera).
 /// Each model's session (as `finepose detect --model A --model B` runs them) must box its own object.
 #[test]
+#[ignore = "needs the fetched validation photos (scripts/prepare-test-data.sh); scripts/test.sh runs it"]
 fn an_image_with_two_models_finds_both() {
     let photos = val_photos();
     let models = catalog();
@@ -233,6 +237,7 @@ fn an_image_with_two_models_finds_both() {
 /// was fitted on the training photographs and scenes only (scripts/fit_confidence.py), so this is
 /// a held-out check.
 #[test]
+#[ignore = "needs the fetched validation photos (scripts/prepare-test-data.sh); scripts/test.sh runs it"]
 fn photos_without_the_object_give_no_confident_detection() {
     let dir =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fetched/photos/val");
@@ -342,6 +347,7 @@ fn catalog_scene_errors(known_focal: bool) -> Vec<(String, f64)> {
 /// 2026-12-16), so the fine
 /// unknown-f case is [`unknown_focal_close_ups_are_found_finely`]'s.
 #[test]
+#[ignore = "needs the fetched validation photos (scripts/prepare-test-data.sh); scripts/test.sh runs it"]
 fn clean_catalog_scenes_are_found_finely_for_several_models() {
     let errs = catalog_scene_errors(true);
     let fine: Vec<&str> = errs
@@ -372,6 +378,7 @@ const CATALOG_FINE_KNOWN: usize = 4;
 /// the user's start; among its turns one refines to the truth and verifies above it. Without turns
 /// nothing near the truth is found (the control).
 #[test]
+#[ignore = "needs the fetched validation photos (scripts/prepare-test-data.sh); scripts/test.sh runs it"]
 fn a_turn_of_a_pose_with_the_wrong_front_finds_the_truth() {
     let photos = val_photos();
     let models = catalog();

@@ -8,6 +8,7 @@ use finepose::model::gltf::write_glb;
 use std::process::Command;
 
 #[test]
+#[ignore = "needs Node and npm install (the glTF validator); scripts/test.sh runs it"]
 fn every_catalog_model_passes_the_khronos_validator() {
     let root = env!("CARGO_MANIFEST_DIR");
     let dir = std::env::temp_dir().join(format!("finepose-catalog-{}", std::process::id()));

@@ -194,6 +194,7 @@ fn assert_close(rust: &serde_json::Value, python: &serde_json::Value, path: &str
 }
 
 #[test]
+#[ignore = "needs Python with numpy (the test venv); scripts/test.sh runs it"]
 fn rust_and_numpy_agree_on_a_random_set() {
     let python = std::env::var("FINEPOSE_PYTHON").unwrap_or_else(|_| "python3".to_owned());
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/crosscheck/eval_check.py");

@@ -82,6 +82,7 @@ fn matched_fraction(a: &EdgeMap, b: &EdgeMap) -> f64 {
 }
 
 #[test]
+#[ignore = "needs the OpenCV / scikit-image references (scripts/prepare-test-data.sh, Python); scripts/test.sh runs it"]
 fn canny_matches_opencv_with_the_same_thresholds() {
     let (dir, photos) = meta();
     for p in &photos {
@@ -112,6 +113,7 @@ fn canny_matches_opencv_with_the_same_thresholds() {
 }
 
 #[test]
+#[ignore = "needs the OpenCV / scikit-image references (scripts/prepare-test-data.sh, Python); scripts/test.sh runs it"]
 fn distance_transform_matches_opencv_precise() {
     let (dir, photos) = meta();
     for p in &photos {
@@ -149,6 +151,7 @@ fn distance_transform_matches_opencv_precise() {
 }
 
 #[test]
+#[ignore = "needs the OpenCV / scikit-image references (scripts/prepare-test-data.sh, Python); scripts/test.sh runs it"]
 fn hough_lines_match_opencv_on_the_same_edge_map() {
     let (dir, photos) = meta();
     for p in &photos {
@@ -226,6 +229,7 @@ fn within(a: &EdgeMap, b: &EdgeMap, tol: f32) -> f64 {
 }
 
 #[test]
+#[ignore = "needs the OpenCV / scikit-image references (scripts/prepare-test-data.sh, Python); scripts/test.sh runs it"]
 fn superpixels_match_skimage_felzenszwalb() {
     use finepose::image::superpixels::{SuperpixelParams, felzenszwalb_rgb};
     let (dir, photos) = meta();
@@ -272,6 +276,7 @@ fn superpixels_match_skimage_felzenszwalb() {
 }
 
 #[test]
+#[ignore = "needs the OpenCV / scikit-image references (scripts/prepare-test-data.sh, Python); scripts/test.sh runs it"]
 fn lbp_codes_match_skimage() {
     use finepose::image::lbp::{LbpMethod, local_binary_pattern};
     let (dir, photos) = meta();
@@ -324,6 +329,7 @@ fn f1_tol(a: &EdgeMap, b: &EdgeMap, tol: f32) -> f64 {
 }
 
 #[test]
+#[ignore = "needs the OpenCV / scikit-image references (scripts/prepare-test-data.sh, Python); scripts/test.sh runs it"]
 fn automatic_canny_thresholds_survive_dim_bright_noisy_and_jpeg_photos() {
     use finepose::image::canny::{CannyParams, canny_auto};
     let (dir, photos) = meta();

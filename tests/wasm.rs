@@ -51,7 +51,7 @@ fn bad_inputs_become_errors_with_messages() {
         .message()
         .as_string()
         .unwrap_or_default();
-    assert!(text.len() > 20, "{text}");
+    assert!(text.contains(".glb file is truncated"), "{text}");
     let err = Photo::decode(b"not an image at all")
         .err()
         .expect("an error");
@@ -59,7 +59,7 @@ fn bad_inputs_become_errors_with_messages() {
         .message()
         .as_string()
         .unwrap_or_default();
-    assert!(text.len() > 20, "{text}");
+    assert!(text.contains("not a PNG or JPEG"), "{text}");
 }
 
 /// The message of the JS exception an export returned (its `Error.message`), or a panic if it

@@ -19,7 +19,7 @@ const BOUNDARY_RGBA = [255, 230, 0, 255];
  * (hits: pixels per HOG cell in the template pictures), `candidates` (how many outlines), `rank`
  * (result, normals, novel: which reported detection, default 0, the best; a result view asked for a
  * rank draws that detection's outline or nothing); and the teaching requests of a finished run
- * (teach.js): `poseTerms` and `snap` (`pose`: {R, t, f}, working pixels), `candidateTerms`,
+ * (teach.js): `poseTerms`, `poseTermsQuick` (the terms one render gives) and `snap` (`pose`: {R, t, f}, working pixels), `candidateTerms`,
  * `searchErrors` (`rank`), `walkCounts`.
  */
 export function viewData(d, model, req) {
@@ -50,6 +50,7 @@ export function viewData(d, model, req) {
     case "hits": return hitsData(d, req);
     // Teaching (teach.js), once finished: plain objects, nothing to transfer but Fig. 7's errors.
     case "poseTerms": return { data: d.scorePose(req.pose), transfer: [] };
+    case "poseTermsQuick": return { data: d.quickPoseTerms(req.pose), transfer: [] };
     case "snap": return { data: d.snapPose(req.pose), transfer: [] };
     case "candidateTerms": return { data: d.candidateTerms(), transfer: [] };
     case "walkCounts": return { data: d.walkCounts(), transfer: [] };

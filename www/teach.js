@@ -104,24 +104,40 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
 
   // ---- 1. The slider pose's score, live ----
 
-  /** The slider pose moved: its terms are asked for (the latest pose once the last answer is in). */
+  /**
+   * The slider pose moved: its terms are asked for in two answers, the terms one render gives
+   * (quick: coverages, size, colour, inliers) and then all of them (G(P) and the SVM score too),
+   * one request in flight at a time; a newer pose skips the older one's full answer.
+   */
   function poseChanged() {
     if (!usable() || !t.best) return;
-    if (inflight) { dirty = true; return; }
+    dirty = true;
+    if (!inflight) pump();
+  }
+
+  async function pump() {
     inflight = true;
-    dirty = false;
-    const seq = ++liveSeq;
-    const atDetection = exact && exact.key === sliderKey();
-    const { R, t: tr, f } = atDetection ? exact.pose : currentPose();
     const mine = t;
-    ask({ view: "poseTerms", pose: { R, t: tr, f } }).then((terms) => {
-      if (t === mine && seq === liveSeq) showLive(terms, atDetection ? exact.what : "");
-    }, (e) => {
+    try {
+      while (dirty && t === mine) {
+        dirty = false;
+        const seq = ++liveSeq;
+        const atDetection = exact && exact.key === sliderKey();
+        const { R, t: tr, f } = atDetection ? exact.pose : currentPose();
+        const pose = { R, t: tr, f };
+        const what = atDetection ? exact.what : "";
+        const quick = await ask({ view: "poseTermsQuick", pose });
+        if (t !== mine) return;
+        showLive(quick, what, seq);
+        if (dirty) continue; // the pose moved on: its quick answer first
+        const full = await ask({ view: "poseTerms", pose });
+        if (t === mine && seq === liveSeq) showLive(full, what, seq);
+      }
+    } catch (e) {
       if (t === mine) ui.liveNote.textContent = `The slider pose could not be scored: ${e?.message ?? e}`;
-    }).finally(() => {
+    } finally {
       inflight = false;
-      if (dirty) poseChanged();
-    });
+    }
   }
 
   /** Sets the sliders to `pose` (working pixels), remembering it exactly; `what` names it. */
@@ -140,7 +156,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
    * The live table: the slider pose's terms (when scored) beside the best detection's. Built once
    * per set of columns, then updated in place (a slider move changes numbers and bar widths only).
    */
-  function showLive(terms, what = "") {
+  function showLive(terms, what = "", seq = liveSeq) {
     const { names, weights } = t.candidates;
     const best = t.best.features.map((x, i) => x * weights[i]);
     const cols = [...(terms ? [{ label: "slider pose", terms: terms.terms, score: terms.score }] : []), { label: "#1", terms: best, score: t.best.score }];
@@ -164,14 +180,18 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
       ui.liveTable.dataset.cols = String(cols.length);
     }
     const trs = ui.liveTable.rows;
-    names.forEach((name, i) => cols.forEach((c, k) => setCell(trs[i + 1].cells[k + 1], c.terms[i], scale, name, weights[i] ? c.terms[i] / weights[i] : 0)));
-    cols.forEach((c, k) => { trs[names.length + 1].cells[k + 1].firstChild.textContent = c.score.toFixed(3); });
-    if (terms) {
+    const pending = new Set(terms?.pending ?? []);
+    names.forEach((name, i) => cols.forEach((c, k) => setCell(trs[i + 1].cells[k + 1], c.terms[i], scale, name, weights[i] ? c.terms[i] / weights[i] : 0, k === 0 && pending.has(i))));
+    cols.forEach((c, k) => { trs[names.length + 1].cells[k + 1].firstChild.textContent = c.score === null ? "…" : c.score.toFixed(3); });
+    if (terms && terms.score === null) {
+      ui.liveNote.textContent = `${what ? `At ${what}. ` : ""}${terms.inliers} correspondences agree with the slider pose; its G(P) terms follow…`;
+      window.fineposeTeach.live = { ...(window.fineposeTeach.live ?? {}), quick: { terms: terms.terms, pending: terms.pending, inliers: terms.inliers }, partialSeq: seq };
+    } else if (terms) {
       const gap = terms.score - t.best.score;
       ui.liveNote.textContent = `${what ? `At ${what}. ` : ""}The slider pose scores ${terms.score.toFixed(3)}, `
         + `${Math.abs(gap) < 5e-4 ? "the same as" : gap < 0 ? `${(-gap).toFixed(3)} below` : `${gap.toFixed(3)} above`} detection #1; `
         + `${terms.inliers} correspondences agree with it.`;
-      window.fineposeTeach.live = { terms: terms.terms, features: terms.features, score: terms.score, inliers: terms.inliers, atDetection: what, best, bestScore: t.best.score, seq: liveSeq };
+      window.fineposeTeach.live = { terms: terms.terms, features: terms.features, score: terms.score, inliers: terms.inliers, atDetection: what, best, bestScore: t.best.score, seq };
     } else ui.liveNote.textContent = "Move the pose sliders (or set them to detection #1) to score the slider pose by term.";
   }
 
@@ -192,13 +212,15 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     return td;
   }
 
-  /** Cell `td` showing term value `v` (weight × `feature`) on the bar scale `scale`. */
-  function setCell(td, v, scale, name, feature) {
-    td.dataset.term = String(v);
-    td.title = `${name}: feature ${feature.toFixed(3)} → ${v.toFixed(4)}`;
+  /** Cell `td` showing term value `v` (weight × `feature`) on the bar scale `scale`; `pending`: not yet computed. */
+  function setCell(td, v, scale, name, feature, pending = false) {
+    td.dataset.term = pending ? "" : String(v);
+    td.classList.toggle("pending", pending);
+    td.title = pending ? `${name}: computing…` : `${name}: feature ${feature.toFixed(3)} → ${v.toFixed(4)}`;
     const [num, track] = td.firstChild.children;
-    num.textContent = fmt(v);
+    num.textContent = pending ? "…" : fmt(v);
     const bar = track.firstChild;
+    if (pending) { bar.className = "bar"; bar.style.width = "0"; return; }
     const clipped = Math.abs(v) > scale;
     bar.className = `bar ${v >= 0 ? "pos" : "neg"}${clipped ? " clipped" : ""}`;
     bar.style.width = `${(50 * Math.min(Math.abs(v), scale)) / scale}%`;

@@ -22,7 +22,7 @@
 //!    scenes) over the coverages, G(P), the covered edge pixels and the projected size. That score
 //!    is the reported one (a logit, comparable across photos); refinement keeps its start when the
 //!    start verifies better. Ranking by the SVM score of Eq. 1 picked a correct pose far less often
-//!    (docs/RESULTS.md). Then the **turns**: the best verified poses are turned about the model's
+//!    (docs/history/RESULTS-log.md). Then the **turns**: the best verified poses are turned about the model's
 //!    vertical axis in 30° steps where they stand ([`SessionOptions::turn_parents`]), the turns
 //!    screened like RANSAC's candidates, and the best of each refined and verified beside the
 //!    others: the commonest wrong answer is the object's place with the wrong front.
@@ -62,7 +62,7 @@ mod weights;
 
 pub use self::refine::{REFINE_DEPTH_STARTS, STOP_CONFIDENCE};
 pub use self::screen::SCREEN_ITERATIONS;
-pub use self::teach::PoseScore;
+pub use self::teach::{PENDING_TERMS, PoseScore};
 pub use self::weights::{
     LearntWeights, ScoreWeights, VERIFY_DIM, VERIFY_NAMES, known_focal_weights, screen_weights,
     unknown_focal_weights,
@@ -152,7 +152,7 @@ pub struct SessionOptions {
     /// Of those, the candidates (best by the screening score, [`LearntWeights::screen`]: edge coverage,
     /// inliers, size, one render each) that get G(P) and the SVM score. Default: 32 (on the 36
     /// validation scenes a correct candidate among the 16 chosen for refinement in 21 scenes, 19
-    /// with all 96; docs/RESULTS.md, session 5).
+    /// with all 96; docs/history/RESULTS-log.md, session 5).
     pub full_top: usize,
     /// Refinement iterations each screened candidate gets before its edge coverage is measured
     /// ([`quick_refine`](crate::score::refine::quick_refine), silhouette only with the default schedule; the start is kept when it
@@ -193,7 +193,7 @@ pub struct SessionOptions {
     /// and the best [`SessionOptions::turn_keep`] turns of each refined (from
     /// [`SessionOptions::refine_starts`] starts) and verified beside them; 0: no turns.
     /// Default: 2 (216 validation scenes, f known, RANSAC seeds 1 / 2: 132 / 127 correct tops
-    /// without turns, 139 / 138 with them, for 1.19× the time per image; docs/RESULTS.md, session 10).
+    /// without turns, 139 / 138 with them, for 1.19× the time per image; docs/history/RESULTS-log.md, session 10).
     pub turn_parents: usize,
     /// Turns per parent refined and verified (the best by the screening score); 0: no turns.
     /// Default: 2 (all

@@ -14,7 +14,7 @@ use crate::render::stand_in::stand_in;
 /// Each template keeps its best [`DETECTIONS_PER_LEVEL`] on every pyramid level, not its best 10
 /// over all levels: the finest level has the most windows, so a global top 10 falls almost wholly
 /// on it and the level where the object's size matches the template is left with none
-/// (docs/RESULTS.md, "per-level detections").
+/// (docs/history/RESULTS-log.md, "per-level detections").
 pub(super) fn detect_options() -> DetectOptions {
     DetectOptions {
         keep_per_level: DETECTIONS_PER_LEVEL,

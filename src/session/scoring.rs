@@ -130,7 +130,7 @@ impl Session {
     /// NMS by the SVM score (poses and boxes, [`NmsOptions::default`]) before refinement. (Merging
     /// only near-duplicate poses here, so that a wrong pose over the same region could not suppress
     /// the correct one before verification, was tried: known-f AP rose slightly, unknown-f AP fell
-    /// from 0.15 to 0.07 on 36 validation scenes; docs/RESULTS.md.)
+    /// from 0.15 to 0.07 on 36 validation scenes; docs/history/RESULTS-log.md.)
     pub(super) fn suppress(&mut self) -> Vec<usize> {
         let all: Vec<usize> = (0..self.scored.len()).collect();
         let options = NmsOptions {

@@ -33,7 +33,7 @@ pub(super) struct Screened {
 /// The default of [`SessionOptions::screen_iterations`]. Correct tops over the 216 validation
 /// scenes with f known (`scripts/eval-batches.sh`, RANSAC seeds 1 / 2): 0 iterations 100 / 103, 2
 /// 112, 4 119 / 116, 6 122 / 120, 8 122; f estimated, 0 → 6: 33 → 49 (seed 1). Native time per image
-/// with f known 1.37 → 2.53 s (docs/RESULTS.md, session 8).
+/// with f known 1.37 → 2.53 s (docs/history/RESULTS-log.md, session 8).
 pub const SCREEN_ITERATIONS: u32 = 6;
 
 impl Session {

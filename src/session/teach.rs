@@ -17,6 +17,11 @@ use crate::score::{Proposal, RefineOptions};
 /// of scale `s` counts within `INLIER_RADIUS_PX / s`, clamped to 6–48 px (as RANSAC counts them).
 const INLIER_RADIUS_PX: f64 = 10.0;
 
+/// The entries of [`Session::verification_features`] that need G(P) (the HOG cosines, region,
+/// chamfers, texture) or the SVM score of Eq. 1: what [`Session::quick_pose_features`] leaves to
+/// [`Session::score_pose`].
+pub const PENDING_TERMS: [usize; 9] = [3, 4, 5, 6, 7, 8, 9, 10, 12];
+
 /// A pose scored as a verification scores a refined candidate ([`Session::score_pose`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseScore {
@@ -116,6 +121,40 @@ impl Session {
             features,
             score,
         })
+    }
+
+    /// The terms of `pose` that one render of it gives, at once (the live score's first answer; the
+    /// rest follow from [`Self::score_pose`]): the oriented edge coverages, the covered edge pixels
+    /// and the projected size, the outline's colour evidence and the inliers. The entries of
+    /// [`PENDING_TERMS`] (G(P) and the SVM score of Eq. 1) are 0 here.
+    pub fn quick_pose_features(
+        &mut self,
+        pose: ModelToCamera,
+        focal_px: f64,
+    ) -> Result<[f64; VERIFY_DIM], SessionError> {
+        self.finished_features()?;
+        let (inliers, d_cost) = self.inliers_at(&pose, focal_px);
+        let proposal = Proposal { pose, focal_px };
+        let coverages = self.coverages(&proposal, false)?;
+        let contrast = self.pose_contrast(&proposal);
+        let probe = ScoredCandidate {
+            proposal,
+            inliers,
+            d_cost,
+            features: Vec::new(),
+            score: 0.0,
+            refined: true,
+            coverage: None,
+            coverages: Some(coverages),
+            contrast: Some(contrast),
+        };
+        let mut x = self
+            .verification_features(&probe)
+            .ok_or_else(|| stage_err("teaching")(&"the pose has no coverages"))?;
+        for i in PENDING_TERMS {
+            x[i] = 0.0;
+        }
+        Ok(x)
     }
 
     /// `pose` refined on the photo's edges as a candidate's refinement is (the session's
@@ -239,6 +278,17 @@ mod tests {
                 continue;
             }
             assert_eq!(a, b, "term {i}: {a} at the pose, {b} in the detection");
+        }
+        // The quick answer has every term one render gives; G(P)'s and the SVM's are pending.
+        let quick = s
+            .quick_pose_features(top.proposal.pose, top.proposal.focal_px)
+            .expect("quick");
+        for (i, (q, a)) in quick.iter().zip(&at.features).enumerate() {
+            if PENDING_TERMS.contains(&i) {
+                assert_eq!(*q, 0.0, "term {i} is pending");
+            } else {
+                assert!((q - a).abs() < 0.02, "term {i}: quick {q}, full {a}");
+            }
         }
         // The refined pose agrees with at least about as many correspondences as RANSAC's start.
         assert!(

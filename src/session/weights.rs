@@ -26,7 +26,7 @@ pub const VERIFY_DIM: usize = 19;
 /// `scripts/train_verify.py` (logistic regression, λ = 0.01; `--kind pre` for the preselection)
 /// from `examples/collect_verify.rs` runs over 168 training scenes (seeds 101 and 102 over the
 /// training photos); validation batches clean, 1 and 2: verification top-1 45 → 48 of 72 with the
-/// outline's colour evidence, preselection top-16 49 → 50 (docs/RESULTS.md, session 9).
+/// outline's colour evidence, preselection top-16 49 → 50 (docs/history/RESULTS-log.md, session 9).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
 pub struct ScoreWeights {
     /// The preselection score over unrefined candidates: it orders them (and their NMS) for
@@ -49,7 +49,7 @@ pub struct LearntWeights {
     pub known_focal: ScoreWeights,
     /// [`ScoreWeights`] of their own with the focal length estimated; `None` when the known mode's
     /// serve (the file's `"unknown_focal": "known_focal"`): the shipped case (weights trained on
-    /// unknown-f sessions ranked the 36 validation scenes no better; docs/RESULTS.md, session 3).
+    /// unknown-f sessions ranked the 36 validation scenes no better; docs/history/RESULTS-log.md, session 3).
     unknown_focal: Option<ScoreWeights>,
     /// The screening score over the entries of [`Session::verification_features`] known before
     /// G(P) (oriented coverage at 1.5/3/5 px, inliers, covered edge pixels, projected size, the
@@ -58,7 +58,7 @@ pub struct LearntWeights {
     /// --columns 0,1,2,11,13,14,15,16,17` over the screened candidates (after the screening's
     /// refinement, `examples/collect_screen.rs`) of 120 training scenes (positive: Eq. 9 below
     /// 0.1): validation scenes with a positive among their top 32, 52 of 72 without the colour
-    /// evidence, 53 with it (train 82 → 85 of 120; 91 have one among all 192); docs/RESULTS.md,
+    /// evidence, 53 with it (train 82 → 85 of 120; 91 have one among all 192); docs/history/RESULTS-log.md,
     /// session 9.
     pub screen: [f64; VERIFY_DIM],
 }

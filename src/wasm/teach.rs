@@ -6,7 +6,7 @@
 //! walk names ([`Detector::walk_counts`]); and the slider settings of a pose ([`view_from_pose`]).
 
 use super::{Detector, Model, PoseIn, check_view_size, js_error, to_js};
-use crate::session::{Session, VERIFY_NAMES};
+use crate::session::{PENDING_TERMS, Session, VERIFY_NAMES};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
@@ -18,10 +18,12 @@ export interface PoseTerms {
   weights: number[];
   features: number[];
   terms: number[];
-  /** The verification score (the sum of `terms`), the reported score's scale. */
-  score: number;
+  /** The verification score (the sum of `terms`), the reported score's scale; null while terms are pending. */
+  score: number | null;
   /** The correspondences that agree with the pose (counted at it). */
   inliers: number;
+  /** The indices of the terms not computed yet (`quickPoseTerms`: G(P)'s and the SVM's; 0 in `terms`). */
+  pending: number[];
 }
 
 /** `Detector.candidateTerms()`: every verified candidate, in the order verified. */
@@ -49,8 +51,29 @@ struct PoseTermsJs {
     weights: Vec<f64>,
     features: Vec<f64>,
     terms: Vec<f64>,
-    score: f64,
+    score: Option<f64>,
     inliers: usize,
+    pending: Vec<usize>,
+}
+
+impl PoseTermsJs {
+    fn new(
+        features: &[f64],
+        weights: &[f64],
+        score: Option<f64>,
+        inliers: usize,
+        pending: Vec<usize>,
+    ) -> Self {
+        Self {
+            names: VERIFY_NAMES.to_vec(),
+            weights: weights.to_vec(),
+            features: features.to_vec(),
+            terms: features.iter().zip(weights).map(|(a, w)| a * w).collect(),
+            score,
+            inliers,
+            pending,
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -145,19 +168,37 @@ impl Detector {
         let (pose, f) = pose_in(pose)?;
         let s = self.session.score_pose(pose, f).map_err(js_error)?;
         let weights = self.session.weights().verify;
-        to_js(&PoseTermsJs {
-            names: VERIFY_NAMES.to_vec(),
-            weights: weights.to_vec(),
-            features: s.features.to_vec(),
-            terms: s
-                .features
-                .iter()
-                .zip(&weights)
-                .map(|(a, w)| a * w)
-                .collect(),
-            score: s.score,
-            inliers: s.candidate.inliers,
-        })
+        to_js(&PoseTermsJs::new(
+            &s.features,
+            &weights,
+            Some(s.score),
+            s.candidate.inliers,
+            Vec::new(),
+        ))
+    }
+
+    /// The terms of `pose` one render gives, at once (`PoseTerms` with `pending` the indices of
+    /// G(P)'s terms and the SVM score's, 0 here, and `score` null): the live score's first answer,
+    /// [`Self::score_pose`] the full one. Throws before the end.
+    #[wasm_bindgen(js_name = quickPoseTerms, unchecked_return_type = "PoseTerms")]
+    pub fn quick_pose_terms(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "Pose")] pose: JsValue,
+    ) -> Result<JsValue, JsError> {
+        let (pose, f) = pose_in(pose)?;
+        let x = self
+            .session
+            .quick_pose_features(pose, f)
+            .map_err(js_error)?;
+        let (inliers, _) = self.session.inliers_at(&pose, f);
+        let weights = self.session.weights().verify;
+        to_js(&PoseTermsJs::new(
+            &x,
+            &weights,
+            None,
+            inliers,
+            PENDING_TERMS.to_vec(),
+        ))
     }
 
     /// `pose` refined on the photo's edges (a candidate's refinement from it), once finished:

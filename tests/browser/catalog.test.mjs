@@ -16,11 +16,11 @@ const SEED = process.env.CATALOG_SEED ?? "8101";
 // Scenes (of 9) whose top detection must be within Eq. 9 < 0.1: measured 6 of 9 (seed 8101, 2026-12-16,
 // and 2026-12-21 with the outline's colour evidence; natively, 15 of 36 clean unoccluded scenes of
 // seed 2001 had a correct top then, 24 of 36 on 2026-12-21), 5 of 9 with the turns (2026-12-21:
-// lisabo_round 0.056 → 0.186, while the clean scenes went 24 → 29 of 36; docs/RESULTS.md, session 10),
+// lisabo_round 0.056 → 0.186, while the clean scenes went 24 → 29 of 36; docs/history/RESULTS-log.md, session 10),
 // still 5 of 9 with the detectors' edges after surround inhibition (2026-12-22: lisabo_round 0.186 →
 // 0.001, kallax 0.006 → 0.258; the clean scenes 29 → 33 of 36), 8 of 9 with the inhibited map
 // everywhere (2026-12-22: refinement, coverage and G(P) too; kallax 0.083, linnmon 0.001, micke 0.005;
-// malm 0.280 wrong; docs/RESULTS.md, session 12). 8 of 9 is also the issue's goal (80 %, rounded up).
+// malm 0.280 wrong; docs/history/RESULTS-log.md, session 12). 8 of 9 is also the issue's goal (80 %, rounded up).
 const FLOOR = 8;
 
 const names = JSON.parse(readFileSync(join(ROOT, "www/assets/models/catalog.json"), "utf8")).models.map((m) => m.file);

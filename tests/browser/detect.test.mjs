@@ -52,8 +52,8 @@ try {
   const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
   const q = new URLSearchParams({ model: pair.model, image: pair.image, focal: String(pair.view.focal), run: "1" });
   await page.goto(`${server.page}?${q}`);
-  await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 30000 });
-  t.ok(true, "?run=1 starts a detection");
+  const started = await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 30000 }).then(() => true, () => false);
+  t.ok(started, "?run=1 starts a detection");
   await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
   await page.waitForTimeout(200); // long-task entries arrive after their task
   const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), focal: document.getElementById("s-focal").value }));
