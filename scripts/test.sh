@@ -25,7 +25,7 @@ tier "layers" scripts/layers.sh
 [ -x scripts/prepare-test-data.sh ] && tier "test data" scripts/prepare-test-data.sh
 tier "native tests" cargo test --release --all-targets -q -- --include-ignored
 tier "fuzz targets (stable replay)" scripts/fuzz-smoke.sh
-tier "wasm tests (node)" wasm-pack test --node --release -- --test wasm
+tier "wasm tests (node)" wasm-pack test --node --release -- --test wasm --test wasm_orders
 tier "wasm package" scripts/build-wasm.sh --release
 tier "site" scripts/build-site.sh
 tier "npm package" scripts/npm-package-test.sh

@@ -964,7 +964,10 @@ impl Detector {
         let deadline = start + budget_ms.max(0.0);
         let mut clock = || now_ms() >= deadline;
         let p = self.session.step(&mut clock).map_err(js_error)?;
-        *self.timings.entry(stage.name().to_owned()).or_default() += now_ms() - start;
+        // A step after the end does no work: it must not add a "done" timing to the result.
+        if stage != crate::session::Stage::Done {
+            *self.timings.entry(stage.name().to_owned()).or_default() += now_ms() - start;
+        }
         to_js(&p)
     }
 
