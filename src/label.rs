@@ -14,6 +14,8 @@
 //! Pixels are those of the working image ([`crate::image::decode::Photo`]) in the core's functions;
 //! files carry the original photo's pixels, and the readers and writers convert with its `scale`.
 //! The pose contract is [`crate::geometry::camera`]'s.
+//!
+//! Length: about 520 lines of code and its tests after them.
 
 use crate::detection::{BBox, MAX_MAGNITUDE};
 use crate::eval::contract::{

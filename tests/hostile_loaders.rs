@@ -3,6 +3,8 @@
 //! panic or a huge allocation. The elapsed-time checks are generous hang guards, not benchmarks;
 //! the memory checks are real: a counting allocator (this test binary only) measures the peak bytes
 //! each hostile input makes the loader hold, per thread.
+//!
+//! Length: a corpus, one test per kind of hostile input, each built in code.
 #![cfg(not(target_arch = "wasm32"))] // native tests (files, processes); tests/wasm.rs runs in Node
 
 use std::alloc::{GlobalAlloc, Layout, System};

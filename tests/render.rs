@@ -2,6 +2,8 @@
 //! intersection, the half-plane a floor covers, exact ROI crops, golden images.
 //!
 //! `REGENERATE=1 cargo test --test render` rewrites tests/data/truth/render_*.png.
+//!
+//! Length: one test per rasteriser property, each with its own ground truth.
 #![cfg(not(target_arch = "wasm32"))] // native tests (files, processes); tests/wasm.rs runs in Node
 
 use finepose::geometry::{Point2, Point3, Vector3, exp_so3};

@@ -18,6 +18,8 @@
 //! `Detector`) is refused by wasm-bindgen's glue before it reaches the facade ("null pointer
 //! passed to rust"); in Rust the borrow checker forbids it. What is expressible is done: the
 //! `Model` a detector was made from is dropped while the detector runs on.
+//!
+//! Length: the call table (one arm per export) and its invariants, one program.
 #![cfg(target_arch = "wasm32")]
 
 use finepose::eval::scenes::fixture::synthetic_backgrounds;

@@ -30,6 +30,8 @@
 //!
 //! Points at or behind the camera do not make the residual blow up: their depth is clamped at
 //! [`MIN_DEPTH_M`] and the outcome counts them ([`LmOutcome::behind_camera`]).
+//!
+//! Length: about 610 lines of code and its tests after them.
 
 use nalgebra::{SMatrix, SVector};
 

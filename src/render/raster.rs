@@ -23,6 +23,8 @@
 //! winding; depth decides). Ties in depth keep the triangle that came first, so the output depends only
 //! on the mesh and the camera. Only f64/i64 additions, multiplications, divisions and `round` are used
 //! (no transcendental functions, no fused multiply-add), so native and wasm32 renders are bit-identical.
+//!
+//! Length: about 680 lines of code (the rasteriser, its spans and buffers) and its tests after them.
 
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::model::mesh::Mesh;

@@ -30,6 +30,9 @@
 //! [`MAX_SIZE_CHANGE`] of the start's, so refinement never returns a worse alignment than its start,
 //! and stays local: on clutter, an unconstrained chamfer descent shrinks the model onto a patch of
 //! dense edges.
+//!
+//! Length: about 970 lines of code and its tests: the refinement, its resumable form and the
+//! screening's quick variant share the matching along normals and the cost, so they stay together.
 
 use nalgebra::{SMatrix, SVector};
 

@@ -22,6 +22,8 @@
 //!
 //! The search is resumable ([`Search::step`]) so a browser can run a slice per frame; it owns its
 //! seeded [`Pcg32`], so the same seed gives the same candidates natively and in wasm.
+//!
+//! Length: about 750 lines of code (the search and its resumable steps) and its tests after them.
 
 use crate::geometry::camera::{Intrinsics, ModelToCamera};
 use crate::geometry::lm::{LineMatch, LmOptions, PointMatch, Robust, Termination, d_cost, refine};

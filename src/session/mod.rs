@@ -48,6 +48,9 @@
 //! `scoring` (G(P), the NMS, the coverages), `refine` (7: refinement and verification), `turns`,
 //! `results` (the end, stopping early, the stage views) and `weights` (the learnt scores over
 //! [`Session::verification_features`], whose weights are `data/score_weights.json`).
+//!
+//! Length: the public types, the options (each with its meaning, default and the measurement behind
+//! it) and the cursor, about 830 lines; each stage's work is a file of its own.
 
 mod image;
 mod model;

@@ -13,6 +13,9 @@
 //!   the object; random blur, noise and JPEG compression.
 //!
 //! Each scene is a pure function of (seed, index): the same whether made alone or in a batch.
+//!
+//! Length: the generator's one- and several-object forms share the sampling of poses, occluders and
+//! degradations, so they stay in one file.
 
 pub mod fixture;
 pub mod raster;

@@ -26,6 +26,9 @@
 //! before it is read, and the triangle and vertex totals over all node instances are checked against
 //! [`TRIANGLE_CAP`] and [`VERTEX_CAP`] *before* anything is allocated for them, so no count in the
 //! file can ask for more memory than the caps allow.
+//!
+//! Length: one reader of one format, about 1 200 lines of code and its tests after them; the
+//! glTF structures, accessors, transforms and limits are read and checked in one pass, together.
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
