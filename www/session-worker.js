@@ -100,7 +100,9 @@ self.onmessage = async ({ data: m }) => {
 /** Stop: ends the run keeping the best verified detections ("done", `stopped` in the result), or
  * says there are none yet ("unverified"; the run goes on). */
 function stopKeeping() {
-  if (!session || session.ended) return;
+  if (session?.ended) return;
+  // A Stop while the worker starts up (before the page's "start"): nothing is verified yet either.
+  if (!session) { postMessage({ type: "unverified" }); return; }
   let outcome;
   try {
     outcome = session.run.stop();
