@@ -51,8 +51,22 @@ fn bad_inputs_become_errors_with_messages() {
         .message()
         .as_string()
         .unwrap_or_default();
-    assert!(text.contains(".glb file is truncated"), "{text}");
-    let err = Photo::decode(b"not an image at all")
+    assert!(
+        text.starts_with("the model “x.glb”: ") && text.contains(".glb file is truncated"),
+        "{text}"
+    );
+    let err = Photo::decode(b"not an image at all", Some("p.png".into()))
+        .err()
+        .expect("an error");
+    let text = js_sys::Error::from(JsValue::from(err))
+        .message()
+        .as_string()
+        .unwrap_or_default();
+    assert!(
+        text.starts_with("the photo “p.png”: ") && text.contains("not a PNG or JPEG"),
+        "{text}"
+    );
+    let err = Photo::decode(b"not an image at all", None)
         .err()
         .expect("an error");
     let text = js_sys::Error::from(JsValue::from(err))
@@ -153,7 +167,7 @@ fn photo_exports_turn_bad_images_and_pixels_into_exceptions() {
             "JPEG",
         ),
     ] {
-        let text = message(Photo::decode(bytes), what);
+        let text = message(Photo::decode(bytes, None), what);
         assert!(text.contains(says), "{what}: {text}");
     }
     for (what, len, w, h, says) in [
@@ -716,7 +730,7 @@ fn jpegs_decode_to_the_native_decoders_pixels() {
             "{what}: not the native pixels"
         );
         // Through the facade too (what the page calls).
-        let p = Photo::decode(bytes)
+        let p = Photo::decode(bytes, None)
             .map_err(JsValue::from)
             .expect("facade decodes");
         assert_eq!((p.width(), p.height()), size, "{what} through the facade");

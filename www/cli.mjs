@@ -47,7 +47,10 @@ const load = (what, path, make) => {
   try {
     return make(bytes);
   } catch (e) {
-    throw new Error(`cannot load the ${what} ${path}: ${e.message ?? e}`);
+    // The core's message names the file by its name (`the model “x.glb”: …`); this one by its path.
+    const m = String(e?.message ?? e);
+    const prefix = `the ${what} “${basename(path)}”: `;
+    throw new Error(`cannot load the ${what} ${path}: ${m.startsWith(prefix) ? m.slice(prefix.length) : m}`);
   }
 };
 
@@ -72,7 +75,7 @@ try {
   const here = dirname(fileURLToPath(import.meta.url));
   initSync({ module: readFileSync(join(here, "..", "pkg", "finepose_bg.wasm")) });
   const model = load("model", a.model, (bytes) => Model.fromBytes(bytes, basename(a.model)));
-  const photo = load("photo", a.image, (bytes) => Photo.decode(bytes));
+  const photo = load("photo", a.image, (bytes) => Photo.decode(bytes, basename(a.image)));
   const useExif = !a["ignore-exif"];
   if (focal === undefined && useExif && photo.exifFocal !== undefined) process.stderr.write(`focal length ${photo.exifFocalNote}\n`);
   const detector = new Detector(model, photo, { focal, useExif, seed, ...(top === undefined ? {} : { top }) });

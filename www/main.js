@@ -30,6 +30,13 @@ const ctx = canvas.getContext("2d");
 // detection uses it as it is, not rounded to the slider's whole pixels, until the slider is moved.
 const app = { models: [], model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, photoPixels: null, image: null, viewer: null, focalGiven: null };
 
+/** The problem an error of the core states about the `what` “name” (its message without the name, which the page's sentence says). */
+function problem(e, what, name) {
+  const m = String(e?.message ?? e);
+  const prefix = `the ${what} “${name}”: `;
+  return m.startsWith(prefix) ? m.slice(prefix.length) : m;
+}
+
 function showError(message) {
   document.body.dataset.error = message;
   $("error").textContent = message;
@@ -131,7 +138,7 @@ function loadModel(bytes, name) {
   try {
     model = fp.Model.fromBytes(bytes, name);
   } catch (e) {
-    return `Could not load the model “${name}”: ${e.message ?? e}`;
+    return `Could not load the model “${name}”: ${problem(e, "model", name)}`;
   }
   const entry = { model, name, bytes };
   const k = app.models.findIndex((m) => m.name === name);
@@ -250,13 +257,13 @@ async function loadPhoto(bytes, name, params = new URLSearchParams()) {
   try {
     const format = browserFormat(bytes);
     if (!format) {
-      photo = fp.Photo.decode(bytes);
+      photo = fp.Photo.decode(bytes, name);
     } else {
       pixels = await decodeInBrowser(bytes, format);
       photo = fp.Photo.fromRgba(pixels.rgba, pixels.width, pixels.height);
     }
   } catch (e) {
-    return `Could not read the photo “${name}”: ${e.message ?? e}`;
+    return `Could not read the photo “${name}”: ${problem(e, "photo", name)}`;
   }
   app.photo?.free();
   app.photo = photo;

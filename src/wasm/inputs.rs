@@ -26,10 +26,10 @@ struct ModelInfo<'a> {
 #[wasm_bindgen]
 impl Model {
     /// Loads a .glb or a .gltf with embedded (data: URI) buffers. External buffers cannot be read in
-    /// a browser and give an error saying so.
+    /// a browser and give an error saying so. An error names the file: `the model “NAME”: problem`.
     #[wasm_bindgen(js_name = fromBytes)]
     pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Model, JsError> {
-        let loaded = load_model(bytes, &|_| None).map_err(js_error)?;
+        let loaded = load_model(bytes, &|_| None).map_err(|e| named_error("model", name, e))?;
         let edges = MeshEdges::new(&loaded.mesh);
         Ok(Model {
             name: name.to_owned(),
@@ -65,11 +65,12 @@ pub struct Photo {
 
 #[wasm_bindgen]
 impl Photo {
-    /// Decodes PNG or JPEG bytes, refusing oversized headers before decoding.
-    pub fn decode(bytes: &[u8]) -> Result<Photo, JsError> {
+    /// Decodes PNG or JPEG bytes, refusing oversized headers before decoding. With `name` (the
+    /// file's name) an error names it: `the photo “NAME”: problem`.
+    pub fn decode(bytes: &[u8], name: Option<String>) -> Result<Photo, JsError> {
         decode_image(bytes, &DecodeLimits::default())
             .map(|photo| Photo { photo })
-            .map_err(js_error)
+            .map_err(|e| named_error("photo", name.as_deref().unwrap_or(""), e))
     }
 
     /// Wraps RGBA pixels (from a canvas).
@@ -122,5 +123,15 @@ impl Photo {
             .pixels()
             .flat_map(|p| [p[0], p[1], p[2], 255])
             .collect()
+    }
+}
+
+/// An error about the file `name` (a model or a photo): `the WHAT “NAME”: problem`; the problem
+/// alone when there is no name.
+fn named_error(what: &str, name: &str, e: impl std::fmt::Display) -> JsError {
+    if name.is_empty() {
+        js_error(e)
+    } else {
+        JsError::new(&format!("the {what} “{name}”: {e}"))
     }
 }

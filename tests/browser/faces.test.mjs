@@ -3,7 +3,7 @@
 // bundled model or photo of www/assets/default.json):
 //   the native CLI        target/release/finepose detect --model M --image I
 //   the Node CLI          node www/cli.mjs --model M --image I
-//   the npm API           Model.fromBytes(bytes, name) / Photo.decode(bytes) of pkg/finepose.js, in a
+//   the npm API           Model.fromBytes(bytes, name) / Photo.decode(bytes, name) of pkg/finepose.js, in a
 //                         worker thread (so that a hang can be timed out and a panic cannot poison the
 //                         next call)
 //   the page              the file picked in its model or photo input (the site, as every browser test)
@@ -35,8 +35,8 @@ if (!existsSync(NATIVE)) throw new Error("target/release/finepose is not built: 
 const FACES = [
   { id: "native", title: "`finepose detect`", namesFile: true },
   { id: "node", title: "`node www/cli.mjs`", namesFile: true },
-  // Model.fromBytes is given a name but does not put it in its errors; Photo.decode takes none.
-  { id: "api", title: "npm API", namesFile: false },
+  // Model.fromBytes(bytes, name) and Photo.decode(bytes, name) put the name in their errors.
+  { id: "api", title: "npm API", namesFile: true },
   { id: "page", title: "the page", namesFile: true },
 ];
 
@@ -71,7 +71,7 @@ function api(c) {
     initSync({ module: readFileSync(workerData.wasm) });
     const t0 = performance.now();
     try {
-      const made = workerData.kind === "model" ? Model.fromBytes(workerData.bytes, workerData.name) : Photo.decode(workerData.bytes);
+      const made = workerData.kind === "model" ? Model.fromBytes(workerData.bytes, workerData.name) : Photo.decode(workerData.bytes, workerData.name);
       made.free();
       parentPort.postMessage({ threw: false, ms: performance.now() - t0 });
     } catch (e) {
@@ -166,13 +166,14 @@ if (WRITE_TABLE) {
   const cell = (text) => text.replaceAll("|", "\\|").replaceAll("\n", " ");
   const mark = (f, r) => (!r.ok ? "✘" : r.namesFile ? "✔" : "◐");
   const rows = CORPUS.map((c) => {
-    const core = results[c.name].api.message; // the loaders' own sentence, which the other faces wrap
+    // The loaders' own sentence, which every face wraps: the API's message without its name.
+    const core = results[c.name].api.message.replace(/^the (model|photo) “[^”]*”: /, "");
     const wrapped = (f) => {
       const r = results[c.name][f.id];
       const m = r.message.split(`${dir}/`).join(""); // the temporary folder out: the file's name is left
       return `${mark(f, r)} ${cell(core && m.includes(core) ? m.replace(core, "…") : cut(m, 120))}`;
     };
-    return `| \`${c.name}\` | ${c.problem} | ${FACES.map((f) => (f.id === "api" ? `${mark(f, results[c.name].api)} ${cell(cut(core, 110))}` : wrapped(f))).join(" | ")} |`;
+    return `| \`${c.name}\` | ${c.problem} | ${FACES.map((f) => (f.id === "api" ? `${mark(f, results[c.name].api)} ${cell(cut(results[c.name].api.message, 130))}` : wrapped(f))).join(" | ")} |`;
   });
   const ok = all.filter((r) => r.ok).length;
   const count = (m) => CORPUS.flatMap((c) => FACES.map((f) => mark(f, results[c.name][f.id]))).filter((x) => x === m).length;
@@ -191,10 +192,10 @@ message and keeps the model and photo it had — with no crash, panic or hang ($
 ${PAGE_LIMIT_MS / 1000} s on the page), and its message names the file and the problem.
 
 ${CORPUS.length} inputs × ${FACES.length} faces: ${ok} of ${all.length} pass (${seconds.toFixed(0)} s) — ${count("✔")} ✔, ${count("◐")} ◐, ${count("✘")} ✘. ✔ refused, the message naming
-the file and the problem; ◐ refused, the message naming the problem but not the file (the npm API
-is given bytes: \`Model.fromBytes(bytes, name)\` does not put the name in its errors and
-\`Photo.decode(bytes)\` takes none, so the caller says which file); ✘ not so. The npm API's
-column is the loaders' own sentence; in the others "…" stands for it, so each cell shows how that
+the file and the problem; ◐ refused, the message naming the problem but not the file; ✘ not so.
+The npm API's column is its own sentence (\`Model.fromBytes(bytes, name)\` and
+\`Photo.decode(bytes, name)\` begin it with \`the model “NAME”: \` / \`the photo “NAME”: \`, the
+loaders' sentence after); in the others "…" stands for the loaders' sentence, so each cell shows how that
 face names the file (the CLIs are given a path in a temporary folder, left out here).
 
 | input | what is wrong | ${FACES.map((f) => f.title).join(" | ")} |
