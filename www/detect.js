@@ -13,6 +13,8 @@
 // their detections are merged by the core's rule (one object region, one model: the better-scored
 // wins) and the result view outlines each model's best kept detection in its colour, with a legend.
 import { viewData } from "./session-views.js";
+import { strokeSegments, download } from "./draw.js";
+import { termCell, setTermCell } from "./terms.js";
 import { ModelRun } from "./model-run.js";
 
 const STAGES = ["image", "model", "detectors", "correspondences", "candidates", "scoring", "refinement"];
@@ -263,13 +265,8 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       if (seq !== viewSeq) return;
       ctx.putImageData(app.image, 0, 0);
       data.forEach((d, k) => {
-        const flat = d?.outlines ?? new Float32Array(0);
-        ctx.strokeStyle = modelColour(asks[k].model);
-        ctx.lineWidth = 2.5;
-        ctx.beginPath();
         // One outline: [k, x0, y0, x1, y1 (k times)].
-        for (let i = 1; i + 3 < flat.length; i += 4) { ctx.moveTo(flat[i], flat[i + 1]); ctx.lineTo(flat[i + 2], flat[i + 3]); }
-        ctx.stroke();
+        strokeSegments(ctx, d?.outlines ?? new Float32Array(0), { colour: modelColour(asks[k].model), width: 2.5 }, 1);
       });
       window.fineposeViewTimes.result = performance.now() - t0;
     }, (e) => { if (e !== STOPPED && seq === viewSeq) showViewError("result", e); });
@@ -305,23 +302,17 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     if (view === "hits") { paintHits(req, data, session); return; }
     if (!data) return; // its stage is not reached yet, or no result yet: the photo alone
     if (view === "hough") {
-      const seg = data.segments;
-      ctx.strokeStyle = "#19e3ff";
-      ctx.lineWidth = 1.5;
-      ctx.beginPath();
-      for (let i = 0; i + 3 < seg.length; i += 4) { ctx.moveTo(seg[i], seg[i + 1]); ctx.lineTo(seg[i + 2], seg[i + 3]); }
-      ctx.stroke();
+      strokeSegments(ctx, data.segments, { colour: "#19e3ff", width: 1.5 });
     } else if (view === "candidates" || view === "result") {
       // The reported best detection once finished, the best-scored candidates so far while running.
       const flat = data.outlines;
       let i = 0, rank = 0;
       while (i < flat.length) {
         const k = flat[i++];
-        ctx.strokeStyle = view === "result" || rank === 0 ? "#ff2bd6" : `rgba(255, 200, 0, ${Math.max(0.25, 0.9 - rank * 0.07)})`;
-        ctx.lineWidth = view === "result" || rank === 0 ? 2.5 : 1.2;
-        ctx.beginPath();
-        for (let j = 0; j < k; j++, i += 4) { ctx.moveTo(flat[i], flat[i + 1]); ctx.lineTo(flat[i + 2], flat[i + 3]); }
-        ctx.stroke();
+        const best = view === "result" || rank === 0;
+        const colour = best ? "#ff2bd6" : `rgba(255, 200, 0, ${Math.max(0.25, 0.9 - rank * 0.07)})`;
+        strokeSegments(ctx, flat, { colour, width: best ? 2.5 : 1.2 }, i, i + 4 * k);
+        i += 4 * k;
         rank++;
       }
     } else if (view === "superpixels" || view === "normals") {
@@ -418,7 +409,6 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
     const rowMax = s.names.map((_, i) => Math.max(...cols.map((c) => Math.abs(c.terms[i])))).sort((a, b) => b - a);
     const largest = rowMax.length > 1 && rowMax[0] > 2 * rowMax[1] ? rowMax[1] : rowMax[0];
     const scale = Math.max(1e-9, rowMax[0] > largest ? 1.1 * largest : largest);
-    const fmt = (v) => (v >= 0 ? "+" : "−") + Math.abs(v).toFixed(2);
     const head = document.createElement("tr");
     head.innerHTML = `<th scope="col">term</th>${cols.map((c) => `<th scope="col">#${c.rank + 1}</th>`).join("")}`;
     // Several models: each column names its detection's model.
@@ -432,25 +422,9 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       tr.append(th);
       for (const c of cols) {
         const v = c.terms[i];
-        const td = document.createElement("td");
-        td.className = "term";
+        const td = termCell();
         td.dataset.rank = String(c.rank);
-        td.dataset.term = String(v);
-        td.title = `${name}: weight ${s.weights[i].toFixed(3)} × feature ${c.features[i].toFixed(3)} = ${v.toFixed(4)}`;
-        const num = document.createElement("span");
-        num.className = "num";
-        num.textContent = fmt(v);
-        const track = document.createElement("span");
-        track.className = "track";
-        const bar = document.createElement("span");
-        const clipped = Math.abs(v) > scale;
-        bar.className = `bar ${v >= 0 ? "pos" : "neg"}${clipped ? " clipped" : ""}`;
-        bar.style.width = `${(50 * Math.min(Math.abs(v), scale)) / scale}%`;
-        track.append(bar);
-        const cell = document.createElement("div");
-        cell.className = "cell";
-        cell.append(num, track);
-        td.append(cell);
+        setTermCell(td, v, scale, `${name}: weight ${s.weights[i].toFixed(3)} × feature ${c.features[i].toFixed(3)} = ${v.toFixed(4)}`);
         tr.append(td);
       }
       return tr;
@@ -711,14 +685,6 @@ export function setupDetection({ fp, app, $, canvas, ctx, setState, status, redr
       return;
     }
     if (kept) finish("done", kept); else { j.note = UNVERIFIED; status(UNVERIFIED); }
-  }
-
-  function download(name, blob) {
-    const a = document.createElement("a");
-    a.href = URL.createObjectURL(blob);
-    a.download = name;
-    a.click();
-    setTimeout(() => URL.revokeObjectURL(a.href), 1000);
   }
 
   ui.run.addEventListener("click", () => start());

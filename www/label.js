@@ -5,6 +5,7 @@
 // change refits. Picking, fitting, projecting and the file format are the core's (wasm); this module
 // keeps the pairs, the undo history and the two views, and draws.
 
+import { download } from "./draw.js";
 const MV = { width: 640, height: 480, focal: 700 }; // the model view's camera (its own, not the photo's)
 const MARKER_PX = 9; // how near (canvas pixels) a press must be to grab a 2D point
 const DRAG_PX = 3; // movement below this is a click
@@ -416,20 +417,15 @@ export function setupLabel({ fp, app, $, onRefine }) {
 
   // ---- files ----
 
-  function download(name, text) {
-    const a = document.createElement("a");
-    a.href = URL.createObjectURL(new Blob([text], { type: "application/json" }));
-    a.download = name;
-    a.click();
-    setTimeout(() => URL.revokeObjectURL(a.href), 1000);
-  }
+  /** The labelled file `text` offered for download as `name`. */
+  const downloadJson = (name, text) => download(name, new Blob([text], { type: "application/json" }));
 
   function exportLabel() {
     if (!L.fit) return;
     const flat = new Float64Array(L.pairs.filter(complete).flatMap((p) => [...p.model, ...p.pixel]));
     try {
       L.exported = fp.exportLabel(app.model, app.photo, app.photoName, L.fit, flat, !!knownFocal());
-      download(`${app.photoName.replace(/\.[^.]*$/, "")}.json`, L.exported);
+      downloadJson(`${app.photoName.replace(/\.[^.]*$/, "")}.json`, L.exported);
       L.message = `Exported the ground truth of ${app.photoName} with ${flat.length / 5} pairs.`;
     } catch (e) {
       L.message = `Could not export: ${e.message ?? e}`;

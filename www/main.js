@@ -4,6 +4,7 @@ import init, * as fp from "../pkg/finepose.js";
 import { setupDetection, modelColour } from "./detect.js";
 import { setupLabel } from "./label.js";
 import { setupTeaching } from "./teach.js";
+import { strokeSegments } from "./draw.js";
 
 // One table for the pose sliders: id, label, min, max, step, default. x/y are in photo pixels.
 const SLIDERS = [
@@ -99,17 +100,7 @@ function redraw() {
   ctx.putImageData(app.image, 0, 0);
   const pose = currentPose();
   const segments = app.viewer.outline(app.model, pose, width, height);
-  ctx.save();
-  ctx.strokeStyle = "#00e5ff";
-  ctx.lineWidth = Math.max(1.5, width / 400);
-  ctx.lineCap = "round";
-  ctx.beginPath();
-  for (let i = 0; i + 3 < segments.length; i += 4) {
-    ctx.moveTo(segments[i], segments[i + 1]);
-    ctx.lineTo(segments[i + 2], segments[i + 3]);
-  }
-  ctx.stroke();
-  ctx.restore();
+  strokeSegments(ctx, segments, { colour: "#00e5ff", width: Math.max(1.5, width / 400), cap: "round" });
   window.fineposeOutline = { pose, segments: Array.from(segments), width, height };
 }
 

@@ -6,6 +6,8 @@
 // guided walk through the stages (texts in walk.js). Every number comes from the wasm core; this
 // module asks and draws.
 import { WALK } from "./walk.js";
+import { strokeSegments } from "./draw.js";
+import { termCell, setTermCell } from "./terms.js";
 
 // The verification score's terms (VERIFY_NAMES of src/session/weights.rs, by index) in the groups
 // the ablation toggles; the bias (18) always counts.
@@ -33,7 +35,6 @@ const THRESHOLDS = [0.1, 0.05];
 // The slider ids whose values fix the slider pose (main.js builds them).
 const SLIDER_IDS = ["azimuth", "elevation", "roll", "distance", "focal", "x", "y"];
 
-const fmt = (v) => (v >= 0 ? "+" : "−") + Math.abs(v).toFixed(2);
 
 /**
  * Builds the teaching panel. `detection` is setupDetection's handle (its `teaching()` gives the
@@ -181,7 +182,11 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     }
     const trs = ui.liveTable.rows;
     const pending = new Set(terms?.pending ?? []);
-    names.forEach((name, i) => cols.forEach((c, k) => setCell(trs[i + 1].cells[k + 1], c.terms[i], scale, name, weights[i] ? c.terms[i] / weights[i] : 0, k === 0 && pending.has(i))));
+    names.forEach((name, i) => cols.forEach((c, k) => {
+      const wait = k === 0 && pending.has(i);
+      const feature = weights[i] ? c.terms[i] / weights[i] : 0;
+      setTermCell(trs[i + 1].cells[k + 1], c.terms[i], scale, wait ? `${name}: computing…` : `${name}: feature ${feature.toFixed(3)} → ${c.terms[i].toFixed(4)}`, wait);
+    }));
     cols.forEach((c, k) => { trs[names.length + 1].cells[k + 1].firstChild.textContent = c.score === null ? "…" : c.score.toFixed(3); });
     if (terms && terms.score === null) {
       ui.liveNote.textContent = `${what ? `At ${what}. ` : ""}${terms.inliers} correspondences agree with the slider pose; its G(P) terms follow…`;
@@ -193,37 +198,6 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
         + `${terms.inliers} correspondences agree with it.`;
       window.fineposeTeach.live = { terms: terms.terms, features: terms.features, score: terms.score, inliers: terms.inliers, atDetection: what, best, bestScore: t.best.score, seq };
     } else ui.liveNote.textContent = "Move the pose sliders (or set them to detection #1) to score the slider pose by term.";
-  }
-
-  /** An empty diverging bar cell (the score table's look), filled by setCell. */
-  function termCell(kind) {
-    const td = document.createElement("td");
-    td.className = "term";
-    td.dataset.kind = kind;
-    const num = document.createElement("span");
-    num.className = "num";
-    const track = document.createElement("span");
-    track.className = "track";
-    track.append(document.createElement("span"));
-    const cell = document.createElement("div");
-    cell.className = "cell";
-    cell.append(num, track);
-    td.append(cell);
-    return td;
-  }
-
-  /** Cell `td` showing term value `v` (weight × `feature`) on the bar scale `scale`; `pending`: not yet computed. */
-  function setCell(td, v, scale, name, feature, pending = false) {
-    td.dataset.term = pending ? "" : String(v);
-    td.classList.toggle("pending", pending);
-    td.title = pending ? `${name}: computing…` : `${name}: feature ${feature.toFixed(3)} → ${v.toFixed(4)}`;
-    const [num, track] = td.firstChild.children;
-    num.textContent = pending ? "…" : fmt(v);
-    const bar = track.firstChild;
-    if (pending) { bar.className = "bar"; bar.style.width = "0"; return; }
-    const clipped = Math.abs(v) > scale;
-    bar.className = `bar ${v >= 0 ? "pos" : "neg"}${clipped ? " clipped" : ""}`;
-    bar.style.width = `${(50 * Math.min(Math.abs(v), scale)) / scale}%`;
   }
 
   ui.toDetection.addEventListener("click", () => { if (usable() && t.best) setSliders(t.best.pose, "detection #1"); });
@@ -307,14 +281,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     const { width, height } = app.photo;
     const outline = (pose, colour, dash) => {
       const seg = app.viewer.outline(app.model, { R: pose.R, t: pose.t, f: pose.f }, width, height);
-      ctx.save();
-      ctx.strokeStyle = colour;
-      ctx.lineWidth = 2.5;
-      ctx.setLineDash(dash);
-      ctx.beginPath();
-      for (let i = 0; i + 3 < seg.length; i += 4) { ctx.moveTo(seg[i], seg[i + 1]); ctx.lineTo(seg[i + 2], seg[i + 3]); }
-      ctx.stroke();
-      ctx.restore();
+      strokeSegments(ctx, seg, { colour, width: 2.5, dash });
     };
     ctx.putImageData(app.image, 0, 0);
     if (t.best) outline(t.best.pose, "#ff2bd6", []);

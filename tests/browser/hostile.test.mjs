@@ -120,13 +120,13 @@ try {
   await page.click("#run");
   await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 5000 });
   t.ok(await page.evaluate(() => document.getElementById("error").hidden), "Run clears the last error");
-  await page.waitForFunction(() => document.getElementById("p-image").value === 1, null, { timeout: 30000 });
-  t.ok(true, "the run progresses past the image stage");
+  const progressed = await page.waitForFunction(() => document.getElementById("p-image").value === 1, null, { timeout: 30000 }).then(() => true, () => false);
+  t.ok(progressed, "the run progresses past the image stage");
   const during = await clickLatency().catch(() => Infinity);
   t.ok(during < 100, "a click is answered within 100 ms during the run", `${during} ms`);
   await page.click("#cancel");
-  await page.waitForFunction(() => document.body.dataset.state === "idle", null, { timeout: 5000 });
-  t.ok(true, "Cancel stops the run");
+  const cancelled = await page.waitForFunction(() => document.body.dataset.state === "idle", null, { timeout: 5000 }).then(() => true, () => false);
+  t.ok(cancelled, "Cancel stops the run");
   await page.click("#run");
   // A hostile file during the run: reported, and the run (on the inputs it was given) goes on.
   await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 5000 });
@@ -178,7 +178,7 @@ try {
   await page.evaluate(() => window.__restoreDetector());
   await page.click("#run");
   await page.waitForFunction(() => document.body.dataset.state === "running" && document.getElementById("p-image").value === 1 && window.fineposeSteps.mode === "worker", null, { timeout: 30000 })
-    .then(() => t.ok(true, "after them, a new run starts (in a worker) and progresses"), () => t.ok(false, "after them, a new run starts (in a worker) and progresses"));
+    .then(() => true, () => false).then((ok) => t.ok(ok, "after them, a new run starts (in a worker) and progresses"));
   await page.click("#cancel");
   t.ok(errors.length === 0, "no uncaught exception and no console error", errors.join(" | "));
   console.log(`  info ${HOSTILE.length * 2} hostile loads, ${((Date.now() - started) / 1000).toFixed(1)} s`);
