@@ -43,37 +43,22 @@ fn facade_renders_are_identical_to_native() {
 
 #[wasm_bindgen_test]
 fn bad_inputs_become_errors_with_messages() {
-    let err = Model::from_bytes(b"glTF\x02\x00\x00\x00", "x.glb")
-        .err()
-        .expect("an error");
-    let msg = JsValue::from(err);
-    let text = js_sys::Error::from(msg)
-        .message()
-        .as_string()
-        .unwrap_or_default();
+    let text = message(
+        Model::from_bytes(b"glTF\x02\x00\x00\x00", "x.glb"),
+        "a truncated .glb",
+    );
     assert!(
         text.starts_with("the model “x.glb”: ") && text.contains(".glb file is truncated"),
         "{text}"
     );
-    let err = Photo::decode(b"not an image at all", Some("p.png".into()))
-        .err()
-        .expect("an error");
-    let text = js_sys::Error::from(JsValue::from(err))
-        .message()
-        .as_string()
-        .unwrap_or_default();
+    let bad = b"not an image at all";
+    let text = message(Photo::decode(bad, Some("p.png".into())), "text as a photo");
     assert!(
         text.starts_with("the photo “p.png”: ") && text.contains("not a PNG or JPEG"),
         "{text}"
     );
-    let err = Photo::decode(b"not an image at all", None)
-        .err()
-        .expect("an error");
-    let text = js_sys::Error::from(JsValue::from(err))
-        .message()
-        .as_string()
-        .unwrap_or_default();
-    assert!(text.contains("not a PNG or JPEG"), "{text}");
+    let text = message(Photo::decode(bad, None), "text as a photo, no name");
+    assert!(text.starts_with("the file is not a PNG or JPEG"), "{text}");
 }
 
 /// The message of the JS exception an export returned (its `Error.message`), or a panic if it
