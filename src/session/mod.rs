@@ -65,7 +65,7 @@ mod weights;
 
 pub use self::refine::{REFINE_DEPTH_STARTS, STOP_CONFIDENCE};
 pub use self::screen::SCREEN_ITERATIONS;
-pub use self::teach::{PENDING_TERMS, PoseScore};
+pub use self::teach::{PENDING_TERMS, PoseScore, QuickPoseScore};
 pub use self::weights::{
     LearntWeights, ScoreWeights, VERIFY_DIM, VERIFY_NAMES, known_focal_weights, screen_weights,
     unknown_focal_weights,

@@ -22,6 +22,15 @@ const INLIER_RADIUS_PX: f64 = 10.0;
 /// [`Session::score_pose`].
 pub const PENDING_TERMS: [usize; 9] = [3, 4, 5, 6, 7, 8, 9, 10, 12];
 
+/// The terms of a pose one render gives ([`Session::quick_pose_features`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuickPoseScore {
+    /// [`Session::verification_features`] of the pose, the entries of [`PENDING_TERMS`] 0.
+    pub features: [f64; VERIFY_DIM],
+    /// The correspondences that agree with the pose ([`Session::inliers_at`]).
+    pub inliers: usize,
+}
+
 /// A pose scored as a verification scores a refined candidate ([`Session::score_pose`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseScore {
@@ -34,8 +43,8 @@ pub struct PoseScore {
 }
 
 impl Session {
-    /// The photo's features, or why a teaching question cannot be answered yet.
-    fn finished_features(&self) -> Result<(), SessionError> {
+    /// Whether the run has finished (a teaching question reads its photo features), else why not.
+    fn check_finished(&self) -> Result<(), SessionError> {
         if self.result.is_none() || self.features.is_none() {
             return Err(stage_err("teaching")(
                 &"the run has not finished: run the detection first",
@@ -104,7 +113,7 @@ impl Session {
         pose: ModelToCamera,
         focal_px: f64,
     ) -> Result<PoseScore, SessionError> {
-        self.finished_features()?;
+        self.check_finished()?;
         let (inliers, d_cost) = self.inliers_at(&pose, focal_px);
         let mut job = ScoreJob::new(Proposal { pose, focal_px }, inliers, d_cost, true);
         let candidate = loop {
@@ -131,8 +140,8 @@ impl Session {
         &mut self,
         pose: ModelToCamera,
         focal_px: f64,
-    ) -> Result<[f64; VERIFY_DIM], SessionError> {
-        self.finished_features()?;
+    ) -> Result<QuickPoseScore, SessionError> {
+        self.check_finished()?;
         let (inliers, d_cost) = self.inliers_at(&pose, focal_px);
         let proposal = Proposal { pose, focal_px };
         let coverages = self.coverages(&proposal, false)?;
@@ -154,7 +163,10 @@ impl Session {
         for i in PENDING_TERMS {
             x[i] = 0.0;
         }
-        Ok(x)
+        Ok(QuickPoseScore {
+            features: x,
+            inliers,
+        })
     }
 
     /// `pose` refined on the photo's edges as a candidate's refinement is (the session's
@@ -168,7 +180,7 @@ impl Session {
         pose: ModelToCamera,
         focal_px: f64,
     ) -> Result<(ModelToCamera, f64), SessionError> {
-        self.finished_features()?;
+        self.check_finished()?;
         let features = self
             .features
             .as_ref()
@@ -283,7 +295,8 @@ mod tests {
         let quick = s
             .quick_pose_features(top.proposal.pose, top.proposal.focal_px)
             .expect("quick");
-        for (i, (q, a)) in quick.iter().zip(&at.features).enumerate() {
+        assert_eq!(quick.inliers, at.candidate.inliers);
+        for (i, (q, a)) in quick.features.iter().zip(&at.features).enumerate() {
             if PENDING_TERMS.contains(&i) {
                 assert_eq!(*q, 0.0, "term {i} is pending");
             } else {

@@ -61,17 +61,9 @@ pub struct Detector {
     pub(super) exif_focal: bool,
 }
 
-/// The scored candidate behind reported detection `rank` (0 = best).
-fn reported_candidate(
-    session: &crate::session::Session,
-    rank: usize,
-) -> Option<&crate::session::ScoredCandidate> {
-    session.reported(rank)
-}
-
 /// The camera of reported detection `rank` at the photo's working size.
 fn reported_camera(session: &crate::session::Session, rank: usize) -> Option<crate::Camera> {
-    let c = reported_candidate(session, rank)?;
+    let c = session.reported(rank)?;
     let photo = session.photo();
     let intrinsics =
         crate::Intrinsics::new(c.proposal.focal_px, photo.rgb.width(), photo.rgb.height()).ok()?;
@@ -108,7 +100,7 @@ fn score_terms(session: &crate::session::Session, n: usize) -> ScoreTermsJs {
     let count = session.result().map_or(0, |r| r.detections.len()).min(n);
     let detections = (0..count)
         .filter_map(|rank| {
-            let c = reported_candidate(session, rank)?;
+            let c = session.reported(rank)?;
             let x = session.verification_features(c)?;
             let terms = x.iter().zip(&weights).map(|(a, w)| a * w).collect();
             Some(DetectionTermsJs {

@@ -5,7 +5,7 @@
 //! detection (Fig. 7 on the photo at hand, [`Detector::search_errors`]) and the counts the guided
 //! walk names ([`Detector::walk_counts`]); and the slider settings of a pose ([`view_from_pose`]).
 
-use super::{Detector, Model, PoseIn, check_view_size, js_error, to_js};
+use super::{Detector, Model, PoseIn, camera_of, js_error, to_js};
 use crate::session::{PENDING_TERMS, Session, VERIFY_NAMES};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
@@ -141,11 +141,8 @@ pub fn view_from_pose(
     width: u32,
     height: u32,
 ) -> Result<JsValue, JsError> {
-    check_view_size(width, height)?;
-    let (pose, f) = pose_in(pose)?;
-    let intrinsics = crate::Intrinsics::new(f, width, height).map_err(js_error)?;
-    let view = crate::preview::preview_view_of(&model.mesh, &crate::Camera { intrinsics, pose });
-    to_js(&view)
+    let camera = camera_of(pose, width, height)?;
+    to_js(&crate::preview::preview_view_of(&model.mesh, &camera))
 }
 
 fn reported_rank(session: &Session, index: usize) -> i64 {
@@ -186,17 +183,16 @@ impl Detector {
         #[wasm_bindgen(unchecked_param_type = "Pose")] pose: JsValue,
     ) -> Result<JsValue, JsError> {
         let (pose, f) = pose_in(pose)?;
-        let x = self
+        let q = self
             .session
             .quick_pose_features(pose, f)
             .map_err(js_error)?;
-        let (inliers, _) = self.session.inliers_at(&pose, f);
         let weights = self.session.weights().verify;
         to_js(&PoseTermsJs::new(
-            &x,
+            &q.features,
             &weights,
             None,
-            inliers,
+            q.inliers,
             PENDING_TERMS.to_vec(),
         ))
     }
