@@ -5,7 +5,8 @@
 // native evaluator (symmetric Eq. 9). The floor is the rate measured when the test was written,
 // rounded down: a change that loses correct poses in the page fails here. The issue's goal is 80 %;
 // docs/RESULTS.md has the rate on 36 such scenes.
-import { ROOT, serve, browser, checks } from "./harness.mjs";
+import test from "node:test";
+import { ROOT, serve, browser, checker } from "./harness.mjs";
 import { execFileSync } from "node:child_process";
 import { mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
@@ -38,53 +39,54 @@ function topError(dir, detections) {
   return JSON.parse(readFileSync(join(work, "eval.json"), "utf8")).mean.median_err;
 }
 
-const t = checks();
-const server = await serve();
-// The scenes go where the page can fetch them by a relative URL (inside the site's folder when the
-// site is under test).
-const sceneRoot = join(server.scratch, "catalog");
-const { context, close } = await browser();
-try {
-  const page = await context.newPage();
-  // The main thread's long tasks that start once the run is running (as in detect.test.mjs: the task
-  // that starts the run, the page's start-up decoding the inputs, is not the run's).
-  await page.addInitScript(() => {
-    window.__spans = [];
-    window.__runningAt = Infinity;
-    new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__spans.push([e.startTime, e.duration]); }).observe({ type: "longtask", buffered: true });
-    new MutationObserver(() => { if (document.body.dataset.state === "running" && window.__runningAt === Infinity) window.__runningAt = performance.now(); })
-      .observe(document, { subtree: true, attributes: true, attributeFilter: ["data-state"] });
-    window.__runLongTasks = () => window.__spans.filter(([t]) => t > window.__runningAt).map(([, d]) => d);
-  });
-  const rows = [];
-  for (const name of names) {
-    const dir = join(sceneRoot, name.replace(/\.glb$/, ""));
-    execFileSync(FINEPOSE, ["scenes", "--out", dir, "--seed", SEED, "--count", "1", "--models", join(ROOT, "www/assets/models", name),
-      "--backgrounds", backgrounds, "--occluded", "0", "--clean"], { stdio: "ignore" });
-    const gt = JSON.parse(readFileSync(join(dir, "gt/0000.json"), "utf8")).objects[0];
-    const rel = relative(server.pageDir, dir);
-    const image = readdirSync(join(dir, "images"))[0];
-    const q = new URLSearchParams({ model: `${rel}/models/${name}`, image: `${rel}/images/${image}`, focal: String(gt.f), run: "1" });
-    const t0 = Date.now();
-    await page.goto(`${server.page}?${q}`);
-    await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 180000 });
-    const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), sawRunning: window.__runningAt < Infinity }));
-    const d = r.result?.detections ?? [];
-    const err = r.state === "done" && d.length ? topError(dir, d) : Infinity;
-    rows.push({ name, err, seconds: (Date.now() - t0) / 1000, longest: Math.max(0, ...r.long), state: r.state, error: r.error, sawRunning: r.sawRunning });
-    console.log(`  info ${name}: top-1 Eq. 9 ${err.toFixed(3)}, ${((Date.now() - t0) / 1000).toFixed(1)} s, longest task ${Math.round(Math.max(0, ...r.long))} ms`);
+test("accuracy in the page, one generated scene per catalog model", async (t) => {
+  const check = checker(t);
+  const server = await serve();
+  // The scenes go where the page can fetch them by a relative URL (inside the site's folder when the
+  // site is under test).
+  const sceneRoot = join(server.scratch, "catalog");
+  const { context, close } = await browser();
+  try {
+    const page = await context.newPage();
+    // The main thread's long tasks that start once the run is running (as in detect.test.mjs: the task
+    // that starts the run, the page's start-up decoding the inputs, is not the run's).
+    await page.addInitScript(() => {
+      window.__spans = [];
+      window.__runningAt = Infinity;
+      new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__spans.push([e.startTime, e.duration]); }).observe({ type: "longtask", buffered: true });
+      new MutationObserver(() => { if (document.body.dataset.state === "running" && window.__runningAt === Infinity) window.__runningAt = performance.now(); })
+        .observe(document, { subtree: true, attributes: true, attributeFilter: ["data-state"] });
+      window.__runLongTasks = () => window.__spans.filter(([t]) => t > window.__runningAt).map(([, d]) => d);
+    });
+    const rows = [];
+    for (const name of names) {
+      const dir = join(sceneRoot, name.replace(/\.glb$/, ""));
+      execFileSync(FINEPOSE, ["scenes", "--out", dir, "--seed", SEED, "--count", "1", "--models", join(ROOT, "www/assets/models", name),
+        "--backgrounds", backgrounds, "--occluded", "0", "--clean"], { stdio: "ignore" });
+      const gt = JSON.parse(readFileSync(join(dir, "gt/0000.json"), "utf8")).objects[0];
+      const rel = relative(server.pageDir, dir);
+      const image = readdirSync(join(dir, "images"))[0];
+      const q = new URLSearchParams({ model: `${rel}/models/${name}`, image: `${rel}/images/${image}`, focal: String(gt.f), run: "1" });
+      const t0 = Date.now();
+      await page.goto(`${server.page}?${q}`);
+      await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 180000 });
+      const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), sawRunning: window.__runningAt < Infinity }));
+      const d = r.result?.detections ?? [];
+      const err = r.state === "done" && d.length ? topError(dir, d) : Infinity;
+      rows.push({ name, err, seconds: (Date.now() - t0) / 1000, longest: Math.max(0, ...r.long), state: r.state, error: r.error, sawRunning: r.sawRunning });
+      console.log(`  info ${name}: top-1 Eq. 9 ${err.toFixed(3)}, ${((Date.now() - t0) / 1000).toFixed(1)} s, longest task ${Math.round(Math.max(0, ...r.long))} ms`);
+    }
+    await check(rows.every((r) => r.state === "done" && r.sawRunning), "every catalog scene runs (running, then done) in the page", JSON.stringify(rows.filter((r) => r.state !== "done")));
+    const correct = rows.filter((r) => r.err < 0.1).length;
+    console.log(`  info ${correct} of ${rows.length} top detections within Eq. 9 < 0.1 (goal 80 %)`);
+    await check(correct >= FLOOR, `at least ${FLOOR} of ${rows.length} catalog scenes have a correct top detection`, `${correct}`);
+    // Reported, not asserted: detect.test.mjs asserts the main thread's long tasks on its run, while
+    // here nine page loads back to back meet start-up and scheduler noise (50–118 ms seen on CI).
+    console.log(`  info longest main-thread task during the ${rows.length} runs: ${Math.round(Math.max(...rows.map((r) => r.longest)))} ms`);
+  } finally {
+    await close();
+    server.stop();
+    rmSync(sceneRoot, { recursive: true, force: true });
+    rmSync(work, { recursive: true, force: true });
   }
-  t.ok(rows.every((r) => r.state === "done" && r.sawRunning), "every catalog scene runs (running, then done) in the page", JSON.stringify(rows.filter((r) => r.state !== "done")));
-  const correct = rows.filter((r) => r.err < 0.1).length;
-  console.log(`  info ${correct} of ${rows.length} top detections within Eq. 9 < 0.1 (goal 80 %)`);
-  t.ok(correct >= FLOOR, `at least ${FLOOR} of ${rows.length} catalog scenes have a correct top detection`, `${correct}`);
-  // Reported, not asserted: detect.test.mjs asserts the main thread's long tasks on its run, while
-  // here nine page loads back to back meet start-up and scheduler noise (50–118 ms seen on CI).
-  console.log(`  info longest main-thread task during the ${rows.length} runs: ${Math.round(Math.max(...rows.map((r) => r.longest)))} ms`);
-} finally {
-  await close();
-  server.stop();
-  rmSync(sceneRoot, { recursive: true, force: true });
-  rmSync(work, { recursive: true, force: true });
-}
-t.finish();
+});

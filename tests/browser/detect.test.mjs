@@ -8,7 +8,8 @@
 // table breaks the top scores into VERIFY_DIM terms that sum to them, and Cancel stops a run that
 // can then be started again. Without Workers the page runs the session on its main thread (the
 // fallback) and gets the same detections.
-import { ROOT, serve, browser, checks, watchRequests } from "./harness.mjs";
+import test from "node:test";
+import { ROOT, serve, browser, checker, watchRequests } from "./harness.mjs";
 import { readFileSync } from "node:fs";
 import { execFileSync } from "node:child_process";
 import { join } from "node:path";
@@ -22,427 +23,428 @@ const LONGEST_TASK_MS = 50;
 // took 90-260 ms, so this catches the worst of those only; the slice count is the sharper check.
 const FALLBACK_TASK_MS = 150;
 
-const t = checks();
-const server = await serve();
-const { context, close } = await browser();
-const requests = watchRequests(context);
-try {
-  const page = await context.newPage();
-  const errors = [];
-  page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-  page.on("pageerror", (e) => errors.push(String(e)));
-  // Long tasks on the main thread, recorded from the start of the page, and when the state changes.
-  const observe = () => {
-    window.__longTaskSpans = [];
-    new PerformanceObserver((l) => {
-      for (const e of l.getEntries()) window.__longTaskSpans.push([e.startTime, e.duration]);
-    }).observe({ type: "longtask", buffered: true });
-    window.__states = [];
-    new MutationObserver(() => window.__states.push([document.body.dataset.state, performance.now()]))
-      .observe(document, { subtree: true, attributes: true, attributeFilter: ["data-state"] });
-    // The main thread's long tasks that start between the first "running" and the "done" (or "error")
-    // after it (the task that starts the run, here the page's start-up that decodes the inputs, is not the run's).
-    window.__runLongTasks = () => {
-      const a = window.__states.find(([s]) => s === "running")?.[1] ?? Infinity;
-      const b = window.__states.find(([s, t]) => t > a && (s === "done" || s === "error"))?.[1] ?? performance.now();
-      return window.__longTaskSpans.filter(([t]) => t > a && t < b).map(([, d]) => d);
+test("the detection session in the page", async (t) => {
+  const check = checker(t);
+  const server = await serve();
+  const { context, close } = await browser();
+  const requests = watchRequests(context);
+  try {
+    const page = await context.newPage();
+    const errors = [];
+    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+    page.on("pageerror", (e) => errors.push(String(e)));
+    // Long tasks on the main thread, recorded from the start of the page, and when the state changes.
+    const observe = () => {
+      window.__longTaskSpans = [];
+      new PerformanceObserver((l) => {
+        for (const e of l.getEntries()) window.__longTaskSpans.push([e.startTime, e.duration]);
+      }).observe({ type: "longtask", buffered: true });
+      window.__states = [];
+      new MutationObserver(() => window.__states.push([document.body.dataset.state, performance.now()]))
+        .observe(document, { subtree: true, attributes: true, attributeFilter: ["data-state"] });
+      // The main thread's long tasks that start between the first "running" and the "done" (or "error")
+      // after it (the task that starts the run, here the page's start-up that decodes the inputs, is not the run's).
+      window.__runLongTasks = () => {
+        const a = window.__states.find(([s]) => s === "running")?.[1] ?? Infinity;
+        const b = window.__states.find(([s, t]) => t > a && (s === "done" || s === "error"))?.[1] ?? performance.now();
+        return window.__longTaskSpans.filter(([t]) => t > a && t < b).map(([, d]) => d);
+      };
     };
-  };
-  await page.addInitScript(observe);
-  const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
-  const q = new URLSearchParams({ model: pair.model, image: pair.image, focal: String(pair.view.focal), run: "1" });
-  await page.goto(`${server.page}?${q}`);
-  const started = await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 30000 }).then(() => true, () => false);
-  t.ok(started, "?run=1 starts a detection");
-  await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
-  await page.waitForTimeout(200); // long-task entries arrive after their task
-  const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), focal: document.getElementById("s-focal").value }));
-  t.ok(r.state === "done", "the run finishes", JSON.stringify({ state: r.state, error: r.error }));
-  const d = r.result?.detections ?? [];
-  t.ok(d.length > 0 && d.every((x) => x.model === "lack.glb" && x.R.length === 3 && x.t.length === 3 && x.bbox.length === 4),
-    "window.fineposeResult holds detections in the CLI's format", JSON.stringify(d[0] ?? null).slice(0, 200));
-  t.ok(d.every((x, i) => i === 0 || d[i - 1].score >= x.score), "detections sorted best first");
-  t.ok(Object.keys(r.result?.timings_ms ?? {}).includes("correspondences"), "timings per stage");
-  // Determinism across builds: the page's detections equal the native CLI's for the same inputs and
-  // seed, number for number (the JSON without the timings); the focal length is the URL's, as given
-  // (not the slider's whole pixels).
-  const native = JSON.parse(execFileSync(join(ROOT, "target/release/finepose"),
-    ["detect", "--model", join(ROOT, "www", pair.model), "--image", join(ROOT, "www", pair.image), "--focal", String(pair.view.focal), "--seed", "1"], { encoding: "utf8" }));
-  t.ok(JSON.stringify(d) === JSON.stringify(native.detections), "Chromium's detections equal the native CLI's, number for number",
-    `${JSON.stringify(d[0] ?? null).slice(0, 160)} vs ${JSON.stringify(native.detections[0] ?? null).slice(0, 160)}`);
-  // Each detection carries a calibrated confidence, and the list says whether it reaches the line.
-  t.ok(d.every((x) => typeof x.confidence === "number" && x.confidence >= 0 && x.confidence <= 1),
-    "every detection carries a confidence in [0, 1]", JSON.stringify(d.map((x) => x.confidence)));
-  const verdicts = await page.evaluate(() => ({ line: window.fineposeFoundConfidence, items: [...document.querySelectorAll("#results li")].map((li) => [li.dataset.verdict, li.textContent]) }));
-  t.ok(verdicts.line === 0.5 && verdicts.items.length === d.length
-    && d.every((x, i) => verdicts.items[i][0] === (x.confidence >= verdicts.line ? "found" : "unsure")
-      && verdicts.items[i][1].includes(`confidence ${(100 * x.confidence).toFixed(0)} %`)),
-    "each detection is shown with its confidence and labelled found (confidence at or above 0.5) or unsure", JSON.stringify(verdicts));
-  console.log(`  info top detection: score ${d[0]?.score.toFixed(2)}, confidence ${d[0]?.confidence?.toFixed(3)}, ${verdicts.items[0]?.[0]}`);
-  const longest = Math.max(0, ...r.long);
-  const steps = await page.evaluate(() => window.fineposeSteps);
-  console.log(`  info main thread during the run: ${r.long.length} long tasks${r.long.length ? `, longest ${Math.round(longest)} ms` : ""}; `
-    + `${steps.draws} draw steps, longest ${steps.drawLongestMs.toFixed(1)} ms, ${steps.drawTotalMs.toFixed(0)} ms in all; `
-    + `the worker (started in ${steps.workerStartMs?.toFixed(0)} ms): ${steps.slices} slices of ${steps.sliceBudgetMs} ms, longest ${steps.sliceLongestMs.toFixed(1)} ms (${steps.sliceLongestStage}), `
-    + `wasm memory ${(steps.memoryBytes / 2 ** 20).toFixed(1)} MB`);
-  t.ok(steps.mode === "worker" && steps.slices > 10 && steps.memoryBytes > 0, "the session runs in a worker, in slices", JSON.stringify(steps));
-  // The main thread only draws: the progress once per animation frame and the views the worker answers.
-  t.ok(r.long.length === 0, `no main-thread task over ${LONGEST_TASK_MS} ms during the run`, `${r.long.map(Math.round)}`);
-  t.ok(steps.draws > 10 && steps.drawLongestMs <= LONGEST_TASK_MS, `every main-thread draw step within ${LONGEST_TASK_MS} ms`, JSON.stringify(steps));
+    await page.addInitScript(observe);
+    const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
+    const q = new URLSearchParams({ model: pair.model, image: pair.image, focal: String(pair.view.focal), run: "1" });
+    await page.goto(`${server.page}?${q}`);
+    const started = await page.waitForFunction(() => document.body.dataset.state === "running", null, { timeout: 30000 }).then(() => true, () => false);
+    await check(started, "?run=1 starts a detection");
+    await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
+    await page.waitForTimeout(200); // long-task entries arrive after their task
+    const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), focal: document.getElementById("s-focal").value }));
+    await check(r.state === "done", "the run finishes", JSON.stringify({ state: r.state, error: r.error }));
+    const d = r.result?.detections ?? [];
+    await check(d.length > 0 && d.every((x) => x.model === "lack.glb" && x.R.length === 3 && x.t.length === 3 && x.bbox.length === 4),
+      "window.fineposeResult holds detections in the CLI's format", JSON.stringify(d[0] ?? null).slice(0, 200));
+    await check(d.every((x, i) => i === 0 || d[i - 1].score >= x.score), "detections sorted best first");
+    await check(Object.keys(r.result?.timings_ms ?? {}).includes("correspondences"), "timings per stage");
+    // Determinism across builds: the page's detections equal the native CLI's for the same inputs and
+    // seed, number for number (the JSON without the timings); the focal length is the URL's, as given
+    // (not the slider's whole pixels).
+    const native = JSON.parse(execFileSync(join(ROOT, "target/release/finepose"),
+      ["detect", "--model", join(ROOT, "www", pair.model), "--image", join(ROOT, "www", pair.image), "--focal", String(pair.view.focal), "--seed", "1"], { encoding: "utf8" }));
+    await check(JSON.stringify(d) === JSON.stringify(native.detections), "Chromium's detections equal the native CLI's, number for number",
+      `${JSON.stringify(d[0] ?? null).slice(0, 160)} vs ${JSON.stringify(native.detections[0] ?? null).slice(0, 160)}`);
+    // Each detection carries a calibrated confidence, and the list says whether it reaches the line.
+    await check(d.every((x) => typeof x.confidence === "number" && x.confidence >= 0 && x.confidence <= 1),
+      "every detection carries a confidence in [0, 1]", JSON.stringify(d.map((x) => x.confidence)));
+    const verdicts = await page.evaluate(() => ({ line: window.fineposeFoundConfidence, items: [...document.querySelectorAll("#results li")].map((li) => [li.dataset.verdict, li.textContent]) }));
+    await check(verdicts.line === 0.5 && verdicts.items.length === d.length
+      && d.every((x, i) => verdicts.items[i][0] === (x.confidence >= verdicts.line ? "found" : "unsure")
+        && verdicts.items[i][1].includes(`confidence ${(100 * x.confidence).toFixed(0)} %`)),
+      "each detection is shown with its confidence and labelled found (confidence at or above 0.5) or unsure", JSON.stringify(verdicts));
+    console.log(`  info top detection: score ${d[0]?.score.toFixed(2)}, confidence ${d[0]?.confidence?.toFixed(3)}, ${verdicts.items[0]?.[0]}`);
+    const longest = Math.max(0, ...r.long);
+    const steps = await page.evaluate(() => window.fineposeSteps);
+    console.log(`  info main thread during the run: ${r.long.length} long tasks${r.long.length ? `, longest ${Math.round(longest)} ms` : ""}; `
+      + `${steps.draws} draw steps, longest ${steps.drawLongestMs.toFixed(1)} ms, ${steps.drawTotalMs.toFixed(0)} ms in all; `
+      + `the worker (started in ${steps.workerStartMs?.toFixed(0)} ms): ${steps.slices} slices of ${steps.sliceBudgetMs} ms, longest ${steps.sliceLongestMs.toFixed(1)} ms (${steps.sliceLongestStage}), `
+      + `wasm memory ${(steps.memoryBytes / 2 ** 20).toFixed(1)} MB`);
+    await check(steps.mode === "worker" && steps.slices > 10 && steps.memoryBytes > 0, "the session runs in a worker, in slices", JSON.stringify(steps));
+    // The main thread only draws: the progress once per animation frame and the views the worker answers.
+    await check(r.long.length === 0, `no main-thread task over ${LONGEST_TASK_MS} ms during the run`, `${r.long.map(Math.round)}`);
+    await check(steps.draws > 10 && steps.drawLongestMs <= LONGEST_TASK_MS, `every main-thread draw step within ${LONGEST_TASK_MS} ms`, JSON.stringify(steps));
 
-  // ---- The views of the photo's features: HOG glyphs, distance transform, Hough lines, superpixels ----
-  const f = await page.evaluate(async ({ imageUrl }) => {
-    const canvas = document.getElementById("view");
-    const ctx = canvas.getContext("2d", { willReadFrequently: true });
-    const { width: w, height: h } = canvas;
-    const select = document.getElementById("stage-view");
-    const show = (view) => new Promise((resolve) => setTimeout(async () => {
-      select.value = view; select.dispatchEvent(new Event("change")); await window.fineposeDrawing; resolve(ctx.getImageData(0, 0, w, h).data);
-    }, 20));
-    const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
-    const c2 = new OffscreenCanvas(w, h).getContext("2d");
-    c2.drawImage(bmp, 0, 0);
-    const photo = c2.getImageData(0, 0, w, h).data;
-    // The edge map the pipeline reads (after surround inhibition): the HOG, distance and Hough views' source.
-    const e = await show("inhibited-edges");
-    const edge = new Uint8Array(w * h).map((_, i) => e[4 * i] > 128 ? 1 : 0);
-    // Chessboard distance to the nearest edge pixel (two passes).
-    const dist = new Float32Array(w * h).map((_, i) => edge[i] ? 0 : 1e9);
-    for (let y = 0; y < h; y++) for (let x = 0; x < w; x++) {
-      const i = y * w + x;
-      for (const [dx, dy] of [[-1, 0], [-1, -1], [0, -1], [1, -1]]) { const X = x + dx, Y = y + dy; if (X >= 0 && X < w && Y >= 0) dist[i] = Math.min(dist[i], dist[Y * w + X] + 1); }
-    }
-    for (let y = h - 1; y >= 0; y--) for (let x = w - 1; x >= 0; x--) {
-      const i = y * w + x;
-      for (const [dx, dy] of [[1, 0], [1, 1], [0, 1], [-1, 1]]) { const X = x + dx, Y = y + dy; if (X >= 0 && X < w && Y < h) dist[i] = Math.min(dist[i], dist[Y * w + X] + 1); }
-    }
-    const lum = (d, i) => d[4 * i] + d[4 * i + 1] + d[4 * i + 2];
-    const out = { edges: edge.reduce((a, b) => a + b, 0) };
-    // The photo's plain Canny map: more edges (the texture the inhibition removes), nearly all of
-    // the inhibited map's among them (within a pixel).
-    const pl = await show("edges");
-    const plain = new Uint8Array(w * h).map((_, i) => pl[4 * i] > 128 ? 1 : 0);
-    let inhibitedNearPlain = 0;
-    for (let i = 0; i < w * h; i++) {
-      if (!edge[i]) continue;
-      const x = i % w, y = (i - x) / w;
-      let near = false;
-      for (let dy = -1; dy <= 1 && !near; dy++) for (let dx = -1; dx <= 1 && !near; dx++) {
-        const X = x + dx, Y = y + dy;
-        if (X >= 0 && X < w && Y >= 0 && Y < h && plain[Y * w + X]) near = true;
+    // ---- The views of the photo's features: HOG glyphs, distance transform, Hough lines, superpixels ----
+    const f = await page.evaluate(async ({ imageUrl }) => {
+      const canvas = document.getElementById("view");
+      const ctx = canvas.getContext("2d", { willReadFrequently: true });
+      const { width: w, height: h } = canvas;
+      const select = document.getElementById("stage-view");
+      const show = (view) => new Promise((resolve) => setTimeout(async () => {
+        select.value = view; select.dispatchEvent(new Event("change")); await window.fineposeDrawing; resolve(ctx.getImageData(0, 0, w, h).data);
+      }, 20));
+      const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
+      const c2 = new OffscreenCanvas(w, h).getContext("2d");
+      c2.drawImage(bmp, 0, 0);
+      const photo = c2.getImageData(0, 0, w, h).data;
+      // The edge map the pipeline reads (after surround inhibition): the HOG, distance and Hough views' source.
+      const e = await show("inhibited-edges");
+      const edge = new Uint8Array(w * h).map((_, i) => e[4 * i] > 128 ? 1 : 0);
+      // Chessboard distance to the nearest edge pixel (two passes).
+      const dist = new Float32Array(w * h).map((_, i) => edge[i] ? 0 : 1e9);
+      for (let y = 0; y < h; y++) for (let x = 0; x < w; x++) {
+        const i = y * w + x;
+        for (const [dx, dy] of [[-1, 0], [-1, -1], [0, -1], [1, -1]]) { const X = x + dx, Y = y + dy; if (X >= 0 && X < w && Y >= 0) dist[i] = Math.min(dist[i], dist[Y * w + X] + 1); }
       }
-      if (near) inhibitedNearPlain++;
-    }
-    Object.assign(out, { plainEdges: plain.reduce((a, b) => a + b, 0), inhibitedNearPlain });
-    // HOG glyphs: a glyph pixel's cell histogram only sees gradients within about 13 px of it.
-    const g = await show("hog");
-    let glyph = 0, glyphNear = 0;
-    for (let i = 0; i < w * h; i++) if (lum(g, i) > 0) { glyph++; if (dist[i] <= 16) glyphNear++; }
-    Object.assign(out, { glyph, glyphNear });
-    // Distance transform: dark on edges, bright far away, brighter with the distance.
-    const dt = await show("distance");
-    const mean = (pred) => { let s = 0, n = 0; for (let i = 0; i < w * h; i++) if (pred(dist[i])) { s += lum(dt, i); n++; } return n ? s / n : NaN; };
-    Object.assign(out, { dtOnEdge: mean((d) => d === 0), dtNear: mean((d) => d >= 3 && d < 8), dtMid: mean((d) => d >= 12 && d < 20), dtFar: mean((d) => d >= 40) });
-    // Hough segments (cyan) over the photo: on the edge map.
-    const hl = await show("hough");
-    let line = 0, lineOnEdge = 0;
-    for (let i = 0; i < w * h; i++) {
-      const cyan = hl[4 * i] < 90 && hl[4 * i + 1] > 170 && hl[4 * i + 2] > 200;
-      const photoCyan = photo[4 * i] < 90 && photo[4 * i + 1] > 170 && photo[4 * i + 2] > 200;
-      if (cyan && !photoCyan) { line++; if (dist[i] <= 2) lineOnEdge++; }
-    }
-    Object.assign(out, { line, lineOnEdge });
-    // Superpixel boundaries (pixels changed from the photo) where the photo's colour changes.
-    const sp = await show("superpixels");
-    const step = (i) => { // colour change to the right and below, in the photo
-      let d = 0;
-      for (const j of [i + 1, i + w]) if (j < w * h) d = Math.max(d, Math.abs(photo[4 * i] - photo[4 * j]) + Math.abs(photo[4 * i + 1] - photo[4 * j + 1]) + Math.abs(photo[4 * i + 2] - photo[4 * j + 2]));
-      return d;
-    };
-    let bN = 0, bS = 0, iN = 0, iS = 0;
-    for (let y = 0; y < h - 1; y++) for (let x = 0; x < w - 1; x++) {
-      const i = y * w + x;
-      const changed = Math.abs(sp[4 * i] - photo[4 * i]) + Math.abs(sp[4 * i + 1] - photo[4 * i + 1]) + Math.abs(sp[4 * i + 2] - photo[4 * i + 2]) > 30;
-      if (changed) { bN++; bS += step(i); } else { iN++; iS += step(i); }
-    }
-    Object.assign(out, { boundary: bN, boundaryStep: bS / bN, innerStep: iS / iN });
-    // LBP codes (uniform, P = 8, R = 1, as skimage.feature.local_binary_pattern) of the photo's grey
-    // (0.299 R + 0.587 G + 0.114 B in f32, as the core), computed here: every pixel of one code must
-    // be drawn in one colour, different codes in different colours, the non-uniform code in grey.
-    const lb = await show("lbp");
-    const legend = { shown: !document.getElementById("lbp-legend").hidden, swatches: document.querySelectorAll("#lbp-swatches i").length };
-    const f32 = Math.fround;
-    const grey = new Float64Array(w * h).map((_, i) => f32(f32(f32(f32(0.299) * photo[4 * i]) + f32(f32(0.587) * photo[4 * i + 1])) + f32(f32(0.114) * photo[4 * i + 2])));
-    const px = (r, c) => (r < 0 || c < 0 || r >= h || c >= w ? 0 : grey[r * w + c]);
-    const offs = [...Array(8).keys()].map((p) => [-Math.sin(2 * Math.PI * p / 8), Math.cos(2 * Math.PI * p / 8)].map((v) => Math.round(v * 1e5) / 1e5));
-    const colourOf = new Map(); // code -> Map(colour -> count)
-    for (let row = 0; row < h; row++) for (let col = 0; col < w; col++) {
-      const centre = grey[row * w + col];
-      const bits = offs.map(([dr, dc]) => {
-        const rr = row + dr, cc = col + dc, r0 = Math.floor(rr), c0 = Math.floor(cc), r1 = Math.ceil(rr), c1 = Math.ceil(cc), fr = rr - r0, fc = cc - c0;
-        const v = (1 - fr) * ((1 - fc) * px(r0, c0) + fc * px(r0, c1)) + fr * ((1 - fc) * px(r1, c0) + fc * px(r1, c1));
-        return v - centre >= 0 ? 1 : 0;
+      for (let y = h - 1; y >= 0; y--) for (let x = w - 1; x >= 0; x--) {
+        const i = y * w + x;
+        for (const [dx, dy] of [[1, 0], [1, 1], [0, 1], [-1, 1]]) { const X = x + dx, Y = y + dy; if (X >= 0 && X < w && Y < h) dist[i] = Math.min(dist[i], dist[Y * w + X] + 1); }
+      }
+      const lum = (d, i) => d[4 * i] + d[4 * i + 1] + d[4 * i + 2];
+      const out = { edges: edge.reduce((a, b) => a + b, 0) };
+      // The photo's plain Canny map: more edges (the texture the inhibition removes), nearly all of
+      // the inhibited map's among them (within a pixel).
+      const pl = await show("edges");
+      const plain = new Uint8Array(w * h).map((_, i) => pl[4 * i] > 128 ? 1 : 0);
+      let inhibitedNearPlain = 0;
+      for (let i = 0; i < w * h; i++) {
+        if (!edge[i]) continue;
+        const x = i % w, y = (i - x) / w;
+        let near = false;
+        for (let dy = -1; dy <= 1 && !near; dy++) for (let dx = -1; dx <= 1 && !near; dx++) {
+          const X = x + dx, Y = y + dy;
+          if (X >= 0 && X < w && Y >= 0 && Y < h && plain[Y * w + X]) near = true;
+        }
+        if (near) inhibitedNearPlain++;
+      }
+      Object.assign(out, { plainEdges: plain.reduce((a, b) => a + b, 0), inhibitedNearPlain });
+      // HOG glyphs: a glyph pixel's cell histogram only sees gradients within about 13 px of it.
+      const g = await show("hog");
+      let glyph = 0, glyphNear = 0;
+      for (let i = 0; i < w * h; i++) if (lum(g, i) > 0) { glyph++; if (dist[i] <= 16) glyphNear++; }
+      Object.assign(out, { glyph, glyphNear });
+      // Distance transform: dark on edges, bright far away, brighter with the distance.
+      const dt = await show("distance");
+      const mean = (pred) => { let s = 0, n = 0; for (let i = 0; i < w * h; i++) if (pred(dist[i])) { s += lum(dt, i); n++; } return n ? s / n : NaN; };
+      Object.assign(out, { dtOnEdge: mean((d) => d === 0), dtNear: mean((d) => d >= 3 && d < 8), dtMid: mean((d) => d >= 12 && d < 20), dtFar: mean((d) => d >= 40) });
+      // Hough segments (cyan) over the photo: on the edge map.
+      const hl = await show("hough");
+      let line = 0, lineOnEdge = 0;
+      for (let i = 0; i < w * h; i++) {
+        const cyan = hl[4 * i] < 90 && hl[4 * i + 1] > 170 && hl[4 * i + 2] > 200;
+        const photoCyan = photo[4 * i] < 90 && photo[4 * i + 1] > 170 && photo[4 * i + 2] > 200;
+        if (cyan && !photoCyan) { line++; if (dist[i] <= 2) lineOnEdge++; }
+      }
+      Object.assign(out, { line, lineOnEdge });
+      // Superpixel boundaries (pixels changed from the photo) where the photo's colour changes.
+      const sp = await show("superpixels");
+      const step = (i) => { // colour change to the right and below, in the photo
+        let d = 0;
+        for (const j of [i + 1, i + w]) if (j < w * h) d = Math.max(d, Math.abs(photo[4 * i] - photo[4 * j]) + Math.abs(photo[4 * i + 1] - photo[4 * j + 1]) + Math.abs(photo[4 * i + 2] - photo[4 * j + 2]));
+        return d;
+      };
+      let bN = 0, bS = 0, iN = 0, iS = 0;
+      for (let y = 0; y < h - 1; y++) for (let x = 0; x < w - 1; x++) {
+        const i = y * w + x;
+        const changed = Math.abs(sp[4 * i] - photo[4 * i]) + Math.abs(sp[4 * i + 1] - photo[4 * i + 1]) + Math.abs(sp[4 * i + 2] - photo[4 * i + 2]) > 30;
+        if (changed) { bN++; bS += step(i); } else { iN++; iS += step(i); }
+      }
+      Object.assign(out, { boundary: bN, boundaryStep: bS / bN, innerStep: iS / iN });
+      // LBP codes (uniform, P = 8, R = 1, as skimage.feature.local_binary_pattern) of the photo's grey
+      // (0.299 R + 0.587 G + 0.114 B in f32, as the core), computed here: every pixel of one code must
+      // be drawn in one colour, different codes in different colours, the non-uniform code in grey.
+      const lb = await show("lbp");
+      const legend = { shown: !document.getElementById("lbp-legend").hidden, swatches: document.querySelectorAll("#lbp-swatches i").length };
+      const f32 = Math.fround;
+      const grey = new Float64Array(w * h).map((_, i) => f32(f32(f32(f32(0.299) * photo[4 * i]) + f32(f32(0.587) * photo[4 * i + 1])) + f32(f32(0.114) * photo[4 * i + 2])));
+      const px = (r, c) => (r < 0 || c < 0 || r >= h || c >= w ? 0 : grey[r * w + c]);
+      const offs = [...Array(8).keys()].map((p) => [-Math.sin(2 * Math.PI * p / 8), Math.cos(2 * Math.PI * p / 8)].map((v) => Math.round(v * 1e5) / 1e5));
+      const colourOf = new Map(); // code -> Map(colour -> count)
+      for (let row = 0; row < h; row++) for (let col = 0; col < w; col++) {
+        const centre = grey[row * w + col];
+        const bits = offs.map(([dr, dc]) => {
+          const rr = row + dr, cc = col + dc, r0 = Math.floor(rr), c0 = Math.floor(cc), r1 = Math.ceil(rr), c1 = Math.ceil(cc), fr = rr - r0, fc = cc - c0;
+          const v = (1 - fr) * ((1 - fc) * px(r0, c0) + fc * px(r0, c1)) + fr * ((1 - fc) * px(r1, c0) + fc * px(r1, c1));
+          return v - centre >= 0 ? 1 : 0;
+        });
+        let changes = 0;
+        for (let p = 1; p < 8; p++) changes += bits[p] !== bits[p - 1] ? 1 : 0;
+        const code = changes <= 2 ? bits.reduce((a, b) => a + b, 0) : 9;
+        const i = row * w + col, colour = `${lb[4 * i]},${lb[4 * i + 1]},${lb[4 * i + 2]}`;
+        const m = colourOf.get(code) ?? new Map();
+        m.set(colour, (m.get(colour) ?? 0) + 1);
+        colourOf.set(code, m);
+      }
+      let agree = 0;
+      const lbpColours = {}, lbpShare = {};
+      for (const [code, m] of colourOf) {
+        const [colour, n] = [...m].sort((a, b) => b[1] - a[1])[0];
+        agree += n;
+        lbpColours[code] = colour;
+        lbpShare[code] = [...m.values()].reduce((a, b) => a + b, 0) / (w * h);
+      }
+      Object.assign(out, { lbpAgree: agree / (w * h), lbpColours, lbpShare, legend });
+      out.times = { ...window.fineposeViewTimes };
+      // Keyboard: "]" from the edge map steps to the next view, "[" back.
+      await show("edges");
+      document.activeElement?.blur?.();
+      return out;
+    }, { imageUrl: pair.image });
+    await page.keyboard.press("]");
+    const next = await page.evaluate(() => document.getElementById("stage-view").value);
+    await page.keyboard.press("[");
+    const back = await page.evaluate(() => document.getElementById("stage-view").value);
+    const times = ["hog", "distance", "hough", "superpixels", "lbp"].map((k) => `${k} ${f.times[k]?.toFixed(1)} ms`).join(", ");
+    console.log(`  info feature views: ${times}; ${JSON.stringify({ ...f, times: undefined })}`);
+    await check(f.plainEdges > 1.1 * f.edges && f.inhibitedNearPlain >= 0.95 * f.edges, "the plain Canny view shows more edges than the inhibited one, and nearly all of those", JSON.stringify({ plain: f.plainEdges, inhibited: f.edges, near: f.inhibitedNearPlain }));
+    await check(f.glyph > 2000 && f.glyphNear >= 0.995 * f.glyph, "the HOG glyphs are drawn, and only near the edge map's edges", JSON.stringify(f));
+    await check(f.dtOnEdge < 30 && f.dtFar > 600 && f.dtNear < f.dtMid && f.dtMid < f.dtFar, "the distance view is dark on edges, brighter with the distance, pale far from them", JSON.stringify(f));
+    await check(f.line > 500 && f.lineOnEdge >= 0.9 * f.line, "the Hough lines are drawn and lie on the edge map", JSON.stringify(f));
+    await check(f.boundary > 2000 && f.boundaryStep > 2 * f.innerStep, "the superpixel boundaries lie where the photo's colour changes", JSON.stringify(f));
+    const lbpCodes = Object.keys(f.lbpColours);
+    const [gr, gg, gb] = (f.lbpColours[9] ?? "").split(",").map(Number);
+    await check(f.lbpAgree >= 0.999 && new Set(Object.values(f.lbpColours)).size === lbpCodes.length
+      && lbpCodes.filter((c) => f.lbpShare[c] >= 0.005).length >= 6 && gr === gg && gg === gb,
+    "the LBP view draws the photo's uniform LBP codes, one colour per code (grey: non-uniform)", JSON.stringify({ agree: f.lbpAgree, colours: f.lbpColours, share: f.lbpShare }));
+    await check(f.legend.shown && f.legend.swatches === 10, "the LBP view shows its legend, a swatch per code", JSON.stringify(f.legend));
+    await check(["hog", "distance", "hough", "superpixels", "lbp"].every((k) => f.times[k] < 50), "each feature view draws within 50 ms", times);
+    await check(next === "inhibited-edges" && back === "edges", "] and [ step through the stage views", `${next}, ${back}`);
+
+    // ---- The hits view: each point's best k (slider), the points on the model, each point's template ----
+    const hv = await page.evaluate(async ({ imageUrl }) => {
+      const canvas = document.getElementById("view");
+      const ctx = canvas.getContext("2d", { willReadFrequently: true });
+      const { width: w, height: h } = canvas;
+      const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
+      const c2 = new OffscreenCanvas(w, h).getContext("2d");
+      c2.drawImage(bmp, 0, 0);
+      const photo = c2.getImageData(0, 0, w, h).data;
+      const select = document.getElementById("stage-view"), slider = document.getElementById("hits-k");
+      const tick = () => new Promise((r) => setTimeout(r, 20)).then(() => window.fineposeDrawing);
+      const changed = () => { const d = ctx.getImageData(0, 0, w, h).data; let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] !== photo[i] || d[i + 1] !== photo[i + 1] || d[i + 2] !== photo[i + 2]) n++; return n; };
+      const setK = async (k) => { slider.value = String(k); slider.dispatchEvent(new Event("input")); await tick(); return { ...window.fineposeHits, pixels: changed() }; };
+      select.value = "hits"; select.dispatchEvent(new Event("change")); await tick();
+      const panelShown = !document.getElementById("hits-panel").hidden;
+      const k10 = await setK(10), k1 = await setK(1);
+      // The overview: saturated (point-coloured) pixels over the grey model.
+      const m = document.getElementById("hits-model").getContext("2d").getImageData(0, 0, 240, 180).data;
+      let dots = 0, model = 0;
+      for (let i = 0; i < m.length; i += 4) {
+        const hi = Math.max(m[i], m[i + 1], m[i + 2]), lo = Math.min(m[i], m[i + 1], m[i + 2]);
+        if (hi - lo > 90) dots++; else if (hi > 60) model++;
+      }
+      // Each template picture: lit pixels in the patch (top) and in the glyphs (bottom).
+      const pics = [...document.querySelectorAll("#hits-templates canvas")].map((c) => {
+        const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+        const half = c.width * c.width; // pixels of one square panel
+        let top = 0, bottom = 0;
+        for (let i = 0; i < c.width * c.height; i++) if (d[4 * i] > 40) { if (i < half) top++; else if (i >= c.width * (c.width + 2)) bottom++; }
+        return { top, bottom, w: c.width, h: c.height };
       });
-      let changes = 0;
-      for (let p = 1; p < 8; p++) changes += bits[p] !== bits[p - 1] ? 1 : 0;
-      const code = changes <= 2 ? bits.reduce((a, b) => a + b, 0) : 9;
-      const i = row * w + col, colour = `${lb[4 * i]},${lb[4 * i + 1]},${lb[4 * i + 2]}`;
-      const m = colourOf.get(code) ?? new Map();
-      m.set(colour, (m.get(colour) ?? 0) + 1);
-      colourOf.set(code, m);
-    }
-    let agree = 0;
-    const lbpColours = {}, lbpShare = {};
-    for (const [code, m] of colourOf) {
-      const [colour, n] = [...m].sort((a, b) => b[1] - a[1])[0];
-      agree += n;
-      lbpColours[code] = colour;
-      lbpShare[code] = [...m.values()].reduce((a, b) => a + b, 0) / (w * h);
-    }
-    Object.assign(out, { lbpAgree: agree / (w * h), lbpColours, lbpShare, legend });
-    out.times = { ...window.fineposeViewTimes };
-    // Keyboard: "]" from the edge map steps to the next view, "[" back.
-    await show("edges");
-    document.activeElement?.blur?.();
-    return out;
-  }, { imageUrl: pair.image });
-  await page.keyboard.press("]");
-  const next = await page.evaluate(() => document.getElementById("stage-view").value);
-  await page.keyboard.press("[");
-  const back = await page.evaluate(() => document.getElementById("stage-view").value);
-  const times = ["hog", "distance", "hough", "superpixels", "lbp"].map((k) => `${k} ${f.times[k]?.toFixed(1)} ms`).join(", ");
-  console.log(`  info feature views: ${times}; ${JSON.stringify({ ...f, times: undefined })}`);
-  t.ok(f.plainEdges > 1.1 * f.edges && f.inhibitedNearPlain >= 0.95 * f.edges, "the plain Canny view shows more edges than the inhibited one, and nearly all of those", JSON.stringify({ plain: f.plainEdges, inhibited: f.edges, near: f.inhibitedNearPlain }));
-  t.ok(f.glyph > 2000 && f.glyphNear >= 0.995 * f.glyph, "the HOG glyphs are drawn, and only near the edge map's edges", JSON.stringify(f));
-  t.ok(f.dtOnEdge < 30 && f.dtFar > 600 && f.dtNear < f.dtMid && f.dtMid < f.dtFar, "the distance view is dark on edges, brighter with the distance, pale far from them", JSON.stringify(f));
-  t.ok(f.line > 500 && f.lineOnEdge >= 0.9 * f.line, "the Hough lines are drawn and lie on the edge map", JSON.stringify(f));
-  t.ok(f.boundary > 2000 && f.boundaryStep > 2 * f.innerStep, "the superpixel boundaries lie where the photo's colour changes", JSON.stringify(f));
-  const lbpCodes = Object.keys(f.lbpColours);
-  const [gr, gg, gb] = (f.lbpColours[9] ?? "").split(",").map(Number);
-  t.ok(f.lbpAgree >= 0.999 && new Set(Object.values(f.lbpColours)).size === lbpCodes.length
-    && lbpCodes.filter((c) => f.lbpShare[c] >= 0.005).length >= 6 && gr === gg && gg === gb,
-  "the LBP view draws the photo's uniform LBP codes, one colour per code (grey: non-uniform)", JSON.stringify({ agree: f.lbpAgree, colours: f.lbpColours, share: f.lbpShare }));
-  t.ok(f.legend.shown && f.legend.swatches === 10, "the LBP view shows its legend, a swatch per code", JSON.stringify(f.legend));
-  t.ok(["hog", "distance", "hough", "superpixels", "lbp"].every((k) => f.times[k] < 50), "each feature view draws within 50 ms", times);
-  t.ok(next === "inhibited-edges" && back === "edges", "] and [ step through the stage views", `${next}, ${back}`);
+      select.value = "edges"; select.dispatchEvent(new Event("change")); await tick();
+      const hiddenElsewhere = document.getElementById("hits-panel").hidden;
+      select.value = "hits"; select.dispatchEvent(new Event("change")); await tick();
+      slider.focus();
+      return { panelShown, k10, k1, dots, model, pics, hiddenElsewhere, time: window.fineposeViewTimes.hits };
+    }, { imageUrl: pair.image });
+    await page.keyboard.press("ArrowRight");
+    await page.evaluate(() => window.fineposeDrawing);
+    const hk = await page.evaluate(() => ({ value: document.getElementById("hits-k").value, out: document.getElementById("hits-k-out").value, hits: window.fineposeHits }));
+    console.log(`  info hits view: ${hv.k10.hits} hits at k = 10, ${hv.k1.hits} at k = 1 (${hv.k10.points} points), ${hv.pics.length} template pictures, ${hv.dots} dot pixels on the model, ${hv.time.toFixed(1)} ms`);
+    await check(hv.panelShown && hv.hiddenElsewhere, "the hits panel shows with the hits view only", JSON.stringify(hv));
+    await check(hv.k1.hits >= 1 && hv.k1.hits <= hv.k1.points && hv.k1.hits < hv.k10.hits && hv.k10.hits <= 10 * hv.k10.points && hv.k1.pixels < hv.k10.pixels,
+      "the top-k slider keeps each point's best k hits: at most one per point at k = 1, fewer drawn than at k = 10", JSON.stringify({ k1: hv.k1, k10: hv.k10 }));
+    await check(hv.dots >= 8 * 12 && hv.model > 2000, "the inset shows the model with its interest points as coloured dots", JSON.stringify({ dots: hv.dots, model: hv.model }));
+    await check(hv.pics.length >= Math.min(8, hv.k10.points) && hv.pics.every((p) => p.top >= 6 && p.bottom >= 20 && p.h === 2 * p.w + 2),
+      "each point's template is drawn: its edge patch and the glyphs of its positive weights", JSON.stringify(hv.pics.slice(0, 6)));
+    await check(hk.value === "2" && hk.out === "2" && hk.hits.k === 2 && hk.hits.hits > hv.k1.hits, "the top-k slider answers the keyboard", JSON.stringify(hk));
 
-  // ---- The hits view: each point's best k (slider), the points on the model, each point's template ----
-  const hv = await page.evaluate(async ({ imageUrl }) => {
-    const canvas = document.getElementById("view");
-    const ctx = canvas.getContext("2d", { willReadFrequently: true });
-    const { width: w, height: h } = canvas;
-    const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
-    const c2 = new OffscreenCanvas(w, h).getContext("2d");
-    c2.drawImage(bmp, 0, 0);
-    const photo = c2.getImageData(0, 0, w, h).data;
-    const select = document.getElementById("stage-view"), slider = document.getElementById("hits-k");
-    const tick = () => new Promise((r) => setTimeout(r, 20)).then(() => window.fineposeDrawing);
-    const changed = () => { const d = ctx.getImageData(0, 0, w, h).data; let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] !== photo[i] || d[i + 1] !== photo[i + 1] || d[i + 2] !== photo[i + 2]) n++; return n; };
-    const setK = async (k) => { slider.value = String(k); slider.dispatchEvent(new Event("input")); await tick(); return { ...window.fineposeHits, pixels: changed() }; };
-    select.value = "hits"; select.dispatchEvent(new Event("change")); await tick();
-    const panelShown = !document.getElementById("hits-panel").hidden;
-    const k10 = await setK(10), k1 = await setK(1);
-    // The overview: saturated (point-coloured) pixels over the grey model.
-    const m = document.getElementById("hits-model").getContext("2d").getImageData(0, 0, 240, 180).data;
-    let dots = 0, model = 0;
-    for (let i = 0; i < m.length; i += 4) {
-      const hi = Math.max(m[i], m[i + 1], m[i + 2]), lo = Math.min(m[i], m[i + 1], m[i + 2]);
-      if (hi - lo > 90) dots++; else if (hi > 60) model++;
-    }
-    // Each template picture: lit pixels in the patch (top) and in the glyphs (bottom).
-    const pics = [...document.querySelectorAll("#hits-templates canvas")].map((c) => {
-      const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
-      const half = c.width * c.width; // pixels of one square panel
-      let top = 0, bottom = 0;
-      for (let i = 0; i < c.width * c.height; i++) if (d[4 * i] > 40) { if (i < half) top++; else if (i >= c.width * (c.width + 2)) bottom++; }
-      return { top, bottom, w: c.width, h: c.height };
-    });
-    select.value = "edges"; select.dispatchEvent(new Event("change")); await tick();
-    const hiddenElsewhere = document.getElementById("hits-panel").hidden;
-    select.value = "hits"; select.dispatchEvent(new Event("change")); await tick();
-    slider.focus();
-    return { panelShown, k10, k1, dots, model, pics, hiddenElsewhere, time: window.fineposeViewTimes.hits };
-  }, { imageUrl: pair.image });
-  await page.keyboard.press("ArrowRight");
-  await page.evaluate(() => window.fineposeDrawing);
-  const hk = await page.evaluate(() => ({ value: document.getElementById("hits-k").value, out: document.getElementById("hits-k-out").value, hits: window.fineposeHits }));
-  console.log(`  info hits view: ${hv.k10.hits} hits at k = 10, ${hv.k1.hits} at k = 1 (${hv.k10.points} points), ${hv.pics.length} template pictures, ${hv.dots} dot pixels on the model, ${hv.time.toFixed(1)} ms`);
-  t.ok(hv.panelShown && hv.hiddenElsewhere, "the hits panel shows with the hits view only", JSON.stringify(hv));
-  t.ok(hv.k1.hits >= 1 && hv.k1.hits <= hv.k1.points && hv.k1.hits < hv.k10.hits && hv.k10.hits <= 10 * hv.k10.points && hv.k1.pixels < hv.k10.pixels,
-    "the top-k slider keeps each point's best k hits: at most one per point at k = 1, fewer drawn than at k = 10", JSON.stringify({ k1: hv.k1, k10: hv.k10 }));
-  t.ok(hv.dots >= 8 * 12 && hv.model > 2000, "the inset shows the model with its interest points as coloured dots", JSON.stringify({ dots: hv.dots, model: hv.model }));
-  t.ok(hv.pics.length >= Math.min(8, hv.k10.points) && hv.pics.every((p) => p.top >= 6 && p.bottom >= 20 && p.h === 2 * p.w + 2),
-    "each point's template is drawn: its edge patch and the glyphs of its positive weights", JSON.stringify(hv.pics.slice(0, 6)));
-  t.ok(hk.value === "2" && hk.out === "2" && hk.hits.k === 2 && hk.hits.hits > hv.k1.hits, "the top-k slider answers the keyboard", JSON.stringify(hk));
-
-  // ---- The result views (Fig. 9) and the score by term ----
-  const verifyDim = Number(/pub const VERIFY_DIM: usize = (\d+);/.exec(readFileSync(join(ROOT, "src/session/weights.rs"), "utf8"))?.[1]);
-  const v = await page.evaluate(async ({ imageUrl }) => {
-    const canvas = document.getElementById("view");
-    const ctx = canvas.getContext("2d", { willReadFrequently: true });
-    const { width: w, height: h } = canvas;
-    const pixels = () => ctx.getImageData(0, 0, w, h).data;
-    // The photo as decoded by the browser, untouched (a PNG without colour chunks).
-    const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
-    const c2 = new OffscreenCanvas(w, h).getContext("2d");
-    c2.drawImage(bmp, 0, 0);
-    const photo = c2.getImageData(0, 0, w, h).data;
-    const scale = w / Number(document.getElementById("s-x").max);
-    const [x0, y0, x1, y1] = window.fineposeResult.detections[0].bbox.map((b) => b * scale);
-    const inBox = (i) => { const x = i % w, y = Math.floor(i / w); return x >= Math.floor(x0) && x < Math.ceil(x1) && y >= Math.floor(y0) && y < Math.ceil(y1); };
-    const select = document.getElementById("stage-view");
-    const slider = document.getElementById("novel-angle");
-    // Each interaction runs in a task of its own (a timer), timed from the input to the view drawn
-    // (in the task that gets the worker's answer), and the pixels are read in a later task, so that
-    // the long tasks it causes can be told from this analysis code's.
-    window.__interactions = [];
-    const inTask = (f) => new Promise((resolve) => setTimeout(async () => {
-      const t0 = performance.now(); f(); await window.fineposeDrawing; window.__interactions.push([t0, performance.now()]);
-      setTimeout(() => resolve(pixels()), 0);
-    }, 20));
-    const show = (view) => inTask(() => { select.value = view; select.dispatchEvent(new Event("change")); });
-    const turn = (deg) => inTask(() => { slider.value = String(deg); slider.dispatchEvent(new Event("input")); });
-    // The best detection's outline (magenta) lies in its box (the line is 2.5 px wide).
-    const o = await show("result");
-    let oIn = 0, oOut = 0;
-    for (let i = 0; i < w * h; i++) {
-      if (!(o[4 * i] > 200 && o[4 * i + 1] < 120 && o[4 * i + 2] > 170) || photo[4 * i] > 200 && photo[4 * i + 1] < 120) continue;
-      const x = i % w, y = Math.floor(i / w);
-      if (x >= x0 - 3 && x < x1 + 3 && y >= y0 - 3 && y < y1 + 3) oIn++; else oOut++;
-    }
-    // Normals over the photo: pixels that differ from the photo, inside and outside the box.
-    const n = await show("normals");
-    const normalsMs = window.fineposeViewTimes.normals;
-    let nIn = 0, nOut = 0;
-    for (let i = 0; i < w * h; i++) {
-      const d = Math.max(Math.abs(n[4 * i] - photo[4 * i]), Math.abs(n[4 * i + 1] - photo[4 * i + 1]), Math.abs(n[4 * i + 2] - photo[4 * i + 2]));
-      if (d > 8) { if (inBox(i)) nIn++; else nOut++; }
-    }
-    // The novel view, unturned: the model's pixels (not the plain background) lie in the box and are the photo's.
-    const bg = [27, 31, 36];
-    const a = await turn(0);
-    const novelMs = window.fineposeViewTimes.novel;
-    let aIn = 0, aOut = 0, aSame = 0;
-    for (let i = 0; i < w * h; i++) {
-      if (a[4 * i] === bg[0] && a[4 * i + 1] === bg[1] && a[4 * i + 2] === bg[2]) continue;
-      if (inBox(i)) aIn++; else aOut++;
-      if ([0, 1, 2].every((c) => Math.abs(a[4 * i + c] - photo[4 * i + c]) <= 2)) aSame++;
-    }
-    // Turned by the slider, then one step by the keyboard (ArrowRight on the focused slider).
-    const b = await turn(35);
-    let changed = 0;
-    for (let i = 0; i < a.length; i += 4) if (a[i] !== b[i] || a[i + 1] !== b[i + 1] || a[i + 2] !== b[i + 2]) changed++;
-    slider.focus();
-    return { oIn, oOut, nIn, nOut, aIn, aOut, aSame, changed, normalsMs, novelMs, view: select.value };
-  }, { imageUrl: pair.image });
-  await page.keyboard.press("ArrowRight");
-  await page.evaluate(() => window.fineposeDrawing);
-  const key = await page.evaluate(() => ({ angle: document.getElementById("novel-angle").value, out: document.getElementById("novel-angle-out").value, ms: window.fineposeViewTimes.novel }));
-  t.ok(v.oIn > 100 && v.oOut === 0, "the result view outlines the reported best detection, inside its box", JSON.stringify(v));
-  t.ok(v.nIn > 300 && v.nOut === 0, "the normals view colours the model inside the detection's box and nothing outside", JSON.stringify(v));
-  t.ok(v.aIn > 300 && v.aOut === 0, "the unturned novel view draws the model inside the detection's box only", JSON.stringify(v));
-  t.ok(v.aSame >= 0.99 * v.aIn, "unturned, the novel view's texture is the photo under the model", `${v.aSame} of ${v.aIn}`);
-  t.ok(v.changed > 300, "turning the model by the slider changes the novel view", `${v.changed} pixels changed`);
-  t.ok(key.angle === "36" && key.out === "36", "the novel-view slider answers the keyboard", JSON.stringify(key));
-  const bars = await page.evaluate(() => {
-    const cols = [...document.querySelectorAll("#score-table [data-score]")].map((e) => ({ rank: Number(e.dataset.rank), score: Number(e.dataset.score) }));
-    return cols.map((c) => ({ ...c, terms: [...document.querySelectorAll(`#score-table td.term[data-rank="${c.rank}"]`)].map((e) => Number(e.dataset.term)),
-      widths: [...document.querySelectorAll(`#score-table td.term[data-rank="${c.rank}"] .bar`)].map((e) => e.getBoundingClientRect().width) }));
-  });
-  t.ok(bars.length === Math.min(3, d.length), "score bars for the top detections side by side", `${bars.length} columns for ${d.length} detections`);
-  t.ok(bars.every((c) => c.terms.length === verifyDim), `each column has VERIFY_DIM = ${verifyDim} terms`, JSON.stringify(bars.map((c) => c.terms.length)));
-  t.ok(bars.every((c) => Math.abs(c.terms.reduce((s, x) => s + x, 0) - d[c.rank].score) < 1e-6 && c.score === d[c.rank].score),
-    "each column's terms sum to its reported score (within 1e-6)", JSON.stringify(bars.map((c) => [c.terms.reduce((s, x) => s + x, 0), d[c.rank]?.score])));
-  t.ok(bars.every((c) => c.widths.some((x) => x > 5)), "the bars are drawn", JSON.stringify(bars.map((c) => Math.max(...c.widths))));
-  // At a phone's width nothing sticks out: the page, the picture and the score table fit 390 px.
-  await page.setViewportSize({ width: 390, height: 844 });
-  const phone = await page.evaluate(() => {
-    const doc = document.documentElement, sc = document.querySelector(".score-scroll");
-    const cv = document.getElementById("view").getBoundingClientRect();
-    return { page: doc.scrollWidth, client: doc.clientWidth, table: sc.scrollWidth, region: sc.clientWidth, canvasRight: cv.right };
-  });
-  t.ok(phone.page <= phone.client && phone.table <= phone.region && phone.canvasRight <= phone.client, "at 390 × 844 the page, the picture and the score table fit the width", JSON.stringify(phone));
-  await page.setViewportSize({ width: 1280, height: 800 });
-  await page.waitForTimeout(200); // long-task entries arrive after their task
-  const longAfter = await page.evaluate(() => window.__longTaskSpans
-    .filter(([start, ms]) => window.__interactions.some(([a, b]) => start < b && start + ms > a)).map(([, ms]) => ms));
-  console.log(`  info result views: normals ${v.normalsMs.toFixed(1)} ms, novel ${v.novelMs.toFixed(1)} ms (keyboard step ${key.ms.toFixed(1)} ms); long tasks of these interactions: ${longAfter.map(Math.round).join(", ") || "none"}`);
-  t.ok(longAfter.every((x) => x <= LONGEST_TASK_MS), `the result views add no main-thread task over ${LONGEST_TASK_MS} ms`, JSON.stringify(longAfter));
-
-  // Cancel mid-run (in the image stage's slices), then run again to the end.
-  await page.click("#run");
-  await page.waitForFunction(() => document.body.dataset.state === "running" && (window.fineposeSteps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
-  const cancelMs = await page.evaluate(() => new Promise((resolve) => {
-    const t0 = performance.now();
-    new MutationObserver((_, o) => { if (document.body.dataset.state === "idle") { o.disconnect(); resolve(performance.now() - t0); } })
-      .observe(document.body, { attributes: true, attributeFilter: ["data-state"] });
-    document.getElementById("cancel").click();
-  }));
-  console.log(`  info Cancel to idle: ${cancelMs.toFixed(1)} ms`);
-  t.ok(cancelMs < 50, "Cancel stops a run at once (the worker is terminated)", `${cancelMs.toFixed(1)} ms`);
-  await page.click("#run");
-  await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
-  const again = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult }));
-  t.ok(again.state === "done" && JSON.stringify(again.result.detections) === JSON.stringify(d), "a second run gives the same detections");
-  // Stop: before anything is verified the run goes on (and says so); once the refinement has
-  // verified a detection, Stop ends the run at once with the best so far, marked stopped.
-  await page.click("#run");
-  await page.waitForFunction(() => document.body.dataset.state === "running" && (window.fineposeSteps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
-  await page.click("#stop");
-  await page.waitForFunction(() => /nothing is verified yet/.test(document.getElementById("status").textContent), null, { timeout: 10000 });
-  const early = await page.evaluate(() => document.body.dataset.state);
-  t.ok(early === "running", "Stop before anything is verified leaves the run going", early);
-  await page.waitForFunction(() => /^refinement:/.test(document.getElementById("status").textContent), null, { timeout: 120000, polling: 20 });
-  const stopped = await page.evaluate(() => new Promise((resolve) => {
-    const t0 = performance.now();
-    const press = () => {
-      if (document.body.dataset.state !== "running") {
-        resolve({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent, ms: performance.now() - t0 });
-        return;
+    // ---- The result views (Fig. 9) and the score by term ----
+    const verifyDim = Number(/pub const VERIFY_DIM: usize = (\d+);/.exec(readFileSync(join(ROOT, "src/session/weights.rs"), "utf8"))?.[1]);
+    const v = await page.evaluate(async ({ imageUrl }) => {
+      const canvas = document.getElementById("view");
+      const ctx = canvas.getContext("2d", { willReadFrequently: true });
+      const { width: w, height: h } = canvas;
+      const pixels = () => ctx.getImageData(0, 0, w, h).data;
+      // The photo as decoded by the browser, untouched (a PNG without colour chunks).
+      const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
+      const c2 = new OffscreenCanvas(w, h).getContext("2d");
+      c2.drawImage(bmp, 0, 0);
+      const photo = c2.getImageData(0, 0, w, h).data;
+      const scale = w / Number(document.getElementById("s-x").max);
+      const [x0, y0, x1, y1] = window.fineposeResult.detections[0].bbox.map((b) => b * scale);
+      const inBox = (i) => { const x = i % w, y = Math.floor(i / w); return x >= Math.floor(x0) && x < Math.ceil(x1) && y >= Math.floor(y0) && y < Math.ceil(y1); };
+      const select = document.getElementById("stage-view");
+      const slider = document.getElementById("novel-angle");
+      // Each interaction runs in a task of its own (a timer), timed from the input to the view drawn
+      // (in the task that gets the worker's answer), and the pixels are read in a later task, so that
+      // the long tasks it causes can be told from this analysis code's.
+      window.__interactions = [];
+      const inTask = (f) => new Promise((resolve) => setTimeout(async () => {
+        const t0 = performance.now(); f(); await window.fineposeDrawing; window.__interactions.push([t0, performance.now()]);
+        setTimeout(() => resolve(pixels()), 0);
+      }, 20));
+      const show = (view) => inTask(() => { select.value = view; select.dispatchEvent(new Event("change")); });
+      const turn = (deg) => inTask(() => { slider.value = String(deg); slider.dispatchEvent(new Event("input")); });
+      // The best detection's outline (magenta) lies in its box (the line is 2.5 px wide).
+      const o = await show("result");
+      let oIn = 0, oOut = 0;
+      for (let i = 0; i < w * h; i++) {
+        if (!(o[4 * i] > 200 && o[4 * i + 1] < 120 && o[4 * i + 2] > 170) || photo[4 * i] > 200 && photo[4 * i + 1] < 120) continue;
+        const x = i % w, y = Math.floor(i / w);
+        if (x >= x0 - 3 && x < x1 + 3 && y >= y0 - 3 && y < y1 + 3) oIn++; else oOut++;
       }
-      document.getElementById("stop").click();
-      setTimeout(press, 100);
-    };
-    press();
-  }));
-  console.log(`  info Stop in the refinement: ${stopped.ms.toFixed(0)} ms to ${stopped.state}; ${stopped.status}`);
-  t.ok(stopped.state === "done" && stopped.result?.stopped === true && stopped.result.detections.length > 0,
-    "Stop in the refinement ends the run with the best verified detections, marked stopped", JSON.stringify({ state: stopped.state, stopped: stopped.result?.stopped, n: stopped.result?.detections?.length }));
-  t.ok(/^Stopped after/.test(stopped.status), "... and the page says so", stopped.status);
-  t.ok(JSON.stringify(again.result.stopped) === undefined, "a run to the end is not marked stopped");
-  t.ok(errors.length === 0, "no console errors", errors.join(" | "));
-  // The worker and everything it loads come from the page's folder (a sub-path, for the site).
-  t.ok(requests.urls.includes(`${server.page}session-worker.js`) && requests.outside(server.scope).length === 0,
-    `the worker loads from ${server.page} and no request of the runs leaves ${server.scope}`, JSON.stringify(requests.outside(server.scope)));
+      // Normals over the photo: pixels that differ from the photo, inside and outside the box.
+      const n = await show("normals");
+      const normalsMs = window.fineposeViewTimes.normals;
+      let nIn = 0, nOut = 0;
+      for (let i = 0; i < w * h; i++) {
+        const d = Math.max(Math.abs(n[4 * i] - photo[4 * i]), Math.abs(n[4 * i + 1] - photo[4 * i + 1]), Math.abs(n[4 * i + 2] - photo[4 * i + 2]));
+        if (d > 8) { if (inBox(i)) nIn++; else nOut++; }
+      }
+      // The novel view, unturned: the model's pixels (not the plain background) lie in the box and are the photo's.
+      const bg = [27, 31, 36];
+      const a = await turn(0);
+      const novelMs = window.fineposeViewTimes.novel;
+      let aIn = 0, aOut = 0, aSame = 0;
+      for (let i = 0; i < w * h; i++) {
+        if (a[4 * i] === bg[0] && a[4 * i + 1] === bg[1] && a[4 * i + 2] === bg[2]) continue;
+        if (inBox(i)) aIn++; else aOut++;
+        if ([0, 1, 2].every((c) => Math.abs(a[4 * i + c] - photo[4 * i + c]) <= 2)) aSame++;
+      }
+      // Turned by the slider, then one step by the keyboard (ArrowRight on the focused slider).
+      const b = await turn(35);
+      let changed = 0;
+      for (let i = 0; i < a.length; i += 4) if (a[i] !== b[i] || a[i + 1] !== b[i + 1] || a[i + 2] !== b[i + 2]) changed++;
+      slider.focus();
+      return { oIn, oOut, nIn, nOut, aIn, aOut, aSame, changed, normalsMs, novelMs, view: select.value };
+    }, { imageUrl: pair.image });
+    await page.keyboard.press("ArrowRight");
+    await page.evaluate(() => window.fineposeDrawing);
+    const key = await page.evaluate(() => ({ angle: document.getElementById("novel-angle").value, out: document.getElementById("novel-angle-out").value, ms: window.fineposeViewTimes.novel }));
+    await check(v.oIn > 100 && v.oOut === 0, "the result view outlines the reported best detection, inside its box", JSON.stringify(v));
+    await check(v.nIn > 300 && v.nOut === 0, "the normals view colours the model inside the detection's box and nothing outside", JSON.stringify(v));
+    await check(v.aIn > 300 && v.aOut === 0, "the unturned novel view draws the model inside the detection's box only", JSON.stringify(v));
+    await check(v.aSame >= 0.99 * v.aIn, "unturned, the novel view's texture is the photo under the model", `${v.aSame} of ${v.aIn}`);
+    await check(v.changed > 300, "turning the model by the slider changes the novel view", `${v.changed} pixels changed`);
+    await check(key.angle === "36" && key.out === "36", "the novel-view slider answers the keyboard", JSON.stringify(key));
+    const bars = await page.evaluate(() => {
+      const cols = [...document.querySelectorAll("#score-table [data-score]")].map((e) => ({ rank: Number(e.dataset.rank), score: Number(e.dataset.score) }));
+      return cols.map((c) => ({ ...c, terms: [...document.querySelectorAll(`#score-table td.term[data-rank="${c.rank}"]`)].map((e) => Number(e.dataset.term)),
+        widths: [...document.querySelectorAll(`#score-table td.term[data-rank="${c.rank}"] .bar`)].map((e) => e.getBoundingClientRect().width) }));
+    });
+    await check(bars.length === Math.min(3, d.length), "score bars for the top detections side by side", `${bars.length} columns for ${d.length} detections`);
+    await check(bars.every((c) => c.terms.length === verifyDim), `each column has VERIFY_DIM = ${verifyDim} terms`, JSON.stringify(bars.map((c) => c.terms.length)));
+    await check(bars.every((c) => Math.abs(c.terms.reduce((s, x) => s + x, 0) - d[c.rank].score) < 1e-6 && c.score === d[c.rank].score),
+      "each column's terms sum to its reported score (within 1e-6)", JSON.stringify(bars.map((c) => [c.terms.reduce((s, x) => s + x, 0), d[c.rank]?.score])));
+    await check(bars.every((c) => c.widths.some((x) => x > 5)), "the bars are drawn", JSON.stringify(bars.map((c) => Math.max(...c.widths))));
+    // At a phone's width nothing sticks out: the page, the picture and the score table fit 390 px.
+    await page.setViewportSize({ width: 390, height: 844 });
+    const phone = await page.evaluate(() => {
+      const doc = document.documentElement, sc = document.querySelector(".score-scroll");
+      const cv = document.getElementById("view").getBoundingClientRect();
+      return { page: doc.scrollWidth, client: doc.clientWidth, table: sc.scrollWidth, region: sc.clientWidth, canvasRight: cv.right };
+    });
+    await check(phone.page <= phone.client && phone.table <= phone.region && phone.canvasRight <= phone.client, "at 390 × 844 the page, the picture and the score table fit the width", JSON.stringify(phone));
+    await page.setViewportSize({ width: 1280, height: 800 });
+    await page.waitForTimeout(200); // long-task entries arrive after their task
+    const longAfter = await page.evaluate(() => window.__longTaskSpans
+      .filter(([start, ms]) => window.__interactions.some(([a, b]) => start < b && start + ms > a)).map(([, ms]) => ms));
+    console.log(`  info result views: normals ${v.normalsMs.toFixed(1)} ms, novel ${v.novelMs.toFixed(1)} ms (keyboard step ${key.ms.toFixed(1)} ms); long tasks of these interactions: ${longAfter.map(Math.round).join(", ") || "none"}`);
+    await check(longAfter.every((x) => x <= LONGEST_TASK_MS), `the result views add no main-thread task over ${LONGEST_TASK_MS} ms`, JSON.stringify(longAfter));
 
-  // The fallback: without Workers, the session runs on the main thread, a slice per animation frame,
-  // and gives the same detections; its views are drawn too.
-  const fallback = await context.newPage();
-  const fallbackErrors = [];
-  fallback.on("console", (m) => { if (m.type() === "error") fallbackErrors.push(m.text()); });
-  fallback.on("pageerror", (e) => fallbackErrors.push(String(e)));
-  await fallback.addInitScript(observe);
-  await fallback.addInitScript(() => { delete window.Worker; });
-  await fallback.goto(`${server.page}?${q}`);
-  await fallback.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
-  await fallback.waitForTimeout(200);
-  const fb = await fallback.evaluate(async () => {
-    const out = { state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, steps: window.fineposeSteps, long: window.__runLongTasks() };
-    const select = document.getElementById("stage-view");
-    select.value = "hits"; select.dispatchEvent(new Event("change")); await window.fineposeDrawing;
-    out.hits = window.fineposeHits;
-    return out;
-  });
-  await fallback.close();
-  console.log(`  info main-thread fallback: ${fb.steps?.slices} frame slices of ${fb.steps?.sliceBudgetMs} ms, longest ${fb.steps?.sliceLongestMs?.toFixed(1)} ms (${fb.steps?.sliceLongestStage}); `
-    + `${fb.long.length} long tasks, longest ${Math.round(Math.max(0, ...fb.long))} ms`);
-  t.ok(fb.state === "done" && fb.steps?.mode === "main" && JSON.stringify(fb.result?.detections) === JSON.stringify(d),
-    "without Workers the session runs on the main thread and gives the same detections", JSON.stringify({ state: fb.state, error: fb.error, mode: fb.steps?.mode }));
-  t.ok(fb.steps?.slices > 50 && fb.long.every((x) => x <= FALLBACK_TASK_MS), `... a slice per frame, no task over ${FALLBACK_TASK_MS} ms`, JSON.stringify({ steps: fb.steps, long: fb.long }));
-  t.ok(fb.hits?.hits > 0 && fb.hits.templates > 0, "... and its views are drawn (the hits view and its panel)", JSON.stringify(fb.hits));
-  t.ok(fallbackErrors.length === 0, "no console errors in the fallback", fallbackErrors.join(" | "));
-} finally {
-  await close();
-  server.stop();
-}
-t.finish();
+    // Cancel mid-run (in the image stage's slices), then run again to the end.
+    await page.click("#run");
+    await page.waitForFunction(() => document.body.dataset.state === "running" && (window.fineposeSteps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
+    const cancelMs = await page.evaluate(() => new Promise((resolve) => {
+      const t0 = performance.now();
+      new MutationObserver((_, o) => { if (document.body.dataset.state === "idle") { o.disconnect(); resolve(performance.now() - t0); } })
+        .observe(document.body, { attributes: true, attributeFilter: ["data-state"] });
+      document.getElementById("cancel").click();
+    }));
+    console.log(`  info Cancel to idle: ${cancelMs.toFixed(1)} ms`);
+    await check(cancelMs < 50, "Cancel stops a run at once (the worker is terminated)", `${cancelMs.toFixed(1)} ms`);
+    await page.click("#run");
+    await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
+    const again = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult }));
+    await check(again.state === "done" && JSON.stringify(again.result.detections) === JSON.stringify(d), "a second run gives the same detections");
+    // Stop: before anything is verified the run goes on (and says so); once the refinement has
+    // verified a detection, Stop ends the run at once with the best so far, marked stopped.
+    await page.click("#run");
+    await page.waitForFunction(() => document.body.dataset.state === "running" && (window.fineposeSteps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
+    await page.click("#stop");
+    await page.waitForFunction(() => /nothing is verified yet/.test(document.getElementById("status").textContent), null, { timeout: 10000 });
+    const early = await page.evaluate(() => document.body.dataset.state);
+    await check(early === "running", "Stop before anything is verified leaves the run going", early);
+    await page.waitForFunction(() => /^refinement:/.test(document.getElementById("status").textContent), null, { timeout: 120000, polling: 20 });
+    const stopped = await page.evaluate(() => new Promise((resolve) => {
+      const t0 = performance.now();
+      const press = () => {
+        if (document.body.dataset.state !== "running") {
+          resolve({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent, ms: performance.now() - t0 });
+          return;
+        }
+        document.getElementById("stop").click();
+        setTimeout(press, 100);
+      };
+      press();
+    }));
+    console.log(`  info Stop in the refinement: ${stopped.ms.toFixed(0)} ms to ${stopped.state}; ${stopped.status}`);
+    await check(stopped.state === "done" && stopped.result?.stopped === true && stopped.result.detections.length > 0,
+      "Stop in the refinement ends the run with the best verified detections, marked stopped", JSON.stringify({ state: stopped.state, stopped: stopped.result?.stopped, n: stopped.result?.detections?.length }));
+    await check(/^Stopped after/.test(stopped.status), "... and the page says so", stopped.status);
+    await check(JSON.stringify(again.result.stopped) === undefined, "a run to the end is not marked stopped");
+    await check(errors.length === 0, "no console errors", errors.join(" | "));
+    // The worker and everything it loads come from the page's folder (a sub-path, for the site).
+    await check(requests.urls.includes(`${server.page}session-worker.js`) && requests.outside(server.scope).length === 0,
+      `the worker loads from ${server.page} and no request of the runs leaves ${server.scope}`, JSON.stringify(requests.outside(server.scope)));
+
+    // The fallback: without Workers, the session runs on the main thread, a slice per animation frame,
+    // and gives the same detections; its views are drawn too.
+    const fallback = await context.newPage();
+    const fallbackErrors = [];
+    fallback.on("console", (m) => { if (m.type() === "error") fallbackErrors.push(m.text()); });
+    fallback.on("pageerror", (e) => fallbackErrors.push(String(e)));
+    await fallback.addInitScript(observe);
+    await fallback.addInitScript(() => { delete window.Worker; });
+    await fallback.goto(`${server.page}?${q}`);
+    await fallback.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
+    await fallback.waitForTimeout(200);
+    const fb = await fallback.evaluate(async () => {
+      const out = { state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, steps: window.fineposeSteps, long: window.__runLongTasks() };
+      const select = document.getElementById("stage-view");
+      select.value = "hits"; select.dispatchEvent(new Event("change")); await window.fineposeDrawing;
+      out.hits = window.fineposeHits;
+      return out;
+    });
+    await fallback.close();
+    console.log(`  info main-thread fallback: ${fb.steps?.slices} frame slices of ${fb.steps?.sliceBudgetMs} ms, longest ${fb.steps?.sliceLongestMs?.toFixed(1)} ms (${fb.steps?.sliceLongestStage}); `
+      + `${fb.long.length} long tasks, longest ${Math.round(Math.max(0, ...fb.long))} ms`);
+    await check(fb.state === "done" && fb.steps?.mode === "main" && JSON.stringify(fb.result?.detections) === JSON.stringify(d),
+      "without Workers the session runs on the main thread and gives the same detections", JSON.stringify({ state: fb.state, error: fb.error, mode: fb.steps?.mode }));
+    await check(fb.steps?.slices > 50 && fb.long.every((x) => x <= FALLBACK_TASK_MS), `... a slice per frame, no task over ${FALLBACK_TASK_MS} ms`, JSON.stringify({ steps: fb.steps, long: fb.long }));
+    await check(fb.hits?.hits > 0 && fb.hits.templates > 0, "... and its views are drawn (the hits view and its panel)", JSON.stringify(fb.hits));
+    await check(fallbackErrors.length === 0, "no console errors in the fallback", fallbackErrors.join(" | "));
+  } finally {
+    await close();
+    server.stop();
+  }
+});

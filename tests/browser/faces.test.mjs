@@ -20,7 +20,8 @@ import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "no
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { Worker } from "node:worker_threads";
-import { ROOT, serve, browser, checks } from "./harness.mjs";
+import test from "node:test";
+import { ROOT, serve, browser, checker } from "./harness.mjs";
 import { CORPUS } from "../hostile-corpus.mjs";
 
 const WRITE_TABLE = process.argv.includes("--table");
@@ -40,7 +41,6 @@ const FACES = [
   { id: "page", title: "the page", namesFile: true },
 ];
 
-const t = checks();
 const started = Date.now();
 const dir = mkdtempSync(join(tmpdir(), "finepose-faces-"));
 process.once("exit", () => rmSync(dir, { recursive: true, force: true }));
@@ -91,69 +91,76 @@ function api(c) {
   });
 }
 
-/** Whether `r` is a clean refusal whose message names the file (if the face can) and the problem. */
-function judge(face, c, r) {
+/**
+ * Whether `r` is a clean refusal whose message names the file (if the face can) and the problem: a
+ * check of `check` (harness.mjs's checker), whose promise is returned.
+ */
+function judge(check, face, c, r) {
   const namesFile = r.message.includes(c.name);
   const namesProblem = c.expect.test(r.message.split(c.name).join(""));
   r.namesFile = namesFile;
   r.namesProblem = namesProblem;
   r.ok = r.refused && !r.crashed && namesProblem && (namesFile || !face.namesFile);
-  t.ok(r.ok, `${face.id}: ${c.name} (${c.problem}) is refused with a message naming ${face.namesFile ? "the file and " : ""}the problem`,
+  const checked = check(r.ok, `${face.id}: ${c.name} (${c.problem}) is refused with a message naming ${face.namesFile ? "the file and " : ""}the problem`,
     JSON.stringify({ detail: r.detail, crashed: r.crashed, namesFile, namesProblem, message: r.message }));
   console.log(`  info   ${r.ms.toFixed(0).padStart(5)} ms  ${r.message}`);
+  return checked;
 }
 
-for (const face of FACES.filter((f) => f.id !== "page")) {
-  for (const c of CORPUS) {
-    const r = face.id === "native" ? cli(NATIVE, ["detect"], c)
-      : face.id === "node" ? cli(process.execPath, [join(ROOT, "www/cli.mjs")], c)
-      : await api(c);
-    results[c.name][face.id] = r;
-    judge(face, c, r);
+await test("every face refuses each file of the hostile corpus with a message naming it", async (t) => {
+  const check = checker(t);
+  for (const face of FACES.filter((f) => f.id !== "page")) {
+    for (const c of CORPUS) {
+      const r = face.id === "native" ? cli(NATIVE, ["detect"], c)
+        : face.id === "node" ? cli(process.execPath, [join(ROOT, "www/cli.mjs")], c)
+        : await api(c);
+      results[c.name][face.id] = r;
+      await judge(check, face, c, r);
+    }
   }
-}
 
-// ---- The page: each file picked in its input, the message read where the user reads it -----------
+  // ---- The page: each file picked in its input, the message read where the user reads it -----------
 
-const server = await serve();
-const { context, close } = await browser();
-try {
-  const page = await context.newPage();
-  const errors = [];
-  page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-  page.on("pageerror", (e) => errors.push(`uncaught: ${e}`));
-  await page.goto(server.page);
-  await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state), null, { timeout: 30000 });
-  const inputs = () => page.evaluate(() => ({
-    model: document.getElementById("model-info").textContent,
-    photo: document.getElementById("photo-info").textContent,
-  }));
-  const before = await inputs();
-  const mimeType = (name) => ({ glb: "model/gltf-binary", gltf: "model/gltf+json", png: "image/png", jpg: "image/jpeg", webp: "image/webp" })[name.split(".").pop()] ?? "application/octet-stream";
-  const face = FACES.find((f) => f.id === "page");
-  let kept = true;
-  for (const c of CORPUS) {
-    const t0 = performance.now();
-    await page.setInputFiles(c.kind === "model" ? "#model-file" : "#image-file", { name: c.name, mimeType: mimeType(c.name), buffer: c.bytes });
-    const shown = await page.waitForFunction((n) => document.body.dataset.error?.includes(n), c.name, { timeout: PAGE_LIMIT_MS })
-      .then(() => page.evaluate(() => {
-        const el = document.getElementById("error");
-        return { visible: !el.hidden && el.getClientRects().length > 0, message: el.textContent, state: document.body.dataset.state };
-      }))
-      .catch(() => ({ visible: false, message: "", state: "no message" }));
-    const ms = performance.now() - t0;
-    const now = await inputs();
-    kept &&= now.model === before.model && now.photo === before.photo;
-    const r = { refused: shown.visible && shown.state === "error", crashed: errors.length > 0, message: shown.message, ms, detail: shown.state };
-    results[c.name].page = r;
-    judge(face, c, r);
+  const server = await serve();
+  const { context, close } = await browser();
+  try {
+    const page = await context.newPage();
+    const errors = [];
+    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+    page.on("pageerror", (e) => errors.push(`uncaught: ${e}`));
+    await page.goto(server.page);
+    await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state), null, { timeout: 30000 });
+    const inputs = () => page.evaluate(() => ({
+      model: document.getElementById("model-info").textContent,
+      photo: document.getElementById("photo-info").textContent,
+    }));
+    const before = await inputs();
+    const mimeType = (name) => ({ glb: "model/gltf-binary", gltf: "model/gltf+json", png: "image/png", jpg: "image/jpeg", webp: "image/webp" })[name.split(".").pop()] ?? "application/octet-stream";
+    const face = FACES.find((f) => f.id === "page");
+    let kept = true;
+    for (const c of CORPUS) {
+      const t0 = performance.now();
+      await page.setInputFiles(c.kind === "model" ? "#model-file" : "#image-file", { name: c.name, mimeType: mimeType(c.name), buffer: c.bytes });
+      const shown = await page.waitForFunction((n) => document.body.dataset.error?.includes(n), c.name, { timeout: PAGE_LIMIT_MS })
+        .then(() => page.evaluate(() => {
+          const el = document.getElementById("error");
+          return { visible: !el.hidden && el.getClientRects().length > 0, message: el.textContent, state: document.body.dataset.state };
+        }))
+        .catch(() => ({ visible: false, message: "", state: "no message" }));
+      const ms = performance.now() - t0;
+      const now = await inputs();
+      kept &&= now.model === before.model && now.photo === before.photo;
+      const r = { refused: shown.visible && shown.state === "error", crashed: errors.length > 0, message: shown.message, ms, detail: shown.state };
+      results[c.name].page = r;
+      await judge(check, face, c, r);
+    }
+    await check(kept, "the page keeps the model and photo it had through every hostile file", JSON.stringify(await inputs()).slice(0, 200));
+    await check(errors.length === 0, "no uncaught exception and no console error in the page", errors.join(" | "));
+  } finally {
+    await close();
+    server.stop();
   }
-  t.ok(kept, "the page keeps the model and photo it had through every hostile file", JSON.stringify(await inputs()).slice(0, 200));
-  t.ok(errors.length === 0, "no uncaught exception and no console error in the page", errors.join(" | "));
-} finally {
-  await close();
-  server.stop();
-}
+});
 
 const seconds = (Date.now() - started) / 1000;
 const all = CORPUS.flatMap((c) => FACES.map((f) => results[c.name][f.id]));
@@ -216,4 +223,3 @@ ${rows.join("\n")}
   writeFileSync(path, doc);
   console.log(`  info the table is in docs/RELIABILITY.md (${rows.length} rows)`);
 }
-t.finish();

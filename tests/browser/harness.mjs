@@ -1,5 +1,6 @@
-// Shared set-up for the browser tests: a static server on 127.0.0.1 and Debian's Chromium driven by
-// playwright-core (never a downloaded browser).
+// Shared set-up for the browser tests: a static server on 127.0.0.1, Debian's Chromium driven by
+// playwright-core (never a downloaded browser), and the named checks of a file on node:test's runner.
+import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
 import { cpSync, existsSync, mkdirSync, mkdtempSync, readdirSync, rmSync, statSync } from "node:fs";
 import { tmpdir } from "node:os";
@@ -112,18 +113,17 @@ export async function browser() {
   return { context, close: async () => { await context.close(); rmSync(dir, { recursive: true, force: true }); } };
 }
 
-/** A tiny test runner: named checks, a summary line, a non-zero exit on failure. */
-export function checks() {
-  let passed = 0; const failed = [];
-  return {
-    ok(cond, name, detail = "") {
-      if (cond) { passed++; console.log(`  ok   ${name}`); } else { failed.push(name); console.log(`  FAIL ${name} ${detail}`); }
-    },
-    finish() {
-      console.log(`${passed} passed, ${failed.length} failed`);
-      process.exitCode = failed.length ? 1 : 0;
-    },
-  };
+/**
+ * The named checks of a test file on node:test's runner: `const check = checker(t)` in the file's
+ * test (`test(title, async (t) => ...)`), then `await check(cond, name, detail)` reports a subtest
+ * `name` that passes when `cond` holds and otherwise fails with `detail`. A failed check is a named
+ * FAIL and the process exits non-zero, but the file goes on to its later checks; an exception (a
+ * wait that times out) fails the file's test, named, with the checks before it reported.
+ * @param {import("node:test").TestContext} t
+ * @returns {(cond: unknown, name: string, detail?: string) => Promise<void>}
+ */
+export function checker(t) {
+  return (cond, name, detail = "") => t.test(name, () => assert.ok(cond, detail || "the condition does not hold"));
 }
 
 /**

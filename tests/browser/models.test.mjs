@@ -15,7 +15,8 @@
 //
 // It needs the scenes generator's --objects and the CLI's rule: FINEPOSE names the native binary
 // (default target/release/finepose).
-import { ROOT, serve, browser, checks, watchRequests } from "./harness.mjs";
+import test from "node:test";
+import { ROOT, serve, browser, checker, watchRequests } from "./harness.mjs";
 import { execFileSync } from "node:child_process";
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
@@ -61,172 +62,173 @@ function eq9(dir, gt, detection) {
   return JSON.parse(readFileSync(join(work, "eval.json"), "utf8")).mean.median_err;
 }
 
-const t = checks();
-const server = await serve();
-const dir = join(server.scratch, "two-models");
-const { context, close } = await browser();
-const requests = watchRequests(context);
-try {
-  // The scene and the native detections.
-  run(["scenes", "--out", dir, "--seed", SEED, "--first", INDEX, "--count", "1", "--objects", "2",
-    "--models", MODELS.map((m) => join(ROOT, "www/assets/models", m)).join(","),
-    "--backgrounds", join(ROOT, "tests/data/fetched/photos/val"), "--clean"]);
-  const stem = INDEX.padStart(4, "0");
-  const gt = JSON.parse(readFileSync(join(dir, "gt", `${stem}.json`), "utf8"));
-  t.ok(gt.objects.length === 2 && MODELS.every((m) => gt.objects.some((o) => o.model === m)) && iou(gt.objects[0].bbox, gt.objects[1].bbox) === 0,
-    "the generated scene has ground truth for both models, apart", JSON.stringify(gt.objects.map((o) => [o.model, o.bbox])));
-  const image = join(dir, "images", `${stem}.png`);
-  const focal = String(gt.objects[0].f);
-  const detect = (models) => JSON.parse(run(["detect", ...models.flatMap((m) => ["--model", join(dir, "models", m)]), "--image", image, "--focal", focal, "--seed", "1"]));
-  const t0 = Date.now();
-  const native = detect(MODELS);
-  const own = MODELS.map((m) => detect([m]).detections);
-  console.log(`  info native: ${((Date.now() - t0) / 1000).toFixed(1)} s for the two models together and each alone`);
+test("several models in the page", async (t) => {
+  const check = checker(t);
+  const server = await serve();
+  const dir = join(server.scratch, "two-models");
+  const { context, close } = await browser();
+  const requests = watchRequests(context);
+  try {
+    // The scene and the native detections.
+    run(["scenes", "--out", dir, "--seed", SEED, "--first", INDEX, "--count", "1", "--objects", "2",
+      "--models", MODELS.map((m) => join(ROOT, "www/assets/models", m)).join(","),
+      "--backgrounds", join(ROOT, "tests/data/fetched/photos/val"), "--clean"]);
+    const stem = INDEX.padStart(4, "0");
+    const gt = JSON.parse(readFileSync(join(dir, "gt", `${stem}.json`), "utf8"));
+    await check(gt.objects.length === 2 && MODELS.every((m) => gt.objects.some((o) => o.model === m)) && iou(gt.objects[0].bbox, gt.objects[1].bbox) === 0,
+      "the generated scene has ground truth for both models, apart", JSON.stringify(gt.objects.map((o) => [o.model, o.bbox])));
+    const image = join(dir, "images", `${stem}.png`);
+    const focal = String(gt.objects[0].f);
+    const detect = (models) => JSON.parse(run(["detect", ...models.flatMap((m) => ["--model", join(dir, "models", m)]), "--image", image, "--focal", focal, "--seed", "1"]));
+    const t0 = Date.now();
+    const native = detect(MODELS);
+    const own = MODELS.map((m) => detect([m]).detections);
+    console.log(`  info native: ${((Date.now() - t0) / 1000).toFixed(1)} s for the two models together and each alone`);
 
-  // The page: both models by the URL API, run to the end.
-  const page = await context.newPage();
-  const errors = [];
-  page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-  page.on("pageerror", (e) => errors.push(String(e)));
-  // Every status line the page shows (the progress names the model).
-  await page.addInitScript(() => {
-    window.__statuses = new Set();
-    new MutationObserver(() => window.__statuses.add(document.getElementById("status")?.textContent ?? ""))
-      .observe(document, { subtree: true, childList: true, characterData: true });
-  });
-  const rel = relative(server.pageDir, dir);
-  const q = new URLSearchParams([...MODELS.map((m) => ["model", `${rel}/models/${m}`]), ["image", `${rel}/images/${stem}.png`], ["focal", focal], ["run", "1"]]);
-  const p0 = Date.now();
-  await page.goto(`${server.page}?${q}`);
-  await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000 });
-  const seconds = (Date.now() - p0) / 1000;
-  const r = await page.evaluate(() => ({
-    state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult,
-    statuses: [...window.__statuses], status: document.getElementById("status").textContent,
-    list: [...document.querySelectorAll("#model-list li")].map((li) => li.dataset.model),
-    steps: window.fineposeSteps,
-  }));
-  console.log(`  info page: ${seconds.toFixed(1)} s; ${r.status}`);
-  t.ok(r.state === "done", "the run of both models finishes", JSON.stringify({ state: r.state, error: r.error }));
-  t.ok(JSON.stringify(r.list) === JSON.stringify(MODELS), "?model=A&model=B loads both models, listed in that order", JSON.stringify(r.list));
-  t.ok(r.steps?.mode === "worker", "the models run in the worker", r.steps?.mode);
-  const progress = (k) => r.statuses.some((s) => new RegExp(`^model ${k} of 2: ${MODELS[k - 1].replace(".glb", "")} — (image|model|detectors|correspondences|candidates|scoring|refinement):`).test(s));
-  t.ok(progress(1) && progress(2), "the progress says which model of how many (model 1 of 2: kallax — ...)", JSON.stringify(r.statuses.filter((s) => /^model/.test(s)).slice(0, 3)));
-  const d = r.result?.detections ?? [];
-  t.ok(MODELS.every((m) => d.some((x) => x.model === m)) && d.every((x) => MODELS.includes(x.model)),
-    "window.fineposeResult lists detections of both models, each naming its model", JSON.stringify(d.map((x) => x.model)));
-  t.ok(JSON.stringify(d) === JSON.stringify(native.detections), "the page's merged detections equal the native CLI's with both --model, number for number",
-    `${d.length} vs ${native.detections.length}`);
-  const expected = oneModelPerRegion(own.flat());
-  const dropped = own.flat().length - expected.length;
-  console.log(`  info the rule kept ${expected.length} of ${own.flat().length} detections (${own.map((o, i) => `${MODELS[i]} ${o.length}`).join(", ")}), dropped ${dropped}`);
-  t.ok(JSON.stringify(d) === JSON.stringify(expected) && dropped > 0,
-    "they are each model's own detections merged by the rule (a detection over a better-scored one of another model, IoU > 0.5, dropped)", `${dropped} dropped`);
-  const clash = d.flatMap((a, i) => d.slice(0, i).filter((b) => b.model !== a.model && iou(a.bbox, b.bbox) > MAX_IOU).map((b) => [b.model, a.model]));
-  t.ok(clash.length === 0, "no two detections of different models explain one region", JSON.stringify(clash));
-  t.ok(d.every((x, i) => i === 0 || d[i - 1].score >= x.score), "detections sorted best first");
-  t.ok(Object.keys(r.result?.timings_ms ?? {}).some((k) => k === "refinement (lack.glb)"), "timings per stage and model, as the CLI names them", JSON.stringify(Object.keys(r.result?.timings_ms ?? {})));
-  const errs = MODELS.map((m) => { const top = d.find((x) => x.model === m); return top ? eq9(dir, gt, top) : Infinity; });
-  console.log(`  info top detection per model, symmetric Eq. 9: ${MODELS.map((m, i) => `${m} ${errs[i].toFixed(3)}`).join(", ")}`);
-  t.ok(errs.every((e) => e < 0.1), "both models are found: each model's top detection within Eq. 9 < 0.1 of its truth", JSON.stringify(errs));
-
-  // The legend and the outlines, each model in its colour inside its best detection's box.
-  const v = await page.evaluate(async () => {
-    const select = document.getElementById("stage-view");
-    select.value = "result"; select.dispatchEvent(new Event("change")); await window.fineposeDrawing;
-    await new Promise((r) => setTimeout(r, 50));
-    const canvas = document.getElementById("view");
-    const { width: w, height: h } = canvas;
-    const px = canvas.getContext("2d", { willReadFrequently: true }).getImageData(0, 0, w, h).data;
-    const legend = [...document.querySelectorAll("#model-swatches span")].map((s) => ({ model: s.dataset.model, colour: s.dataset.colour, text: s.textContent }));
-    const scale = w / Number(document.getElementById("s-x").max);
-    const rgb = (hex) => [1, 3, 5].map((k) => parseInt(hex.slice(k, k + 2), 16));
-    const outlines = legend.map(({ model, colour }) => {
-      const [r, g, b] = rgb(colour);
-      const box = window.fineposeResult.detections.find((x) => x.model === model).bbox.map((v) => v * scale);
-      let inside = 0, outside = 0;
-      for (let i = 0; i < w * h; i++) {
-        if (Math.abs(px[4 * i] - r) + Math.abs(px[4 * i + 1] - g) + Math.abs(px[4 * i + 2] - b) > 40) continue;
-        const x = i % w, y = Math.floor(i / w);
-        if (x >= box[0] - 3 && x < box[2] + 3 && y >= box[1] - 3 && y < box[3] + 3) inside++; else outside++;
-      }
-      return { model, inside, outside };
+    // The page: both models by the URL API, run to the end.
+    const page = await context.newPage();
+    const errors = [];
+    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+    page.on("pageerror", (e) => errors.push(String(e)));
+    // Every status line the page shows (the progress names the model).
+    await page.addInitScript(() => {
+      window.__statuses = new Set();
+      new MutationObserver(() => window.__statuses.add(document.getElementById("status")?.textContent ?? ""))
+        .observe(document, { subtree: true, childList: true, characterData: true });
     });
-    return { shown: !document.getElementById("model-legend").hidden, legend, outlines, items: [...document.querySelectorAll("#results li")].map((li) => li.dataset.model) };
-  });
-  console.log(`  info legend: ${v.legend.map((l) => `${l.text} ${l.colour}`).join("; ")}; outline pixels ${JSON.stringify(v.outlines)}`);
-  t.ok(v.shown && JSON.stringify(v.legend.map((l) => l.model)) === JSON.stringify(MODELS) && new Set(v.legend.map((l) => l.colour)).size === 2,
-    "the result view shows a legend: both models, in distinct colours", JSON.stringify(v.legend));
-  t.ok(v.outlines.every((o) => o.inside > 100 && o.outside < 0.02 * o.inside), "each model's outline is drawn in its colour, inside its detection's box", JSON.stringify(v.outlines));
-  t.ok(JSON.stringify(v.items) === JSON.stringify(d.map((x) => x.model)), "the detections list names each detection's model", JSON.stringify(v.items));
+    const rel = relative(server.pageDir, dir);
+    const q = new URLSearchParams([...MODELS.map((m) => ["model", `${rel}/models/${m}`]), ["image", `${rel}/images/${stem}.png`], ["focal", focal], ["run", "1"]]);
+    const p0 = Date.now();
+    await page.goto(`${server.page}?${q}`);
+    await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000 });
+    const seconds = (Date.now() - p0) / 1000;
+    const r = await page.evaluate(() => ({
+      state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult,
+      statuses: [...window.__statuses], status: document.getElementById("status").textContent,
+      list: [...document.querySelectorAll("#model-list li")].map((li) => li.dataset.model),
+      steps: window.fineposeSteps,
+    }));
+    console.log(`  info page: ${seconds.toFixed(1)} s; ${r.status}`);
+    await check(r.state === "done", "the run of both models finishes", JSON.stringify({ state: r.state, error: r.error }));
+    await check(JSON.stringify(r.list) === JSON.stringify(MODELS), "?model=A&model=B loads both models, listed in that order", JSON.stringify(r.list));
+    await check(r.steps?.mode === "worker", "the models run in the worker", r.steps?.mode);
+    const progress = (k) => r.statuses.some((s) => new RegExp(`^model ${k} of 2: ${MODELS[k - 1].replace(".glb", "")} — (image|model|detectors|correspondences|candidates|scoring|refinement):`).test(s));
+    await check(progress(1) && progress(2), "the progress says which model of how many (model 1 of 2: kallax — ...)", JSON.stringify(r.statuses.filter((s) => /^model/.test(s)).slice(0, 3)));
+    const d = r.result?.detections ?? [];
+    await check(MODELS.every((m) => d.some((x) => x.model === m)) && d.every((x) => MODELS.includes(x.model)),
+      "window.fineposeResult lists detections of both models, each naming its model", JSON.stringify(d.map((x) => x.model)));
+    await check(JSON.stringify(d) === JSON.stringify(native.detections), "the page's merged detections equal the native CLI's with both --model, number for number",
+      `${d.length} vs ${native.detections.length}`);
+    const expected = oneModelPerRegion(own.flat());
+    const dropped = own.flat().length - expected.length;
+    console.log(`  info the rule kept ${expected.length} of ${own.flat().length} detections (${own.map((o, i) => `${MODELS[i]} ${o.length}`).join(", ")}), dropped ${dropped}`);
+    await check(JSON.stringify(d) === JSON.stringify(expected) && dropped > 0,
+      "they are each model's own detections merged by the rule (a detection over a better-scored one of another model, IoU > 0.5, dropped)", `${dropped} dropped`);
+    const clash = d.flatMap((a, i) => d.slice(0, i).filter((b) => b.model !== a.model && iou(a.bbox, b.bbox) > MAX_IOU).map((b) => [b.model, a.model]));
+    await check(clash.length === 0, "no two detections of different models explain one region", JSON.stringify(clash));
+    await check(d.every((x, i) => i === 0 || d[i - 1].score >= x.score), "detections sorted best first");
+    await check(Object.keys(r.result?.timings_ms ?? {}).some((k) => k === "refinement (lack.glb)"), "timings per stage and model, as the CLI names them", JSON.stringify(Object.keys(r.result?.timings_ms ?? {})));
+    const errs = MODELS.map((m) => { const top = d.find((x) => x.model === m); return top ? eq9(dir, gt, top) : Infinity; });
+    console.log(`  info top detection per model, symmetric Eq. 9: ${MODELS.map((m, i) => `${m} ${errs[i].toFixed(3)}`).join(", ")}`);
+    await check(errs.every((e) => e < 0.1), "both models are found: each model's top detection within Eq. 9 < 0.1 of its truth", JSON.stringify(errs));
 
-  // Stop in the first model's refinement: its verified detections are kept, the second is skipped.
-  await page.click("#run");
-  await page.waitForFunction(() => /^model 1 of 2: kallax — refinement:/.test(document.getElementById("status").textContent), null, { timeout: 180000, polling: 20 });
-  const stopped = await page.evaluate(() => new Promise((resolve) => {
-    const press = () => {
-      if (document.body.dataset.state !== "running") {
-        resolve({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent });
-        return;
-      }
-      document.getElementById("stop").click();
-      setTimeout(press, 100);
-    };
-    press();
-  }));
-  console.log(`  info Stop in model 1: ${stopped.status}`);
-  t.ok(stopped.state === "done" && stopped.result?.stopped === true && stopped.result.detections.length > 0 && stopped.result.detections.every((x) => x.model === MODELS[0]),
-    "Stop in the first model keeps its verified detections and skips the second, marked stopped", JSON.stringify({ state: stopped.state, stopped: stopped.result?.stopped, models: stopped.result?.detections?.map((x) => x.model) }));
-  t.ok(/^Stopped after \d+ ms \(in model 1 of 2, kallax\.glb; skipped: lack\.glb\)/.test(stopped.status), "... and the page says which model was stopped and which skipped", stopped.status);
+    // The legend and the outlines, each model in its colour inside its best detection's box.
+    const v = await page.evaluate(async () => {
+      const select = document.getElementById("stage-view");
+      select.value = "result"; select.dispatchEvent(new Event("change")); await window.fineposeDrawing;
+      await new Promise((r) => setTimeout(r, 50));
+      const canvas = document.getElementById("view");
+      const { width: w, height: h } = canvas;
+      const px = canvas.getContext("2d", { willReadFrequently: true }).getImageData(0, 0, w, h).data;
+      const legend = [...document.querySelectorAll("#model-swatches span")].map((s) => ({ model: s.dataset.model, colour: s.dataset.colour, text: s.textContent }));
+      const scale = w / Number(document.getElementById("s-x").max);
+      const rgb = (hex) => [1, 3, 5].map((k) => parseInt(hex.slice(k, k + 2), 16));
+      const outlines = legend.map(({ model, colour }) => {
+        const [r, g, b] = rgb(colour);
+        const box = window.fineposeResult.detections.find((x) => x.model === model).bbox.map((v) => v * scale);
+        let inside = 0, outside = 0;
+        for (let i = 0; i < w * h; i++) {
+          if (Math.abs(px[4 * i] - r) + Math.abs(px[4 * i + 1] - g) + Math.abs(px[4 * i + 2] - b) > 40) continue;
+          const x = i % w, y = Math.floor(i / w);
+          if (x >= box[0] - 3 && x < box[2] + 3 && y >= box[1] - 3 && y < box[3] + 3) inside++; else outside++;
+        }
+        return { model, inside, outside };
+      });
+      return { shown: !document.getElementById("model-legend").hidden, legend, outlines, items: [...document.querySelectorAll("#results li")].map((li) => li.dataset.model) };
+    });
+    console.log(`  info legend: ${v.legend.map((l) => `${l.text} ${l.colour}`).join("; ")}; outline pixels ${JSON.stringify(v.outlines)}`);
+    await check(v.shown && JSON.stringify(v.legend.map((l) => l.model)) === JSON.stringify(MODELS) && new Set(v.legend.map((l) => l.colour)).size === 2,
+      "the result view shows a legend: both models, in distinct colours", JSON.stringify(v.legend));
+    await check(v.outlines.every((o) => o.inside > 100 && o.outside < 0.02 * o.inside), "each model's outline is drawn in its colour, inside its detection's box", JSON.stringify(v.outlines));
+    await check(JSON.stringify(v.items) === JSON.stringify(d.map((x) => x.model)), "the detections list names each detection's model", JSON.stringify(v.items));
 
-  // Stop as the second model starts (nothing of it verified yet): the run ends with the first
-  // model's detections, marked stopped (the second's skipped), its timings still named per model.
-  await page.click("#run");
-  await page.waitForFunction(() => /^model 2 of 2:/.test(document.getElementById("status").textContent), null, { timeout: 180000, polling: 20 });
-  await page.click("#stop");
-  await page.waitForFunction(() => document.body.dataset.state !== "running", null, { timeout: 10000 }).catch(() => {});
-  const second = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent }));
-  console.log(`  info Stop as model 2 starts: ${second.status}`);
-  const first = d.filter((x) => x.model === MODELS[0]);
-  t.ok(second.state === "done" && second.result?.stopped === true && JSON.stringify(second.result.detections) === JSON.stringify(own[0])
-    && Object.keys(second.result.timings_ms).every((k) => k.endsWith(` (${MODELS[0]})`)),
-  "Stop before the second model verified anything keeps the first model's detections (all of them, none explained away), marked stopped",
-  JSON.stringify({ state: second.state, stopped: second.result?.stopped, n: second.result?.detections?.length, first: first.length, timings: Object.keys(second.result?.timings_ms ?? {}) }));
-  t.ok(/^Stopped after \d+ ms \(in model 2 of 2, lack\.glb\)/.test(second.status), "... and the page says so", second.status);
+    // Stop in the first model's refinement: its verified detections are kept, the second is skipped.
+    await page.click("#run");
+    await page.waitForFunction(() => /^model 1 of 2: kallax — refinement:/.test(document.getElementById("status").textContent), null, { timeout: 180000, polling: 20 });
+    const stopped = await page.evaluate(() => new Promise((resolve) => {
+      const press = () => {
+        if (document.body.dataset.state !== "running") {
+          resolve({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent });
+          return;
+        }
+        document.getElementById("stop").click();
+        setTimeout(press, 100);
+      };
+      press();
+    }));
+    console.log(`  info Stop in model 1: ${stopped.status}`);
+    await check(stopped.state === "done" && stopped.result?.stopped === true && stopped.result.detections.length > 0 && stopped.result.detections.every((x) => x.model === MODELS[0]),
+      "Stop in the first model keeps its verified detections and skips the second, marked stopped", JSON.stringify({ state: stopped.state, stopped: stopped.result?.stopped, models: stopped.result?.detections?.map((x) => x.model) }));
+    await check(/^Stopped after \d+ ms \(in model 1 of 2, kallax\.glb; skipped: lack\.glb\)/.test(stopped.status), "... and the page says which model was stopped and which skipped", stopped.status);
 
-  // Cancel in the second model ends the run.
-  await page.click("#run");
-  await page.waitForFunction(() => /^model 2 of 2:/.test(document.getElementById("status").textContent), null, { timeout: 180000, polling: 20 });
-  await page.click("#cancel");
-  await page.waitForFunction(() => document.body.dataset.state === "idle", null, { timeout: 5000 }).catch(() => {});
-  t.ok(await page.evaluate(() => document.body.dataset.state === "idle" && document.getElementById("status").textContent === "Cancelled."), "Cancel in the second model ends the run");
+    // Stop as the second model starts (nothing of it verified yet): the run ends with the first
+    // model's detections, marked stopped (the second's skipped), its timings still named per model.
+    await page.click("#run");
+    await page.waitForFunction(() => /^model 2 of 2:/.test(document.getElementById("status").textContent), null, { timeout: 180000, polling: 20 });
+    await page.click("#stop");
+    await page.waitForFunction(() => document.body.dataset.state !== "running", null, { timeout: 10000 }).catch(() => {});
+    const second = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent }));
+    console.log(`  info Stop as model 2 starts: ${second.status}`);
+    const first = d.filter((x) => x.model === MODELS[0]);
+    await check(second.state === "done" && second.result?.stopped === true && JSON.stringify(second.result.detections) === JSON.stringify(own[0])
+      && Object.keys(second.result.timings_ms).every((k) => k.endsWith(` (${MODELS[0]})`)),
+    "Stop before the second model verified anything keeps the first model's detections (all of them, none explained away), marked stopped",
+    JSON.stringify({ state: second.state, stopped: second.result?.stopped, n: second.result?.detections?.length, first: first.length, timings: Object.keys(second.result?.timings_ms ?? {}) }));
+    await check(/^Stopped after \d+ ms \(in model 2 of 2, lack\.glb\)/.test(second.status), "... and the page says so", second.status);
 
-  // Without Workers (?worker=0) the models run one after the other on the main thread: the same.
-  const fallback = await context.newPage();
-  fallback.on("console", (m) => { if (m.type() === "error") errors.push(`fallback: ${m.text()}`); });
-  fallback.on("pageerror", (e) => errors.push(`fallback: ${e}`));
-  await fallback.goto(`${server.page}?${q}&worker=0`);
-  await fallback.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000 });
-  await fallback.evaluate(async () => { const s = document.getElementById("stage-view"); s.value = "result"; s.dispatchEvent(new Event("change")); await window.fineposeDrawing; });
-  const fb = await fallback.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, mode: window.fineposeSteps?.mode, legend: document.querySelectorAll("#model-swatches span").length, drawn: window.fineposeViewTimes.result !== undefined }));
-  await fallback.close();
-  t.ok(fb.state === "done" && fb.mode === "main" && JSON.stringify(fb.result?.detections) === JSON.stringify(d) && fb.legend === 2 && fb.drawn,
-    "without Workers the models run on the main thread, with the same merged detections and legend", JSON.stringify({ state: fb.state, error: fb.error, mode: fb.mode, legend: fb.legend }));
+    // Cancel in the second model ends the run.
+    await page.click("#run");
+    await page.waitForFunction(() => /^model 2 of 2:/.test(document.getElementById("status").textContent), null, { timeout: 180000, polling: 20 });
+    await page.click("#cancel");
+    await page.waitForFunction(() => document.body.dataset.state === "idle", null, { timeout: 5000 }).catch(() => {});
+    await check(await page.evaluate(() => document.body.dataset.state === "idle" && document.getElementById("status").textContent === "Cancelled."), "Cancel in the second model ends the run");
 
-  // The model list: a model removed, the last one cannot be.
-  await page.click(`#model-list li[data-model="${MODELS[0]}"] .remove`);
-  const after = await page.evaluate(() => ({
-    list: [...document.querySelectorAll("#model-list li")].map((li) => li.dataset.model),
-    lastRemovable: !document.querySelector("#model-list li .remove").disabled,
-    info: document.getElementById("model-info").textContent,
-  }));
-  t.ok(JSON.stringify(after.list) === JSON.stringify([MODELS[1]]) && !after.lastRemovable && after.info.includes(MODELS[1]),
-    "a model is removed from the list; the last one stays", JSON.stringify(after));
-  t.ok(errors.length === 0, "no console errors", errors.join(" | "));
-  t.ok(requests.outside(server.scope).length === 0, `no request leaves ${server.scope}`, JSON.stringify(requests.outside(server.scope)));
-} finally {
-  await close();
-  server.stop();
-  rmSync(work, { recursive: true, force: true });
-}
-t.finish();
+    // Without Workers (?worker=0) the models run one after the other on the main thread: the same.
+    const fallback = await context.newPage();
+    fallback.on("console", (m) => { if (m.type() === "error") errors.push(`fallback: ${m.text()}`); });
+    fallback.on("pageerror", (e) => errors.push(`fallback: ${e}`));
+    await fallback.goto(`${server.page}?${q}&worker=0`);
+    await fallback.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000 });
+    await fallback.evaluate(async () => { const s = document.getElementById("stage-view"); s.value = "result"; s.dispatchEvent(new Event("change")); await window.fineposeDrawing; });
+    const fb = await fallback.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, mode: window.fineposeSteps?.mode, legend: document.querySelectorAll("#model-swatches span").length, drawn: window.fineposeViewTimes.result !== undefined }));
+    await fallback.close();
+    await check(fb.state === "done" && fb.mode === "main" && JSON.stringify(fb.result?.detections) === JSON.stringify(d) && fb.legend === 2 && fb.drawn,
+      "without Workers the models run on the main thread, with the same merged detections and legend", JSON.stringify({ state: fb.state, error: fb.error, mode: fb.mode, legend: fb.legend }));
+
+    // The model list: a model removed, the last one cannot be.
+    await page.click(`#model-list li[data-model="${MODELS[0]}"] .remove`);
+    const after = await page.evaluate(() => ({
+      list: [...document.querySelectorAll("#model-list li")].map((li) => li.dataset.model),
+      lastRemovable: !document.querySelector("#model-list li .remove").disabled,
+      info: document.getElementById("model-info").textContent,
+    }));
+    await check(JSON.stringify(after.list) === JSON.stringify([MODELS[1]]) && !after.lastRemovable && after.info.includes(MODELS[1]),
+      "a model is removed from the list; the last one stays", JSON.stringify(after));
+    await check(errors.length === 0, "no console errors", errors.join(" | "));
+    await check(requests.outside(server.scope).length === 0, `no request leaves ${server.scope}`, JSON.stringify(requests.outside(server.scope)));
+  } finally {
+    await close();
+    server.stop();
+    rmSync(work, { recursive: true, force: true });
+  }
+});
