@@ -31,23 +31,23 @@ try {
   await page.goto(`${server.page}index.html?focal=${pair.view.focal}&run=1`);
   await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 180000 });
   if (await page.evaluate(() => document.body.dataset.state) !== "done") throw new Error("the run failed");
-  await page.waitForFunction(() => window.fineposeTeach?.fig7);
+  await page.waitForFunction(() => window.finepose.teach?.fig7);
 
   // The walk at the detectors' step.
   await page.click("#walk-start");
-  const hits = await page.evaluate(() => window.fineposeTeach.walkSteps.findIndex((s) => s.id === "hits"));
+  const hits = await page.evaluate(() => window.finepose.teach.walkSteps.findIndex((s) => s.id === "hits"));
   for (let i = 0; i < hits; i++) await page.click("#walk-forward");
-  await page.waitForFunction((k) => window.fineposeTeach.walk?.step === k, hits);
-  await page.evaluate(() => window.fineposeDrawing);
+  await page.waitForFunction((k) => window.finepose.teach.walk?.step === k, hits);
+  await page.evaluate(() => window.finepose.drawing);
   await page.screenshot({ path: join(ROOT, "docs/teach-walk.png"), clip: await union(page, ["view", "walk"]), fullPage: true });
   await page.click("#walk-close");
 
   // The slider pose 6° from detection #1.
   await page.click("#teach-to-detection");
-  await page.waitForFunction(() => window.fineposeTeach.live?.atDetection);
+  await page.waitForFunction(() => window.finepose.teach.live?.atDetection);
   await page.focus("#s-azimuth");
   for (let i = 0; i < 12; i++) await page.keyboard.press("ArrowRight");
-  await page.waitForFunction(() => window.fineposeTeach.live && !window.fineposeTeach.live.atDetection);
+  await page.waitForFunction(() => window.finepose.teach.live && !window.finepose.teach.live.atDetection);
   await page.waitForTimeout(1500);
   await page.screenshot({ path: join(ROOT, "docs/teach-live.png"), fullPage: true, clip: await union(page, ["teach-live"]) });
   await page.screenshot({ path: join(ROOT, "docs/teach-live-view.png"), fullPage: true, clip: await union(page, ["view"]) });

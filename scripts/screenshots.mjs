@@ -42,7 +42,7 @@ try {
     const slider = document.getElementById("novel-angle");
     const hitsK = document.getElementById("hits-k");
     const scale = canvas.width / Number(document.getElementById("s-x").max);
-    const [x0, y0, x1, y1] = window.fineposeResult.detections[0].bbox.map((b) => b * scale);
+    const [x0, y0, x1, y1] = window.finepose.result.detections[0].bbox.map((b) => b * scale);
     const m = 0.3 * Math.max(x1 - x0, y1 - y0);
     const cx = Math.max(0, Math.floor(x0 - m)), cy = Math.max(0, Math.floor(y0 - m));
     const cw = Math.min(canvas.width, Math.ceil(x1 + m)) - cx, ch = Math.min(canvas.height, Math.ceil(y1 + m)) - cy;
@@ -55,12 +55,12 @@ try {
     o.fillStyle = "#fff";
     o.fillRect(0, 0, out.width, out.height);
     for (const [k, [view, angle, caption, topK]] of views.entries()) {
-      // Each view is drawn once the session's worker answers (window.fineposeDrawing).
+      // Each view is drawn once the session's worker answers (window.finepose.drawing).
       select.value = view;
       select.dispatchEvent(new Event("change"));
       if (angle !== undefined) { slider.value = String(angle); slider.dispatchEvent(new Event("input")); }
       if (topK !== undefined) { hitsK.value = String(topK); hitsK.dispatchEvent(new Event("input")); }
-      await window.fineposeDrawing;
+      await window.finepose.drawing;
       o.imageSmoothingQuality = "high";
       o.drawImage(canvas, cx, cy, cw, ch, k * (pw + 4), 0, pw, ph);
       o.font = "600 13px system-ui, sans-serif";
@@ -87,7 +87,7 @@ try {
     const select = document.getElementById("stage-view");
     select.value = "hits";
     select.dispatchEvent(new Event("change"));
-    return window.fineposeDrawing;
+    return window.finepose.drawing;
   });
   const panel = page.locator("#hits-panel");
   await panel.scrollIntoViewIfNeeded();

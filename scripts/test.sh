@@ -4,8 +4,10 @@
 #      leaves out because they need the fetched photos, Python or Node: accuracy, references, validator),
 #   2. `wasm-pack test --node` (the facade in Node),
 #   3. the npm package packed, installed in an empty project and run by name (scripts/npm-package-test.sh),
-#   4. the page in headless Chromium (playwright-core), as the deployable site (scripts/build-site.sh)
-#      served from a sub-path; FINEPOSE_PAGE=www runs it from the repository's www/ instead.
+#   4. the page's modules type-checked (TypeScript's checker over the JSDoc of www/*.js, www/jsconfig.json),
+#   5. the page in headless Chromium (playwright-core), as the deployable site (scripts/build-site.sh)
+#      served from a sub-path; FINEPOSE_PAGE=www runs it from the repository's www/ instead. Each file
+#      is a tier, on node:test's runner (each check a named subtest; the spec reporter's summary).
 # The last line is the verdict: "N passed, M failed" over the tiers.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -27,10 +29,11 @@ tier "native tests" cargo test --release --all-targets -q -- --include-ignored
 tier "fuzz targets (stable replay)" scripts/fuzz-smoke.sh
 tier "wasm tests (node)" wasm-pack test --node --release -- --test wasm --test wasm_orders
 tier "wasm package" scripts/build-wasm.sh --release
+tier "typecheck (www)" node_modules/.bin/tsc -p www/jsconfig.json
 tier "site" scripts/build-site.sh
 tier "npm package" scripts/npm-package-test.sh
 for t in tests/browser/*.test.mjs; do
-  tier "browser: $(basename "$t")" node "$t"
+  tier "browser: $(basename "$t")" node --test-reporter=spec "$t"
 done
 
 echo

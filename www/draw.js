@@ -1,3 +1,4 @@
+// @ts-check
 // What the page's modules draw and save the same way: line segments from the core (flat
 // [x0, y0, x1, y1, ...] arrays: outlines, Hough lines) and files the user downloads.
 

@@ -1,3 +1,4 @@
+// @ts-check
 // The labelling tool (the paper's Fig. 4): the model on the left (drag to orbit, right- or
 // shift-drag to pan, wheel to zoom, click to pick a 3D point), the photo on the right (click to
 // place the matching 2D point, drag a point to move it, wheel to zoom, right-drag to pan). From 4
@@ -6,6 +7,7 @@
 // keeps the pairs, the undo history and the two views, and draws.
 
 import { download } from "./draw.js";
+import { hooks } from "./hooks.js";
 const MV = { width: 640, height: 480, focal: 700 }; // the model view's camera (its own, not the photo's)
 const MARKER_PX = 9; // how near (canvas pixels) a press must be to grab a 2D point
 const DRAG_PX = 3; // movement below this is a click
@@ -140,7 +142,7 @@ export function setupLabel({ fp, app, $, onRefine }) {
   }
 
   function publish() {
-    window.fineposeLabel = {
+    hooks.label = {
       pairs: clone(L.pairs), selected: L.selected, fit: L.fit, residuals: [...L.residuals], message: L.message,
       modelView: L.forModel ? { pose: modelViewPose(), width: MV.width, height: MV.height } : null,
       photoView: { ...L.zoom, width: ui.photo.width, height: ui.photo.height },
@@ -260,7 +262,7 @@ export function setupLabel({ fp, app, $, onRefine }) {
       const r = L.residuals[i];
       const what = !p.model ? "photo only — pick its model point" : !p.pixel ? "model only — click it in the photo" : r == null ? "not fitted" : `${r.toFixed(2)} px`;
       li.innerHTML = `<span class="swatch" style="background:${colour(i)}"></span><span>#${i + 1}</span><span class="residual">${what}</span><button type="button" title="Delete pair ${i + 1}" aria-label="Delete pair ${i + 1}">×</button>`;
-      li.addEventListener("click", (e) => { if (e.target.tagName === "BUTTON") removePair(i); else select(i); });
+      li.addEventListener("click", (e) => { if (e.target instanceof Element && e.target.tagName === "BUTTON") removePair(i); else select(i); });
       return li;
     }));
     ui.undo.disabled = !L.history.length;
@@ -391,7 +393,7 @@ export function setupLabel({ fp, app, $, onRefine }) {
 
   // Shortcuts (label mode only, not while typing in a field).
   document.addEventListener("keydown", (e) => {
-    if (!L.active || e.target.closest?.("input:not([type=checkbox]), select, textarea")) return;
+    if (!L.active || e.target instanceof Element && e.target.closest("input:not([type=checkbox]), select, textarea")) return;
     const mod = e.ctrlKey || e.metaKey;
     const k = e.key;
     let handled = true;
@@ -458,7 +460,7 @@ export function setupLabel({ fp, app, $, onRefine }) {
   ui.del.addEventListener("click", () => removePair(L.selected));
   ui.clear.addEventListener("click", () => L.pairs.length && commit(() => { L.pairs = []; L.selected = -1; }));
   ui.exportJson.addEventListener("click", exportLabel);
-  ui.importFile.addEventListener("change", (e) => { const f = e.target.files[0]; if (f) importLabel(f); e.target.value = ""; });
+  ui.importFile.addEventListener("change", () => { const f = ui.importFile.files?.[0]; if (f) importLabel(f); ui.importFile.value = ""; });
   ui.focalKnown.addEventListener("change", changed);
   ui.focal.addEventListener("input", changed);
 

@@ -1,3 +1,4 @@
+// @ts-check
 // The page: loads inputs, schedules work and draws. It holds no vision logic: every number that
 // matters (poses, projections, outlines) comes from the wasm core.
 import init, * as fp from "../pkg/finepose.js";
@@ -5,8 +6,11 @@ import { setupDetection, modelColour } from "./detect.js";
 import { setupLabel } from "./label.js";
 import { setupTeaching } from "./teach.js";
 import { strokeSegments } from "./draw.js";
+import { hooks } from "./hooks.js";
+import { $, byId } from "./dom.js";
 
 // One table for the pose sliders: id, label, min, max, step, default. x/y are in photo pixels.
+/** @type {[string, string, number, number, number, number][]} */
 const SLIDERS = [
   ["azimuth", "Azimuth °", -180, 180, 0.5, 30],
   ["elevation", "Elevation °", -10, 89, 0.5, 20],
@@ -20,15 +24,32 @@ const SLIDERS = [
 // `finepose outline --view-of` from the scene's ground truth).
 const DEFAULT_PAIR = "assets/default.json";
 
-const $ = (id) => document.getElementById(id);
-const canvas = $("view");
-const ctx = canvas.getContext("2d");
+/** A pose slider's input (`s-ID`). @param {string} id */
+const sliderInput = (id) => byId(`s-${id}`, HTMLInputElement);
+const canvas = byId("view", HTMLCanvasElement);
+const ctx = /** @type {CanvasRenderingContext2D} */ (canvas.getContext("2d"));
 // models are the loaded models in run order, [{model, name, bytes}] (Run finds each, one after the
 // other); model, modelName and modelBytes are the active one's (the sliders' and the labelling tool's
 // model: the last loaded, or the one picked in the list). The bytes are for the detection session's
 // worker (which makes its own models and photo from them).
 // focalGiven is a focal length given exactly (the URL, the bundled pair, the photo's Exif): the
 // detection uses it as it is, not rounded to the slider's whole pixels, until the slider is moved.
+/**
+ * @typedef {object} App  The page's inputs, shared by its modules.
+ * @property {{model: fp.Model, name: string, bytes: Uint8Array}[]} models
+ * @property {fp.Model | null} model
+ * @property {string} modelName
+ * @property {Uint8Array | null} modelBytes
+ * @property {fp.Photo | null} photo
+ * @property {string} photoName
+ * @property {Uint8Array | null} photoBytes  the photo's file, when the wasm decoder reads it
+ * @property {{rgba: Uint8Array, width: number, height: number} | null} photoPixels  else the browser's pixels
+ * @property {ImageData | null} image  the photo at its working size
+ * @property {fp.Viewer | null} viewer
+ * @property {number | null} focalGiven
+ * @property {unknown} [standIn]  the last run's stand-in meshes (detect.js)
+ */
+/** @type {App} */
 const app = { models: [], model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, photoPixels: null, image: null, viewer: null, focalGiven: null };
 
 /** The problem an error of the core states about the `what` “name” (its message without the name, which the page's sentence says). */
@@ -70,16 +91,16 @@ function buildSliders(params) {
   }
 }
 
-function slider(id) { return Number($(`s-${id}`).value); }
+function slider(id) { return Number(sliderInput(id).value); }
 
 function fitSlidersToPhoto(photo, params) {
   const [w, h] = [photo.originalWidth, photo.originalHeight];
   for (const [id, size] of [["x", w], ["y", h]]) {
-    const s = $(`s-${id}`);
-    s.max = size;
-    if (!params.has(id)) s.value = size / 2;
+    const s = sliderInput(id);
+    s.max = String(size);
+    if (!params.has(id)) s.value = String(size / 2);
   }
-  if (!params.has("focal")) $("s-focal").value = Math.round(Math.max(w, h) * 1.1);
+  if (!params.has("focal")) sliderInput("focal").value = String(Math.round(Math.max(w, h) * 1.1));
 }
 
 /** The pose the sliders describe, computed by the core; in the photo's working pixels. */
@@ -93,7 +114,7 @@ function currentPose() {
 }
 
 function redraw() {
-  for (const [id] of SLIDERS) $(`o-${id}`).value = $(`s-${id}`).value;
+  for (const [id] of SLIDERS) byId(`o-${id}`, HTMLOutputElement).value = sliderInput(id).value;
   if (!app.model || !app.photo) return;
   const { width, height } = app.photo;
   if (canvas.width !== width || canvas.height !== height) { canvas.width = width; canvas.height = height; }
@@ -101,7 +122,7 @@ function redraw() {
   const pose = currentPose();
   const segments = app.viewer.outline(app.model, pose, width, height);
   strokeSegments(ctx, segments, { colour: "#00e5ff", width: Math.max(1.5, width / 400), cap: "round" });
-  window.fineposeOutline = { pose, segments: Array.from(segments), width, height };
+  hooks.outline = { pose, segments: Array.from(segments), width, height };
 }
 
 function showInfo(dl, rows) {
@@ -267,9 +288,9 @@ async function loadPhoto(bytes, name, params = new URLSearchParams()) {
   // A focal length in the photo's Exif is worth more than any estimate: it becomes the known one.
   const exif = photo.exifFocal;
   if (!params.has("focal")) {
-    if (exif) $("s-focal").value = Math.round(exif);
+    if (exif) sliderInput("focal").value = String(Math.round(exif));
     app.focalGiven = exif ?? null;
-    $("use-focal").checked = Boolean(exif);
+    byId("use-focal", HTMLInputElement).checked = Boolean(exif);
   } else {
     app.focalGiven = Number(params.get("focal")) > 0 ? Number(params.get("focal")) : null;
   }
@@ -345,10 +366,11 @@ function setMode(mode) {
 }
 
 function wireInputs() {
-  $("model-file").addEventListener("change", (e) => loadFiles(e.target.files));
-  $("image-file").addEventListener("change", (e) => loadFiles(e.target.files));
-  $("catalog").addEventListener("change", async (e) => {
-    const url = `assets/models/${e.target.value}.glb`;
+  const modelFile = byId("model-file", HTMLInputElement), imageFile = byId("image-file", HTMLInputElement), catalog = byId("catalog", HTMLSelectElement);
+  modelFile.addEventListener("change", () => loadFiles(modelFile.files));
+  imageFile.addEventListener("change", () => loadFiles(imageFile.files));
+  catalog.addEventListener("change", async () => {
+    const url = `assets/models/${catalog.value}.glb`;
     let error;
     try {
       error = loadModel(await fetchBytes(url), baseName(url));
@@ -379,14 +401,14 @@ function wireInputs() {
 function wireDrag() {
   let from = null;
   const to = (id, v) => {
-    const s = $(`s-${id}`);
+    const s = sliderInput(id);
     s.value = String(Math.min(Number(s.max), Math.max(Number(s.min), v)));
   };
   canvas.addEventListener("pointerdown", (e) => {
     if (!app.model || !app.photo || e.button !== 0) return;
     from = { x: e.clientX, y: e.clientY, turn: e.shiftKey, values: Object.fromEntries(SLIDERS.map(([id]) => [id, slider(id)])) };
     canvas.setPointerCapture(e.pointerId);
-    $("stage-view").value = "pose";
+    byId("stage-view", HTMLSelectElement).value = "pose";
   });
   canvas.addEventListener("pointermove", (e) => {
     if (!from) return;
@@ -395,7 +417,7 @@ function wireDrag() {
     const dx = (e.clientX - from.x) * k, dy = (e.clientY - from.y) * k;
     if (from.turn) { to("azimuth", from.values.azimuth + dx / 4); to("elevation", from.values.elevation + dy / 4); }
     else { to("x", from.values.x + dx); to("y", from.values.y + dy); }
-    $("s-x").dispatchEvent(new Event("input", { bubbles: true }));
+    sliderInput("x").dispatchEvent(new Event("input", { bubbles: true }));
   });
   const end = () => { from = null; };
   canvas.addEventListener("pointerup", end);
@@ -404,7 +426,7 @@ function wireDrag() {
 
 async function fillCatalog(selected) {
   const list = await (await fetch("assets/models/catalog.json")).json();
-  const select = $("catalog");
+  const select = byId("catalog", HTMLSelectElement);
   for (const m of list.models) {
     const o = document.createElement("option");
     o.value = m.name;
@@ -426,14 +448,14 @@ async function main() {
     const imageUrl = params.get("image") ?? pair.image;
     if (!params.has("model") && !params.has("image")) {
       // The bundled pair opens at its true pose; URL values still win.
-      for (const [id, value] of Object.entries(pair.view)) if (!params.has(id) && $(`s-${id}`)) params.set(id, value);
-      for (const [id] of SLIDERS) if (params.has(id)) $(`s-${id}`).value = params.get(id);
+      for (const [id, value] of Object.entries(pair.view)) if (!params.has(id) && $(`s-${id}`)) params.set(id, String(value));
+      for (const [id] of SLIDERS) if (params.has(id)) sliderInput(id).value = String(params.get(id));
     }
     await fillCatalog(baseName(modelUrls[0]));
     wireInputs();
     // ?worker=0 runs the session on the main thread (the fallback for browsers without module workers).
     detection = setupDetection({
-      fp, app, $, canvas, ctx, setState, status, redraw, useWorker: params.get("worker") !== "0", onResult: () => teach?.resultChanged(),
+      fp, app, canvas, ctx, setState, status, redraw, useWorker: params.get("worker") !== "0", onResult: () => teach?.resultChanged(),
     });
     teach = setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw });
     // The slider pose, once a run has finished, is scored live (teach.js).
@@ -445,7 +467,7 @@ async function main() {
     error ??= await loadPhoto(imageBytes, baseName(imageUrl), params);
     if (error) { fail(error); return; }
     ready();
-    if (params.get("focal")) $("use-focal").checked = true;
+    if (params.get("focal")) byId("use-focal", HTMLInputElement).checked = true;
     if (params.get("mode") === "label") setMode("label");
     if (params.get("run") === "1") detection.start();
   } catch (e) {

@@ -1,3 +1,4 @@
+// @ts-check
 // A run of several models on one photo, one after the other: a Detector per model, stepped by the
 // caller (the session's worker, session-worker.js, or the page's main-thread fallback, detect.js),
 // each kept once finished so that its views can still be drawn. When the last has finished (or a
@@ -12,13 +13,41 @@
 /** What `scoreTerms` is asked per model when several are merged (every reported detection). */
 const ALL_REPORTED = 100;
 
+/** @typedef {import("finepose").StandIn} StandIn */
+
+/**
+ * @typedef {import("finepose").Progress & {model: number, models: number, modelFinished: boolean}} RunProgress
+ *   a Detector's progress, with `model` (the current model's index), `models` (how many),
+ *   `modelFinished` (that model's end) and `finished` once every model has finished
+ */
+
+/**
+ * @typedef {object} Outcome  A run's outcome (`outcome()`).
+ * @property {string} result  the detections JSON
+ * @property {{names: string[], weights: number[], detections: import("./terms.js").ScoreColumn[]}} scores
+ *   the score terms of the top detections (ranks in that JSON; several models: each naming its model)
+ * @property {StandIn | null | (StandIn | null)[]} standIn  one model: its own, else one per model
+ * @property {number[]} shown  for each model, the rank in its own result of its best detection that
+ *   the merge kept (-1: none kept)
+ */
+
+/** @typedef {{result: string, scores: import("finepose").ScoreTerms, standIn: StandIn | null}} Part */
+
 export class ModelRun {
   /**
    * `models`: [{model: fp.Model, name}] in run order; `options`: the Detectors'; `scoreColumns`:
    * how many detections the score table shows. Throws what a Detector's constructor throws.
+   * @param {typeof import("finepose")} fp
+   * @param {{model: import("finepose").Model, name: string}[]} models
+   * @param {import("finepose").Photo} photo
+   * @param {import("finepose").DetectorOptions} options
+   * @param {number} scoreColumns
    */
   constructor(fp, models, photo, options, scoreColumns) {
-    Object.assign(this, { fp, models, scoreColumns });
+    this.fp = fp;
+    this.models = models;
+    this.scoreColumns = scoreColumns;
+    /** @type {import("finepose").Detector[]} */
     this.detectors = [];
     try {
       for (const m of models) this.detectors.push(new fp.Detector(m.model, photo, options));
@@ -26,7 +55,8 @@ export class ModelRun {
       this.free();
       throw e;
     }
-    this.parts = []; // each finished (or stopped) model's {result, scores, standIn}
+    /** @type {Part[]} each finished (or stopped) model's */
+    this.parts = [];
     this.current = 0;
     this.ended = false;
   }
@@ -43,19 +73,26 @@ export class ModelRun {
    * Works about `budgetMs` on the current model: its progress, with `model` (its index), `models`
    * (how many), `modelFinished` (that model's end) and `finished` once every model has finished. A model that finishes is recorded and
    * the next call steps the next one.
+   * @param {number} budgetMs
+   * @returns {RunProgress}
    */
   step(budgetMs) {
     const i = this.current;
     const p = this.detector(i).step(budgetMs);
     const out = { ...p, model: i, models: this.count, modelFinished: p.finished, finished: false };
     if (p.finished) {
-      this.parts[i] = this.part(i, this.detector(i).result());
+      this.parts[i] = this.part(i, /** @type {string} a finished Detector has its result */ (this.detector(i).result()));
       if (i + 1 < this.count) this.current = i + 1; else { this.ended = true; out.finished = true; }
     }
     return out;
   }
 
-  /** Model `i`'s finished (or stopped) result JSON, its score terms and stand-in. */
+  /**
+   * Model `i`'s finished (or stopped) result JSON, its score terms and stand-in.
+   * @param {number} i
+   * @param {string} result
+   * @returns {Part}
+   */
   part(i, result) {
     const d = this.detector(i);
     const n = this.count === 1 ? this.scoreColumns : ALL_REPORTED;
@@ -70,6 +107,7 @@ export class ModelRun {
    * outcome (stopped), or null while nothing is verified and no earlier model has finished (the run
    * goes on). After an earlier model, a Stop before the current one verified anything ends the run
    * with the earlier models' detections.
+   * @returns {Outcome | null}
    */
   stop() {
     if (this.ended) return this.outcome();
@@ -87,6 +125,7 @@ export class ModelRun {
    * terms of the top detections (ranks in that JSON), each model's stand-in (one model: its own,
    * else an array), and `shown`: for each model, the rank in its own result of its best detection
    * that the merge kept (-1: none kept), which the result view outlines.
+   * @returns {Outcome}
    */
   outcome() {
     const names = this.models.map((m) => m.name);

@@ -1,3 +1,4 @@
+// @ts-check
 // What a stage view draws, read from a detection session: the page asks for one view at a time (a
 // request naming the view and its settings) and draws the answer. The session's worker
 // (session-worker.js) answers from its Detector and transfers the arrays; the main-thread fallback
@@ -7,20 +8,45 @@
 // The distance (pixels) at which the distance heat map is palest.
 const DISTANCE_CAP_PX = 40;
 // The colour of the superpixel boundaries (RGBA), drawn over the photo.
+/** @type {[number, number, number, number]} */
 const BOUNDARY_RGBA = [255, 230, 0, 255];
 
 /**
+ * @typedef {any} ViewData  A view's answer, `data` below: its shape is the view's (`{rgba}`,
+ *   `{segments}`, `{outlines}`, the hits' object, or a Detector's teaching answer), so the page reads
+ *   it by the view it asked for. (Typed as any on purpose: a union keyed by the view name would need a
+ *   request type per view; the painters know the shapes they asked for.)
+ */
+
+/**
+ * @typedef {object} ViewRequest  What the page asks a session for: view `view` at the working size,
+ * and per view:
+ * @property {string} view
+ * @property {number} width
+ * @property {number} height
+ * @property {number} [model]  which model's session (its index; default the current one)
+ * @property {number} [k]  hits: each point's best k
+ * @property {{width: number, height: number} | null} [overview]  hits: the size of the panel's model
+ *   view, or null when the page has it drawn
+ * @property {string} [templatesKey]  hits: the key of the template pictures the page shows
+ * @property {number} [cell]  hits: pixels per HOG cell in the template pictures
+ * @property {number} [angle]  novel: degrees
+ * @property {number} [candidates]  candidates: how many outlines
+ * @property {number} [rank]  result, normals, novel, searchErrors: which reported detection (default
+ *   0, the best; a result view asked for a rank draws that detection's outline or nothing)
+ * @property {import("finepose").Pose} [pose]  the teaching requests of a finished run (teach.js):
+ *   `poseTerms`, `poseTermsQuick` (the terms one render gives) and `snap`, working pixels; also
+ *   `candidateTerms`, `searchErrors` and `walkCounts`
+ */
+
+/**
  * The data of view `req.view` of detector `d` (its model `model`), with the buffers to transfer:
- * `{data, transfer}`. `data` is null when the view has nothing yet (its stage not reached).
- *
- * `req`: `{view, width, height}` (the working size), and per view: `k` (hits: each point's best k),
- * `overview` ({width, height} of the hits panel's model view, or null when the page has it drawn),
- * `templatesKey` (the key of the template pictures the page shows), `angle` (novel: degrees), `cell`
- * (hits: pixels per HOG cell in the template pictures), `candidates` (how many outlines), `rank`
- * (result, normals, novel: which reported detection, default 0, the best; a result view asked for a
- * rank draws that detection's outline or nothing); and the teaching requests of a finished run
- * (teach.js): `poseTerms`, `poseTermsQuick` (the terms one render gives) and `snap` (`pose`: {R, t, f}, working pixels), `candidateTerms`,
- * `searchErrors` (`rank`), `walkCounts`.
+ * `{data, transfer}`. `data` is null when the view has nothing yet (its stage not reached); its
+ * shape is the view's (a plain object of typed arrays, or the Detector's teaching answers).
+ * @param {import("finepose").Detector} d
+ * @param {import("finepose").Model} model
+ * @param {ViewRequest} req
+ * @returns {{data: ViewData, transfer: Transferable[]}}
  */
 export function viewData(d, model, req) {
   const { view, width, height } = req;
@@ -90,6 +116,10 @@ export function viewData(d, model, req) {
  * The hits view: each point's best `k` hits `[x, y, point, score, ...]`, the number of points, and
  * for the panel, when the page asks or they changed: the model at the overview pose with its points
  * projected (`overview`), and each point's template as a picture (`templates`, under `templatesKey`).
+ */
+/**
+ * @param {import("finepose").Detector} d
+ * @param {ViewRequest} req
  */
 function hitsData(d, req) {
   const hits = d.hitsPerPoint(req.k);

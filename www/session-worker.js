@@ -1,3 +1,4 @@
+// @ts-check
 // The detection session in a dedicated module worker, so that the page's main thread only draws.
 // It loads its own wasm instance, makes the models, the photo and a Detector per model from the bytes
 // the page sends (model-run.js: the models one after the other), and steps the session continuously
@@ -81,7 +82,7 @@ function answer({ id, req }) {
   try {
     const i = req.model ?? session.run.current;
     const { data, transfer } = viewData(session.run.detector(i), session.run.model(i), req);
-    postMessage({ type: "reply", id, data }, transfer);
+    postMessage({ type: "reply", id, data }, { transfer });
   } catch (e) {
     postMessage({ type: "reply", id, error: String(e?.message ?? e) });
   }

@@ -1,3 +1,4 @@
+// @ts-check
 // Teaching fine pose on the page (issue 29), once a run has finished: the score of the slider pose
 // term by term, live, beside the best detection's (the core scores it with the code that verified
 // the detections, in the session's worker); a snap (the refinement from the slider pose); the
@@ -8,6 +9,7 @@
 import { WALK } from "./walk.js";
 import { strokeSegments } from "./draw.js";
 import { termCell, setTermCell } from "./terms.js";
+import { hooks } from "./hooks.js";
 
 // The verification score's terms (VERIFY_NAMES of src/session/weights.rs, by index) in the groups
 // the ablation toggles; the bias (18) always counts.
@@ -37,8 +39,22 @@ const SLIDER_IDS = ["azimuth", "elevation", "roll", "distance", "focal", "x", "y
 
 
 /**
+ * @typedef {object} TeachHooks  What the teaching panel shows (window.finepose.teach), for tests and
+ *   curious users: the slider pose's live terms, the ablation's ranking, Fig. 7's figures, the walk's
+ *   step and its steps, and the finished run's candidates, counts and search errors.
+ * @property {object | null} live
+ * @property {{groups: string[], order: number[], bestRank: number} | null} ranking
+ * @property {{candidates: number, first: Record<string, number>} | null} fig7
+ * @property {{step: number, id: string, view: string, text: string | null} | null} walk
+ * @property {{id: string, view: string}[]} walkSteps
+ * @property {import("finepose").CandidateTerms} [candidates]
+ * @property {import("finepose").WalkCounts} [counts]
+ * @property {number[]} [errors]
+ */
+
+/**
  * Builds the teaching panel. `detection` is setupDetection's handle (its `teaching()` gives the
- * finished run: {session, focus, models}); `currentPose()` the slider pose (working pixels);
+ * finished run: {run, focus, models}); `currentPose()` the slider pose (working pixels);
  * `redraw()` draws it. Returns {resultChanged(), poseChanged()} for the page to call.
  */
 export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw }) {
@@ -59,8 +75,9 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
   // the sliders still read those values.
   let exact = null;
   // What the panel shows, for tests and curious users.
+  /** @returns {TeachHooks} */
   const empty = () => ({ live: null, ranking: null, fig7: null, walk: null, walkSteps: WALK.map((s) => ({ id: s.id, view: s.view })) });
-  window.fineposeTeach = empty();
+  hooks.teach = empty();
 
   const sliderKey = () => SLIDER_IDS.map((id) => $(`s-${id}`).value).join(",");
 
@@ -70,9 +87,8 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
   }
 
   function ask(req) {
-    const { session, focus } = t;
-    const full = { ...req, model: focus, width: app.photo.width, height: app.photo.height };
-    return session.mode === "main" ? Promise.resolve().then(() => session.view(full)) : session.view(full);
+    const { run, focus } = t;
+    return run.view({ ...req, model: focus, width: app.photo.width, height: app.photo.height });
   }
 
   // ---- The run changed ----
@@ -82,7 +98,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     const info = detection.teaching();
     stopWalk();
     exact = null;
-    if (!info) { t = null; ui.box.hidden = true; window.fineposeTeach = empty(); return; }
+    if (!info) { t = null; ui.box.hidden = true; hooks.teach = empty(); return; }
     const det = JSON.parse(info.json);
     const modelName = info.models[info.focus];
     const rank = Math.max(0, det.detections.findIndex((d) => d.model === modelName));
@@ -92,7 +108,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
       const [terms, errors, counts] = await Promise.all([ask({ view: "candidateTerms" }), ask({ view: "searchErrors", rank: 0 }), ask({ view: "walkCounts" })]);
       if (t !== mine) return;
       Object.assign(t, { candidates: terms, counts, errors: errors.errors });
-      Object.assign(window.fineposeTeach, { candidates: terms, counts, errors: Array.from(errors.errors) });
+      Object.assign(hooks.teach, { candidates: terms, counts, errors: Array.from(errors.errors) });
       t.best = terms.candidates.find((c) => c.reported === 0) ?? null;
       showGroups();
       showRanking();
@@ -190,13 +206,13 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     cols.forEach((c, k) => { trs[names.length + 1].cells[k + 1].firstChild.textContent = c.score === null ? "…" : c.score.toFixed(3); });
     if (terms && terms.score === null) {
       ui.liveNote.textContent = `${what ? `At ${what}. ` : ""}${terms.inliers} correspondences agree with the slider pose; its G(P) terms follow…`;
-      window.fineposeTeach.live = { ...(window.fineposeTeach.live ?? {}), quick: { terms: terms.terms, pending: terms.pending, inliers: terms.inliers }, partialSeq: seq };
+      hooks.teach.live = { ...(hooks.teach.live ?? {}), quick: { terms: terms.terms, pending: terms.pending, inliers: terms.inliers }, partialSeq: seq };
     } else if (terms) {
       const gap = terms.score - t.best.score;
       ui.liveNote.textContent = `${what ? `At ${what}. ` : ""}The slider pose scores ${terms.score.toFixed(3)}, `
         + `${Math.abs(gap) < 5e-4 ? "the same as" : gap < 0 ? `${(-gap).toFixed(3)} below` : `${gap.toFixed(3)} above`} detection #1; `
         + `${terms.inliers} correspondences agree with it.`;
-      window.fineposeTeach.live = { terms: terms.terms, features: terms.features, score: terms.score, inliers: terms.inliers, atDetection: what, best, bestScore: t.best.score, seq };
+      hooks.teach.live = { terms: terms.terms, features: terms.features, score: terms.score, inliers: terms.inliers, atDetection: what, best, bestScore: t.best.score, seq };
     } else ui.liveNote.textContent = "Move the pose sliders (or set them to detection #1) to score the slider pose by term.";
   }
 
@@ -270,7 +286,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
       return li;
     }));
     ui.rankNote.textContent = `With these terms, detection #1 (the full score's best) ranks ${bestAt + 1} of ${order.length} verified candidates.`;
-    window.fineposeTeach.ranking = { groups: [...t.groups], order: order.map((c) => c.index), bestRank: bestAt + 1 };
+    hooks.teach.ranking = { groups: [...t.groups], order: order.map((c) => c.index), bestRank: bestAt + 1 };
     if (draw) drawAblation(order);
   }
 
@@ -299,7 +315,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     c.fillStyle = "#fff";
     c.fillRect(0, 0, W, H);
     const firsts = THRESHOLDS.map((th) => e.findIndex((x) => x < th));
-    window.fineposeTeach.fig7 = { candidates: e.length, first: Object.fromEntries(THRESHOLDS.map((th, k) => [th, firsts[k] + 1])) };
+    hooks.teach.fig7 = { candidates: e.length, first: Object.fromEntries(THRESHOLDS.map((th, k) => [th, firsts[k] + 1])) };
     if (!e.length) { ui.fig7Note.textContent = "The search made no candidates."; return; }
     // x: rank (log), y: the best Eq. 9 among the first k candidates (log, 0.001 to 1).
     const xs = (k) => pad.l + (W - pad.l - pad.r) * Math.log10(k) / Math.log10(Math.max(10, e.length));
@@ -353,13 +369,13 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     ui.walkForward.disabled = walkAt === WALK.length - 1;
     ui.stageView.value = s.view;
     ui.stageView.dispatchEvent(new Event("change"));
-    window.fineposeTeach.walk = { step: walkAt, id: s.id, view: s.view, text: ui.walkText.textContent };
+    hooks.teach.walk = { step: walkAt, id: s.id, view: s.view, text: ui.walkText.textContent };
   }
 
   function stopWalk() {
     walkAt = -1;
     ui.walk.hidden = true;
-    if (window.fineposeTeach) window.fineposeTeach.walk = null;
+    if (hooks.teach) hooks.teach.walk = null;
   }
 
   ui.walkStart.addEventListener("click", () => {

@@ -1,3 +1,4 @@
+// @ts-check
 // The guided walk's texts (teach.js shows them): one entry per step of the run, in the order the
 // pipeline works. Each names the stage view it shows (the "Show" list's value), a short paragraph in
 // the project's own words, the equation it implements (docs/METHOD.md restates each), what the next

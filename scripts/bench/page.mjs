@@ -7,13 +7,13 @@
 //   - the page's compute: the sum of its timings_ms (time inside Detector.step, per stage), so the
 //     rest of the run is the worker's start and its answers to view requests (or, on the main thread,
 //     the frame schedule and the drawing);
-//   - where the session ran (window.fineposeSteps.mode: "worker", a module Web Worker, or "main", the
+//   - where the session ran (window.finepose.steps.mode: "worker", a module Web Worker, or "main", the
 //     fallback: a slice per animation frame), its slices (count, budget, the longest and its stage) and
 //     the main thread's draw steps (count, the longest);
 //   - the longest main-thread task during the run (PerformanceObserver "longtask", tasks over 50 ms;
 //     "none" if there was none);
 //   - the wasm linear memory at the end (memory.buffer.byteLength; it only grows, so this is its peak):
-//     the session's instance; in the worker it reports it (fineposeSteps.memoryBytes), on the main
+//     the session's instance; in the worker it reports it (finepose.steps.memoryBytes), on the main
 //     thread it is read from the instance the page creates (WebAssembly.instantiate* wrapped by an
 //     init script);
 //   - native: `finepose detect` on the same files, its wall time and the sum of its timings_ms;
@@ -82,7 +82,7 @@ try {
     await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000, polling: 50 });
     const r = await page.evaluate(() => ({
       state: document.body.dataset.state, error: document.body.dataset.error, states: window.__states,
-      steps: window.fineposeSteps, memory: window.__wasmMemory?.buffer.byteLength, result: window.fineposeResult,
+      steps: window.finepose.steps, memory: window.__wasmMemory?.buffer.byteLength, result: window.finepose.result,
       nav: performance.timeOrigin, longTasks: window.__longTasks,
     }));
     await page.close();

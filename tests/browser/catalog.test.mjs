@@ -70,7 +70,7 @@ test("accuracy in the page, one generated scene per catalog model", async (t) =>
       const t0 = Date.now();
       await page.goto(`${server.page}?${q}`);
       await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 180000 });
-      const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), sawRunning: window.__runningAt < Infinity }));
+      const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.finepose.result, long: window.__runLongTasks(), sawRunning: window.__runningAt < Infinity }));
       const d = r.result?.detections ?? [];
       const err = r.state === "done" && d.length ? topError(dir, d) : Infinity;
       rows.push({ name, err, seconds: (Date.now() - t0) / 1000, longest: Math.max(0, ...r.long), state: r.state, error: r.error, sawRunning: r.sawRunning });

@@ -58,12 +58,15 @@ test("the detection session in the page", async (t) => {
     await check(started, "?run=1 starts a detection");
     await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
     await page.waitForTimeout(200); // long-task entries arrive after their task
-    const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, long: window.__runLongTasks(), focal: document.getElementById("s-focal").value }));
+    const r = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.finepose.result, long: window.__runLongTasks(), focal: document.getElementById("s-focal").value }));
     await check(r.state === "done", "the run finishes", JSON.stringify({ state: r.state, error: r.error }));
     const d = r.result?.detections ?? [];
     await check(d.length > 0 && d.every((x) => x.model === "lack.glb" && x.R.length === 3 && x.t.length === 3 && x.bbox.length === 4),
-      "window.fineposeResult holds detections in the CLI's format", JSON.stringify(d[0] ?? null).slice(0, 200));
+      "window.finepose.result holds detections in the CLI's format", JSON.stringify(d[0] ?? null).slice(0, 200));
     await check(d.every((x, i) => i === 0 || d[i - 1].score >= x.score), "detections sorted best first");
+    // README's URL API names window.fineposeResult: the same object as window.finepose.result.
+    const alias = await page.evaluate(() => window.finepose.result !== undefined && window.fineposeResult === window.finepose.result);
+    await check(alias, "window.fineposeResult (the README's URL API) is window.finepose.result");
     await check(Object.keys(r.result?.timings_ms ?? {}).includes("correspondences"), "timings per stage");
     // Determinism across builds: the page's detections equal the native CLI's for the same inputs and
     // seed, number for number (the JSON without the timings); the focal length is the URL's, as given
@@ -75,14 +78,14 @@ test("the detection session in the page", async (t) => {
     // Each detection carries a calibrated confidence, and the list says whether it reaches the line.
     await check(d.every((x) => typeof x.confidence === "number" && x.confidence >= 0 && x.confidence <= 1),
       "every detection carries a confidence in [0, 1]", JSON.stringify(d.map((x) => x.confidence)));
-    const verdicts = await page.evaluate(() => ({ line: window.fineposeFoundConfidence, items: [...document.querySelectorAll("#results li")].map((li) => [li.dataset.verdict, li.textContent]) }));
+    const verdicts = await page.evaluate(() => ({ line: window.finepose.foundConfidence, items: [...document.querySelectorAll("#results li")].map((li) => [li.dataset.verdict, li.textContent]) }));
     await check(verdicts.line === 0.5 && verdicts.items.length === d.length
       && d.every((x, i) => verdicts.items[i][0] === (x.confidence >= verdicts.line ? "found" : "unsure")
         && verdicts.items[i][1].includes(`confidence ${(100 * x.confidence).toFixed(0)} %`)),
       "each detection is shown with its confidence and labelled found (confidence at or above 0.5) or unsure", JSON.stringify(verdicts));
     console.log(`  info top detection: score ${d[0]?.score.toFixed(2)}, confidence ${d[0]?.confidence?.toFixed(3)}, ${verdicts.items[0]?.[0]}`);
     const longest = Math.max(0, ...r.long);
-    const steps = await page.evaluate(() => window.fineposeSteps);
+    const steps = await page.evaluate(() => window.finepose.steps);
     console.log(`  info main thread during the run: ${r.long.length} long tasks${r.long.length ? `, longest ${Math.round(longest)} ms` : ""}; `
       + `${steps.draws} draw steps, longest ${steps.drawLongestMs.toFixed(1)} ms, ${steps.drawTotalMs.toFixed(0)} ms in all; `
       + `the worker (started in ${steps.workerStartMs?.toFixed(0)} ms): ${steps.slices} slices of ${steps.sliceBudgetMs} ms, longest ${steps.sliceLongestMs.toFixed(1)} ms (${steps.sliceLongestStage}), `
@@ -99,7 +102,7 @@ test("the detection session in the page", async (t) => {
       const { width: w, height: h } = canvas;
       const select = document.getElementById("stage-view");
       const show = (view) => new Promise((resolve) => setTimeout(async () => {
-        select.value = view; select.dispatchEvent(new Event("change")); await window.fineposeDrawing; resolve(ctx.getImageData(0, 0, w, h).data);
+        select.value = view; select.dispatchEvent(new Event("change")); await window.finepose.drawing; resolve(ctx.getImageData(0, 0, w, h).data);
       }, 20));
       const bmp = await createImageBitmap(await (await fetch(imageUrl)).blob(), { colorSpaceConversion: "none", premultiplyAlpha: "none" });
       const c2 = new OffscreenCanvas(w, h).getContext("2d");
@@ -202,7 +205,7 @@ test("the detection session in the page", async (t) => {
         lbpShare[code] = [...m.values()].reduce((a, b) => a + b, 0) / (w * h);
       }
       Object.assign(out, { lbpAgree: agree / (w * h), lbpColours, lbpShare, legend });
-      out.times = { ...window.fineposeViewTimes };
+      out.times = { ...window.finepose.viewTimes };
       // Keyboard: "]" from the edge map steps to the next view, "[" back.
       await show("edges");
       document.activeElement?.blur?.();
@@ -238,9 +241,9 @@ test("the detection session in the page", async (t) => {
       c2.drawImage(bmp, 0, 0);
       const photo = c2.getImageData(0, 0, w, h).data;
       const select = document.getElementById("stage-view"), slider = document.getElementById("hits-k");
-      const tick = () => new Promise((r) => setTimeout(r, 20)).then(() => window.fineposeDrawing);
+      const tick = () => new Promise((r) => setTimeout(r, 20)).then(() => window.finepose.drawing);
       const changed = () => { const d = ctx.getImageData(0, 0, w, h).data; let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] !== photo[i] || d[i + 1] !== photo[i + 1] || d[i + 2] !== photo[i + 2]) n++; return n; };
-      const setK = async (k) => { slider.value = String(k); slider.dispatchEvent(new Event("input")); await tick(); return { ...window.fineposeHits, pixels: changed() }; };
+      const setK = async (k) => { slider.value = String(k); slider.dispatchEvent(new Event("input")); await tick(); return { ...window.finepose.hits, pixels: changed() }; };
       select.value = "hits"; select.dispatchEvent(new Event("change")); await tick();
       const panelShown = !document.getElementById("hits-panel").hidden;
       const k10 = await setK(10), k1 = await setK(1);
@@ -263,11 +266,11 @@ test("the detection session in the page", async (t) => {
       const hiddenElsewhere = document.getElementById("hits-panel").hidden;
       select.value = "hits"; select.dispatchEvent(new Event("change")); await tick();
       slider.focus();
-      return { panelShown, k10, k1, dots, model, pics, hiddenElsewhere, time: window.fineposeViewTimes.hits };
+      return { panelShown, k10, k1, dots, model, pics, hiddenElsewhere, time: window.finepose.viewTimes.hits };
     }, { imageUrl: pair.image });
     await page.keyboard.press("ArrowRight");
-    await page.evaluate(() => window.fineposeDrawing);
-    const hk = await page.evaluate(() => ({ value: document.getElementById("hits-k").value, out: document.getElementById("hits-k-out").value, hits: window.fineposeHits }));
+    await page.evaluate(() => window.finepose.drawing);
+    const hk = await page.evaluate(() => ({ value: document.getElementById("hits-k").value, out: document.getElementById("hits-k-out").value, hits: window.finepose.hits }));
     console.log(`  info hits view: ${hv.k10.hits} hits at k = 10, ${hv.k1.hits} at k = 1 (${hv.k10.points} points), ${hv.pics.length} template pictures, ${hv.dots} dot pixels on the model, ${hv.time.toFixed(1)} ms`);
     await check(hv.panelShown && hv.hiddenElsewhere, "the hits panel shows with the hits view only", JSON.stringify(hv));
     await check(hv.k1.hits >= 1 && hv.k1.hits <= hv.k1.points && hv.k1.hits < hv.k10.hits && hv.k10.hits <= 10 * hv.k10.points && hv.k1.pixels < hv.k10.pixels,
@@ -290,7 +293,7 @@ test("the detection session in the page", async (t) => {
       c2.drawImage(bmp, 0, 0);
       const photo = c2.getImageData(0, 0, w, h).data;
       const scale = w / Number(document.getElementById("s-x").max);
-      const [x0, y0, x1, y1] = window.fineposeResult.detections[0].bbox.map((b) => b * scale);
+      const [x0, y0, x1, y1] = window.finepose.result.detections[0].bbox.map((b) => b * scale);
       const inBox = (i) => { const x = i % w, y = Math.floor(i / w); return x >= Math.floor(x0) && x < Math.ceil(x1) && y >= Math.floor(y0) && y < Math.ceil(y1); };
       const select = document.getElementById("stage-view");
       const slider = document.getElementById("novel-angle");
@@ -299,7 +302,7 @@ test("the detection session in the page", async (t) => {
       // the long tasks it causes can be told from this analysis code's.
       window.__interactions = [];
       const inTask = (f) => new Promise((resolve) => setTimeout(async () => {
-        const t0 = performance.now(); f(); await window.fineposeDrawing; window.__interactions.push([t0, performance.now()]);
+        const t0 = performance.now(); f(); await window.finepose.drawing; window.__interactions.push([t0, performance.now()]);
         setTimeout(() => resolve(pixels()), 0);
       }, 20));
       const show = (view) => inTask(() => { select.value = view; select.dispatchEvent(new Event("change")); });
@@ -314,7 +317,7 @@ test("the detection session in the page", async (t) => {
       }
       // Normals over the photo: pixels that differ from the photo, inside and outside the box.
       const n = await show("normals");
-      const normalsMs = window.fineposeViewTimes.normals;
+      const normalsMs = window.finepose.viewTimes.normals;
       let nIn = 0, nOut = 0;
       for (let i = 0; i < w * h; i++) {
         const d = Math.max(Math.abs(n[4 * i] - photo[4 * i]), Math.abs(n[4 * i + 1] - photo[4 * i + 1]), Math.abs(n[4 * i + 2] - photo[4 * i + 2]));
@@ -323,7 +326,7 @@ test("the detection session in the page", async (t) => {
       // The novel view, unturned: the model's pixels (not the plain background) lie in the box and are the photo's.
       const bg = [27, 31, 36];
       const a = await turn(0);
-      const novelMs = window.fineposeViewTimes.novel;
+      const novelMs = window.finepose.viewTimes.novel;
       let aIn = 0, aOut = 0, aSame = 0;
       for (let i = 0; i < w * h; i++) {
         if (a[4 * i] === bg[0] && a[4 * i + 1] === bg[1] && a[4 * i + 2] === bg[2]) continue;
@@ -338,8 +341,8 @@ test("the detection session in the page", async (t) => {
       return { oIn, oOut, nIn, nOut, aIn, aOut, aSame, changed, normalsMs, novelMs, view: select.value };
     }, { imageUrl: pair.image });
     await page.keyboard.press("ArrowRight");
-    await page.evaluate(() => window.fineposeDrawing);
-    const key = await page.evaluate(() => ({ angle: document.getElementById("novel-angle").value, out: document.getElementById("novel-angle-out").value, ms: window.fineposeViewTimes.novel }));
+    await page.evaluate(() => window.finepose.drawing);
+    const key = await page.evaluate(() => ({ angle: document.getElementById("novel-angle").value, out: document.getElementById("novel-angle-out").value, ms: window.finepose.viewTimes.novel }));
     await check(v.oIn > 100 && v.oOut === 0, "the result view outlines the reported best detection, inside its box", JSON.stringify(v));
     await check(v.nIn > 300 && v.nOut === 0, "the normals view colours the model inside the detection's box and nothing outside", JSON.stringify(v));
     await check(v.aIn > 300 && v.aOut === 0, "the unturned novel view draws the model inside the detection's box only", JSON.stringify(v));
@@ -373,7 +376,7 @@ test("the detection session in the page", async (t) => {
 
     // Cancel mid-run (in the image stage's slices), then run again to the end.
     await page.click("#run");
-    await page.waitForFunction(() => document.body.dataset.state === "running" && (window.fineposeSteps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
+    await page.waitForFunction(() => document.body.dataset.state === "running" && (window.finepose.steps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
     const cancelMs = await page.evaluate(() => new Promise((resolve) => {
       const t0 = performance.now();
       new MutationObserver((_, o) => { if (document.body.dataset.state === "idle") { o.disconnect(); resolve(performance.now() - t0); } })
@@ -384,12 +387,12 @@ test("the detection session in the page", async (t) => {
     await check(cancelMs < 50, "Cancel stops a run at once (the worker is terminated)", `${cancelMs.toFixed(1)} ms`);
     await page.click("#run");
     await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
-    const again = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult }));
+    const again = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.finepose.result }));
     await check(again.state === "done" && JSON.stringify(again.result.detections) === JSON.stringify(d), "a second run gives the same detections");
     // Stop: before anything is verified the run goes on (and says so); once the refinement has
     // verified a detection, Stop ends the run at once with the best so far, marked stopped.
     await page.click("#run");
-    await page.waitForFunction(() => document.body.dataset.state === "running" && (window.fineposeSteps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
+    await page.waitForFunction(() => document.body.dataset.state === "running" && (window.finepose.steps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
     await page.click("#stop");
     await page.waitForFunction(() => /nothing is verified yet/.test(document.getElementById("status").textContent), null, { timeout: 10000 });
     const early = await page.evaluate(() => document.body.dataset.state);
@@ -399,7 +402,7 @@ test("the detection session in the page", async (t) => {
       const t0 = performance.now();
       const press = () => {
         if (document.body.dataset.state !== "running") {
-          resolve({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent, ms: performance.now() - t0 });
+          resolve({ state: document.body.dataset.state, result: window.finepose.result, status: document.getElementById("status").textContent, ms: performance.now() - t0 });
           return;
         }
         document.getElementById("stop").click();
@@ -429,10 +432,10 @@ test("the detection session in the page", async (t) => {
     await fallback.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
     await fallback.waitForTimeout(200);
     const fb = await fallback.evaluate(async () => {
-      const out = { state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, steps: window.fineposeSteps, long: window.__runLongTasks() };
+      const out = { state: document.body.dataset.state, error: document.body.dataset.error, result: window.finepose.result, steps: window.finepose.steps, long: window.__runLongTasks() };
       const select = document.getElementById("stage-view");
-      select.value = "hits"; select.dispatchEvent(new Event("change")); await window.fineposeDrawing;
-      out.hits = window.fineposeHits;
+      select.value = "hits"; select.dispatchEvent(new Event("change")); await window.finepose.drawing;
+      out.hits = window.finepose.hits;
       return out;
     });
     await fallback.close();

@@ -137,7 +137,7 @@ test("the page under random drops", async (t) => {
         state: document.body.dataset.state, mode: document.body.dataset.mode, error: document.body.dataset.error ?? "",
         errorShown: !document.getElementById("error").hidden, status: document.getElementById("status").textContent,
         run: enabled("run"), cancel: enabled("cancel"), stop: enabled("stop"), exportJson: enabled("export-json"),
-        result: window.fineposeResult ? JSON.stringify(window.fineposeResult) : null,
+        result: window.finepose.result ? JSON.stringify(window.finepose.result) : null,
       };
     });
 
@@ -227,7 +227,7 @@ test("the page under random drops", async (t) => {
       // silently.
       await page.waitForFunction(() => document.body.dataset.state !== "running" || /nothing is verified yet/.test(document.getElementById("status").textContent), null, { timeout: STOP_MS })
         .catch(() => problems.settle.push(`${n} stop: no answer within ${STOP_MS / 1000} s (neither done nor "nothing is verified yet")`));
-      const { state, stopped } = await page.evaluate(() => ({ state: document.body.dataset.state, stopped: window.fineposeResult?.stopped }));
+      const { state, stopped } = await page.evaluate(() => ({ state: document.body.dataset.state, stopped: window.finepose.result?.stopped }));
       if (state !== "done") return "stop (nothing verified: goes on)";
       Object.assign(want, { running: false, result: true, state: "done" });
       // Not marked stopped: the run had ended by itself just before.
@@ -345,7 +345,7 @@ test("the page under random drops", async (t) => {
           const download = page.waitForEvent("download", { timeout: SETTLE_MS });
           await page.click("#export-json", { timeout: 5000 });
           const text = await download.then((d) => d.path()).then((p) => readFileSync(p, "utf8")).catch((e) => `no download: ${e.message}`);
-          const result = await page.evaluate(() => JSON.stringify(window.fineposeResult));
+          const result = await page.evaluate(() => JSON.stringify(window.finepose.result));
           let same = false;
           try { same = JSON.stringify(JSON.parse(text)) === result; } catch { /* not JSON */ }
           if (!same) problems.exported.push(`${n}: ${text.slice(0, 120)}`);
@@ -386,7 +386,7 @@ test("the page under random drops", async (t) => {
     const finalStart = Date.now();
     await run();
     const end = await page.waitForFunction(() => document.body.dataset.state !== "running", null, { timeout: 240000 })
-      .then(() => page.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent })))
+      .then(() => page.evaluate(() => ({ state: document.body.dataset.state, result: window.finepose.result, status: document.getElementById("status").textContent })))
       .catch(() => page.evaluate(() => ({ state: document.body.dataset.state, status: document.getElementById("status").textContent })));
     figures.finalSeconds = (Date.now() - finalStart) / 1000;
     await check(end.state === "done" && end.result && !end.result.stopped, `a final Run on ${want.models.join(", ")} over ${want.photo.name} ends done`, JSON.stringify(end).slice(0, 300));
@@ -409,7 +409,7 @@ test("the page under random drops", async (t) => {
     const freshStart = Date.now();
     await fresh.goto(`${server.page}index.html?${query}`);
     const ref = await fresh.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 240000 })
-      .then(() => fresh.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult, error: document.body.dataset.error })))
+      .then(() => fresh.evaluate(() => ({ state: document.body.dataset.state, result: window.finepose.result, error: document.body.dataset.error })))
       .catch(() => ({ state: "timeout" }));
     figures.freshSeconds = (Date.now() - freshStart) / 1000;
     const strip = (r) => r && JSON.stringify({ ...r, timings_ms: undefined });

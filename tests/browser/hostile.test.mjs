@@ -37,7 +37,7 @@ test("the page survives hostile files", async (t) => {
     const inputs = () => page.evaluate(() => ({
       model: document.getElementById("model-info").textContent,
       photo: document.getElementById("photo-info").textContent,
-      segments: window.fineposeOutline?.segments.length ?? 0,
+      segments: window.finepose.outline?.segments.length ?? 0,
     }));
     const before = await inputs();
     await check(/lack\.glb/.test(before.model) && /default\.png/.test(before.photo) && before.segments > 40,
@@ -137,7 +137,7 @@ test("the page survives hostile files", async (t) => {
     await check(await page.evaluate(() => document.body.dataset.state) === "running", "... and the run goes on");
     const budget = Math.max(20000, 85000 - (Date.now() - started));
     const end = await page.waitForFunction(() => ["done", "error", "idle"].includes(document.body.dataset.state), null, { timeout: budget })
-      .then(() => page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, n: window.fineposeResult?.detections.length ?? 0 })))
+      .then(() => page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, n: window.finepose.result?.detections.length ?? 0 })))
       .catch(() => page.evaluate(() => ({ state: document.body.dataset.state, status: document.getElementById("status").textContent })));
     await check(end.state === "done" && end.n > 0, "a second run of the bundled pair finishes with detections", JSON.stringify(end));
 
@@ -175,11 +175,11 @@ test("the page survives hostile files", async (t) => {
     }, server.pkg);
     await page.click("#run");
     const panickedMain = await shownError("Detection failed");
-    await check(/unreachable/.test(panickedMain) && await page.evaluate(() => document.body.dataset.state === "error" && !document.getElementById("run").disabled && window.fineposeSteps.mode === "main"),
+    await check(/unreachable/.test(panickedMain) && await page.evaluate(() => document.body.dataset.state === "error" && !document.getElementById("run").disabled && window.finepose.steps.mode === "main"),
       "a panic inside wasm on the main thread (no Workers) is reported and Run is enabled again", panickedMain);
     await page.evaluate(() => window.__restoreDetector());
     await page.click("#run");
-    await page.waitForFunction(() => document.body.dataset.state === "running" && document.getElementById("p-image").value === 1 && window.fineposeSteps.mode === "worker", null, { timeout: 30000 })
+    await page.waitForFunction(() => document.body.dataset.state === "running" && document.getElementById("p-image").value === 1 && window.finepose.steps.mode === "worker", null, { timeout: 30000 })
       .then(() => true, () => false).then((ok) => check(ok, "after them, a new run starts (in a worker) and progresses"));
     await page.click("#cancel");
     await check(errors.length === 0, "no uncaught exception and no console error", errors.join(" | "));

@@ -57,11 +57,11 @@ test("the labelling tool", async (t) => {
     const rel = relative(server.pageDir, sceneDir);
     const q = new URLSearchParams({ model: `${rel}/models/kallax.glb`, image: `${rel}/images/0000.png`, mode: "label" });
     await page.goto(`${server.page}?${q}`);
-    await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state) && window.fineposeLabel, null, { timeout: 30000 });
+    await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state) && window.finepose.label, null, { timeout: 30000 });
     const start = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, mode: document.body.dataset.mode }));
     await check(start.state === "idle" && start.mode === "label", "?mode=label opens the labelling tool on the scene", JSON.stringify(start));
 
-    const state = () => page.evaluate(() => window.fineposeLabel);
+    const state = () => page.evaluate(() => window.finepose.label);
     async function clientOf(canvasId, [x, y]) {
       return page.evaluate(([id, x, y]) => {
         const c = document.getElementById(id);
@@ -83,12 +83,12 @@ test("the labelling tool", async (t) => {
         const [x, y] = await at();
         await page.mouse.move(Math.round(x), Math.round(y));
         await page.mouse.wheel(0, -Math.log(zoom) / 0.0015);
-        await page.waitForFunction((z) => window.fineposeLabel.photoView.s > 0.97 * z, zoom);
+        await page.waitForFunction((z) => window.finepose.label.photoView.s > 0.97 * z, zoom);
       }
       await mouseClick(await at());
       if (zoom) {
         await page.keyboard.press("0");
-        await page.waitForFunction(() => window.fineposeLabel.photoView.s === 1);
+        await page.waitForFunction(() => window.finepose.label.photoView.s === 1);
       }
     }
 
@@ -120,7 +120,7 @@ test("the labelling tool", async (t) => {
       return errs;
     }
 
-    const photoSize = await page.evaluate(() => ({ width: window.fineposeLabel.photoView.width, height: window.fineposeLabel.photoView.height }));
+    const photoSize = await page.evaluate(() => ({ width: window.finepose.label.photoView.width, height: window.finepose.label.photoView.height }));
     await page.fill("#label-focal", String(gt.f));
     await page.check("#label-focal-known");
 
@@ -177,7 +177,7 @@ test("the labelling tool", async (t) => {
 
     // Import the export again: the same pairs, the same pose.
     await page.setInputFiles("#label-import", { name: "0000.json", mimeType: "application/json", buffer: Buffer.from(exported) });
-    await page.waitForFunction((n) => window.fineposeLabel.pairs.length === n && window.fineposeLabel.fit, PAIRS);
+    await page.waitForFunction((n) => window.finepose.label.pairs.length === n && window.finepose.label.fit, PAIRS);
     const imported = await state();
     const same = imported.fit.R.flat().every((v, i) => Math.abs(v - file.objects[0].R.flat()[i]) < 1e-6) &&
       imported.pairs.every((p, i) => Math.abs(p.pixel[0] - clicked[i][0]) < 1e-9);
@@ -232,7 +232,7 @@ test("the labelling tool", async (t) => {
     await page.click("#label-refine");
     const refined = await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state) && document.body.dataset.mode !== "label", null, { timeout: 120000 })
       .then(() => page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, mode: document.body.dataset.mode,
-        n: window.fineposeResult?.detections.length ?? 0, session: window.fineposeSteps?.mode })));
+        n: window.finepose.result?.detections.length ?? 0, session: window.finepose.steps?.mode })));
     console.log(`  info refine with the detector: ${((Date.now() - refineStart) / 1000).toFixed(1)} s, ${refined.n} detections`);
     await check(refined.state === "done" && refined.mode === "pose" && refined.n > 0 && refined.session === "worker",
       "Refine with the detector runs a detection from the fitted pose (in the worker)", JSON.stringify(refined));

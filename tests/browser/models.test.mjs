@@ -103,10 +103,10 @@ test("several models in the page", async (t) => {
     await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000 });
     const seconds = (Date.now() - p0) / 1000;
     const r = await page.evaluate(() => ({
-      state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult,
+      state: document.body.dataset.state, error: document.body.dataset.error, result: window.finepose.result,
       statuses: [...window.__statuses], status: document.getElementById("status").textContent,
       list: [...document.querySelectorAll("#model-list li")].map((li) => li.dataset.model),
-      steps: window.fineposeSteps,
+      steps: window.finepose.steps,
     }));
     console.log(`  info page: ${seconds.toFixed(1)} s; ${r.status}`);
     await check(r.state === "done", "the run of both models finishes", JSON.stringify({ state: r.state, error: r.error }));
@@ -116,7 +116,7 @@ test("several models in the page", async (t) => {
     await check(progress(1) && progress(2), "the progress says which model of how many (model 1 of 2: kallax — ...)", JSON.stringify(r.statuses.filter((s) => /^model/.test(s)).slice(0, 3)));
     const d = r.result?.detections ?? [];
     await check(MODELS.every((m) => d.some((x) => x.model === m)) && d.every((x) => MODELS.includes(x.model)),
-      "window.fineposeResult lists detections of both models, each naming its model", JSON.stringify(d.map((x) => x.model)));
+      "window.finepose.result lists detections of both models, each naming its model", JSON.stringify(d.map((x) => x.model)));
     await check(JSON.stringify(d) === JSON.stringify(native.detections), "the page's merged detections equal the native CLI's with both --model, number for number",
       `${d.length} vs ${native.detections.length}`);
     const expected = oneModelPerRegion(own.flat());
@@ -135,7 +135,7 @@ test("several models in the page", async (t) => {
     // The legend and the outlines, each model in its colour inside its best detection's box.
     const v = await page.evaluate(async () => {
       const select = document.getElementById("stage-view");
-      select.value = "result"; select.dispatchEvent(new Event("change")); await window.fineposeDrawing;
+      select.value = "result"; select.dispatchEvent(new Event("change")); await window.finepose.drawing;
       await new Promise((r) => setTimeout(r, 50));
       const canvas = document.getElementById("view");
       const { width: w, height: h } = canvas;
@@ -145,7 +145,7 @@ test("several models in the page", async (t) => {
       const rgb = (hex) => [1, 3, 5].map((k) => parseInt(hex.slice(k, k + 2), 16));
       const outlines = legend.map(({ model, colour }) => {
         const [r, g, b] = rgb(colour);
-        const box = window.fineposeResult.detections.find((x) => x.model === model).bbox.map((v) => v * scale);
+        const box = window.finepose.result.detections.find((x) => x.model === model).bbox.map((v) => v * scale);
         let inside = 0, outside = 0;
         for (let i = 0; i < w * h; i++) {
           if (Math.abs(px[4 * i] - r) + Math.abs(px[4 * i + 1] - g) + Math.abs(px[4 * i + 2] - b) > 40) continue;
@@ -168,7 +168,7 @@ test("several models in the page", async (t) => {
     const stopped = await page.evaluate(() => new Promise((resolve) => {
       const press = () => {
         if (document.body.dataset.state !== "running") {
-          resolve({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent });
+          resolve({ state: document.body.dataset.state, result: window.finepose.result, status: document.getElementById("status").textContent });
           return;
         }
         document.getElementById("stop").click();
@@ -187,7 +187,7 @@ test("several models in the page", async (t) => {
     await page.waitForFunction(() => /^model 2 of 2:/.test(document.getElementById("status").textContent), null, { timeout: 180000, polling: 20 });
     await page.click("#stop");
     await page.waitForFunction(() => document.body.dataset.state !== "running", null, { timeout: 10000 }).catch(() => {});
-    const second = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.fineposeResult, status: document.getElementById("status").textContent }));
+    const second = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.finepose.result, status: document.getElementById("status").textContent }));
     console.log(`  info Stop as model 2 starts: ${second.status}`);
     const first = d.filter((x) => x.model === MODELS[0]);
     await check(second.state === "done" && second.result?.stopped === true && JSON.stringify(second.result.detections) === JSON.stringify(own[0])
@@ -209,8 +209,8 @@ test("several models in the page", async (t) => {
     fallback.on("pageerror", (e) => errors.push(`fallback: ${e}`));
     await fallback.goto(`${server.page}?${q}&worker=0`);
     await fallback.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000 });
-    await fallback.evaluate(async () => { const s = document.getElementById("stage-view"); s.value = "result"; s.dispatchEvent(new Event("change")); await window.fineposeDrawing; });
-    const fb = await fallback.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.fineposeResult, mode: window.fineposeSteps?.mode, legend: document.querySelectorAll("#model-swatches span").length, drawn: window.fineposeViewTimes.result !== undefined }));
+    await fallback.evaluate(async () => { const s = document.getElementById("stage-view"); s.value = "result"; s.dispatchEvent(new Event("change")); await window.finepose.drawing; });
+    const fb = await fallback.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error, result: window.finepose.result, mode: window.finepose.steps?.mode, legend: document.querySelectorAll("#model-swatches span").length, drawn: window.finepose.viewTimes.result !== undefined }));
     await fallback.close();
     await check(fb.state === "done" && fb.mode === "main" && JSON.stringify(fb.result?.detections) === JSON.stringify(d) && fb.legend === 2 && fb.drawn,
       "without Workers the models run on the main thread, with the same merged detections and legend", JSON.stringify({ state: fb.state, error: fb.error, mode: fb.mode, legend: fb.legend }));

@@ -24,7 +24,7 @@ test("the page: the URL API, the outline against the native renderer, photos and
     const state = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error }));
     await check(state.state === "idle", "page reaches idle with the model and photo from its URL", JSON.stringify(state));
 
-    const drawn = await page.evaluate(() => window.fineposeOutline);
+    const drawn = await page.evaluate(() => window.finepose.outline);
     const native = JSON.parse(execFileSync(join(ROOT, "target/release/finepose"), [
       "outline", "--model", join(ROOT, "www/assets/models/kallax.glb"), "--width", String(drawn.width),
       "--height", String(drawn.height), ...Object.entries(view).flatMap(([k, v]) => [`--${k}`, String(v)]),
@@ -50,22 +50,22 @@ test("the page: the URL API, the outline against the native renderer, photos and
 
     // Moving a slider moves the outline.
     await page.locator("#s-azimuth").fill("80");
-    const moved = await page.evaluate(() => window.fineposeOutline.segments);
+    const moved = await page.evaluate(() => window.finepose.outline.segments);
     await check(moved.length !== drawn.segments.length || moved.some((v, i) => Math.abs(v - drawn.segments[i]) > 1), "a slider moves the outline");
 
     // A broken model shows a message and keeps the previous one.
     await page.setInputFiles("#model-file", { name: "broken.glb", mimeType: "model/gltf-binary", buffer: Buffer.from("glTF\x02\x00\x00\x00garbage") });
     await page.waitForFunction(() => document.body.dataset.state === "error");
-    const err = await page.evaluate(() => ({ msg: document.body.dataset.error, segs: window.fineposeOutline.segments.length }));
+    const err = await page.evaluate(() => ({ msg: document.body.dataset.error, segs: window.finepose.outline.segments.length }));
     await check(/broken\.glb/.test(err.msg) && err.msg.length > 30, "a broken model gives a message naming the file", err.msg);
     await page.locator("#s-azimuth").fill("35");
-    const kept = await page.evaluate(() => window.fineposeOutline.segments.length);
+    const kept = await page.evaluate(() => window.finepose.outline.segments.length);
     await check(kept === drawn.segments.length, "the previous model is kept after an error");
 
     // The bundled pair opens at its true pose: the outline lies on the object.
     await page.goto(server.page);
     await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state));
-    const def = await page.evaluate(() => ({ state: document.body.dataset.state, n: window.fineposeOutline?.segments.length ?? 0 }));
+    const def = await page.evaluate(() => ({ state: document.body.dataset.state, n: window.finepose.outline?.segments.length ?? 0 }));
     await check(def.state === "idle" && def.n > 40, "the page opens with the bundled model and photo", JSON.stringify(def));
     if (process.env.UPDATE_SCREENSHOT) {
       await page.waitForFunction(() => document.body.dataset.state === "idle");
@@ -81,7 +81,7 @@ test("the page: the URL API, the outline against the native renderer, photos and
     const exif = await page.evaluate(() => ({
       state: document.body.dataset.state, focal: Number(document.getElementById("s-focal").value),
       known: document.getElementById("use-focal").checked, info: document.getElementById("photo-info").textContent,
-      w: window.fineposeOutline?.width, h: window.fineposeOutline?.height,
+      w: window.finepose.outline?.width, h: window.finepose.outline?.height,
     }));
     const [ow, oh] = await page.evaluate(() => { const s = (id) => Number(document.getElementById(id).max); return [s("s-x"), s("s-y")]; });
     const expected = Math.round((28 * Math.hypot(ow, oh)) / Math.hypot(36, 24));
@@ -95,7 +95,7 @@ test("the page: the URL API, the outline against the native renderer, photos and
     await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state));
     const upright = await page.evaluate(() => ({
       state: document.body.dataset.state, info: document.getElementById("photo-info").textContent,
-      w: window.fineposeOutline?.width, h: window.fineposeOutline?.height,
+      w: window.finepose.outline?.width, h: window.finepose.outline?.height,
     }));
     const [storedW, storedH] = [exif.w, exif.h]; // the same photo without the tag, above
     await check(upright.state === "idle" && upright.info.includes(`${storedH} × ${storedW}`) && upright.w === storedH && upright.h === storedW,
@@ -116,7 +116,7 @@ test("the page: the URL API, the outline against the native renderer, photos and
     const runOnce = async () => {
       await page.click("#run");
       await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
-      return page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error ?? "", result: JSON.stringify(window.fineposeResult?.detections ?? null) }));
+      return page.evaluate(() => ({ state: document.body.dataset.state, error: document.body.dataset.error ?? "", result: JSON.stringify(window.finepose.result?.detections ?? null) }));
     };
     // Both through the URL API with the bundled pair's focal length, so that only the file differs.
     const pair = JSON.parse(readFileSync(join(ROOT, "www/assets/default.json"), "utf8"));
