@@ -15,7 +15,8 @@
 // view outlines each model's best kept detection in its colour, with a legend.
 import { download } from "./draw.js";
 import { scoreTable, shortName } from "./terms.js";
-import { Run, DISPOSED, errorText } from "./run.js";
+import { Run, DISPOSED } from "./run.js";
+import { errorText } from "./errors.js";
 import { ViewPainter, modelColour } from "./paint.js";
 import { $, byId } from "./dom.js";
 import { hooks } from "./hooks.js";

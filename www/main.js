@@ -8,6 +8,7 @@ import { setupTeaching } from "./teach.js";
 import { strokeSegments } from "./draw.js";
 import { hooks } from "./hooks.js";
 import { $, byId } from "./dom.js";
+import { errorText } from "./errors.js";
 
 // One table for the pose sliders: id, label, min, max, step, default. x/y are in photo pixels.
 /** @type {[string, string, number, number, number, number][]} */
@@ -52,50 +53,65 @@ const ctx = /** @type {CanvasRenderingContext2D} */ (canvas.getContext("2d"));
 /** @type {App} */
 const app = { models: [], model: null, modelName: "", modelBytes: null, photo: null, photoName: "", photoBytes: null, photoPixels: null, image: null, viewer: null, focalGiven: null };
 
-/** The problem an error of the core states about the `what` “name” (its message without the name, which the page's sentence says). */
+/**
+ * The problem an error of the core states about the `what` “name” (its message without the name, which the page's sentence says).
+ * @param {unknown} e @param {string} what @param {string} name
+ */
 function problem(e, what, name) {
-  const m = String(e?.message ?? e);
+  const m = errorText(e);
   const prefix = `the ${what} “${name}”: `;
   return m.startsWith(prefix) ? m.slice(prefix.length) : m;
 }
 
+const errorBox = byId("error", HTMLElement);
+
+/** @param {string} message */
 function showError(message) {
   document.body.dataset.error = message;
-  $("error").textContent = message;
-  $("error").hidden = false;
+  errorBox.textContent = message;
+  errorBox.hidden = false;
 }
 
-function setState(state, message) {
+/**
+ * The page's state (`document.body.dataset.state`): idle, running, done or error (`message` shown).
+ * @param {string} state
+ * @param {string} [message]
+ */
+function setState(state, message = "") {
   document.body.dataset.state = state;
   if (state === "error") {
     showError(message);
   } else {
     delete document.body.dataset.error;
-    $("error").hidden = true;
+    errorBox.hidden = true;
   }
 }
 
-function status(text) { $("status").textContent = text; }
+/** @param {string} text */
+function status(text) { byId("status", HTMLElement).textContent = text; }
 
+/** @param {URLSearchParams} params */
 function buildSliders(params) {
-  const box = $("pose");
+  const box = byId("pose", HTMLElement);
   for (const [id, label, min, max, step, value] of SLIDERS) {
     const row = document.createElement("label");
     row.className = "slider-row";
     row.innerHTML = `<span>${label}</span><input type="range" id="s-${id}" min="${min}" max="${max}" step="${step}"><output id="o-${id}"></output>`;
     box.append(row);
-    const input = row.querySelector("input");
-    input.value = params.has(id) ? params.get(id) : value;
+    const input = /** @type {HTMLInputElement} */ (row.querySelector("input"));
+    input.value = String(params.has(id) ? params.get(id) : value);
     input.addEventListener("input", redraw);
     if (id === "focal") input.addEventListener("input", () => { app.focalGiven = null; });
   }
 }
 
+/** @param {string} id */
 function slider(id) { return Number(sliderInput(id).value); }
 
+/** @param {fp.Photo} photo @param {URLSearchParams} params */
 function fitSlidersToPhoto(photo, params) {
   const [w, h] = [photo.originalWidth, photo.originalHeight];
-  for (const [id, size] of [["x", w], ["y", h]]) {
+  for (const [id, size] of /** @type {[string, number][]} */ ([["x", w], ["y", h]])) {
     const s = sliderInput(id);
     s.max = String(size);
     if (!params.has(id)) s.value = String(size / 2);
@@ -103,37 +119,54 @@ function fitSlidersToPhoto(photo, params) {
   if (!params.has("focal")) sliderInput("focal").value = String(Math.round(Math.max(w, h) * 1.1));
 }
 
+/** The model and photo the page shows; throws before both are loaded (callers wait for them). */
+function shown() {
+  const { model, photo, image, viewer } = app;
+  if (!model || !photo || !image || !viewer) throw new Error("no model and photo yet");
+  return { model, photo, image, viewer };
+}
+
 /** The pose the sliders describe, computed by the core; in the photo's working pixels. */
 function currentPose() {
-  const s = app.photo.scale;
-  return fp.poseFromOrbit(app.model, {
+  const { model, photo } = shown();
+  const s = photo.scale;
+  return fp.poseFromOrbit(model, {
     azimuth: slider("azimuth"), elevation: slider("elevation"), roll: slider("roll"),
     distance: slider("distance"), focal: slider("focal") * s,
-    width: app.photo.width, height: app.photo.height, x: slider("x") * s, y: slider("y") * s,
+    width: photo.width, height: photo.height, x: slider("x") * s, y: slider("y") * s,
   });
 }
 
 function redraw() {
   for (const [id] of SLIDERS) byId(`o-${id}`, HTMLOutputElement).value = sliderInput(id).value;
   if (!app.model || !app.photo) return;
-  const { width, height } = app.photo;
+  const { model, photo, image, viewer } = shown();
+  const { width, height } = photo;
   if (canvas.width !== width || canvas.height !== height) { canvas.width = width; canvas.height = height; }
-  ctx.putImageData(app.image, 0, 0);
+  ctx.putImageData(image, 0, 0);
   const pose = currentPose();
-  const segments = app.viewer.outline(app.model, pose, width, height);
+  const segments = viewer.outline(model, pose, width, height);
   strokeSegments(ctx, segments, { colour: "#00e5ff", width: Math.max(1.5, width / 400), cap: "round" });
   hooks.outline = { pose, segments: Array.from(segments), width, height };
 }
 
+/**
+ * Fills the list `dl` with `rows` ([term, its value] each).
+ * @param {HTMLElement} dl
+ * @param {[string, string | number | undefined][]} rows
+ */
 function showInfo(dl, rows) {
   dl.replaceChildren(...rows.flatMap(([k, v]) => {
     const dt = document.createElement("dt"); dt.textContent = k;
-    const dd = document.createElement("dd"); dd.textContent = v;
+    const dd = document.createElement("dd"); dd.textContent = v === undefined ? "" : String(v);
     return [dt, dd];
   }));
 }
 
-/** Shows an error. A running detection goes on (its inputs are unchanged) and stays "running". */
+/**
+ * Shows an error. A running detection goes on (its inputs are unchanged) and stays "running".
+ * @param {string} message
+ */
 function fail(message) {
   if (detection?.isRunning()) { showError(message); return; }
   setState("error", message);
@@ -145,7 +178,7 @@ function fail(message) {
  * model by its file name); it becomes the active model. Returns null, or on failure the message
  * (and the models stay as they were).
  */
-function loadModel(bytes, name) {
+function loadModel(/** @type {Uint8Array<ArrayBuffer>} */ bytes, /** @type {string} */ name) {
   let model;
   try {
     model = fp.Model.fromBytes(bytes, name);
@@ -163,23 +196,28 @@ function loadModel(bytes, name) {
   return null;
 }
 
-/** Makes `entry` (of app.models) the active model: the sliders' outline, the labelling tool, the info panel. */
+/** @typedef {App["models"][number]} ModelEntry */
+
+/**
+ * Makes `entry` (of app.models) the active model: the sliders' outline, the labelling tool, the info panel.
+ * @param {ModelEntry} entry
+ */
 function setActive(entry) {
   app.model = entry.model;
   app.modelName = entry.name;
   app.modelBytes = entry.bytes;
   const info = entry.model.info();
   const size = info.size.map((v) => v.toFixed(3)).join(" × ");
-  showInfo($("model-info"), [
+  showInfo(byId("model-info", HTMLElement), [
     ["file", entry.name], ["triangles", info.triangles.toLocaleString()], ["vertices", info.vertices.toLocaleString()],
-    ["parts", info.parts], ["size", `${size} m`], ...info.notes.map((n) => ["note", n]),
+    ["parts", info.parts], ["size", `${size} m`], ...info.notes.map((n) => /** @type {[string, string]} */ (["note", n])),
   ]);
   showModelList();
 }
 
 /** The list of loaded models: each with its colour, a button making it active and one removing it (not the last). */
 function showModelList() {
-  $("model-list").replaceChildren(...app.models.map((m, i) => {
+  byId("model-list", HTMLElement).replaceChildren(...app.models.map((m, i) => {
     const li = document.createElement("li");
     li.dataset.model = m.name;
     const swatch = document.createElement("i");
@@ -205,7 +243,10 @@ function showModelList() {
   }));
 }
 
-/** Removes a model from the list (never the last one); a run or result with it is dropped first. */
+/**
+ * Removes a model from the list (never the last one); a run or result with it is dropped first.
+ * @param {ModelEntry} entry
+ */
 function removeModel(entry) {
   const k = app.models.indexOf(entry);
   if (k < 0 || app.models.length < 2) return;
@@ -223,8 +264,8 @@ const modelNames = () => app.models.map((m) => m.name).join(", ");
  * WebP (RIFF…WEBP), AVIF/HEIF/HEIC (an ISO-BMFF `ftyp` box), GIF, BMP. Anything else, PNG and JPEG
  * included, goes to the wasm decoder, whose messages say what is wrong with a broken file.
  */
-function browserFormat(b) {
-  const ascii = (from, to) => String.fromCharCode(...b.subarray(from, to));
+function browserFormat(/** @type {Uint8Array} */ b) {
+  const ascii = (/** @type {number} */ from, /** @type {number} */ to) => String.fromCharCode(...b.subarray(from, to));
   if (b.length >= 12 && ascii(0, 4) === "RIFF" && ascii(8, 12) === "WEBP") return "WebP";
   if (b.length >= 12 && ascii(4, 8) === "ftyp") return ascii(8, 12).trim().toUpperCase();
   if (b.length >= 6 && ascii(0, 4) === "GIF8") return "GIF";
@@ -237,7 +278,7 @@ function browserFormat(b) {
  * The pixel limit is checked before a canvas is made (the wasm side checks it again, and scales the
  * photo to its working size).
  */
-async function decodeInBrowser(bytes, format) {
+async function decodeInBrowser(/** @type {Uint8Array<ArrayBuffer>} */ bytes, /** @type {string} */ format) {
   if (typeof createImageBitmap !== "function") throw new Error(`a ${format} file, and this browser has no createImageBitmap to decode it`);
   let bitmap;
   try {
@@ -250,7 +291,7 @@ async function decodeInBrowser(bytes, format) {
     if (width * height > 40_000_000) throw new Error(`${width} × ${height} pixels is over the 40-megapixel limit`);
     const c = document.createElement("canvas");
     c.width = width; c.height = height;
-    const g = c.getContext("2d", { willReadFrequently: true });
+    const g = /** @type {CanvasRenderingContext2D} */ (c.getContext("2d", { willReadFrequently: true }));
     g.drawImage(bitmap, 0, 0);
     return { rgba: new Uint8Array(g.getImageData(0, 0, width, height).data.buffer), width, height };
   } finally {
@@ -263,8 +304,9 @@ async function decodeInBrowser(bytes, format) {
  * PNG and JPEG go to the wasm decoder (Exif orientation and focal length read there); any other
  * format the browser decodes goes in as pixels (`Photo.fromRgba`; no Exif focal length then).
  */
-async function loadPhoto(bytes, name, params = new URLSearchParams()) {
+async function loadPhoto(/** @type {Uint8Array<ArrayBuffer>} */ bytes, /** @type {string} */ name, params = new URLSearchParams()) {
   let photo;
+  /** @type {App["photoPixels"]} */
   let pixels = null;
   try {
     const format = browserFormat(bytes);
@@ -294,7 +336,7 @@ async function loadPhoto(bytes, name, params = new URLSearchParams()) {
   } else {
     app.focalGiven = Number(params.get("focal")) > 0 ? Number(params.get("focal")) : null;
   }
-  showInfo($("photo-info"), [
+  showInfo(byId("photo-info", HTMLElement), [
     ["file", name], ["size", `${photo.originalWidth} × ${photo.originalHeight}`],
     ["working size", photo.scale < 1 ? `${photo.width} × ${photo.height} (×${photo.scale.toFixed(3)})` : "same"],
     ["focal length", exif ? photo.exifFocalNote : "not in the file (estimated unless given)"],
@@ -302,20 +344,20 @@ async function loadPhoto(bytes, name, params = new URLSearchParams()) {
   return null;
 }
 
-async function fetchBytes(url) {
+async function fetchBytes(/** @type {string} */ url) {
   const r = await fetch(url);
   if (!r.ok) throw new Error(`${url}: HTTP ${r.status}`);
   return new Uint8Array(await r.arrayBuffer());
 }
 
-const baseName = (url) => decodeURIComponent(url.split(/[?#]/)[0].split("/").pop() || url);
+const baseName = (/** @type {string} */ url) => decodeURIComponent(url.split(/[?#]/)[0].split("/").pop() || url);
 
 /**
  * Loads every file given (dropped or picked): the good ones replace their input, each bad one leaves
  * its input as it was and adds its message. Nothing given (a cancelled dialog, a drop of text)
  * changes nothing.
  */
-async function loadFiles(files) {
+async function loadFiles(/** @type {FileList | null} */ files) {
   const list = Array.from(files ?? []);
   if (list.length === 0) return;
   let loaded = 0;
@@ -325,7 +367,7 @@ async function loadFiles(files) {
     try {
       bytes = new Uint8Array(await file.arrayBuffer());
     } catch (e) {
-      failures.push(`Could not read the file “${file.name}”: ${e.message ?? e}`);
+      failures.push(`Could not read the file “${file.name}”: ${errorText(e)}`);
       continue;
     }
     const isModel = /\.(glb|gltf)$/i.test(file.name) || file.type.startsWith("model/");
@@ -337,8 +379,11 @@ async function loadFiles(files) {
   if (failures.length) fail(failures.join(" "));
 }
 
+/** @type {ReturnType<typeof setupDetection> | null} */
 let detection = null;
+/** @type {ReturnType<typeof setupLabel> | null} */
 let label = null;
+/** @type {ReturnType<typeof setupTeaching> | null} */
 let teach = null;
 
 function ready() {
@@ -351,11 +396,14 @@ function ready() {
   if (label?.isActive()) label.reset();
 }
 
-/** Switches between the pose/detection views and the labelling tool. */
+/**
+ * Switches between the pose/detection views and the labelling tool.
+ * @param {"pose" | "label"} mode
+ */
 function setMode(mode) {
   document.body.dataset.mode = mode;
-  $("tab-pose").setAttribute("aria-selected", String(mode !== "label"));
-  $("tab-label").setAttribute("aria-selected", String(mode === "label"));
+  byId("tab-pose", HTMLElement).setAttribute("aria-selected", String(mode !== "label"));
+  byId("tab-label", HTMLElement).setAttribute("aria-selected", String(mode === "label"));
   if (mode === "label") detection?.cancel();
   label?.setActive(mode === "label");
   if (app.model && app.photo) {
@@ -375,20 +423,20 @@ function wireInputs() {
     try {
       error = loadModel(await fetchBytes(url), baseName(url));
     } catch (err) {
-      error = `Could not fetch the bundled model “${baseName(url)}”: ${err.message ?? err}`;
+      error = `Could not fetch the bundled model “${baseName(url)}”: ${errorText(err)}`;
     }
     if (error) fail(error); else ready();
   });
-  const target = $("drop-target");
+  const target = byId("drop-target", HTMLElement);
   for (const ev of ["dragenter", "dragover"]) {
     document.addEventListener(ev, (e) => { e.preventDefault(); target.classList.add("dragging"); });
   }
   for (const ev of ["dragleave", "drop"]) {
     document.addEventListener(ev, (e) => { e.preventDefault(); target.classList.remove("dragging"); });
   }
-  document.addEventListener("drop", (e) => loadFiles(e.dataTransfer.files));
-  $("tab-pose").addEventListener("click", () => setMode("pose"));
-  $("tab-label").addEventListener("click", () => setMode("label"));
+  document.addEventListener("drop", (e) => loadFiles(e.dataTransfer?.files ?? null));
+  byId("tab-pose", HTMLElement).addEventListener("click", () => setMode("pose"));
+  byId("tab-label", HTMLElement).addEventListener("click", () => setMode("label"));
   wireDrag();
 }
 
@@ -399,8 +447,9 @@ function wireInputs() {
  * run the pose scored live).
  */
 function wireDrag() {
+  /** @type {{x: number, y: number, turn: boolean, values: Record<string, number>} | null} */
   let from = null;
-  const to = (id, v) => {
+  const to = (/** @type {string} */ id, /** @type {number} */ v) => {
     const s = sliderInput(id);
     s.value = String(Math.min(Number(s.max), Math.max(Number(s.min), v)));
   };
@@ -411,7 +460,7 @@ function wireDrag() {
     byId("stage-view", HTMLSelectElement).value = "pose";
   });
   canvas.addEventListener("pointermove", (e) => {
-    if (!from) return;
+    if (!from || !app.photo) return;
     // Canvas pixels (working size) per CSS pixel, then photo pixels (the sliders' unit).
     const k = canvas.width / canvas.getBoundingClientRect().width / app.photo.scale;
     const dx = (e.clientX - from.x) * k, dy = (e.clientY - from.y) * k;
@@ -424,6 +473,7 @@ function wireDrag() {
   canvas.addEventListener("pointercancel", end);
 }
 
+/** @param {string} selected the file name of the model shown first */
 async function fillCatalog(selected) {
   const list = await (await fetch("assets/models/catalog.json")).json();
   const select = byId("catalog", HTMLSelectElement);
@@ -454,13 +504,13 @@ async function main() {
     await fillCatalog(baseName(modelUrls[0]));
     wireInputs();
     // ?worker=0 runs the session on the main thread (the fallback for browsers without module workers).
-    detection = setupDetection({
+    const detecting = detection = setupDetection({
       fp, app, canvas, ctx, setState, status, redraw, useWorker: params.get("worker") !== "0", onResult: () => teach?.resultChanged(),
     });
-    teach = setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw });
+    const teaching = teach = setupTeaching({ fp, app, ctx, detection: detecting, currentPose, redraw });
     // The slider pose, once a run has finished, is scored live (teach.js).
-    $("pose").addEventListener("input", () => teach.poseChanged());
-    label = setupLabel({ fp, app, $, onRefine: (initial) => { setMode("pose"); detection?.start({ initial }); } });
+    byId("pose", HTMLElement).addEventListener("input", () => teaching.poseChanged());
+    label = setupLabel({ fp, app, onRefine: (initial) => { setMode("pose"); detection?.start({ initial }); } });
     const [imageBytes, ...modelBytes] = await Promise.all([fetchBytes(imageUrl), ...modelUrls.map(fetchBytes)]);
     let error = null;
     modelUrls.forEach((url, i) => { error ??= loadModel(modelBytes[i], baseName(url)); });
@@ -469,9 +519,9 @@ async function main() {
     ready();
     if (params.get("focal")) byId("use-focal", HTMLInputElement).checked = true;
     if (params.get("mode") === "label") setMode("label");
-    if (params.get("run") === "1") detection.start();
+    if (params.get("run") === "1") detecting.start();
   } catch (e) {
-    fail(`The page could not start: ${e.message ?? e}`);
+    fail(`The page could not start: ${errorText(e)}`);
   }
 }
 

@@ -14,6 +14,7 @@
 const ALL_REPORTED = 100;
 
 /** @typedef {import("finepose").StandIn} StandIn */
+/** @typedef {import("finepose").Detection} Detection */
 
 /**
  * @typedef {import("finepose").Progress & {model: number, models: number, modelFinished: boolean}} RunProgress
@@ -136,9 +137,12 @@ export class ModelRun {
     const done = this.parts.filter(Boolean);
     // Every model's name: fewer results than names means the rest were skipped (the merge is stopped).
     const result = this.fp.mergeDetections(done.map((p) => p.result), names);
+    /** @type {Detection[]} */
     const merged = JSON.parse(result).detections;
+    /** @type {Detection[][]} */
     const own = done.map((p) => JSON.parse(p.result).detections);
     // The merged detections are the models' own, unchanged: found again by model, score and pose.
+    /** @param {Detection} d @returns {[number, number]} [its model, its rank in that model's result] */
     const ownRank = (d) => {
       const m = names.indexOf(d.model);
       const r = (own[m] ?? []).findIndex((x) => x.score === d.score && JSON.stringify(x.R) === JSON.stringify(d.R) && JSON.stringify(x.t) === JSON.stringify(d.t));

@@ -10,6 +10,7 @@
 // until it is disposed. detect.js paints what it reports.
 import { viewData } from "./session-views.js";
 import { ModelRun } from "./model-run.js";
+import { errorText } from "./errors.js";
 
 /** @typedef {typeof import("finepose")} Wasm */
 /** @typedef {import("./model-run.js").Outcome} Outcome */
@@ -424,10 +425,4 @@ export class Run {
       this.#fail(`Detection failed: ${errorText(e)}`);
     }
   }
-}
-
-/** An exception's message (or the exception itself), as the page's sentences quote it. @param {unknown} e */
-export function errorText(e) {
-  const m = e !== null && typeof e === "object" && "message" in e ? e.message : undefined;
-  return String(m ?? e);
 }

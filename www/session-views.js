@@ -50,6 +50,7 @@ const BOUNDARY_RGBA = [255, 230, 0, 255];
  */
 export function viewData(d, model, req) {
   const { view, width, height } = req;
+  /** @param {Uint8Array | undefined | null} x */
   const rgba = (x) => (x ? { data: { rgba: x }, transfer: [x.buffer] } : { data: null, transfer: [] });
   switch (view) {
     case "edges":
@@ -68,16 +69,16 @@ export function viewData(d, model, req) {
     case "lbp": return rgba(d.lbpMap());
     case "superpixels": return rgba(d.superpixelBoundaries(...BOUNDARY_RGBA));
     case "normals": return rgba(d.normalMap(req.rank ?? 0));
-    case "novel": return rgba(d.novelView(req.rank ?? 0, req.angle));
+    case "novel": return rgba(d.novelView(req.rank ?? 0, need(req.angle, "angle")));
     case "hough": {
       const segments = d.houghSegments();
       return segments ? { data: { segments }, transfer: [segments.buffer] } : rgba(null);
     }
     case "hits": return hitsData(d, req);
     // Teaching (teach.js), once finished: plain objects, nothing to transfer but Fig. 7's errors.
-    case "poseTerms": return { data: d.scorePose(req.pose), transfer: [] };
-    case "poseTermsQuick": return { data: d.quickPoseTerms(req.pose), transfer: [] };
-    case "snap": return { data: d.snapPose(req.pose), transfer: [] };
+    case "poseTerms": return { data: d.scorePose(need(req.pose, "pose")), transfer: [] };
+    case "poseTermsQuick": return { data: d.quickPoseTerms(need(req.pose, "pose")), transfer: [] };
+    case "snap": return { data: d.snapPose(need(req.pose, "pose")), transfer: [] };
     case "candidateTerms": return { data: d.candidateTerms(), transfer: [] };
     case "walkCounts": return { data: d.walkCounts(), transfer: [] };
     case "searchErrors": {
@@ -97,7 +98,7 @@ export function viewData(d, model, req) {
         flat[0] = best.length / 4;
         flat.set(best, 1);
       } else {
-        const rest = d.candidateOutlines(model, view === "result" ? 1 : req.candidates);
+        const rest = d.candidateOutlines(model, view === "result" ? 1 : need(req.candidates, "candidates"));
         const verified = view === "result" ? new Float32Array(0) : d.bestSoFarOutline(model);
         if (verified.length) {
           flat = new Float32Array(1 + verified.length + rest.length);
@@ -113,18 +114,41 @@ export function viewData(d, model, req) {
 }
 
 /**
+ * A request's field that its view needs; throws (the request is refused) without it.
+ * @template T
+ * @param {T | undefined} x
+ * @param {string} field
+ * @returns {T}
+ */
+function need(x, field) {
+  if (x === undefined) throw new Error(`the view request has no ${field}`);
+  return x;
+}
+
+/**
+ * @typedef {object} HitsData  The hits view's answer.
+ * @property {Float32Array} hits  each point's best k hits, `[x, y, point, score, ...]`
+ * @property {number} points  the model's interest points
+ * @property {{shade: Uint8Array, uv: Float64Array, width: number, height: number} | null} overview
+ *   the model at the overview pose and its points projected (`[u, v, visible, ...]`)
+ * @property {{point: number, info: import("finepose").TemplateInfo, picture: Uint8Array}[] | null} templates
+ * @property {string | undefined} templatesKey  the key of the template pictures (new ones, or the page's)
+ */
+
+/**
  * The hits view: each point's best `k` hits `[x, y, point, score, ...]`, the number of points, and
  * for the panel, when the page asks or they changed: the model at the overview pose with its points
  * projected (`overview`), and each point's template as a picture (`templates`, under `templatesKey`).
- */
-/**
  * @param {import("finepose").Detector} d
  * @param {ViewRequest} req
+ * @returns {{data: HitsData, transfer: Transferable[]}}
  */
 function hitsData(d, req) {
-  const hits = d.hitsPerPoint(req.k);
+  const hits = d.hitsPerPoint(need(req.k, "k"));
   const points = d.pointCount();
+  /** @type {Transferable[]} */
   const transfer = [hits.buffer];
+  /** @type {HitsData} */
   const data = { hits, points, overview: null, templates: null, templatesKey: req.templatesKey };
   if (req.overview && points > 0) {
     const { width: w, height: h } = req.overview;
@@ -138,12 +162,14 @@ function hitsData(d, req) {
   const key = `${points}:${d.correspondences().length}:${d.templateInfo(0) ? 1 : 0}`;
   if (points > 0 && key !== req.templatesKey) {
     data.templatesKey = key;
-    data.templates = [];
+    /** @type {NonNullable<HitsData["templates"]>} */
+    const templates = [];
+    data.templates = templates;
     for (let p = 0; p < points; p++) {
       const info = d.templateInfo(p);
-      const picture = info && d.templatePicture(p, req.cell);
-      if (!picture) continue;
-      data.templates.push({ point: p, info, picture });
+      const picture = info && d.templatePicture(p, need(req.cell, "cell"));
+      if (!info || !picture) continue;
+      templates.push({ point: p, info, picture });
       transfer.push(picture.buffer);
     }
   }

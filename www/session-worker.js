@@ -20,6 +20,7 @@
 import init, * as fp from "../pkg/finepose.js";
 import { viewData } from "./session-views.js";
 import { ModelRun } from "./model-run.js";
+import { errorText } from "./errors.js";
 
 // Work per slice, ms, made of Detector.step calls of STEP_MS each: the Detector counts each call's
 // time to the stage it started in, so short calls keep timings_ms per stage as sharp as the page's
@@ -27,13 +28,23 @@ import { ModelRun } from "./model-run.js";
 const SLICE_MS = 50;
 const STEP_MS = 10;
 
-// {run (a ModelRun), stageTimes: {stage: ms} (the current model's), last, lastStage, lastModel, work};
-// work is where the worker's time went since the start message, ms: {setupMs, sliceMs, viewMs, views, wallMs}.
+/**
+ * @typedef {object} WorkerSession  The run this worker steps.
+ * @property {ModelRun} run
+ * @property {Record<string, number>} stageTimes  wall ms per stage, the current model's
+ * @property {number} last  when the last slice ended (performance.now(), ms)
+ * @property {string} lastStage  the stage it ended in
+ * @property {import("./run.js").WorkerWork & {t0: number}} work  where the worker's time went since the
+ *   start message, ms
+ * @property {boolean} [ended]  the run is done (finished or stopped)
+ */
+/** @type {WorkerSession | null} */
 let session = null;
+/** @type {WebAssembly.Memory | null} */
 let memory = null;
 
 const ready = init().then((wasm) => { memory = wasm.memory; });
-ready.then(() => postMessage({ type: "ready", sliceMs: SLICE_MS }), (e) => postMessage({ type: "fatal", message: String(e?.message ?? e) }));
+ready.then(() => postMessage({ type: "ready", sliceMs: SLICE_MS }), (e) => postMessage({ type: "fatal", message: errorText(e) }));
 
 // The next slice is queued behind any message that arrived during this one (a MessageChannel task,
 // not setTimeout: nested timeouts are clamped to 4 ms).
@@ -52,7 +63,7 @@ function slice() {
     candidates = run.candidates();
   } catch (e) {
     session = null;
-    postMessage({ type: "error", during: "step", message: String(e?.message ?? e) });
+    postMessage({ type: "error", during: "step", message: errorText(e) });
     return;
   }
   // Wall time per stage for the progress bars: each slice's time to the stage it ended in.
@@ -65,7 +76,7 @@ function slice() {
   work.wallMs = now - work.t0;
   postMessage({
     type: "progress", progress: p, stageTimes: session.stageTimes, candidates,
-    sliceMs: now - t0, sliceStage, memoryBytes: memory.buffer.byteLength, work,
+    sliceMs: now - t0, sliceStage, memoryBytes: memory?.buffer.byteLength, work,
   });
   if (p.modelFinished && !p.finished) { session.stageTimes = {}; session.lastStage = "image"; }
   if (p.finished) {
@@ -75,7 +86,10 @@ function slice() {
   else tick.port2.postMessage(0);
 }
 
-/** Answers a view request (session-views.js), transferring the arrays. */
+/**
+ * Answers a view request (session-views.js), transferring the arrays.
+ * @param {{id: number, req: import("./session-views.js").ViewRequest}} m
+ */
 function answer({ id, req }) {
   if (!session) { postMessage({ type: "reply", id, data: null }); return; }
   const t0 = performance.now();
@@ -84,7 +98,7 @@ function answer({ id, req }) {
     const { data, transfer } = viewData(session.run.detector(i), session.run.model(i), req);
     postMessage({ type: "reply", id, data }, { transfer });
   } catch (e) {
-    postMessage({ type: "reply", id, error: String(e?.message ?? e) });
+    postMessage({ type: "reply", id, error: errorText(e) });
   }
   session.work.viewMs += performance.now() - t0;
   session.work.views++;
@@ -109,7 +123,7 @@ function stopKeeping() {
     outcome = session.run.stop();
   } catch (e) {
     session = null;
-    postMessage({ type: "error", during: "step", message: String(e?.message ?? e) });
+    postMessage({ type: "error", during: "step", message: errorText(e) });
     return;
   }
   if (!outcome) { postMessage({ type: "unverified" }); return; }
@@ -117,21 +131,35 @@ function stopKeeping() {
   postMessage({ type: "done", ...outcome });
 }
 
+/**
+ * @typedef {object} StartMessage  The page's "start" (run.js).
+ * @property {{bytes: Uint8Array, name: string}[]} models
+ * @property {Uint8Array | null} photo  the photo's file, or
+ * @property {{rgba: Uint8Array, width: number, height: number} | null} photoPixels  the browser's pixels
+ * @property {import("finepose").DetectorOptions} options
+ * @property {number} scoreColumns
+ */
+
+/** @param {StartMessage} m */
 function start(m) {
   const t0 = performance.now();
+  /** @type {{model: fp.Model, name: string}[]} */
   const models = [];
   let photo = null;
   try {
     for (const { bytes, name } of m.models) models.push({ model: fp.Model.fromBytes(bytes, name), name });
     // The page sends the file as given, or (formats the wasm decoder lacks) the browser's pixels.
-    photo = m.photo ? fp.Photo.decode(m.photo) : fp.Photo.fromRgba(m.photoPixels.rgba, m.photoPixels.width, m.photoPixels.height);
+    const pixels = m.photoPixels;
+    if (m.photo) photo = fp.Photo.decode(m.photo);
+    else if (pixels) photo = fp.Photo.fromRgba(pixels.rgba, pixels.width, pixels.height);
+    else throw new Error("the page sent no photo");
     const run = new ModelRun(fp, models, photo, m.options, m.scoreColumns);
     const now = performance.now();
     const work = { t0, setupMs: now - t0, sliceMs: 0, viewMs: 0, views: 0, wallMs: 0 };
     session = { run, stageTimes: {}, last: now, lastStage: "image", work };
   } catch (e) {
     for (const { model } of models) model.free();
-    postMessage({ type: "error", during: "start", message: String(e?.message ?? e) });
+    postMessage({ type: "error", during: "start", message: errorText(e) });
     return;
   } finally {
     photo?.free(); // each Detector keeps its own copy

@@ -10,6 +10,8 @@ import { WALK } from "./walk.js";
 import { strokeSegments } from "./draw.js";
 import { termCell, setTermCell } from "./terms.js";
 import { hooks } from "./hooks.js";
+import { byId } from "./dom.js";
+import { errorText } from "./errors.js";
 
 // The verification score's terms (VERIFY_NAMES of src/session/weights.rs, by index) in the groups
 // the ablation toggles; the bias (18) always counts.
@@ -35,14 +37,13 @@ const RANKED_SHOWN = 8;
 // Fig. 7's thresholds (Eq. 9).
 const THRESHOLDS = [0.1, 0.05];
 // The slider ids whose values fix the slider pose (main.js builds them).
-const SLIDER_IDS = ["azimuth", "elevation", "roll", "distance", "focal", "x", "y"];
-
+const SLIDER_IDS = /** @type {const} */ (["azimuth", "elevation", "roll", "distance", "focal", "x", "y"]);
 
 /**
  * @typedef {object} TeachHooks  What the teaching panel shows (window.finepose.teach), for tests and
  *   curious users: the slider pose's live terms, the ablation's ranking, Fig. 7's figures, the walk's
  *   step and its steps, and the finished run's candidates, counts and search errors.
- * @property {object | null} live
+ * @property {Record<string, unknown> | null} live
  * @property {{groups: string[], order: number[], bestRank: number} | null} ranking
  * @property {{candidates: number, first: Record<string, number>} | null} fig7
  * @property {{step: number, id: string, view: string, text: string | null} | null} walk
@@ -52,41 +53,70 @@ const SLIDER_IDS = ["azimuth", "elevation", "roll", "distance", "focal", "x", "y
  * @property {number[]} [errors]
  */
 
+/** @typedef {import("finepose").CandidateTerms["candidates"][number]} Candidate */
+/** @typedef {import("finepose").Pose} Pose */
+
+/**
+ * @typedef {object} Teaching  The finished run the panel describes, and what it asked of it.
+ * @property {import("./run.js").Run} run
+ * @property {number} focus  the best detection's model
+ * @property {string[]} models
+ * @property {string} json
+ * @property {import("finepose").Detections} det
+ * @property {string} modelName  the focus model's name
+ * @property {number} rank
+ * @property {Set<string>} groups  the ablation's ticked groups
+ * @property {import("finepose").CandidateTerms | null} candidates  once read
+ * @property {import("finepose").WalkCounts | null} counts  once read
+ * @property {Float64Array} [errors]  Fig. 7's: each search candidate's Eq. 9 to detection #1
+ * @property {Candidate | null} [best]  the candidate reported as detection #1
+ */
+
 /**
  * Builds the teaching panel. `detection` is setupDetection's handle (its `teaching()` gives the
  * finished run: {run, focus, models}); `currentPose()` the slider pose (working pixels);
  * `redraw()` draws it. Returns {resultChanged(), poseChanged()} for the page to call.
+ * @param {{fp: typeof import("finepose"), app: import("./main.js").App, ctx: CanvasRenderingContext2D,
+ *   detection: ReturnType<typeof import("./detect.js").setupDetection>, currentPose: () => Pose, redraw: () => void}} page
  */
-export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw }) {
+export function setupTeaching({ fp, app, ctx, detection, currentPose, redraw }) {
+  const el = (/** @type {string} */ id) => byId(id, HTMLElement);
+  const button = (/** @type {string} */ id) => byId(id, HTMLButtonElement);
   const ui = {
-    box: $("teach"), liveTable: $("teach-live-table"), liveNote: $("teach-live-note"),
-    toDetection: $("teach-to-detection"), snap: $("teach-snap"), runFrom: $("teach-run-from"),
-    groups: $("teach-groups"), presets: $("teach-presets"), ranking: $("teach-ranking"), rankNote: $("teach-rank-note"),
-    plot: $("teach-fig7"), fig7Note: $("teach-fig7-note"),
-    walkStart: $("walk-start"), walk: $("walk"), walkTitle: $("walk-title"), walkText: $("walk-text"),
-    walkEquation: $("walk-equation"), walkNext: $("walk-next"), walkPaper: $("walk-paper"), walkStep: $("walk-step"),
-    walkBack: $("walk-back"), walkForward: $("walk-forward"), walkClose: $("walk-close"), stageView: $("stage-view"),
+    box: el("teach"), liveTable: byId("teach-live-table", HTMLTableElement), liveNote: el("teach-live-note"),
+    toDetection: button("teach-to-detection"), snap: button("teach-snap"), runFrom: button("teach-run-from"),
+    groups: el("teach-groups"), presets: el("teach-presets"), ranking: el("teach-ranking"), rankNote: el("teach-rank-note"),
+    plot: byId("teach-fig7", HTMLCanvasElement), fig7Note: el("teach-fig7-note"),
+    walkStart: button("walk-start"), walk: el("walk"), walkTitle: el("walk-title"), walkText: el("walk-text"),
+    walkEquation: el("walk-equation"), walkNext: el("walk-next"), walkPaper: el("walk-paper"), walkStep: el("walk-step"),
+    walkBack: button("walk-back"), walkForward: button("walk-forward"), walkClose: button("walk-close"), stageView: byId("stage-view", HTMLSelectElement),
   };
-  // The finished run this panel describes, and what it asked of it.
+  /** @type {Teaching | null} */
   let t = null;
   // The slider pose's request: one in flight at a time, the latest pose asked for next.
   let inflight = false, dirty = false, liveSeq = 0;
   // The exact pose the sliders were set to (their values are rounded to their steps): used while
   // the sliders still read those values.
+  /** @type {{key: string, pose: Pose, what: string} | null} */
   let exact = null;
-  // What the panel shows, for tests and curious users.
+  // What the panel shows, for tests and curious users (window.finepose.teach).
   /** @returns {TeachHooks} */
   const empty = () => ({ live: null, ranking: null, fig7: null, walk: null, walkSteps: WALK.map((s) => ({ id: s.id, view: s.view })) });
-  hooks.teach = empty();
+  let shown = hooks.teach = empty();
 
-  const sliderKey = () => SLIDER_IDS.map((id) => $(`s-${id}`).value).join(",");
+  const sliderKey = () => SLIDER_IDS.map((id) => byId(`s-${id}`, HTMLInputElement).value).join(",");
 
   /** The finished run's session, if the slider model is its best detection's model. */
   function usable() {
     return t && app.model && t.modelName === app.modelName;
   }
 
+  /**
+   * Asks the finished run's session (of its focus model) for a view (session-views.js).
+   * @param {Omit<import("./session-views.js").ViewRequest, "width" | "height">} req
+   */
   function ask(req) {
+    if (!t || !app.photo) return Promise.reject(new Error("no finished run"));
     const { run, focus } = t;
     return run.view({ ...req, model: focus, width: app.photo.width, height: app.photo.height });
   }
@@ -98,24 +128,27 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     const info = detection.teaching();
     stopWalk();
     exact = null;
-    if (!info) { t = null; ui.box.hidden = true; hooks.teach = empty(); return; }
+    if (!info) { t = null; ui.box.hidden = true; shown = hooks.teach = empty(); return; }
+    /** @type {import("finepose").Detections} */
     const det = JSON.parse(info.json);
     const modelName = info.models[info.focus];
     const rank = Math.max(0, det.detections.findIndex((d) => d.model === modelName));
+    /** @type {Teaching} */
     const mine = t = { ...info, det, modelName, rank, candidates: null, counts: null, groups: new Set(GROUPS.map((g) => g.id)) };
     ui.box.hidden = false;
     try {
+      /** @type {[import("finepose").CandidateTerms, {errors: Float64Array}, import("finepose").WalkCounts]} */
       const [terms, errors, counts] = await Promise.all([ask({ view: "candidateTerms" }), ask({ view: "searchErrors", rank: 0 }), ask({ view: "walkCounts" })]);
       if (t !== mine) return;
-      Object.assign(t, { candidates: terms, counts, errors: errors.errors });
-      Object.assign(hooks.teach, { candidates: terms, counts, errors: Array.from(errors.errors) });
-      t.best = terms.candidates.find((c) => c.reported === 0) ?? null;
+      Object.assign(mine, { candidates: terms, counts, errors: errors.errors });
+      Object.assign(shown, { candidates: terms, counts, errors: Array.from(errors.errors) });
+      mine.best = terms.candidates.find((c) => c.reported === 0) ?? null;
       showGroups();
       showRanking();
       showFig7();
       showLive(null);
     } catch (e) {
-      if (t === mine) ui.liveNote.textContent = `The teaching views could not be read: ${e?.message ?? e}`;
+      if (t === mine) ui.liveNote.textContent = `The teaching views could not be read: ${errorText(e)}`;
     }
   }
 
@@ -127,7 +160,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
    * one request in flight at a time; a newer pose skips the older one's full answer.
    */
   function poseChanged() {
-    if (!usable() || !t.best) return;
+    if (!usable() || !t?.best) return;
     dirty = true;
     if (!inflight) pump();
   }
@@ -139,10 +172,10 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
       while (dirty && t === mine) {
         dirty = false;
         const seq = ++liveSeq;
-        const atDetection = exact && exact.key === sliderKey();
-        const { R, t: tr, f } = atDetection ? exact.pose : currentPose();
+        const at = exact && exact.key === sliderKey() ? exact : null;
+        const { R, t: tr, f } = at ? at.pose : currentPose();
         const pose = { R, t: tr, f };
-        const what = atDetection ? exact.what : "";
+        const what = at ? at.what : "";
         const quick = await ask({ view: "poseTermsQuick", pose });
         if (t !== mine) return;
         showLive(quick, what, seq);
@@ -151,18 +184,23 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
         if (t === mine && seq === liveSeq) showLive(full, what, seq);
       }
     } catch (e) {
-      if (t === mine) ui.liveNote.textContent = `The slider pose could not be scored: ${e?.message ?? e}`;
+      if (t === mine) ui.liveNote.textContent = `The slider pose could not be scored: ${errorText(e)}`;
     } finally {
       inflight = false;
     }
   }
 
-  /** Sets the sliders to `pose` (working pixels), remembering it exactly; `what` names it. */
+  /**
+   * Sets the sliders to `pose` (working pixels), remembering it exactly; `what` names it.
+   * @param {Pose} pose
+   * @param {string} what
+   */
   function setSliders(pose, what) {
+    if (!app.photo || !app.model) return;
     const s = app.photo.scale;
     const v = fp.viewFromPose(app.model, pose, app.photo.width, app.photo.height);
     const values = { azimuth: v.azimuth, elevation: v.elevation, roll: v.roll, distance: v.distance, focal: v.focal / s, x: v.x / s, y: v.y / s };
-    for (const id of SLIDER_IDS) $(`s-${id}`).value = String(values[id]);
+    for (const id of SLIDER_IDS) byId(`s-${id}`, HTMLInputElement).value = String(values[id]);
     ui.stageView.value = "pose";
     redraw();
     exact = { key: sliderKey(), pose, what };
@@ -173,10 +211,18 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
    * The live table: the slider pose's terms (when scored) beside the best detection's. Built once
    * per set of columns, then updated in place (a slider move changes numbers and bar widths only).
    */
+  /**
+   * @param {import("finepose").PoseTerms | null} terms
+   * @param {string} [what]  what the slider pose is ("detection #1", "the snapped pose"), or ""
+   * @param {number} [seq]  the request's number
+   */
   function showLive(terms, what = "", seq = liveSeq) {
+    const bestCandidate = t?.best;
+    if (!t?.candidates || !bestCandidate) return;
     const { names, weights } = t.candidates;
-    const best = t.best.features.map((x, i) => x * weights[i]);
-    const cols = [...(terms ? [{ label: "slider pose", terms: terms.terms, score: terms.score }] : []), { label: "#1", terms: best, score: t.best.score }];
+    const best = bestCandidate.features.map((x, i) => x * weights[i]);
+    /** @type {{label: string, terms: number[], score: number | null}[]} */
+    const cols = [...(terms ? [{ label: "slider pose", terms: terms.terms, score: terms.score }] : []), { label: "#1", terms: best, score: bestCandidate.score }];
     const scale = Math.max(1e-9, ...names.slice(0, -1).map((_, i) => Math.max(...cols.map((c) => Math.abs(c.terms[i])))));
     if (ui.liveTable.dataset.cols !== String(cols.length)) {
       const head = document.createElement("tr");
@@ -203,27 +249,27 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
       const feature = weights[i] ? c.terms[i] / weights[i] : 0;
       setTermCell(trs[i + 1].cells[k + 1], c.terms[i], scale, wait ? `${name}: computing…` : `${name}: feature ${feature.toFixed(3)} → ${c.terms[i].toFixed(4)}`, wait);
     }));
-    cols.forEach((c, k) => { trs[names.length + 1].cells[k + 1].firstChild.textContent = c.score === null ? "…" : c.score.toFixed(3); });
+    cols.forEach((c, k) => { /** @type {ChildNode} */ (trs[names.length + 1].cells[k + 1].firstChild).textContent = c.score === null ? "…" : c.score.toFixed(3); });
     if (terms && terms.score === null) {
       ui.liveNote.textContent = `${what ? `At ${what}. ` : ""}${terms.inliers} correspondences agree with the slider pose; its G(P) terms follow…`;
-      hooks.teach.live = { ...(hooks.teach.live ?? {}), quick: { terms: terms.terms, pending: terms.pending, inliers: terms.inliers }, partialSeq: seq };
-    } else if (terms) {
-      const gap = terms.score - t.best.score;
+      shown.live = { ...(shown.live ?? {}), quick: { terms: terms.terms, pending: terms.pending, inliers: terms.inliers }, partialSeq: seq };
+    } else if (terms && terms.score !== null) {
+      const gap = terms.score - bestCandidate.score;
       ui.liveNote.textContent = `${what ? `At ${what}. ` : ""}The slider pose scores ${terms.score.toFixed(3)}, `
         + `${Math.abs(gap) < 5e-4 ? "the same as" : gap < 0 ? `${(-gap).toFixed(3)} below` : `${gap.toFixed(3)} above`} detection #1; `
         + `${terms.inliers} correspondences agree with it.`;
-      hooks.teach.live = { terms: terms.terms, features: terms.features, score: terms.score, inliers: terms.inliers, atDetection: what, best, bestScore: t.best.score, seq };
+      shown.live = { terms: terms.terms, features: terms.features, score: terms.score, inliers: terms.inliers, atDetection: what, best, bestScore: bestCandidate.score, seq };
     } else ui.liveNote.textContent = "Move the pose sliders (or set them to detection #1) to score the slider pose by term.";
   }
 
-  ui.toDetection.addEventListener("click", () => { if (usable() && t.best) setSliders(t.best.pose, "detection #1"); });
+  ui.toDetection.addEventListener("click", () => { if (usable() && t?.best) setSliders(t.best.pose, "detection #1"); });
   ui.snap.addEventListener("click", () => {
     if (!usable()) return;
     const { R, t: tr, f } = exact && exact.key === sliderKey() ? exact.pose : currentPose();
     const mine = t;
     ui.snap.disabled = true;
     ask({ view: "snap", pose: { R, t: tr, f } }).then((p) => { if (t === mine) setSliders(p, "the snapped pose"); },
-      (e) => { ui.liveNote.textContent = `Snap failed: ${e?.message ?? e}`; }).finally(() => { ui.snap.disabled = false; });
+      (e) => { ui.liveNote.textContent = `Snap failed: ${errorText(e)}`; }).finally(() => { ui.snap.disabled = false; });
   });
   ui.runFrom.addEventListener("click", () => {
     if (!app.model || !app.photo) return;
@@ -234,15 +280,18 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
   // ---- 3. The ablation ----
 
   function showGroups() {
+    const groups = t?.groups;
+    if (!groups || !t) return;
+    const mine = t;
     ui.groups.replaceChildren(...GROUPS.map((g) => {
       const label = document.createElement("label");
       label.className = "check";
       const box = document.createElement("input");
       box.type = "checkbox";
-      box.checked = t.groups.has(g.id);
+      box.checked = groups.has(g.id);
       box.dataset.group = g.id;
       box.addEventListener("change", () => {
-        if (box.checked) t.groups.add(g.id); else t.groups.delete(g.id);
+        if (box.checked) mine.groups.add(g.id); else mine.groups.delete(g.id);
         showRanking(true);
       });
       label.append(box, ` ${g.label}`);
@@ -254,8 +303,8 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
       b.textContent = p.label;
       b.dataset.preset = p.id;
       b.addEventListener("click", () => {
-        t.groups = new Set(p.groups);
-        for (const box of ui.groups.querySelectorAll("input")) box.checked = t.groups.has(box.dataset.group);
+        const ticked = mine.groups = new Set(p.groups);
+        for (const box of ui.groups.querySelectorAll("input")) box.checked = ticked.has(box.dataset.group ?? "");
         showRanking(true);
       });
       return b;
@@ -264,6 +313,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
 
   /** The verified candidates ranked by the score with only the ticked groups' terms (and the bias). */
   function ranked() {
+    if (!t?.candidates) return [];
     const { weights, candidates } = t.candidates;
     const on = new Set([weights.length - 1]);
     for (const g of GROUPS) if (t.groups.has(g.id)) for (const i of g.terms) on.add(i);
@@ -274,6 +324,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
 
   /** The ranking list under the ticked groups; `draw`: its best outlined over the photo too. */
   function showRanking(draw = false) {
+    if (!t) return;
     const order = ranked();
     const bestAt = order.findIndex((c) => c.reported === 0);
     ui.ranking.replaceChildren(...order.slice(0, RANKED_SHOWN).map((c) => {
@@ -286,17 +337,23 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
       return li;
     }));
     ui.rankNote.textContent = `With these terms, detection #1 (the full score's best) ranks ${bestAt + 1} of ${order.length} verified candidates.`;
-    hooks.teach.ranking = { groups: [...t.groups], order: order.map((c) => c.index), bestRank: bestAt + 1 };
+    shown.ranking = { groups: [...t.groups], order: order.map((c) => c.index), bestRank: bestAt + 1 };
     if (draw) drawAblation(order);
   }
 
-  /** Over the photo: detection #1 (magenta) and the ablated score's best (orange, when another). */
+  /**
+   * Over the photo: detection #1 (magenta) and the ablated score's best (orange, when another).
+   * @param {ReturnType<typeof ranked>} order
+   */
   function drawAblation(order) {
     if (!usable() || !app.image || !order.length) return;
+    const { photo, viewer, model } = app;
+    if (!t?.candidates || !photo || !viewer || !model) return;
     const { candidates } = t.candidates;
-    const { width, height } = app.photo;
+    const { width, height } = photo;
+    /** @param {Pose} pose @param {string} colour @param {number[]} dash */
     const outline = (pose, colour, dash) => {
-      const seg = app.viewer.outline(app.model, { R: pose.R, t: pose.t, f: pose.f }, width, height);
+      const seg = viewer.outline(model, { R: pose.R, t: pose.t, f: pose.f }, width, height);
       strokeSegments(ctx, seg, { colour, width: 2.5, dash });
     };
     ctx.putImageData(app.image, 0, 0);
@@ -308,18 +365,19 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
   // ---- 4. Fig. 7 on this photo ----
 
   function showFig7() {
-    const e = t.errors;
+    const e = t?.errors;
     const c = ui.plot.getContext("2d");
+    if (!e || !c) return;
     const { width: W, height: H } = ui.plot;
     const pad = { l: 44, r: 10, t: 10, b: 30 };
     c.fillStyle = "#fff";
     c.fillRect(0, 0, W, H);
     const firsts = THRESHOLDS.map((th) => e.findIndex((x) => x < th));
-    hooks.teach.fig7 = { candidates: e.length, first: Object.fromEntries(THRESHOLDS.map((th, k) => [th, firsts[k] + 1])) };
+    shown.fig7 = { candidates: e.length, first: Object.fromEntries(THRESHOLDS.map((th, k) => [th, firsts[k] + 1])) };
     if (!e.length) { ui.fig7Note.textContent = "The search made no candidates."; return; }
     // x: rank (log), y: the best Eq. 9 among the first k candidates (log, 0.001 to 1).
-    const xs = (k) => pad.l + (W - pad.l - pad.r) * Math.log10(k) / Math.log10(Math.max(10, e.length));
-    const ys = (v) => pad.t + (H - pad.t - pad.b) * (1 - (Math.log10(Math.min(1, Math.max(1e-3, v))) + 3) / 3);
+    const xs = (/** @type {number} */ k) => pad.l + (W - pad.l - pad.r) * Math.log10(k) / Math.log10(Math.max(10, e.length));
+    const ys = (/** @type {number} */ v) => pad.t + (H - pad.t - pad.b) * (1 - (Math.log10(Math.min(1, Math.max(1e-3, v))) + 3) / 3);
     c.strokeStyle = "#ccd";
     c.fillStyle = "#556";
     c.font = "11px system-ui, sans-serif";
@@ -342,7 +400,7 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     e.forEach((v, i) => { best = Math.min(best, v); const x = xs(i + 1), y = ys(best); if (i) c.lineTo(x, y); else c.moveTo(x, y); });
     c.stroke();
     c.lineWidth = 1;
-    const say = (th, k) => (k < 0 ? `none within ${th}` : `the first within ${th} is candidate ${k + 1}`);
+    const say = (/** @type {number} */ th, /** @type {number} */ k) => (k < 0 ? `none within ${th}` : `the first within ${th} is candidate ${k + 1}`);
     ui.fig7Note.textContent = `Of the search's ${e.length} candidates (by inliers, then D), ${THRESHOLDS.map((th, k) => say(th, firsts[k])).join(", ")} `
       + `of detection #1 (Eq. 9; the detection stands in for the truth). The dots are each candidate's error, the line the best among the first k, as the paper's Fig. 7 counts recall.`;
   }
@@ -351,10 +409,13 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
 
   let walkAt = -1;
 
+  /** `text` with the run's counts filled in for `{points}`, `{hits}`, ... @param {string} text */
   function fill(text) {
-    return text.replace(/\{(\w+)\}/g, (m, k) => (t?.counts && k in t.counts ? Number(t.counts[k]).toLocaleString("en") : m));
+    const counts = /** @type {Record<string, number> | null | undefined} */ (t?.counts);
+    return text.replace(/\{(\w+)\}/g, (m, k) => (counts && k in counts ? Number(counts[k]).toLocaleString("en") : m));
   }
 
+  /** @param {number} i */
   function showWalk(i) {
     walkAt = Math.max(0, Math.min(WALK.length - 1, i));
     const s = WALK[walkAt];
@@ -369,13 +430,13 @@ export function setupTeaching({ fp, app, $, ctx, detection, currentPose, redraw 
     ui.walkForward.disabled = walkAt === WALK.length - 1;
     ui.stageView.value = s.view;
     ui.stageView.dispatchEvent(new Event("change"));
-    hooks.teach.walk = { step: walkAt, id: s.id, view: s.view, text: ui.walkText.textContent };
+    shown.walk = { step: walkAt, id: s.id, view: s.view, text: ui.walkText.textContent };
   }
 
   function stopWalk() {
     walkAt = -1;
     ui.walk.hidden = true;
-    if (hooks.teach) hooks.teach.walk = null;
+    shown.walk = null;
   }
 
   ui.walkStart.addEventListener("click", () => {
