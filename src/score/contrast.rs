@@ -69,7 +69,47 @@ fn chi2(a: &[f32], b: &[f32]) -> f64 {
 /// only distances up to 16 px matter and the screening measures 384 poses per photo, where an
 /// exact transform ([`crate::image::distance::distance_transform`]) and per-pixel bounds checks
 /// made this cost more than the render it reads (6 ms against 1–3 ms on a 400-px window).
+///
+/// Only pixels within [`WIDE_MAX_PX`] + 1 of the outline count, and the outline lies within a pixel
+/// of the mask's box, so the window is first cut to that box grown by [`CROP_MARGIN_PX`]: a 3-4
+/// chamfer distance is at least three times the chessboard distance, so every pixel cut away lies
+/// at or beyond the cap, and a shortest chamfer path runs inside the rectangle of its ends, so the
+/// distances left are those of the whole window (the same vector; the render's window has a margin
+/// of 15 % of the box, which the passes no longer visit).
 pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; CONTRAST_DIM] {
+    let (w, h) = (mask.width, mask.height);
+    let Some([bx0, by0, bx1, by1]) = mask.bbox().filter(|_| mask.data.len() == (w * h) as usize)
+    else {
+        return [0.0; CONTRAST_DIM];
+    };
+    let (x0, y0) = (
+        bx0.saturating_sub(CROP_MARGIN_PX),
+        by0.saturating_sub(CROP_MARGIN_PX),
+    );
+    let (x1, y1) = ((bx1 + CROP_MARGIN_PX).min(w), (by1 + CROP_MARGIN_PX).min(h));
+    if (x0, y0, x1, y1) == (0, 0, w, h) {
+        return window_contrast(rgb, mask, origin);
+    }
+    let cw = (x1 - x0) as usize;
+    let mut data = Vec::with_capacity(cw * (y1 - y0) as usize);
+    for y in y0..y1 {
+        let row = (y * w) as usize;
+        data.extend_from_slice(&mask.data[row + x0 as usize..row + x1 as usize]);
+    }
+    let cropped = Mask {
+        width: x1 - x0,
+        height: y1 - y0,
+        data,
+    };
+    window_contrast(rgb, &cropped, [origin[0] + x0, origin[1] + y0])
+}
+
+/// How far beyond the mask's box [`outline_contrast`] looks, pixels: past the widest band and the
+/// outline's one pixel outside the mask.
+pub const CROP_MARGIN_PX: u32 = WIDE_MAX_PX as u32 + 3;
+
+/// [`outline_contrast`] over the whole window of `mask`.
+fn window_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; CONTRAST_DIM] {
     let mut out = [0.0; CONTRAST_DIM];
     let (w, h) = (mask.width as usize, mask.height as usize);
     if w == 0 || h == 0 || mask.data.len() != w * h || mask.area() == 0 {
@@ -268,4 +308,65 @@ pub fn pose_contrast(
         )
     };
     outline_contrast(rgb, &render.mask(), render.origin)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A photo with colour blocks and noise, and masks of several blobs in windows much larger than
+    /// they are, some touching the window's or the photo's edges: the cut window gives the same
+    /// vector as the whole one.
+    #[test]
+    fn cutting_the_window_to_the_mask_changes_nothing() {
+        let mut state = 12345u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        let photo = RgbImage::from_fn(300, 220, |x, y| {
+            image::Rgb([
+                (x * 7 % 256) as u8,
+                ((x / 40 + y / 30) * 60 % 256) as u8,
+                (y * 3 % 256) as u8,
+            ])
+        });
+        let mut checked = 0;
+        for case in 0..40 {
+            let (w, h) = (60 + next() % 200, 50 + next() % 150);
+            let mut data = vec![0u8; (w * h) as usize];
+            for _ in 0..1 + next() % 3 {
+                let (cx, cy) = (next() % w, next() % h);
+                let (rx, ry) = (2 + next() % (w / 3), 2 + next() % (h / 3));
+                for y in 0..h {
+                    for x in 0..w {
+                        let (dx, dy) = (x as f64 - cx as f64, y as f64 - cy as f64);
+                        if (dx / rx as f64).powi(2) + (dy / ry as f64).powi(2) <= 1.0 {
+                            data[(y * w + x) as usize] = 1;
+                        }
+                    }
+                }
+            }
+            let mask = Mask {
+                width: w,
+                height: h,
+                data,
+            };
+            let origin = if case % 5 == 0 {
+                [280, 200]
+            } else {
+                [next() % 80, next() % 60]
+            };
+            let whole = window_contrast(&photo, &mask, origin);
+            assert_eq!(
+                outline_contrast(&photo, &mask, origin),
+                whole,
+                "case {case}"
+            );
+            checked += usize::from(whole.iter().any(|&v| v > 0.0));
+        }
+        assert!(checked > 30, "only {checked} masks had any contrast");
+    }
 }
