@@ -76,6 +76,17 @@ impl DistanceMap {
 /// The exact Euclidean distance transform of `edges` (distance from each pixel to its nearest edge
 /// pixel), as `cv2.distanceTransform(non_edges, DIST_L2, DIST_MASK_PRECISE)`.
 pub fn distance_transform(edges: &EdgeMap) -> DistanceMap {
+    transform(edges, true)
+}
+
+/// [`distance_transform`] without the nearest edge pixels ([`DistanceMap::nearest`] empty, so
+/// [`DistanceMap::nearest_edge`] is `None`): the same distances for a third less work, for the
+/// transforms made per candidate (the chamfer terms, the silhouette bands) that read only them.
+pub fn distance_transform_only(edges: &EdgeMap) -> DistanceMap {
+    transform(edges, false)
+}
+
+fn transform(edges: &EdgeMap, with_nearest: bool) -> DistanceMap {
     let (w, h) = (edges.width as usize, edges.height as usize);
     let n = w.max(h);
     // Scratch for one 1-D transform.
@@ -90,7 +101,11 @@ pub fn distance_transform(edges: &EdgeMap) -> DistanceMap {
     // input this 1-D transform is two linear sweeps over rows (Meijster et al. 2000, phase 1), not
     // an envelope: row-major, no division, a third of the transform's time.
     let mut col_sq = vec![f32::INFINITY; w * h];
-    let mut col_arg = vec![u32::MAX; w * h];
+    let mut col_arg = if with_nearest {
+        vec![u32::MAX; w * h]
+    } else {
+        Vec::new()
+    };
     // Downward sweep: the last edge row at or above y in each column.
     let mut last = vec![u32::MAX; w];
     for y in 0..h {
@@ -102,7 +117,9 @@ pub fn distance_transform(edges: &EdgeMap) -> DistanceMap {
             if last[x] != u32::MAX {
                 let d = (y - last[x] as usize) as f32;
                 col_sq[y * w + x] = d * d;
-                col_arg[y * w + x] = last[x];
+                if with_nearest {
+                    col_arg[y * w + x] = last[x];
+                }
             }
         }
     }
@@ -118,14 +135,20 @@ pub fn distance_transform(edges: &EdgeMap) -> DistanceMap {
                 let d = (last[x] as usize - y) as f32;
                 if d * d < col_sq[y * w + x] {
                     col_sq[y * w + x] = d * d;
-                    col_arg[y * w + x] = last[x];
+                    if with_nearest {
+                        col_arg[y * w + x] = last[x];
+                    }
                 }
             }
         }
     }
     // Pass 2: along each row over the column results.
     let mut sq_dist = vec![f32::INFINITY; w * h];
-    let mut nearest = vec![u32::MAX; w * h];
+    let mut nearest = if with_nearest {
+        vec![u32::MAX; w * h]
+    } else {
+        Vec::new()
+    };
     for y in 0..h {
         let row = &col_sq[y * w..(y + 1) * w];
         if row.iter().all(|v| v.is_infinite()) {
@@ -133,6 +156,10 @@ pub fn distance_transform(edges: &EdgeMap) -> DistanceMap {
         }
         f[..w].copy_from_slice(row);
         lower_envelope(&f[..w], &mut d[..w], &mut arg[..w], &mut v, &mut z);
+        if !with_nearest {
+            sq_dist[y * w..(y + 1) * w].copy_from_slice(&d[..w]);
+            continue;
+        }
         for x in 0..w {
             let sx = arg[x];
             sq_dist[y * w + x] = d[x];
@@ -245,6 +272,9 @@ mod tests {
         let e = EdgeMap::from_raw(w, h, data).unwrap();
         let dt = distance_transform(&e);
         assert_eq!(dt.sq_dist, brute(&e));
+        let only = distance_transform_only(&e);
+        assert_eq!(only.sq_dist, dt.sq_dist);
+        assert_eq!(only.nearest_edge(0, 0), None);
         // The recorded nearest pixel is an edge at the recorded distance.
         for y in 0..h {
             for x in 0..w {

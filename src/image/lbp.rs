@@ -340,7 +340,7 @@ pub fn silhouette_bands(
 mod tests {
     use super::*;
     use crate::image::canny::EdgeMap;
-    use crate::image::distance::distance_transform;
+    use crate::image::distance::distance_transform_only;
 
     /// The bands through two exact distance transforms (the definition).
     fn bands_by_distance_transforms(
@@ -356,7 +356,10 @@ mod tests {
             mask.iter().map(|&m| (m == 0) as u8).collect(),
         )
         .unwrap();
-        let (d_in, d_out) = (distance_transform(&inside), distance_transform(&outside));
+        let (d_in, d_out) = (
+            distance_transform_only(&inside),
+            distance_transform_only(&outside),
+        );
         let w2 = width_px * width_px;
         let band_in = inside
             .data

@@ -96,15 +96,31 @@ impl RenderedEdges {
         self.data.iter().filter(|&&v| v != 0).count()
     }
 
-    /// The edge pixels as (x, y), row by row.
+    /// The edge pixels as (x, y), row by row. A render's edge map is mostly empty, so the scan
+    /// steps over eight empty pixels at a time (a pass over every window the refinement renders).
     pub fn pixels(&self) -> Vec<[u32; 2]> {
         let w = self.width.max(1) as usize;
-        self.data
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| **v != 0)
-            .map(|(i, _)| [(i % w) as u32, (i / w) as u32])
-            .collect()
+        let mut out = Vec::new();
+        for (y, row) in self.data.chunks(w).enumerate() {
+            let (words, rest) = row.as_chunks::<8>();
+            for (k, word) in words.iter().enumerate() {
+                if u64::from_ne_bytes(*word) == 0 {
+                    continue;
+                }
+                for (i, &v) in word.iter().enumerate() {
+                    if v != 0 {
+                        out.push([(8 * k + i) as u32, y as u32]);
+                    }
+                }
+            }
+            let x0 = 8 * words.len();
+            for (i, &v) in rest.iter().enumerate() {
+                if v != 0 {
+                    out.push([(x0 + i) as u32, y as u32]);
+                }
+            }
+        }
+        out
     }
 
     /// 1.0 at edge pixels, 0.0 elsewhere (for HOG of edge maps).
@@ -230,5 +246,37 @@ impl Render {
             }
         }
         0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RenderedEdges;
+
+    /// The word-skipping scan lists the same pixels, in the same order, as a pixel-by-pixel one, on
+    /// widths that are and are not multiples of eight.
+    #[test]
+    fn pixels_lists_every_set_pixel_row_by_row() {
+        let mut rng = crate::rng::Pcg32::new(3, 9);
+        for (w, h) in [(1u32, 5u32), (8, 3), (13, 7), (64, 4), (77, 9)] {
+            let data: Vec<u8> = (0..w * h)
+                .map(|_| match rng.next_u32() % 11 {
+                    0 => RenderedEdges::SILHOUETTE,
+                    1 => RenderedEdges::CREASE,
+                    _ => 0,
+                })
+                .collect();
+            let e = RenderedEdges {
+                width: w,
+                height: h,
+                data,
+            };
+            let slow: Vec<[u32; 2]> = (0..w * h)
+                .filter(|&i| e.data[i as usize] != 0)
+                .map(|i| [i % w, i / w])
+                .collect();
+            assert_eq!(e.pixels(), slow, "{w} × {h}");
+            assert_eq!(e.pixels().len(), e.count());
+        }
     }
 }

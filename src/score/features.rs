@@ -27,7 +27,7 @@ use super::ScoreError;
 use super::image_side::{FINE_SBIN, PhotoFeatures};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::image::canny::EdgeMap;
-use crate::image::distance::{CHAMFER_TAUS, distance_transform};
+use crate::image::distance::{CHAMFER_TAUS, distance_transform_only};
 use crate::image::gray::GrayF32;
 use crate::image::hog::{HOG_DIMS, HogCellMask, HogMap, cosine, hog, hog_masked};
 use crate::image::lbp::{chi2, silhouette_bands};
@@ -287,7 +287,7 @@ impl GlobalScorer {
                     .map(|[x, y]| (x, y))
                     .collect();
                 let render_px = EdgeMap::from_raw(rw, rh, self.render_edges.data.clone())?;
-                let dt_render = distance_transform(&render_px);
+                let dt_render = distance_transform_only(&render_px);
                 let b: Vec<(u32, u32)> = (0..rh)
                     .flat_map(|y| (0..rw).map(move |x| (x, y)))
                     .filter(|&(x, y)| photo.edges.is_edge(x + ox, y + oy))

@@ -43,7 +43,7 @@ use super::svm::LinearSvm;
 use crate::geometry::camera::{Camera, Intrinsics};
 use crate::geometry::{Point2, Point3, Vector2, Vector3, exp_so3};
 use crate::image::canny::EdgeMap;
-use crate::image::distance::distance_transform;
+use crate::image::distance::distance_transform_only;
 use crate::model::mesh::Mesh;
 use crate::render::{EdgeOptions, RenderOptions, RenderedEdges, Renderer};
 
@@ -392,7 +392,7 @@ fn edges_cost(
     for [x, y] in px.iter().copied() {
         half[((y / 2) * hw + x / 2) as usize] = 255;
     }
-    let dt = distance_transform(&EdgeMap::from_raw(hw, hh, half).ok()?);
+    let dt = distance_transform_only(&EdgeMap::from_raw(hw, hh, half).ok()?);
     let (mut sum, mut n) = (0.0f64, 0usize);
     for y in 0..edges.height {
         for x in 0..edges.width {
