@@ -102,9 +102,12 @@ impl RenderedEdges {
         let w = self.width.max(1) as usize;
         let mut out = Vec::new();
         for (y, row) in self.data.chunks(w).enumerate() {
-            let (words, rest) = row.as_chunks::<8>();
-            for (k, word) in words.iter().enumerate() {
-                if u64::from_ne_bytes(*word) == 0 {
+            let words = row.chunks_exact(8);
+            let rest = words.remainder();
+            let x0 = row.len() - rest.len();
+            for (k, word) in words.enumerate() {
+                let bytes: [u8; 8] = word.try_into().unwrap_or_default();
+                if u64::from_ne_bytes(bytes) == 0 {
                     continue;
                 }
                 for (i, &v) in word.iter().enumerate() {
@@ -113,7 +116,6 @@ impl RenderedEdges {
                     }
                 }
             }
-            let x0 = 8 * words.len();
             for (i, &v) in rest.iter().enumerate() {
                 if v != 0 {
                     out.push([(x0 + i) as u32, y as u32]);
