@@ -52,6 +52,7 @@
 //! Length: the public types, the options (each with its meaning, default and the measurement behind
 //! it) and the cursor, about 830 lines; each stage's work is a file of its own.
 
+mod early;
 mod image;
 mod model;
 mod refine;
@@ -63,6 +64,7 @@ mod teach;
 mod turns;
 mod weights;
 
+pub use self::early::EARLY_AFTER;
 pub use self::refine::{REFINE_DEPTH_STARTS, STOP_CONFIDENCE};
 pub use self::screen::SCREEN_ITERATIONS;
 pub use self::teach::{PENDING_TERMS, PoseScore, QuickPoseScore};
@@ -173,6 +175,11 @@ pub struct SessionOptions {
     /// pixels) lost the golden LACK scene's confident correct top (tests/session.rs): not worth a
     /// gain that small.
     pub screen_coarse: u32,
+    /// Candidates screened before the first answer: the best of them by the screening score is
+    /// scored, refined from one start and verified while the screening goes on (the page's first
+    /// verified outline; the final ranking does not see it, a stopped run keeps it; module
+    /// `early`); 0: none. Default: [`EARLY_AFTER`].
+    pub early_after: usize,
     /// Candidates refined on the global alignment after NMS; only refined candidates are
     /// reported. Default: 16.
     pub refine_top: usize,
@@ -238,6 +245,7 @@ impl Default for SessionOptions {
             full_top: 32,
             screen_iterations: SCREEN_ITERATIONS,
             screen_coarse: 0,
+            early_after: EARLY_AFTER,
             refine_top: 16,
             refine_iterations: 10,
             refine_coarse: 0,
@@ -378,6 +386,8 @@ enum Cursor {
     Group,
     Candidates(usize),
     Screening(usize),
+    /// The first answer, after screening this many candidates ([`Session::early_unit`]).
+    Early(usize),
     Scoring(usize),
     Nms,
     Refinement(usize),
@@ -440,6 +450,8 @@ pub struct Session {
     /// The outline contrast of the start of the screening's refinement in progress, from its
     /// first iteration's render ([`Session::screen_pose`]).
     screen_start_contrast: Option<[f64; CONTRAST_DIM]>,
+    /// The first answer ([`SessionOptions::early_after`]).
+    early: early::Early,
     /// The screening's refinement in progress (one iteration per unit).
     screener: Option<Refiner>,
     scored: Vec<ScoredCandidate>,
@@ -520,6 +532,7 @@ impl Session {
             screen: Vec::new(),
             screened: 0,
             screen_start_contrast: None,
+            early: early::Early::default(),
             screener: None,
             scored: Vec::new(),
             kept: Vec::new(),
@@ -584,7 +597,9 @@ impl Session {
             Cursor::Detectors(_) => Stage::Detectors,
             Cursor::Correspondences => Stage::Correspondences,
             Cursor::Group | Cursor::Candidates(_) => Stage::Candidates,
-            Cursor::Screening(_) | Cursor::Scoring(_) | Cursor::Nms => Stage::Scoring,
+            Cursor::Screening(_) | Cursor::Early(_) | Cursor::Scoring(_) | Cursor::Nms => {
+                Stage::Scoring
+            }
             Cursor::Refinement(_)
             | Cursor::Turning(_)
             | Cursor::TurnRefinement(_)
@@ -615,7 +630,7 @@ impl Session {
             Cursor::Candidates(g) => (g, self.searches.len()),
             // A screened candidate (a render per refinement iteration and one more) counts a third
             // of a scored one (G(P)) per render; progress moves per candidate.
-            Cursor::Screening(i) => {
+            Cursor::Screening(i) | Cursor::Early(i) => {
                 let s = self.screen_renders();
                 (
                     s * i,
@@ -718,8 +733,17 @@ impl Session {
                     Cursor::Screening(0)
                 }
             }
+            Cursor::Early(i) => {
+                if self.early_unit(i)? {
+                    Cursor::Screening(i)
+                } else {
+                    Cursor::Early(i)
+                }
+            }
             Cursor::Screening(i) => {
-                if i < self.raw.len() {
+                if self.early_due(i) {
+                    Cursor::Early(i)
+                } else if i < self.raw.len() {
                     match self.screen_unit(i)? {
                         Some(evidence) => {
                             self.screen.push(evidence);

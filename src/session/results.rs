@@ -99,7 +99,8 @@ impl Session {
     }
 
     /// The best verified detection so far (by the verification score), while the refinement runs
-    /// and after: what the page draws before the end.
+    /// and after: what the page draws before the end; the first answer ([`Session::early_answer`])
+    /// until the refinement has verified one.
     pub fn best_so_far(&self) -> Option<&ScoredCandidate> {
         self.kept
             .iter()
@@ -111,6 +112,7 @@ impl Session {
                     .unwrap_or(0.0)
                     .total_cmp(&b.coverage.unwrap_or(0.0))
             })
+            .or_else(|| self.early_answer())
     }
 
     /// Ends the run now, keeping what is verified: the detections are those of the end
@@ -120,6 +122,11 @@ impl Session {
     pub fn stop(&mut self) -> Option<&Detections> {
         if self.result.is_none() {
             self.best_so_far()?;
+            // The first answer joins the verified candidates the end ranks.
+            if let Some(c) = self.early_answer().cloned() {
+                self.kept.push(self.scored.len());
+                self.scored.push(c);
+            }
             self.job = None;
             self.refiner = None;
             self.finish();

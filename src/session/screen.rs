@@ -39,7 +39,7 @@ pub const SCREEN_ITERATIONS: u32 = 6;
 impl Session {
     /// The screening score of `raw[i]`: [`LearntWeights::screen`] over the features known before
     /// G(P).
-    fn screening_score(&self, i: usize) -> f64 {
+    pub(super) fn screening_score(&self, i: usize) -> f64 {
         let RawCandidate {
             proposal, inliers, ..
         } = self.raw[i];

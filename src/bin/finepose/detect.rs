@@ -58,6 +58,9 @@ pub struct DetectArgs {
     /// Of the screening's iterations, those after the first rendered at half resolution (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().screen_coarse)]
     screen_coarse: u32,
+    /// Candidates screened before the first answer is verified (shown while the run goes on; a stopped run keeps it); 0: none.
+    #[arg(long, default_value_t = SessionOptions::default().early_after)]
+    early_after: usize,
     /// Of the refinement's iterations, those after the first rendered at half resolution (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().refine_coarse)]
     refine_coarse: u32,
@@ -147,6 +150,7 @@ pub fn detect_one(
             full_top: a.full_top.max(1),
             screen_iterations: a.screen_iterations,
             screen_coarse: a.screen_coarse,
+            early_after: a.early_after,
             refine_coarse: a.refine_coarse,
             stop_confidence: (a.stop_confidence <= 1.0).then_some(a.stop_confidence),
             stop_after: a.stop_after,
