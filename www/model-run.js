@@ -103,6 +103,9 @@ export class ModelRun {
   /** How many candidates the current model's session has. */
   candidates() { return this.detector().candidateCount(); }
 
+  /** Whether the current model's session has verified a detection yet (its best so far exists). */
+  verified() { return this.detector().hasVerified(); }
+
   /**
    * Stop: ends the current model keeping what it has verified and skips the rest. Returns the
    * outcome (stopped), or null while nothing is verified and no earlier model has finished (the run

@@ -49,6 +49,8 @@ let workersFailed = false;
  * @property {number} viewMs
  * @property {number} views
  * @property {number} wallMs
+ * @property {number | undefined} firstVerifiedMs  from the start message to the end of the slice in
+ *   which the first detection was verified (the first model's), ms
  */
 
 /**

@@ -61,6 +61,7 @@ function slice() {
     // A slice ends with its model: the next model's times and bars start afresh.
     do p = run.step(STEP_MS); while (!p.modelFinished && performance.now() - t0 < SLICE_MS);
     candidates = run.candidates();
+    if (session.work.firstVerifiedMs === undefined && run.verified()) session.work.firstVerifiedMs = performance.now() - session.work.t0;
   } catch (e) {
     session = null;
     postMessage({ type: "error", during: "step", message: errorText(e) });
@@ -155,7 +156,8 @@ function start(m) {
     else throw new Error("the page sent no photo");
     const run = new ModelRun(fp, models, photo, m.options, m.scoreColumns);
     const now = performance.now();
-    const work = { t0, setupMs: now - t0, sliceMs: 0, viewMs: 0, views: 0, wallMs: 0 };
+    /** @type {import("./run.js").WorkerWork & {t0: number}} */
+    const work = { t0, setupMs: now - t0, sliceMs: 0, viewMs: 0, views: 0, wallMs: 0, firstVerifiedMs: undefined };
     session = { run, stageTimes: {}, last: now, lastStage: "image", work };
   } catch (e) {
     for (const { model } of models) model.free();

@@ -105,9 +105,12 @@ try {
       pageCompute: Object.values(r.result.timings_ms).reduce((a, b) => a + b, 0),
       steps, longTask: inRun.length ? Math.max(...inRun) : 0, memory: st.memoryBytes ?? r.memory, same: JSON.stringify(r.result.detections) === JSON.stringify(native.detections),
       pageStages: r.result.timings_ms, nativeStages: native.timings_ms,
+      // From the worker's start message to the slice that verified the first detection (worker only).
+      firstVerified: st.worker?.firstVerifiedMs,
     };
     rows.push(row);
-    console.log(`  ${stem} ${gt.model}: native ${(nativeSum / 1000).toFixed(2)} s, page ${(row.pageRun / 1000).toFixed(2)} s`);
+    console.log(`  ${stem} ${gt.model}: native ${(nativeSum / 1000).toFixed(2)} s, page ${(row.pageRun / 1000).toFixed(2)} s` +
+      (row.firstVerified === undefined ? "" : `, first verified outline after ${(row.firstVerified / 1000).toFixed(2)} s`));
   }
 } finally {
   await close();
@@ -125,6 +128,7 @@ console.log(`\nmedian: native stages ${s(median(rows.map((r) => r.nativeSum)))} 
   `page compute ${s(median(rows.map((r) => r.pageCompute)))} s; run / native ${median(ratios).toFixed(2)}× (range ${Math.min(...ratios).toFixed(2)}–${Math.max(...ratios).toFixed(2)}×), ` +
   `compute / native ${median(cratios).toFixed(2)}× (range ${Math.min(...cratios).toFixed(2)}–${Math.max(...cratios).toFixed(2)}×), ` +
   `longest slice ${Math.max(...rows.map((r) => r.steps.sliceLongest)).toFixed(1)} ms, longest main-thread draw step ${Math.max(...rows.map((r) => r.steps.drawLongest)).toFixed(1)} ms, ` +
+  `first verified outline ${rows.every((r) => r.firstVerified !== undefined) ? `${s(median(rows.map((r) => r.firstVerified)))} s` : "– (main thread)"}, ` +
   `longest main-thread task ${Math.max(...rows.map((r) => r.longTask)) ? `${Math.max(...rows.map((r) => r.longTask)).toFixed(0)} ms` : "none over 50 ms"}, peak wasm memory ${(Math.max(...rows.map((r) => r.memory ?? 0)) / 2 ** 20).toFixed(1)} MB`);
 
 // Per stage, medians over the scenes: the page's own timings_ms (wall time per stage, frames included) against native.

@@ -503,6 +503,13 @@ impl Detector {
         Some(crate::detect::views::template_picture_rgba(t, cell_px.clamp(1, 32)).2)
     }
 
+    /// Whether a detection is verified yet (the first answer or the refinement's): what
+    /// `bestSoFarOutline` draws, without drawing it.
+    #[wasm_bindgen(js_name = hasVerified)]
+    pub fn has_verified(&self) -> bool {
+        self.session.best_so_far().is_some()
+    }
+
     /// Number of candidates found so far (RANSAC, then scored).
     #[wasm_bindgen(js_name = candidateCount)]
     pub fn candidate_count(&self) -> usize {
