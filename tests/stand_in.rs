@@ -96,3 +96,50 @@ fn without_the_stand_in_option_a_heavy_model_is_rendered_as_it_is() {
     assert!(after_model_stage(true).is_some_and(|n| n < heavy.triangles().len()));
     assert_eq!(after_model_stage(false), None);
 }
+
+/// A heavy model's first answer is verified on the model itself during the screening, which renders
+/// the stand-in: it scores as the model's verification of its pose does, and the finished run
+/// reports what a run without a first answer reports.
+#[test]
+fn a_heavy_models_first_answer_is_the_models_own() {
+    let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
+    let heavy = subdivided(&mesh, 3);
+    let session = |early_after: usize| {
+        let options = SessionOptions {
+            model_name: "lack.glb".into(),
+            focal_px: Some(scene.object.focal_px),
+            early_after,
+            ..SessionOptions::default()
+        };
+        Session::new(heavy.clone(), scene_photo(&scene), options).expect("session")
+    };
+    let mut s = session(finepose::session::EARLY_AFTER);
+    while s.early_answer().is_none() && s.stage() != Stage::Done {
+        s.step(&mut Units(1)).expect("step");
+    }
+    assert_eq!(s.stage(), Stage::Scoring, "during the screening");
+    assert!(s.stand_in().is_some(), "the screening renders a stand-in");
+    let early = s.early_answer().expect("a first answer").clone();
+    let symmetry = detect_symmetry(&mesh);
+    let error = symmetric_pose_error(
+        mesh.positions(),
+        &symmetry,
+        &early.proposal.pose,
+        &scene.object.pose,
+    );
+    assert!(error < 0.1, "the first answer is right (Eq. 9 {error})");
+    let with = s.run(|_| {}).expect("run").clone();
+    // Scored again at the end, on the model, the first answer's pose gets its score.
+    let again = s
+        .score_pose(early.proposal.pose, early.proposal.focal_px)
+        .expect("scored");
+    assert!(
+        (again.candidate.score - early.score).abs() < 1e-9,
+        "G(P)'s SVM score on the model: {} then {}",
+        early.score,
+        again.candidate.score
+    );
+    let mut plain = session(0);
+    let without = plain.run(|_| {}).expect("run").clone();
+    assert_eq!(with.detections, without.detections);
+}

@@ -38,21 +38,33 @@ pub(super) enum Early {
 
 impl Session {
     /// Whether the first answer is due before screening candidate `i`: after
-    /// [`SessionOptions::early_after`] candidates, for a model rendered as itself (a stand-in's
-    /// verification would not be the model's) and without a given start (whose refinement is the
+    /// [`SessionOptions::early_after`] candidates, without a given start (whose refinement is the
     /// answer asked for).
     pub(super) fn early_due(&self, i: usize) -> bool {
         let after = self.options.early_after;
         after > 0
             && i == after.min(self.raw.len())
             && matches!(self.early, Early::Waiting)
-            && self.stand_in.is_none()
             && self.options.initial.is_none()
     }
 
     /// One unit of the first answer over the `screened` candidates screened so far: true once it is
-    /// verified (or cannot be).
+    /// verified (or cannot be). It is refined and verified on the model itself, as the refinement
+    /// proper is: a heavy model's stand-in, which the screening renders, trades places with the
+    /// model for the unit (moved, not copied) and back.
     pub(super) fn early_unit(&mut self, screened: usize) -> Result<bool, SessionError> {
+        let swap = self.stand_in.is_some();
+        if swap {
+            std::mem::swap(&mut self.rendered, &mut self.mesh);
+        }
+        let done = self.early_step(screened);
+        if swap {
+            std::mem::swap(&mut self.rendered, &mut self.mesh);
+        }
+        done
+    }
+
+    fn early_step(&mut self, screened: usize) -> Result<bool, SessionError> {
         self.early = match std::mem::take(&mut self.early) {
             Early::Waiting => {
                 let best = (0..screened.min(self.screen.len()))
