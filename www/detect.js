@@ -298,7 +298,9 @@ export function setupDetection({ fp, app, canvas, ctx, setState, status, redraw,
     showProgress(p, stageTimes);
     // Several models: which one, e.g. "model 2 of 3: kallax — scoring: 3 / 32 — ...".
     const which = run.models.length > 1 ? `model ${(p.model ?? 0) + 1} of ${run.models.length}: ${shortName(run.models[p.model ?? 0])} — ` : "";
-    status(`${which}${p.stage}: ${p.done} / ${p.total} — ${candidates} candidates${j.note}`);
+    // The first verified outline (the session's first answer, drawn in the candidates view) and when.
+    const first = work?.firstVerifiedMs === undefined ? "" : ` — first verified outline after ${(work.firstVerifiedMs / 1000).toFixed(2)} s`;
+    status(`${which}${p.stage}: ${p.done} / ${p.total} — ${candidates} candidates${first}${j.note}`);
     const now = performance.now();
     const view = ui.view.value;
     const every = Math.max(VIEW_REDRAW_MS, work?.views ? work.viewMs / work.views / VIEW_SHARE : 0);

@@ -398,6 +398,8 @@ test("the detection session in the page", async (t) => {
     const early = await page.evaluate(() => document.body.dataset.state);
     await check(early === "running", "Stop before anything is verified leaves the run going", early);
     await page.waitForFunction(() => /^refinement:/.test(document.getElementById("status").textContent), null, { timeout: 120000, polling: 20 });
+    const refining = await page.evaluate(() => document.getElementById("status").textContent);
+    await check(/first verified outline after \d+\.\d\d s/.test(refining), "while the run goes on, the status says when the first outline was verified (the first answer)", refining);
     const stopped = await page.evaluate(() => new Promise((resolve) => {
       const t0 = performance.now();
       const press = () => {
