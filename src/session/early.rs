@@ -10,7 +10,6 @@ use super::SessionOptions;
 use super::scoring::ScoreJob;
 use super::search::RawCandidate;
 use super::{ScoredCandidate, Session, SessionError, stage_err};
-use crate::score::RefineOptions;
 use crate::score::refine::Refiner;
 
 /// The default of [`SessionOptions::early_after`].
@@ -93,11 +92,7 @@ impl Session {
                         .features
                         .as_ref()
                         .ok_or_else(|| stage_err("scoring")(&"no photo features"))?;
-                    let options = RefineOptions {
-                        refine_focal: self.known_focal().is_none(),
-                        max_iterations: self.options.refine_iterations,
-                        ..RefineOptions::default()
-                    };
+                    let options = self.refine_options();
                     match Refiner::new(&self.rendered, features, &scored.proposal, &options) {
                         Ok(r) => Early::Refining(Box::new(r), scored),
                         Err(_) => Early::Done(None),
@@ -127,18 +122,9 @@ impl Session {
                 }
             }
             Early::Verifying(mut job, start) => match self.score_unit(&mut job)? {
-                Some(mut v) => {
-                    v.coverage = self.verification_score(&v);
+                Some(v) => {
                     // As the refinement proper: the start is kept when it verifies better.
-                    let before = self.verification_score(&start);
-                    if let (Some(b), Some(a)) = (before, v.coverage)
-                        && b > a
-                    {
-                        v = ScoredCandidate {
-                            coverage: Some(b),
-                            ..start
-                        };
-                    }
+                    let v = self.verified_against(start, v);
                     Early::Done(v.coverage.is_some().then_some(v))
                 }
                 None => Early::Verifying(job, start),

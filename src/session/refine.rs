@@ -71,12 +71,7 @@ impl Session {
             })
         })?;
         let Some(refiner) = self.refiner.as_mut() else {
-            let options = RefineOptions {
-                refine_focal: self.known_focal().is_none(),
-                max_iterations: self.options.refine_iterations,
-                coarse_iterations: self.options.refine_coarse,
-                ..RefineOptions::default()
-            };
+            let options = self.refine_options();
             let mut from = start.proposal;
             from.pose.translation *= REFINE_DEPTH_STARTS
                 .get(self.refine_start)
@@ -152,25 +147,45 @@ impl Session {
         Ok(false)
     }
 
+    /// The options of a candidate's refinement ([`SessionOptions::refine_iterations`] and
+    /// [`SessionOptions::refine_coarse`], the focal length free when it is estimated).
+    pub(super) fn refine_options(&self) -> RefineOptions {
+        RefineOptions {
+            refine_focal: self.known_focal().is_none(),
+            max_iterations: self.options.refine_iterations,
+            coarse_iterations: self.options.refine_coarse,
+            ..RefineOptions::default()
+        }
+    }
+
     /// Candidate `index` verified as `s` (scored at its refined pose, [`Session::refine_unit`]):
     /// sets its coverage (the reported score).
-    fn verified(&mut self, index: usize, mut s: ScoredCandidate) {
+    fn verified(&mut self, index: usize, s: ScoredCandidate) {
         let Some(start) = self.scored.get(index).cloned() else {
             return;
         };
-        s.coverage = self.verification_score(&s);
-        // Refinement must not lower the verification score: the start (its coverages measured at
-        // scoring) is kept when it verifies better.
-        if let (Some(before), Some(after)) = (self.verification_score(&start), s.coverage)
+        self.scored[index] = self.verified_against(start, s);
+    }
+
+    /// `refined` (scored at the refined pose of `start`) with its verification score; the start
+    /// (its coverages measured at scoring) instead when it is not verified yet and verifies
+    /// better: refinement must not lower the verification score.
+    pub(super) fn verified_against(
+        &self,
+        start: ScoredCandidate,
+        mut refined: ScoredCandidate,
+    ) -> ScoredCandidate {
+        refined.coverage = self.verification_score(&refined);
+        if let (Some(before), Some(after)) = (self.verification_score(&start), refined.coverage)
             && start.coverage.is_none()
             && before > after
         {
-            s = ScoredCandidate {
+            return ScoredCandidate {
                 coverage: Some(before),
                 ..start
             };
         }
-        self.scored[index] = s;
+        refined
     }
 
     /// Whether the run may end after `refined` refinements ([`SessionOptions::stop_confidence`]):

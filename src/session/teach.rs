@@ -10,8 +10,8 @@ use super::weights::VERIFY_DIM;
 use super::{ScoredCandidate, Session, SessionError, stage_err};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
 use crate::geometry::pose_error::pose_error;
+use crate::score::Proposal;
 use crate::score::refine::refine_pose;
-use crate::score::{Proposal, RefineOptions};
 
 /// The inlier radius of a correspondence at full resolution, pixels: a detection at a pyramid level
 /// of scale `s` counts within `INLIER_RADIUS_PX / s`, clamped to 6–48 px (as RANSAC counts them).
@@ -185,11 +185,7 @@ impl Session {
             .features
             .as_ref()
             .ok_or_else(|| stage_err("teaching")(&"no photo features"))?;
-        let options = RefineOptions {
-            refine_focal: self.known_focal().is_none(),
-            max_iterations: self.options.refine_iterations,
-            ..RefineOptions::default()
-        };
+        let options = self.refine_options();
         let start = Proposal { pose, focal_px };
         Ok(
             match refine_pose(
