@@ -143,3 +143,39 @@ fn a_heavy_models_first_answer_is_the_models_own() {
     let without = plain.run(|_| {}).expect("run").clone();
     assert_eq!(with.detections, without.detections);
 }
+
+/// A heavy model is refined on its stand-in and verified on itself: the reported top's terms are
+/// those the model's own render gives at its pose (`score_pose` of a session that renders the
+/// model everywhere), not the stand-in's.
+#[test]
+fn a_heavy_models_detections_are_verified_on_the_model() {
+    let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
+    let heavy = subdivided(&mesh, 3);
+    let finished = |stand_in: bool| {
+        let options = SessionOptions {
+            model_name: "lack.glb".into(),
+            focal_px: Some(scene.object.focal_px),
+            stand_in,
+            ..SessionOptions::default()
+        };
+        let mut s = Session::new(heavy.clone(), scene_photo(&scene), options).expect("session");
+        s.run(|_| {}).expect("finished");
+        s
+    };
+    let s = finished(true);
+    assert!(s.stand_in().is_some(), "a stand-in");
+    let top = s.reported(0).expect("a detection").clone();
+    assert!(top.refined, "the top is a verified refinement");
+    let x = s.verification_features(&top).expect("features");
+    let mut model = finished(false);
+    assert!(model.stand_in().is_none());
+    let at = model
+        .score_pose(top.proposal.pose, top.proposal.focal_px)
+        .expect("scored");
+    // Every term but the inliers' (counted at the pose there, by RANSAC here).
+    for (i, (a, b)) in at.features.iter().zip(&x).enumerate() {
+        if i != 11 && i != 12 {
+            assert_eq!(a, b, "term {i}: {a} on the model, {b} in the detection");
+        }
+    }
+}

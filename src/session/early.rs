@@ -48,22 +48,9 @@ impl Session {
     }
 
     /// One unit of the first answer over the `screened` candidates screened so far: true once it is
-    /// verified (or cannot be). It is refined and verified on the model itself, as the refinement
-    /// proper is: a heavy model's stand-in, which the screening renders, trades places with the
-    /// model for the unit (moved, not copied) and back.
+    /// verified (or cannot be). As in the refinement proper, a heavy model's stand-in is scored
+    /// and refined and the model itself verifies (its [`ScoreJob`] of a refined pose).
     pub(super) fn early_unit(&mut self, screened: usize) -> Result<bool, SessionError> {
-        let swap = self.stand_in.is_some();
-        if swap {
-            std::mem::swap(&mut self.rendered, &mut self.mesh);
-        }
-        let done = self.early_step(screened);
-        if swap {
-            std::mem::swap(&mut self.rendered, &mut self.mesh);
-        }
-        done
-    }
-
-    fn early_step(&mut self, screened: usize) -> Result<bool, SessionError> {
         self.early = match std::mem::take(&mut self.early) {
             Early::Waiting => {
                 let best = (0..screened.min(self.screen.len()))

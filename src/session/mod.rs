@@ -65,6 +65,7 @@ mod turns;
 mod weights;
 
 pub use self::early::EARLY_AFTER;
+pub use self::model::POSE_POINTS;
 pub use self::refine::{REFINE_DEPTH_STARTS, STOP_CONFIDENCE};
 pub use self::screen::SCREEN_ITERATIONS;
 pub use self::teach::{PENDING_TERMS, PoseScore, QuickPoseScore};
@@ -402,12 +403,12 @@ enum Cursor {
 /// A detection of one model in one photo, run in slices (module docs).
 pub struct Session {
     /// The model as given: its interest points, its vertices for the pose distances of RANSAC and
-    /// NMS, what [`Session::mesh`] returns.
+    /// NMS, what the verifications render, what [`Session::mesh`] returns.
     mesh: Mesh,
     /// What the pipeline renders: the model, or for a heavy model its checked stand-in
     /// ([`crate::render::stand_in`], chosen in the model stage) through the detectors, the
-    /// candidates, the screening and the scoring; the model itself from the refinement on, so that
-    /// the reported poses and scores are the model's.
+    /// candidates, the screening, the scoring and the refinement; the verifications are rendered
+    /// of the model itself, so that the reported scores are the model's (`scoring::Of`).
     rendered: Mesh,
     /// How the stand-in compares with the model and its triangles, when there is one.
     stand_in: Option<(StandInCheck, usize)>,
@@ -432,6 +433,9 @@ pub struct Session {
     plain_features: Option<PhotoFeatures>,
     edges3d: Option<MeshEdges>,
     points: Vec<InterestPoint>,
+    /// The model points of the pose distances inside the pipeline (RANSAC's duplicates and
+    /// anchored seeds, NMS): its vertices, thinned above [`POSE_POINTS`] (the model stage).
+    pose_points: Vec<crate::geometry::Point3>,
     clusters: Vec<ViewpointCluster>,
     solver: Option<LdaSolver>,
     templates: Vec<Template>,
@@ -521,6 +525,7 @@ impl Session {
             plain_features: None,
             edges3d: None,
             points: Vec::new(),
+            pose_points: Vec::new(),
             clusters: Vec::new(),
             solver: None,
             templates: Vec::new(),
@@ -785,11 +790,6 @@ impl Session {
             }
             Cursor::Nms => {
                 self.kept = self.suppress();
-                // The refinement and the verification work on the model itself: the stand-in
-                // only chooses which candidates get there.
-                if self.stand_in.is_some() {
-                    self.rendered = self.mesh.clone();
-                }
                 Cursor::Refinement(0)
             }
             Cursor::Refinement(i) => {

@@ -62,7 +62,7 @@ impl Session {
                     intrinsics: Intrinsics::new(c.proposal.focal_px, w, h).ok()?,
                     pose: c.proposal.pose,
                 };
-                let r = self.renderer.render(&self.rendered, &cam);
+                let r = self.renderer.render(&self.mesh, &cam);
                 let b = r.image_bbox()?;
                 reported.push(i);
                 // Report in the original photo's pixels: the pose is unchanged, f and boxes scale.

@@ -16,12 +16,30 @@ pub(super) struct ScoreJob {
     pub(super) proposal: Proposal,
     pub(super) inliers: usize,
     pub(super) d_cost: f64,
+    /// A verification (of a refined pose, or of a pose set by hand): scored on the model itself,
+    /// not on a heavy model's stand-in ([`Of`]).
     pub(super) refined: bool,
     pub(super) started: bool,
     pub(super) features: Option<[f64; crate::score::FEATURE_DIM]>,
     /// The pose's coverages and outline contrast when the screening measured them already.
     pub(super) coverages: Option<[f64; 5]>,
     pub(super) contrast: Option<[f64; CONTRAST_DIM]>,
+}
+
+/// What a render of the session is of. The stand-in of a heavy model (the session's `rendered`
+/// mesh, the model itself for a light one) is what the pipeline searches, screens, scores and
+/// refines with; the model itself is what verifies (the reported scores, the teaching panel's
+/// terms) and what the reported boxes are measured on. The stand-in's outline and edges lie within
+/// a pixel of the model's (`render::stand_in`'s check); refining on the model instead cost a
+/// 100 000-triangle model 1.5 s more per run and found as many correct tops on the heavy
+/// validation meshes (54 of 96 scene runs either way; a polish of 3 iterations on the model after
+/// the stand-in's refinement: 54 too; docs/history/PERFORMANCE-log.md, session 19).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Of {
+    /// The mesh the pipeline renders.
+    StandIn,
+    /// The model as given.
+    Model,
 }
 
 impl ScoreJob {
@@ -61,9 +79,14 @@ impl Session {
             .ok_or_else(|| e(&"no photo features"))?;
         if !job.started {
             job.started = true;
+            let mesh = if job.refined {
+                &self.mesh
+            } else {
+                &self.rendered
+            };
             job.features = self
                 .scorer
-                .begin(&self.rendered, features, &job.proposal, job.inliers as u32)
+                .begin(mesh, features, &job.proposal, job.inliers as u32)
                 .map_err(|x| e(&x))?;
             return Ok(None);
         }
@@ -72,9 +95,10 @@ impl Session {
             return Ok(None);
         };
         let score = self.svm.score(&x).map_err(|x| e(&x))?;
+        let of = if job.refined { Of::Model } else { Of::StandIn };
         let coverages = Some(match job.coverages {
             Some(c) => c,
-            None => self.coverages(&job.proposal, true)?,
+            None => self.coverages(&job.proposal, true, of)?,
         });
         let (w, h) = self.size();
         let contrast = Some(
@@ -83,7 +107,7 @@ impl Session {
                 (None, Some(render)) => {
                     outline_contrast(&self.photo.rgb, &render.mask(), render.origin)
                 }
-                (None, None) => self.pose_contrast(&job.proposal),
+                (None, None) => self.pose_contrast_of(&job.proposal, of),
             },
         );
         Ok(Some(ScoredCandidate {
@@ -121,7 +145,7 @@ impl Session {
                 }
             })
             .collect();
-        non_maximum_suppression(&items, self.mesh.positions(), options)
+        non_maximum_suppression(&items, self.pose_points(), options)
             .into_iter()
             .map(|k| indices[k])
             .collect()
@@ -152,7 +176,12 @@ impl Session {
         &mut self,
         pose: &Proposal,
         after_g: bool,
+        of: Of,
     ) -> Result<[f64; 5], SessionError> {
+        let mesh = match of {
+            Of::StandIn => &self.rendered,
+            Of::Model => &self.mesh,
+        };
         let (w, h) = self.size();
         let features = self
             .features
@@ -162,18 +191,12 @@ impl Session {
             Some(render) => render_coverage_counts(render, features, &COVERAGE_RADII_PX),
             None => oriented_coverage_counts(
                 &mut self.renderer,
-                &self.rendered,
+                mesh,
                 features,
                 pose,
                 &COVERAGE_RADII_PX,
             ),
         };
-        Ok(coverage_entries(
-            &self.rendered,
-            pose,
-            counts.as_ref(),
-            w,
-            h,
-        ))
+        Ok(coverage_entries(mesh, pose, counts.as_ref(), w, h))
     }
 }

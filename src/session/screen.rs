@@ -3,6 +3,7 @@
 //! score ([`LearntWeights::screen`]) go on to G(P) ([`Session::screen_candidates`]). The turns are
 //! screened the same way ([`Session::screen_pose`]).
 
+use super::scoring::Of;
 use super::search::RawCandidate;
 use super::weights::{COVERAGE_RADII_PX, coverage_entries};
 #[cfg(doc)]
@@ -85,7 +86,7 @@ impl Session {
             ..
         } = self.raw[i];
         if i == 0 && self.options.initial.is_some() {
-            let coverages = self.coverages(&pose, false)?;
+            let coverages = self.coverages(&pose, false, Of::StandIn)?;
             return Ok(Some(ScreenEvidence {
                 coverages,
                 contrast: self.pose_contrast(&pose),
@@ -107,7 +108,7 @@ impl Session {
         inliers: usize,
     ) -> Result<Option<Screened>, SessionError> {
         if self.options.screen_iterations == 0 {
-            let coverages = self.coverages(&pose, false)?;
+            let coverages = self.coverages(&pose, false, Of::StandIn)?;
             let evidence = ScreenEvidence {
                 coverages,
                 contrast: self.pose_contrast(&pose),
@@ -169,7 +170,7 @@ impl Session {
             Ok(Some(q)) => q,
             Ok(None) => return Ok(None),
             Err(_) => {
-                let coverages = self.coverages(&pose, false)?;
+                let coverages = self.coverages(&pose, false, Of::StandIn)?;
                 let evidence = ScreenEvidence {
                     coverages,
                     contrast: start_contrast(self),
@@ -210,7 +211,16 @@ impl Session {
     /// The outline contrast of `pose` ([`pose_contrast`]: the renderer's last render when it was
     /// made at `pose` over its window).
     pub(super) fn pose_contrast(&mut self, pose: &Proposal) -> [f64; CONTRAST_DIM] {
-        pose_contrast(&mut self.renderer, &self.rendered, &self.photo.rgb, pose)
+        self.pose_contrast_of(pose, Of::StandIn)
+    }
+
+    /// [`Self::pose_contrast`] of a render of the stand-in or of the model.
+    pub(super) fn pose_contrast_of(&mut self, pose: &Proposal, of: Of) -> [f64; CONTRAST_DIM] {
+        let mesh = match of {
+            Of::StandIn => &self.rendered,
+            Of::Model => &self.mesh,
+        };
+        pose_contrast(&mut self.renderer, mesh, &self.photo.rgb, pose)
     }
 
     /// Keeps the [`SessionOptions::full_top`] candidates best by the screening score (a given start

@@ -99,7 +99,7 @@ impl Session {
             height: h,
             focal,
         };
-        let vertices: Vec<Point3> = self.mesh.positions().to_vec();
+        let vertices: Vec<Point3> = self.pose_points().to_vec();
         let config = SearchConfig {
             max_candidates: self.options.candidates_per_seed,
             max_iterations: self.options.iterations_per_seed,

@@ -5,7 +5,7 @@
 //! own order the first candidate near a detection came ([`Session::search_errors`], the paper's
 //! Fig. 7 on one photo).
 
-use super::scoring::ScoreJob;
+use super::scoring::{Of, ScoreJob};
 use super::weights::VERIFY_DIM;
 use super::{ScoredCandidate, Session, SessionError, stage_err};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
@@ -144,8 +144,8 @@ impl Session {
         self.check_finished()?;
         let (inliers, d_cost) = self.inliers_at(&pose, focal_px);
         let proposal = Proposal { pose, focal_px };
-        let coverages = self.coverages(&proposal, false)?;
-        let contrast = self.pose_contrast(&proposal);
+        let coverages = self.coverages(&proposal, false, Of::Model)?;
+        let contrast = self.pose_contrast_of(&proposal, Of::Model);
         let probe = ScoredCandidate {
             proposal,
             inliers,
@@ -174,7 +174,7 @@ impl Session {
     /// "snap" of a pose set by hand. (The refinement's other starts, the pose moved 6 % along its
     /// ray and kept when the photo covers its edges better, are left out: from a hand-set pose that
     /// choice took a nearer, wrong pose in the test scene.) The start itself when it cannot be
-    /// refined (no camera).
+    /// refined (no camera). On the model itself, a heavy one too: one refinement, not hundreds.
     pub fn snap_pose(
         &mut self,
         pose: ModelToCamera,
@@ -188,13 +188,7 @@ impl Session {
         let options = self.refine_options();
         let start = Proposal { pose, focal_px };
         Ok(
-            match refine_pose(
-                &mut self.renderer,
-                &self.rendered,
-                features,
-                &start,
-                &options,
-            ) {
+            match refine_pose(&mut self.renderer, &self.mesh, features, &start, &options) {
                 Ok(out) => (out.candidate.pose, out.candidate.focal_px),
                 Err(_) => (pose, focal_px),
             },
