@@ -262,3 +262,54 @@ fn a_clear_answer_ends_the_refinement_early_and_an_unreachable_bar_changes_nothi
     assert!(err(&first.pose) < 0.1, "Eq. 9 {}", err(&first.pose));
     assert!(!early.stopped, "an answer that is clear is not a Stop");
 }
+
+/// The screening's probe (`screen_probe_at`): judged at iteration 2 against a bar no candidate
+/// misses by a billion, every candidate runs on and the run is the one without a probe, unit for
+/// unit; against a bar every candidate misses (a margin of minus a billion), every candidate
+/// screened after the first `full_top` stops at its probe, so the screening takes fewer units, and
+/// the run still finishes with its top right.
+#[test]
+fn the_screening_probe_stops_only_candidates_below_its_bar() {
+    let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
+    let run = |probe_at: u32, margin: f64| {
+        let options = SessionOptions {
+            model_name: "lack.glb".into(),
+            focal_px: Some(scene.object.focal_px),
+            screen_probe_at: probe_at,
+            screen_probe_margin: margin,
+            ..SessionOptions::default()
+        };
+        let mut s = Session::new(mesh.clone(), scene_photo(&scene), options).expect("session");
+        let mut units = 0usize;
+        loop {
+            let p = s.step(&mut Units(0)).expect("step");
+            units += 1;
+            if p.finished {
+                break;
+            }
+        }
+        (s.result().expect("finished").clone(), units)
+    };
+    let (plain, plain_units) = run(0, 0.0);
+    let (lenient, lenient_units) = run(2, 1e9);
+    assert_eq!(lenient_units, plain_units);
+    assert_eq!(
+        write_detections(&lenient).expect("writable"),
+        write_detections(&plain).expect("writable")
+    );
+    let (strict, strict_units) = run(2, -1e9);
+    let cut = SessionOptions::default().score_top - SessionOptions::default().full_top;
+    assert!(
+        strict_units + 2 * cut <= plain_units,
+        "{strict_units} units with every probe failing, {plain_units} without"
+    );
+    let sym = finepose::eval::symmetry::detect_symmetry(&mesh);
+    let top = &strict.detections[0];
+    let err = finepose::eval::symmetry::symmetric_pose_error(
+        mesh.positions(),
+        &sym,
+        &top.pose,
+        &scene.object.pose,
+    );
+    assert!(err < 0.1, "the strict run's top: Eq. 9 {err}");
+}

@@ -247,30 +247,38 @@ fn chamfer_to_outline(m: &[u8], w: usize, h: usize, cap: u16) -> Vec<u16> {
             }
         }
     }
+    // Each pass takes a row's terms from the row before it (final already) in one loop without a
+    // carried dependency, which vectorises, then runs the row's own chain: the same minima as one
+    // loop over the five terms (the chain reads its left or right neighbour after that neighbour's
+    // own minimum, as the single loop did), in about half the time.
     for y in 1..=h {
         let (before, rest) = d.split_at_mut(y * stride);
-        let above = &before[(y - 1) * stride..];
+        let above = &before[(y - 1) * stride..y * stride];
         let row = &mut rest[..stride];
+        for ((r, a), (al, ar)) in row[1..=w]
+            .iter_mut()
+            .zip(&above[1..=w])
+            .zip(above[..w].iter().zip(&above[2..=w + 1]))
+        {
+            *r = (*r).min(a + 3).min(al + 4).min(ar + 4);
+        }
         for x in 1..=w {
-            let v = row[x]
-                .min(row[x - 1] + 3)
-                .min(above[x] + 3)
-                .min(above[x - 1] + 4)
-                .min(above[x + 1] + 4);
-            row[x] = v.min(cap);
+            row[x] = row[x].min(row[x - 1] + 3).min(cap);
         }
     }
     for y in (1..=h).rev() {
         let (upto, after) = d.split_at_mut((y + 1) * stride);
         let row = &mut upto[y * stride..];
         let below = &after[..stride];
+        for ((r, b), (bl, br)) in row[1..=w]
+            .iter_mut()
+            .zip(&below[1..=w])
+            .zip(below[..w].iter().zip(&below[2..=w + 1]))
+        {
+            *r = (*r).min(b + 3).min(br + 4).min(bl + 4);
+        }
         for x in (1..=w).rev() {
-            let v = row[x]
-                .min(row[x + 1] + 3)
-                .min(below[x] + 3)
-                .min(below[x + 1] + 4)
-                .min(below[x - 1] + 4);
-            row[x] = v.min(cap);
+            row[x] = row[x].min(row[x + 1] + 3).min(cap);
         }
     }
     d
@@ -368,5 +376,71 @@ mod tests {
             checked += usize::from(whole.iter().any(|&v| v > 0.0));
         }
         assert!(checked > 30, "only {checked} masks had any contrast");
+    }
+
+    /// The passes split into a row's terms from its neighbour row and its own chain give the
+    /// distances of the single loop over all five terms, on random blobs and noise.
+    #[test]
+    fn the_split_chamfer_passes_match_the_single_loop() {
+        fn single_loop(m: &[u8], w: usize, h: usize, cap: u16) -> Vec<u16> {
+            let stride = w + 2;
+            let mut d = chamfer_to_outline(m, w, h, cap);
+            // Back to the seeds alone, then the passes as one loop.
+            for v in d.iter_mut() {
+                if *v != 0 {
+                    *v = cap;
+                }
+            }
+            for y in 1..=h {
+                for x in 1..=w {
+                    let i = y * stride + x;
+                    let v = d[i]
+                        .min(d[i - 1] + 3)
+                        .min(d[i - stride] + 3)
+                        .min(d[i - stride - 1] + 4)
+                        .min(d[i - stride + 1] + 4);
+                    d[i] = v.min(cap);
+                }
+            }
+            for y in (1..=h).rev() {
+                for x in (1..=w).rev() {
+                    let i = y * stride + x;
+                    let v = d[i]
+                        .min(d[i + 1] + 3)
+                        .min(d[i + stride] + 3)
+                        .min(d[i + stride + 1] + 4)
+                        .min(d[i + stride - 1] + 4);
+                    d[i] = v.min(cap);
+                }
+            }
+            d
+        }
+        let mut state = 987u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as usize
+        };
+        for case in 0..40 {
+            let (w, h) = (1 + next() % 90, 1 + next() % 70);
+            let m: Vec<u8> = if case % 2 == 0 {
+                (0..w * h).map(|_| u8::from(next() % 7 == 0)).collect()
+            } else {
+                let (cx, cy, r) = (next() % w, next() % h, 1 + next() % 30);
+                (0..w * h)
+                    .map(|i| {
+                        let (x, y) = ((i % w) as i64 - cx as i64, (i / w) as i64 - cy as i64);
+                        u8::from(x * x + y * y <= (r * r) as i64)
+                    })
+                    .collect()
+            };
+            let cap = 3 * (WIDE_MAX_PX as u16 + 1);
+            assert_eq!(
+                chamfer_to_outline(&m, w, h, cap),
+                single_loop(&m, w, h, cap),
+                "case {case} ({w} x {h})"
+            );
+        }
     }
 }

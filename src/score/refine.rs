@@ -604,6 +604,10 @@ pub struct Refiner {
     /// these radii from the first iteration's render.
     quick: Option<&'static [f32]>,
     start_counts: Option<(Vec<usize>, usize)>,
+    /// Screening mode: the iteration whose render also gives its iterate's coverage counts
+    /// ([`Self::probe_at`]), and those counts with the iterate once it has run.
+    probe_at: Option<u32>,
+    probe: Option<(Proposal, Option<(Vec<usize>, usize)>)>,
 }
 
 impl Refiner {
@@ -636,7 +640,25 @@ impl Refiner {
             matches: Vec::new(),
             quick: None,
             start_counts: None,
+            probe_at: None,
+            probe: None,
         })
+    }
+
+    /// A screening refinement ([`Self::quick`]) whose iteration `it` (counted from 0, the start's)
+    /// also measures the coverage counts of the iterate it renders, for [`Self::take_probe`]: the
+    /// screening can judge a candidate half-way without a render of its own. Only an iteration that
+    /// renders every edge kind at full resolution measures (not the first
+    /// [`RefineOptions::silhouette_iterations`] after the start, nor the coarse ones).
+    pub fn probe_at(mut self, it: u32) -> Self {
+        self.probe_at = Some(it);
+        self
+    }
+
+    /// The iterate [`Self::probe_at`]'s iteration rendered and its coverage counts, once it has
+    /// run (then `None` again).
+    pub fn take_probe(&mut self) -> Option<(Proposal, Option<(Vec<usize>, usize)>)> {
+        self.probe.take()
     }
 
     /// [`quick_refine`] one iteration per [`Self::step`] (the session's screening, so that no
@@ -672,6 +694,28 @@ impl Refiner {
             };
         }
         let end_counts = oriented_coverage_counts(renderer, mesh, photo, &end, radii);
+        QuickRefine {
+            start_counts,
+            end,
+            end_counts,
+        }
+    }
+
+    /// The outcome of a [`Self::quick`] refinement stopped after its probe ([`Self::take_probe`]):
+    /// the probed iterate is the end, with the counts its probe measured (no render).
+    pub fn finish_quick_at(
+        mut self,
+        end: Proposal,
+        end_counts: Option<(Vec<usize>, usize)>,
+    ) -> QuickRefine {
+        let start_counts = self.start_counts.take();
+        if end == self.start {
+            return QuickRefine {
+                end_counts: start_counts.clone(),
+                start_counts,
+                end,
+            };
+        }
         QuickRefine {
             start_counts,
             end,
@@ -770,6 +814,9 @@ impl Refiner {
         if let Some(radii) = self.quick {
             if it == 0 {
                 self.start_counts = edges_coverage_counts(&self.edges, render.origin, photo, radii);
+            } else if self.probe_at == Some(it) && full_needed && !silhouette_only && !coarse {
+                let counts = edges_coverage_counts(&self.edges, render.origin, photo, radii);
+                self.probe = Some((current, counts));
             }
         } else if !coarse {
             // The iterate's cost, from the render (and the edge map) the matching uses.

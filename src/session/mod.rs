@@ -176,6 +176,13 @@ pub struct SessionOptions {
     /// pixels) lost the golden LACK scene's confident correct top (tests/session.rs): not worth a
     /// gain that small.
     pub screen_coarse: u32,
+    /// The screening's refinement iteration (counted from 0, the start's; at least 2, the first
+    /// that renders every edge kind) after which a candidate is judged: it stops there when its
+    /// screening score plus [`Self::screen_probe_margin`] is below the [`Self::full_top`]-th best
+    /// of the candidates screened before it; 0: never.
+    pub screen_probe_at: u32,
+    /// See [`Self::screen_probe_at`].
+    pub screen_probe_margin: f64,
     /// Candidates screened before the first answer: the best of them by the screening score is
     /// scored, refined from one start and verified while the screening goes on (the page's first
     /// verified outline; the final ranking does not see it, a stopped run keeps it; module
@@ -246,6 +253,8 @@ impl Default for SessionOptions {
             full_top: 32,
             screen_iterations: SCREEN_ITERATIONS,
             screen_coarse: 0,
+            screen_probe_at: 0,
+            screen_probe_margin: 0.0,
             early_after: EARLY_AFTER,
             refine_top: 16,
             refine_iterations: 10,
@@ -813,7 +822,7 @@ impl Session {
                     let Turn {
                         proposal, inliers, ..
                     } = self.turns[i];
-                    match self.screen_pose(proposal, inliers)? {
+                    match self.screen_pose(proposal, inliers, false)? {
                         Some(Screened {
                             pose: kept,
                             evidence,

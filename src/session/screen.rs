@@ -31,6 +31,13 @@ pub(super) struct Screened {
     pub(super) evidence: ScreenEvidence,
 }
 
+/// One unit of a screening refinement: its end, its probe's iterate to judge, or more to come.
+enum Step {
+    Done(crate::score::refine::QuickRefine),
+    Probed(Box<Refiner>, Proposal, Option<(Vec<usize>, usize)>),
+    Going,
+}
+
 /// The default of [`SessionOptions::screen_iterations`]. Correct tops over the 216 validation
 /// scenes with f known (`scripts/eval-batches.sh`, RANSAC seeds 1 / 2): 0 iterations 100 / 103, 2
 /// 112, 4 119 / 116, 6 122 / 120, 8 122; f estimated, 0 → 6: 33 → 49 (seed 1). Native time per image
@@ -92,7 +99,7 @@ impl Session {
                 contrast: self.pose_contrast(&pose),
             }));
         }
-        Ok(self.screen_pose(pose, inliers)?.map(|s| {
+        Ok(self.screen_pose(pose, inliers, true)?.map(|s| {
             self.raw[i].proposal = s.pose;
             s.evidence
         }))
@@ -106,6 +113,7 @@ impl Session {
         &mut self,
         pose: Proposal,
         inliers: usize,
+        probe: bool,
     ) -> Result<Option<Screened>, SessionError> {
         if self.options.screen_iterations == 0 {
             let coverages = self.coverages(&pose, false, Of::StandIn)?;
@@ -129,6 +137,7 @@ impl Session {
                     coarse_iterations: self.options.screen_coarse,
                     ..RefineOptions::default()
                 };
+                let probe_at = self.options.screen_probe_at;
                 Refiner::quick(
                     &self.rendered,
                     features,
@@ -136,12 +145,22 @@ impl Session {
                     &options,
                     &COVERAGE_RADII_PX,
                 )
+                .map(|r| {
+                    if probe && probe_at > 0 {
+                        r.probe_at(probe_at)
+                    } else {
+                        r
+                    }
+                })
             }
         };
         // One refinement iteration per unit; the refinement's end is judged in the unit of its
         // last iteration.
         let q = refiner.and_then(|mut r| {
             let done = r.step(&mut self.renderer, &self.rendered, features)? || r.is_spent();
+            if !done && let Some((mid, counts)) = r.take_probe() {
+                return Ok(Step::Probed(Box::new(r), mid, counts));
+            }
             if r.iterations() == 1 {
                 // The renderer's last render is the first iteration's, of the start (when the
                 // first iteration rendered at all: `pose_contrast` checks).
@@ -153,15 +172,28 @@ impl Session {
                 ));
             }
             if done {
-                return Ok(Some(r.finish_quick(
+                return Ok(Step::Done(r.finish_quick(
                     &mut self.renderer,
                     &self.rendered,
                     features,
                 )));
             }
             self.screener = Some(r);
-            Ok(None)
+            Ok(Step::Going)
         });
+        let q = match q {
+            Ok(Step::Done(q)) => Ok(Some(q)),
+            Ok(Step::Going) => Ok(None),
+            Ok(Step::Probed(r, mid, counts)) => {
+                if self.hopeless(mid, inliers, counts.as_ref()) {
+                    Ok(Some(r.finish_quick_at(mid, counts)))
+                } else {
+                    self.screener = Some(*r);
+                    Ok(None)
+                }
+            }
+            Err(e) => Err(e),
+        };
         let start_contrast = |s: &mut Self| match s.screen_start_contrast.take() {
             Some(k) => k,
             None => s.pose_contrast(&pose),
@@ -208,6 +240,46 @@ impl Session {
         }))
     }
 
+    /// Whether a screened candidate whose refinement reached `mid` at its probe
+    /// ([`SessionOptions::screen_probe_at`]), the coverage `counts` measured there, is past hope:
+    /// its screening score there (the outline contrast from the probe's render, no render of its
+    /// own) plus [`SessionOptions::screen_probe_margin`] below the bar of the screening so far, the
+    /// [`SessionOptions::full_top`]-th best screening score of the candidates screened before it
+    /// (none until that many are).
+    fn hopeless(
+        &mut self,
+        mid: Proposal,
+        inliers: usize,
+        counts: Option<&(Vec<usize>, usize)>,
+    ) -> bool {
+        let bar = self.screen_bar();
+        if !bar.is_finite() {
+            return false;
+        }
+        let (w, h) = self.size();
+        let evidence = ScreenEvidence {
+            coverages: coverage_entries(&self.rendered, &mid, counts, w, h),
+            contrast: self.pose_contrast(&mid),
+        };
+        let score = self.screening_score_of(mid, inliers, Some(evidence));
+        score + self.options.screen_probe_margin < bar
+    }
+
+    /// The [`SessionOptions::full_top`]-th best screening score of the candidates screened so far
+    /// (a given start aside); minus infinity while fewer are.
+    fn screen_bar(&self) -> f64 {
+        let given = usize::from(self.options.initial.is_some());
+        let k = self.options.full_top.saturating_sub(given);
+        let mut scores: Vec<f64> = (given..self.screen.len())
+            .map(|j| self.screening_score(j))
+            .collect();
+        if k == 0 || scores.len() < k {
+            return f64::NEG_INFINITY;
+        }
+        scores.sort_by(|a, b| b.total_cmp(a));
+        scores[k - 1]
+    }
+
     /// The outline contrast of `pose` ([`pose_contrast`]: the renderer's last render when it was
     /// made at `pose` over its window).
     pub(super) fn pose_contrast(&mut self, pose: &Proposal) -> [f64; CONTRAST_DIM] {
@@ -231,6 +303,7 @@ impl Session {
         let mut order: Vec<(usize, f64)> = (given..self.raw.len())
             .map(|i| (i, self.screening_score(i)))
             .collect();
+
         order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
         order.truncate(self.options.full_top.saturating_sub(given));
         let mut keep: Vec<usize> = (0..given)

@@ -58,6 +58,12 @@ pub struct DetectArgs {
     /// Of the screening's iterations, those after the first rendered at half resolution (speed/accuracy).
     #[arg(long, default_value_t = SessionOptions::default().screen_coarse)]
     screen_coarse: u32,
+    /// The screening iteration (from 0; at least 2) after which a candidate that cannot reach the best screened so far stops; 0: never (speed/accuracy).
+    #[arg(long, default_value_t = SessionOptions::default().screen_probe_at)]
+    screen_probe_at: u32,
+    /// How far below the bar a candidate's screening score must be at its probe to stop there.
+    #[arg(long, default_value_t = SessionOptions::default().screen_probe_margin)]
+    screen_probe_margin: f64,
     /// Candidates screened before the first answer is verified (shown while the run goes on; a stopped run keeps it); 0: none.
     #[arg(long, default_value_t = SessionOptions::default().early_after)]
     early_after: usize,
@@ -150,6 +156,8 @@ pub fn detect_one(
             full_top: a.full_top.max(1),
             screen_iterations: a.screen_iterations,
             screen_coarse: a.screen_coarse,
+            screen_probe_at: a.screen_probe_at,
+            screen_probe_margin: a.screen_probe_margin,
             early_after: a.early_after,
             refine_coarse: a.refine_coarse,
             stop_confidence: (a.stop_confidence <= 1.0).then_some(a.stop_confidence),
