@@ -248,9 +248,9 @@ fn chamfer_to_outline(m: &[u8], w: usize, h: usize, cap: u16) -> Vec<u16> {
         }
     }
     // Each pass takes a row's terms from the row before it (final already) in one loop without a
-    // carried dependency, which vectorises, then runs the row's own chain: the same minima as one
-    // loop over the five terms (the chain reads its left or right neighbour after that neighbour's
-    // own minimum, as the single loop did), in about half the time.
+    // carried dependency, which vectorises, then runs the row's own chain as a running minimum:
+    // the same minima as one loop over the five terms (the chain reads its left or right
+    // neighbour after that neighbour's own minimum, as the single loop did).
     for y in 1..=h {
         let (before, rest) = d.split_at_mut(y * stride);
         let above = &before[(y - 1) * stride..y * stride];
@@ -262,8 +262,13 @@ fn chamfer_to_outline(m: &[u8], w: usize, h: usize, cap: u16) -> Vec<u16> {
         {
             *r = (*r).min(a + 3).min(al + 4).min(ar + 4);
         }
-        for x in 1..=w {
-            row[x] = row[x].min(row[x - 1] + 3).min(cap);
+        // The chain r[x] = min(t[x], r[x - 1] + 3, cap) unrolled: min(cap, min over j ≤ x of
+        // t[j] + 3 (x − j)), a running minimum of t[j] − 3 j (one operation carried, not three).
+        let mut m = i32::MAX / 2;
+        for (x, r) in row[1..=w].iter_mut().enumerate() {
+            let x = 3 * x as i32;
+            m = m.min(i32::from(*r) - x);
+            *r = (m + x).min(i32::from(cap)) as u16;
         }
     }
     for y in (1..=h).rev() {
@@ -277,8 +282,12 @@ fn chamfer_to_outline(m: &[u8], w: usize, h: usize, cap: u16) -> Vec<u16> {
         {
             *r = (*r).min(b + 3).min(br + 4).min(bl + 4);
         }
-        for x in (1..=w).rev() {
-            row[x] = row[x].min(row[x + 1] + 3).min(cap);
+        // As above, from the right: a running minimum of t[j] + 3 j.
+        let mut m = i32::MAX / 2;
+        for (x, r) in row[1..=w].iter_mut().enumerate().rev() {
+            let x = 3 * x as i32;
+            m = m.min(i32::from(*r) + x);
+            *r = (m - x).min(i32::from(cap)) as u16;
         }
     }
     d
