@@ -343,7 +343,7 @@ export function setupDetection({ fp, app, canvas, ctx, setState, status, redraw,
       const standIns = Array.isArray(detail.standIn) ? detail.standIn : [detail.standIn];
       const standIn = standIns.map((st, i) => (st
         ? ` ${several ? `${run.models[i]}: its` : "The model's"} ${st.modelTriangles.toLocaleString()} triangles were rendered through a stand-in of ${st.triangles.toLocaleString()}` +
-          ` (simplified within ${(100 * st.errorRel).toFixed(2)} % of its size; silhouette IoU ≥ ${st.worstIou.toFixed(3)}).`
+          ` (simplified within ${(100 * st.errorRel).toFixed(2)} % of its size; silhouette IoU ≥ ${st.worstIou.toFixed(3)}); the scores were verified on the model itself.`
         : "")).join("");
       app.standIn = several ? standIns : (detail.standIn ?? null);
       const n = result.detections.length;
