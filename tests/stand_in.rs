@@ -8,6 +8,15 @@ use finepose::geometry::Point3;
 use finepose::model::mesh::Mesh;
 use finepose::session::{Session, SessionOptions, Stage, Units};
 
+/// The session options of the test scene: LACK, its focal length given.
+fn lack_options(focal_px: f64) -> SessionOptions {
+    SessionOptions {
+        model_name: "lack.glb".into(),
+        focal_px: Some(focal_px),
+        ..SessionOptions::default()
+    }
+}
+
 /// `mesh` with each triangle split into four at its edges' midpoints, `levels` times (flat: the
 /// surface is unchanged; vertices repeated per triangle, as flat-shaded exports write them).
 fn subdivided(mesh: &Mesh, levels: u32) -> Mesh {
@@ -39,11 +48,7 @@ fn a_subdivided_model_is_rendered_through_a_stand_in_and_found_at_the_same_pose(
     assert_eq!(heavy.triangles().len(), 64 * mesh.triangles().len());
     let run = |m: Mesh| {
         let photo = scene_photo(&scene);
-        let options = SessionOptions {
-            model_name: "lack.glb".into(),
-            focal_px: Some(scene.object.focal_px),
-            ..SessionOptions::default()
-        };
+        let options = lack_options(scene.object.focal_px);
         let mut s = Session::new(m, photo, options).expect("session");
         s.run(|_| {}).expect("finished");
         let top = s.result().expect("result").detections[0].pose;
@@ -106,10 +111,8 @@ fn a_heavy_models_first_answer_is_the_models_own() {
     let heavy = subdivided(&mesh, 3);
     let session = |early_after: usize| {
         let options = SessionOptions {
-            model_name: "lack.glb".into(),
-            focal_px: Some(scene.object.focal_px),
             early_after,
-            ..SessionOptions::default()
+            ..lack_options(scene.object.focal_px)
         };
         Session::new(heavy.clone(), scene_photo(&scene), options).expect("session")
     };
@@ -153,10 +156,8 @@ fn a_heavy_models_detections_are_verified_on_the_model() {
     let heavy = subdivided(&mesh, 3);
     let finished = |stand_in: bool| {
         let options = SessionOptions {
-            model_name: "lack.glb".into(),
-            focal_px: Some(scene.object.focal_px),
             stand_in,
-            ..SessionOptions::default()
+            ..lack_options(scene.object.focal_px)
         };
         let mut s = Session::new(heavy.clone(), scene_photo(&scene), options).expect("session");
         s.run(|_| {}).expect("finished");

@@ -336,13 +336,8 @@ mod tests {
     /// vector as the whole one.
     #[test]
     fn cutting_the_window_to_the_mask_changes_nothing() {
-        let mut state = 12345u64;
-        let mut next = move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 33) as u32
-        };
+        let mut rng = crate::rng::Pcg32::new(12345, 1);
+        let mut next = move || rng.next_u32();
         let photo = RgbImage::from_fn(300, 220, |x, y| {
             image::Rgb([
                 (x * 7 % 256) as u8,
@@ -424,13 +419,8 @@ mod tests {
             }
             d
         }
-        let mut state = 987u64;
-        let mut next = move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 33) as usize
-        };
+        let mut rng = crate::rng::Pcg32::new(987, 1);
+        let mut next = move || rng.next_u32() as usize;
         for case in 0..40 {
             let (w, h) = (1 + next() % 90, 1 + next() % 70);
             let m: Vec<u8> = if case % 2 == 0 {

@@ -4,6 +4,7 @@
 
 use super::weights::{COVERAGE_RADII_PX, coverage_entries};
 use super::{ScoredCandidate, Session, SessionError, stage_err};
+use crate::model::mesh::Mesh;
 #[cfg(doc)]
 use crate::score::GlobalScorer;
 use crate::score::contrast::{CONTRAST_DIM, outline_contrast};
@@ -40,6 +41,21 @@ pub(super) enum Of {
     StandIn,
     /// The model as given.
     Model,
+}
+
+impl Of {
+    /// What `job` renders: the model for a verification, else the stand-in.
+    pub(super) fn of_job(job: &ScoreJob) -> Self {
+        if job.refined { Of::Model } else { Of::StandIn }
+    }
+
+    /// The mesh of `self` among the session's `stand_in` (its rendered mesh) and `model`.
+    pub(super) fn pick<'a>(self, stand_in: &'a Mesh, model: &'a Mesh) -> &'a Mesh {
+        match self {
+            Of::StandIn => stand_in,
+            Of::Model => model,
+        }
+    }
 }
 
 impl ScoreJob {
@@ -79,11 +95,7 @@ impl Session {
             .ok_or_else(|| e(&"no photo features"))?;
         if !job.started {
             job.started = true;
-            let mesh = if job.refined {
-                &self.mesh
-            } else {
-                &self.rendered
-            };
+            let mesh = Of::of_job(job).pick(&self.rendered, &self.mesh);
             job.features = self
                 .scorer
                 .begin(mesh, features, &job.proposal, job.inliers as u32)
@@ -95,7 +107,7 @@ impl Session {
             return Ok(None);
         };
         let score = self.svm.score(&x).map_err(|x| e(&x))?;
-        let of = if job.refined { Of::Model } else { Of::StandIn };
+        let of = Of::of_job(job);
         let coverages = Some(match job.coverages {
             Some(c) => c,
             None => self.coverages(&job.proposal, true, of)?,
@@ -178,10 +190,7 @@ impl Session {
         after_g: bool,
         of: Of,
     ) -> Result<[f64; 5], SessionError> {
-        let mesh = match of {
-            Of::StandIn => &self.rendered,
-            Of::Model => &self.mesh,
-        };
+        let mesh = of.pick(&self.rendered, &self.mesh);
         let (w, h) = self.size();
         let features = self
             .features

@@ -288,10 +288,7 @@ impl Session {
 
     /// [`Self::pose_contrast`] of a render of the stand-in or of the model.
     pub(super) fn pose_contrast_of(&mut self, pose: &Proposal, of: Of) -> [f64; CONTRAST_DIM] {
-        let mesh = match of {
-            Of::StandIn => &self.rendered,
-            Of::Model => &self.mesh,
-        };
+        let mesh = of.pick(&self.rendered, &self.mesh);
         pose_contrast(&mut self.renderer, mesh, &self.photo.rgb, pose)
     }
 

@@ -9,7 +9,7 @@
 // can then be started again. Without Workers the page runs the session on its main thread (the
 // fallback) and gets the same detections.
 import test from "node:test";
-import { ROOT, serve, browser, checker, watchRequests } from "./harness.mjs";
+import { ROOT, serve, browser, checker, watchRequests, pageErrors } from "./harness.mjs";
 import { readFileSync } from "node:fs";
 import { execFileSync } from "node:child_process";
 import { join } from "node:path";
@@ -30,9 +30,7 @@ test("the detection session in the page", async (t) => {
   const requests = watchRequests(context);
   try {
     const page = await context.newPage();
-    const errors = [];
-    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-    page.on("pageerror", (e) => errors.push(String(e)));
+    const errors = pageErrors(page);
     // Long tasks on the main thread, recorded from the start of the page, and when the state changes.
     const observe = () => {
       window.__longTaskSpans = [];

@@ -25,7 +25,7 @@
 import { readFileSync, readdirSync, writeFileSync } from "node:fs";
 import { join, relative } from "node:path";
 import test from "node:test";
-import { ROOT, serve, browser, checker } from "./harness.mjs";
+import { ROOT, serve, browser, checker, pageErrors } from "./harness.mjs";
 import { CORPUS } from "../hostile-corpus.mjs";
 
 const SEED = Number(process.env.FINEPOSE_DROPS_SEED ?? 30);
@@ -79,9 +79,7 @@ test("the page under random drops", async (t) => {
   const problems = { answer: [], errors: [], inputs: [], hostile: [], state: [], settle: [], exported: [] };
   try {
     const page = await context.newPage();
-    const errors = [];
-    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-    page.on("pageerror", (e) => errors.push(`uncaught: ${e}`));
+    const errors = pageErrors(page, "uncaught: ");
     await page.goto(`${server.page}index.html?focal=${FOCAL}`);
     await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state), null, { timeout: 60000 });
     await check(await page.evaluate(() => document.body.dataset.state) === "idle", "the page opens with the bundled pair");

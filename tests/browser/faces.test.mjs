@@ -21,7 +21,7 @@ import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { Worker } from "node:worker_threads";
 import test from "node:test";
-import { ROOT, serve, browser, checker } from "./harness.mjs";
+import { ROOT, serve, browser, checker, pageErrors } from "./harness.mjs";
 import { CORPUS } from "../hostile-corpus.mjs";
 
 const WRITE_TABLE = process.argv.includes("--table");
@@ -125,9 +125,7 @@ await test("every face refuses each file of the hostile corpus with a message na
   const { context, close } = await browser();
   try {
     const page = await context.newPage();
-    const errors = [];
-    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-    page.on("pageerror", (e) => errors.push(`uncaught: ${e}`));
+    const errors = pageErrors(page, "uncaught: ");
     await page.goto(server.page);
     await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state), null, { timeout: 30000 });
     const inputs = () => page.evaluate(() => ({

@@ -100,6 +100,19 @@ export function watchRequests(context) {
   return { urls, outside: (scope) => urls.filter((u) => !u.startsWith(scope)) };
 }
 
+/**
+ * The page's console errors and uncaught exceptions (the latter after `uncaught`), as they come:
+ * the array every test checks is empty at its end.
+ * @param {import("playwright-core").Page} page
+ * @param {string} [uncaught] what precedes an uncaught exception's message
+ */
+export function pageErrors(page, uncaught = "") {
+  const errors = [];
+  page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+  page.on("pageerror", (e) => errors.push(uncaught + String(e)));
+  return errors;
+}
+
 /** Launches headless Chromium with a fresh profile; returns {context, close}. */
 export async function browser() {
   const dir = mkdtempSync(join(tmpdir(), "finepose-chromium-"));

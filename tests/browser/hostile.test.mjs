@@ -9,7 +9,7 @@
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
 import test from "node:test";
-import { ROOT, serve, browser, checker } from "./harness.mjs";
+import { ROOT, serve, browser, checker, pageErrors } from "./harness.mjs";
 // The hostile files: the page's ten of the shared corpus, [file name, kind, bytes, what the message
 // must mention] each (tests/hostile-corpus.mjs; tests/browser/faces.test.mjs gives all of it to every face).
 import { PAGE_HOSTILE as HOSTILE } from "../hostile-corpus.mjs";
@@ -26,9 +26,7 @@ test("the page survives hostile files", async (t) => {
   const started = Date.now();
   try {
     const page = await context.newPage();
-    const errors = [];
-    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-    page.on("pageerror", (e) => errors.push(`uncaught: ${e}`));
+    const errors = pageErrors(page, "uncaught: ");
     await page.goto(server.page);
     await page.waitForFunction(() => ["idle", "error"].includes(document.body.dataset.state), null, { timeout: 30000 });
     await check(await page.evaluate(() => document.body.dataset.state) === "idle", "the page opens with the bundled pair");

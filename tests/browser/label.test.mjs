@@ -9,7 +9,7 @@ import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync, copyFileSy
 import { tmpdir } from "node:os";
 import { join, relative } from "node:path";
 import test from "node:test";
-import { ROOT, serve, browser, checker } from "./harness.mjs";
+import { ROOT, serve, browser, checker, pageErrors } from "./harness.mjs";
 
 const FINEPOSE = join(ROOT, "target/release/finepose");
 const PAIRS = 8;
@@ -51,9 +51,7 @@ test("the labelling tool", async (t) => {
   const { context, close } = await browser();
   try {
     const page = await context.newPage();
-    const errors = [];
-    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-    page.on("pageerror", (e) => errors.push(String(e)));
+    const errors = pageErrors(page);
     const rel = relative(server.pageDir, sceneDir);
     const q = new URLSearchParams({ model: `${rel}/models/kallax.glb`, image: `${rel}/images/0000.png`, mode: "label" });
     await page.goto(`${server.page}?${q}`);

@@ -16,7 +16,7 @@
 // It needs the scenes generator's --objects and the CLI's rule: FINEPOSE names the native binary
 // (default target/release/finepose).
 import test from "node:test";
-import { ROOT, serve, browser, checker, watchRequests } from "./harness.mjs";
+import { ROOT, serve, browser, checker, watchRequests, pageErrors } from "./harness.mjs";
 import { execFileSync } from "node:child_process";
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
@@ -87,9 +87,7 @@ test("several models in the page", async (t) => {
 
     // The page: both models by the URL API, run to the end.
     const page = await context.newPage();
-    const errors = [];
-    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-    page.on("pageerror", (e) => errors.push(String(e)));
+    const errors = pageErrors(page);
     // Every status line the page shows (the progress names the model).
     await page.addInitScript(() => {
       window.__statuses = new Set();

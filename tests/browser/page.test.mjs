@@ -4,7 +4,7 @@ import { execFileSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
 import test from "node:test";
-import { ROOT, serve, browser, checker, watchRequests, withExif35mm, withOrientation } from "./harness.mjs";
+import { ROOT, serve, browser, checker, watchRequests, withExif35mm, withOrientation, pageErrors } from "./harness.mjs";
 
 test("the page: the URL API, the outline against the native renderer, photos and their Exif", async (t) => {
   const check = checker(t);
@@ -13,9 +13,7 @@ test("the page: the URL API, the outline against the native renderer, photos and
   const requests = watchRequests(context);
   try {
     const page = await context.newPage();
-    const consoleErrors = [];
-    page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
-    page.on("pageerror", (e) => consoleErrors.push(String(e)));
+    const consoleErrors = pageErrors(page);
 
     const view = { azimuth: 35, elevation: 22, roll: 2, distance: 3.2, focal: 720, x: 300, y: 260 };
     const query = new URLSearchParams({ model: "assets/models/kallax.glb", image: "assets/default.png", ...view });
