@@ -181,6 +181,32 @@ pub struct HogBuilder {
     bin: Vec<u8>,
     /// Bilinear spatial weights along x, the same for every row.
     wx: Vec<(isize, f32)>,
+    /// Per image row: [`ROW_UNKNOWN`], [`ROW_ZERO`] (every pixel 0) or [`ROW_NONZERO`]. Edge maps
+    /// are mostly empty rows, whose gradients need not be computed.
+    zero_rows: Vec<u8>,
+    /// Whether rows, pixels and cells without gradient are skipped (always, but for the test that
+    /// checks the skipping against the full loops).
+    skip_empty: bool,
+}
+
+const ROW_UNKNOWN: u8 = 0;
+const ROW_ZERO: u8 = 1;
+const ROW_NONZERO: u8 = 2;
+
+/// Whether every pixel of row `r` of `img` is 0, remembered in `flags`.
+fn zero_row(flags: &mut [u8], img: &GrayF32, r: usize) -> bool {
+    let Some(flag) = flags.get_mut(r) else {
+        return false;
+    };
+    if *flag == ROW_UNKNOWN {
+        // An OR over the bits in blocks (vectorised), not a short-circuiting `all`.
+        let nonzero = img
+            .row(r)
+            .chunks(16)
+            .any(|c| c.iter().fold(0u32, |a, &v| a | (v != 0.0) as u32) != 0);
+        *flag = if nonzero { ROW_NONZERO } else { ROW_ZERO };
+    }
+    *flag == ROW_ZERO
 }
 
 impl HogBuilder {
@@ -220,6 +246,8 @@ impl HogBuilder {
             mag: vec![0.0; vis_x],
             bin: vec![0; vis_x],
             wx,
+            zero_rows: Vec::new(),
+            skip_empty: true,
         })
     }
 
@@ -242,15 +270,29 @@ impl HogBuilder {
             self.vis_x,
         );
         let (hist, mag, bin, wx) = (&mut self.hist, &mut self.mag, &mut self.bin, &self.wx);
+        let skip = self.skip_empty;
+        if self.zero_rows.len() != h {
+            self.zero_rows = vec![ROW_UNKNOWN; h];
+        }
+        let zero_rows = &mut self.zero_rows;
         let stop = self.y.saturating_add(n).min(self.vis_y.saturating_sub(1));
         for y in self.y..stop {
             // features.cc clamps the sample position into [1, dim − 2].
             let sy = y.min(h - 2);
+            if skip && (sy - 1..=sy + 1).all(|r| zero_row(zero_rows, img, r)) {
+                // No gradient anywhere on this row: every vote below would add +0.0.
+                continue;
+            }
             let (up, mid, down) = (img.row(sy - 1), img.row(sy), img.row(sy + 1));
             for x in 1..vis_x - 1 {
                 let sx = x.min(w - 2);
                 let dx = mid[sx + 1] - mid[sx - 1];
                 let dy = down[sx] - up[sx];
+                if skip && dx == 0.0 && dy == 0.0 {
+                    mag[x] = 0.0;
+                    bin[x] = 0;
+                    continue;
+                }
                 let mut best = 0.0f32;
                 let mut best_o = 0u8;
                 for (o, &(u, v)) in UNIT_20DEG.iter().enumerate() {
@@ -274,6 +316,10 @@ impl HogBuilder {
                 let (ix, vx0) = wx[x];
                 let vx1 = 1.0 - vx0;
                 let (v, o) = (mag[x], bin[x] as usize);
+                if skip && v == 0.0 {
+                    // wgt · 0 = +0.0 added to a sum that is never −0.0: skipping it is exact.
+                    continue;
+                }
                 let mut add = |cx: isize, cy: isize, wgt: f32| {
                     if cx >= 0 && cy >= 0 && (cx as usize) < bx && (cy as usize) < by {
                         hist[(cy as usize * bx + cx as usize) * 18 + o] += wgt * v;
@@ -333,6 +379,7 @@ impl HogBuilder {
             keep,
             out,
             cy: 0,
+            skip_empty: self.skip_empty,
         }
     }
 }
@@ -348,6 +395,8 @@ pub struct HogFinisher {
     out: HogMap,
     /// The next output row of cells.
     cy: usize,
+    /// [`HogBuilder`]'s `skip_empty`.
+    skip_empty: bool,
 }
 
 impl HogFinisher {
@@ -363,6 +412,7 @@ impl HogFinisher {
             return true;
         }
         let (hist, norm, keep) = (&self.hist, &self.norm, self.keep.as_deref());
+        let skip = self.skip_empty;
         let block = |cx: usize, cy: usize| -> f32 {
             let i = cy * bx + cx;
             1.0 / (norm[i] + norm[i + 1] + norm[i + bx] + norm[i + bx + 1] + EPS).sqrt()
@@ -373,14 +423,16 @@ impl HogFinisher {
                 let c = (cy + 1) * bx + cx + 1;
                 let dst =
                     &mut self.out.data[(cy * ox + cx) * HOG_DIMS..(cy * ox + cx + 1) * HOG_DIMS];
-                if keep.is_some_and(|k| !k[c]) {
+                let src = &hist[c * 18..(c + 1) * 18];
+                if keep.is_some_and(|k| !k[c]) || (skip && src.iter().all(|&v| v == 0.0)) {
+                    // A cell without gradient is 0 in every feature, as the normalisation below
+                    // would give (each block's factor is finite: the epsilon).
                     continue;
                 }
                 let n1 = block(cx + 1, cy + 1);
                 let n2 = block(cx + 1, cy);
                 let n3 = block(cx, cy + 1);
                 let n4 = block(cx, cy);
-                let src = &hist[c * 18..(c + 1) * 18];
                 let (mut t1, mut t2, mut t3, mut t4) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
                 for o in 0..18 {
                     let h1 = truncate_02(src[o] * n1);
@@ -666,6 +718,49 @@ mod tests {
             assert_eq!(f.into_map(), expected);
         }
         assert!(whole.data.iter().any(|&v| v > 0.0));
+    }
+
+    /// Skipping the rows, pixels and cells without gradient gives the full loops' map to the bit,
+    /// on sparse edge-map-like images (a few lines of 255 on 0) and on a dense one, with and without
+    /// a mask, in one go and in steps.
+    #[test]
+    fn skipping_what_has_no_gradient_changes_no_bit() {
+        let mut rng = crate::rng::Pcg32::new(11, 5);
+        for case in 0..12 {
+            let (w, h) = (40 + 7 * case as u32, 30 + 5 * case as u32);
+            let mut px = vec![0.0f32; (w * h) as usize];
+            if case == 11 {
+                px.iter_mut()
+                    .for_each(|v| *v = rng.uniform(0.0, 255.0) as f32);
+            }
+            for _ in 0..case {
+                let (x0, y0) = (rng.uniform(0.0, w as f64), rng.uniform(0.0, h as f64));
+                let (dx, dy) = (rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0));
+                for k in 0..60 {
+                    let (x, y) = (x0 + dx * k as f64, y0 + dy * k as f64);
+                    if x >= 0.0 && y >= 0.0 && x < w as f64 && y < h as f64 {
+                        px[y as usize * w as usize + x as usize] = 255.0;
+                    }
+                }
+            }
+            let img = GrayF32::from_raw(w, h, px).unwrap();
+            let inside: Vec<u8> = (0..w * h).map(|i| (i % w > w / 3) as u8).collect();
+            let mask = HogCellMask::from_pixels(&inside, w, h, 2, 0.5).unwrap();
+            for m in [None, Some(&mask)] {
+                let run = |skip: bool, band: usize| {
+                    let mut b = HogBuilder::new(&img, 2).unwrap();
+                    b.skip_empty = skip;
+                    while !b.rows(&img, band).unwrap() {}
+                    let mut f = b.finisher(m);
+                    while !f.rows(band) {}
+                    f.into_map()
+                };
+                let full = run(false, usize::MAX);
+                assert_eq!(run(true, usize::MAX).data, full.data, "case {case}");
+                assert_eq!(run(true, 3).data, full.data, "case {case}, in steps");
+                assert_eq!(case > 0, full.data.iter().any(|&v| v > 0.0), "case {case}");
+            }
+        }
     }
 
     #[test]

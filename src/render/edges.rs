@@ -159,16 +159,60 @@ impl Render {
         } else {
             0.01
         };
+        // Each pixel against its right and its lower neighbour. Most pairs lie inside one triangle
+        // or in the empty background, so both are compared a block of pixels at a time (a
+        // branch-free OR that vectorises) and only blocks with a change are looked at pixel by
+        // pixel. The marks are ORs, so their order does not matter.
+        const BLOCK: usize = 16;
+        let face = &self.face;
         for y in 0..h {
-            for x in 0..w {
-                let p = y * w + x;
-                let fp = self.face[p];
-                // The right and the lower neighbour; most pairs lie inside one triangle.
-                if x + 1 < w && self.face[p + 1] != fp {
-                    self.mark_pair(out, options, [x, y, p], [x + 1, y, p + 1], cos_crease, rel);
+            let p0 = y * w;
+            let row = &face[p0..p0 + w];
+            let below = (y + 1 < h).then(|| &face[p0 + w..p0 + 2 * w]);
+            for x0 in (0..w).step_by(BLOCK) {
+                let x1 = (x0 + BLOCK).min(w);
+                let right = x1.min(w - 1);
+                let across = x0 < right
+                    && row[x0..right]
+                        .iter()
+                        .zip(&row[x0 + 1..=right])
+                        .fold(false, |a, (f, g)| a | (f != g));
+                if across {
+                    for x in x0..right {
+                        if row[x + 1] != row[x] {
+                            let p = p0 + x;
+                            self.mark_pair(
+                                out,
+                                options,
+                                [x, y, p],
+                                [x + 1, y, p + 1],
+                                cos_crease,
+                                rel,
+                            );
+                        }
+                    }
                 }
-                if y + 1 < h && self.face[p + w] != fp {
-                    self.mark_pair(out, options, [x, y, p], [x, y + 1, p + w], cos_crease, rel);
+                let Some(below) = below else {
+                    continue;
+                };
+                let down = row[x0..x1]
+                    .iter()
+                    .zip(&below[x0..x1])
+                    .fold(false, |a, (f, g)| a | (f != g));
+                if down {
+                    for x in x0..x1 {
+                        if below[x] != row[x] {
+                            let p = p0 + x;
+                            self.mark_pair(
+                                out,
+                                options,
+                                [x, y, p],
+                                [x, y + 1, p + w],
+                                cos_crease,
+                                rel,
+                            );
+                        }
+                    }
                 }
             }
         }
@@ -253,7 +297,82 @@ impl Render {
 
 #[cfg(test)]
 mod tests {
-    use super::RenderedEdges;
+    use super::{EdgeOptions, RenderedEdges};
+    use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera, Orbit};
+    use crate::render::{RenderOptions, Renderer};
+
+    /// The block-skipping scan marks the same pixels with the same flags as the pixel-by-pixel one
+    /// it replaced, on catalog models from several views, whole images and odd-sized windows.
+    #[test]
+    fn the_blocked_scan_marks_what_the_pixel_scan_marks() {
+        let mut renderer = Renderer::new();
+        let mut rng = crate::rng::Pcg32::new(5, 1);
+        let mut compared = 0;
+        for name in ["lack", "billy", "micke", "ivar_chair", "lisabo_round"] {
+            let mesh = crate::model::catalog::by_name(name).expect("catalog").mesh;
+            for k in 0..4 {
+                let pose = ModelToCamera::look_at(&Orbit {
+                    elevation_deg: rng.uniform(5.0, 60.0),
+                    azimuth_deg: rng.uniform(0.0, 360.0),
+                    roll_deg: rng.uniform(-10.0, 10.0),
+                    distance_m: rng.uniform(2.5, 5.0),
+                    target: mesh.bounds().centre(),
+                });
+                let camera = Camera {
+                    intrinsics: Intrinsics::new(700.0, 333, 251).expect("valid"),
+                    pose,
+                };
+                let roi = [
+                    [0, 0, 333, 251],
+                    [37, 21, 300, 200],
+                    [101, 90, 118, 93],
+                    [0, 0, 1, 251],
+                ][k];
+                let r = renderer.render_with(&mesh, &camera, &RenderOptions::default().roi(roi));
+                for options in [
+                    EdgeOptions::default(),
+                    EdgeOptions::default().crease_deg(10.0),
+                ] {
+                    let got = r.edge_map(&options);
+                    let (w, h) = (r.width as usize, r.height as usize);
+                    let mut want = RenderedEdges {
+                        width: r.width,
+                        height: r.height,
+                        data: vec![0; w * h],
+                    };
+                    let cos_crease = crate::geometry::det::cos(options.crease_deg.to_radians());
+                    for y in 0..h {
+                        for x in 0..w {
+                            let p = y * w + x;
+                            if x + 1 < w && r.face[p + 1] != r.face[p] {
+                                r.mark_pair(
+                                    &mut want,
+                                    &options,
+                                    [x, y, p],
+                                    [x + 1, y, p + 1],
+                                    cos_crease,
+                                    options.depth_rel,
+                                );
+                            }
+                            if y + 1 < h && r.face[p + w] != r.face[p] {
+                                r.mark_pair(
+                                    &mut want,
+                                    &options,
+                                    [x, y, p],
+                                    [x, y + 1, p + w],
+                                    cos_crease,
+                                    options.depth_rel,
+                                );
+                            }
+                        }
+                    }
+                    assert_eq!(got, want, "{name}, view {k}");
+                    compared += got.count();
+                }
+            }
+        }
+        assert!(compared > 10_000, "{compared} edge pixels compared");
+    }
 
     /// The word-skipping scan lists the same pixels, in the same order, as a pixel-by-pixel one, on
     /// widths that are and are not multiples of eight.
