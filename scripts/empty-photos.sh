@@ -4,6 +4,8 @@
 # MODELS in turn (photo k: models 2k and 2k+1, by name order), with f = 1.2 × the photo's long side;
 # writes OUT/gt/<photo>__<model>.json (ground truth with no objects), OUT/models/, OUT/det/.
 #   scripts/empty-photos.sh PHOTOS MODELS OUT
+# Environment: FOCAL=estimated searches without a focal length (and ignoring the photos' Exif), for
+# the calibration of the focal-estimated mode.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 photos=$1; models=$2; out=$3
@@ -28,7 +30,8 @@ else:
     stem="${p%.*}__${m%.glb}"
     printf '{"image": "%s.png", "width": %s, "height": %s, "objects": []}\n' "$stem" "$w" "$h" > "$out/gt/$stem.json"
     [ -s "$out/det/$stem.json" ] && continue
-    jobs+=("$bin detect --model $models/$m --image $photos/$p --focal $f --out $out/det/$stem.json")
+    if [ "${FOCAL:-given}" = estimated ]; then focal="--ignore-exif"; else focal="--focal $f"; fi
+    jobs+=("$bin detect --model $models/$m --image $photos/$p $focal --out $out/det/$stem.json")
   done
   k=$((k + 1))
 done

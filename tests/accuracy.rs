@@ -239,6 +239,18 @@ fn an_image_with_two_models_finds_both() {
 #[test]
 #[ignore = "needs the fetched validation photos (scripts/prepare-test-data.sh); scripts/test.sh runs it"]
 fn photos_without_the_object_give_no_confident_detection() {
+    empty_photos_check(true);
+}
+
+/// [`photos_without_the_object_give_no_confident_detection`] with the focal length estimated (a
+/// photo without Exif), under that mode's own calibration (data/confidence-unknown-focal.json).
+#[test]
+#[ignore = "needs the fetched validation photos (scripts/prepare-test-data.sh); scripts/test.sh runs it"]
+fn photos_without_the_object_give_no_confident_detection_with_f_estimated() {
+    empty_photos_check(false);
+}
+
+fn empty_photos_check(focal_known: bool) {
     let dir =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fetched/photos/val");
     let mut paths: Vec<_> = std::fs::read_dir(&dir)
@@ -255,7 +267,7 @@ fn photos_without_the_object_give_no_confident_detection() {
         let focal = 1.2 * f64::from(photo.original_width.max(photo.original_height));
         for m in &models {
             let options = SessionOptions {
-                focal_px: Some(focal),
+                focal_px: focal_known.then_some(focal),
                 ..SessionOptions::default()
             };
             let mut s = Session::new(m.mesh.clone(), photo.clone(), options).expect("session");
@@ -272,9 +284,10 @@ fn photos_without_the_object_give_no_confident_detection() {
                 .filter_map(|d| d.confidence)
                 .fold(f64::NEG_INFINITY, f64::max);
             let name = format!(
-                "{} in {}",
+                "{} in {} (focal length {})",
                 m.name,
-                p.file_name().unwrap_or_default().to_string_lossy()
+                p.file_name().unwrap_or_default().to_string_lossy(),
+                if focal_known { "known" } else { "estimated" }
             );
             eprintln!("{name}: highest confidence {score:.3}");
             if score > worst.0 {

@@ -11,14 +11,22 @@
 //! without the object (every detection there is wrong), and shipped as `data/confidence.json`.
 //! The score alone does not transfer between domains (on path-traced scenes the correct tops
 //! score lower), which is why the fit sees both.
+//!
+//! With the focal length estimated the same score means less (a pose can explain the photo's edges
+//! at a focal length 10 % off and still be wrong by Eq. 9), so that mode has its own calibration,
+//! `data/confidence-unknown-focal.json`, fitted the same way on detections made without the focal
+//! length ([`Calibration::shipped_for`]).
 
 use super::ScoreError;
 
 /// The confidence from which finepose calls an object found (the page's "found" / "unsure").
 pub const FOUND_CONFIDENCE: f64 = 0.5;
 
-/// The calibration shipped with the crate.
+/// The calibration shipped with the crate, for a known focal length.
 const SHIPPED: &str = include_str!("../../data/confidence.json");
+
+/// The calibration shipped for an estimated focal length.
+const SHIPPED_UNKNOWN_FOCAL: &str = include_str!("../../data/confidence-unknown-focal.json");
 
 /// The logistic calibration of the verification score (JSON form of `data/confidence.json`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -37,9 +45,19 @@ pub struct Calibration {
 }
 
 impl Calibration {
-    /// The calibration shipped in `data/confidence.json`.
+    /// The calibration shipped in `data/confidence.json` (the focal length known).
     pub fn shipped() -> Result<Self, ScoreError> {
         Self::from_json(SHIPPED)
+    }
+
+    /// The shipped calibration of a session whose focal length is known (`data/confidence.json`)
+    /// or estimated (`data/confidence-unknown-focal.json`).
+    pub fn shipped_for(focal_known: bool) -> Result<Self, ScoreError> {
+        Self::from_json(if focal_known {
+            SHIPPED
+        } else {
+            SHIPPED_UNKNOWN_FOCAL
+        })
     }
 
     /// Parses and checks the JSON form (every number finite, the cap positive).
@@ -136,6 +154,24 @@ mod tests {
         );
         let p = c.confidence(3.0, Some(2.0));
         assert!((0.0..=1.0).contains(&p));
+    }
+
+    /// Both modes' calibrations load, and the estimated focal length's is the more cautious: the
+    /// same score and margin give it less confidence (it was fitted on detections of which fewer
+    /// are right).
+    #[test]
+    fn the_estimated_focal_lengths_calibration_is_more_cautious() {
+        let known = Calibration::shipped_for(true).expect("data/confidence.json");
+        let estimated =
+            Calibration::shipped_for(false).expect("data/confidence-unknown-focal.json");
+        assert_eq!(known, Calibration::shipped().expect("data/confidence.json"));
+        assert!(estimated.score > 0.0, "{estimated:?}");
+        for (score, other) in [(2.0, Some(0.0)), (3.0, Some(1.0)), (4.0, None)] {
+            assert!(
+                estimated.confidence(score, other) < known.confidence(score, other),
+                "score {score}, other {other:?}"
+            );
+        }
     }
 
     #[test]

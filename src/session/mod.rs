@@ -514,7 +514,8 @@ impl Session {
         }
         let stats = BackgroundStats::embedded().map_err(|e| stage_err("model")(&e))?;
         let svm = LinearSvm::shipped().map_err(|e| stage_err("scoring")(&e))?;
-        let calibration = Calibration::shipped().map_err(|e| stage_err("scoring")(&e))?;
+        let calibration = Calibration::shipped_for(options.focal_px.is_some())
+            .map_err(|e| stage_err("scoring")(&e))?;
         let learnt = LearntWeights::shipped()?;
         Ok(Self {
             rendered: mesh.clone(),
