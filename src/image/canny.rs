@@ -63,6 +63,43 @@ impl EdgeMap {
         self.data.iter().map(|&v| v as usize).sum()
     }
 
+    /// Calls `visit(x, y)` for every edge pixel of the window `[x0, y0, x1, y1)` (clipped to the
+    /// map), row by row: the order of a scan with [`Self::is_edge`] over the window, for the cost of
+    /// reading eight empty pixels at a time (the per-candidate terms scan the photo's edges over
+    /// each candidate's window).
+    pub fn edges_in(&self, [x0, y0, x1, y1]: [u32; 4], mut visit: impl FnMut(u32, u32)) {
+        let (x1, y1) = (x1.min(self.width), y1.min(self.height));
+        if x0 >= x1 || y0 >= y1 {
+            return;
+        }
+        let w = self.width as usize;
+        for y in y0..y1 {
+            let start = y as usize * w + x0 as usize;
+            let Some(row) = self.data.get(start..start + (x1 - x0) as usize) else {
+                return;
+            };
+            let words = row.chunks_exact(8);
+            let rest = words.remainder();
+            for (k, word) in words.enumerate() {
+                let bytes: [u8; 8] = word.try_into().unwrap_or_default();
+                if u64::from_ne_bytes(bytes) == 0 {
+                    continue;
+                }
+                for (i, &v) in word.iter().enumerate() {
+                    if v == 1 {
+                        visit(x0 + (8 * k + i) as u32, y);
+                    }
+                }
+            }
+            let x_rest = x0 + (row.len() - rest.len()) as u32;
+            for (i, &v) in rest.iter().enumerate() {
+                if v == 1 {
+                    visit(x_rest + i as u32, y);
+                }
+            }
+        }
+    }
+
     /// The edge pixels as `(x, y)`, row by row.
     pub fn points(&self) -> Vec<(u32, u32)> {
         let w = self.width as usize;
@@ -378,6 +415,34 @@ fn nms_hysteresis(g: &Gradients, low: f32, high: f32) -> EdgeMap {
 
 #[cfg(test)]
 mod tests {
+
+    /// The window scan visits what a pixel-by-pixel scan with `is_edge` finds, in the same order,
+    /// on windows inside, across and outside the map.
+    #[test]
+    fn edges_in_a_window_are_those_a_pixel_scan_finds() {
+        let mut rng = crate::rng::Pcg32::new(17, 3);
+        let (w, h) = (53u32, 29u32);
+        let data: Vec<u8> = (0..w * h)
+            .map(|_| u8::from(rng.next_u32() % 9 == 0))
+            .collect();
+        let e = EdgeMap::from_raw(w, h, data).expect("edge map");
+        for win in [
+            [0, 0, w, h],
+            [3, 2, 50, 27],
+            [7, 5, 16, 6],
+            [40, 20, 90, 70],
+            [60, 0, 70, 10],
+            [5, 5, 5, 9],
+        ] {
+            let mut got = Vec::new();
+            e.edges_in(win, |x, y| got.push((x, y)));
+            let want: Vec<(u32, u32)> = (win[1]..win[3])
+                .flat_map(|y| (win[0]..win[2]).map(move |x| (x, y)))
+                .filter(|&(x, y)| e.is_edge(x, y))
+                .collect();
+            assert_eq!(got, want, "window {win:?}");
+        }
+    }
     use super::*;
 
     fn step_image(w: u32, h: u32, x0: u32) -> GrayF32 {

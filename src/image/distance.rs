@@ -86,7 +86,20 @@ pub fn distance_transform_only(edges: &EdgeMap) -> DistanceMap {
     transform(edges, false)
 }
 
+/// [`distance_transform_only`] where the squared distance is below `max_sq`; elsewhere a squared
+/// distance of at least `max_sq` (often infinite). Column distances of `max_sq` or more cannot
+/// make a squared distance below it, so they are left out of the rows' envelopes, and rows with
+/// none left are skipped: for the consumers that truncate (`min(d, τ)` with τ² below `max_sq`) the
+/// same values for less work.
+pub fn distance_transform_below(edges: &EdgeMap, max_sq: f32) -> DistanceMap {
+    transform_impl(edges, false, max_sq)
+}
+
 fn transform(edges: &EdgeMap, with_nearest: bool) -> DistanceMap {
+    transform_impl(edges, with_nearest, f32::INFINITY)
+}
+
+fn transform_impl(edges: &EdgeMap, with_nearest: bool, max_sq: f32) -> DistanceMap {
     let (w, h) = (edges.width as usize, edges.height as usize);
     let n = w.max(h);
     // Scratch for one 1-D transform.
@@ -151,10 +164,16 @@ fn transform(edges: &EdgeMap, with_nearest: bool) -> DistanceMap {
     };
     for y in 0..h {
         let row = &col_sq[y * w..(y + 1) * w];
-        if row.iter().all(|v| v.is_infinite()) {
+        if row.iter().all(|&v| !(v < max_sq)) {
             continue;
         }
-        f[..w].copy_from_slice(row);
+        if max_sq.is_finite() {
+            for (fx, &v) in f[..w].iter_mut().zip(row) {
+                *fx = if v < max_sq { v } else { f32::INFINITY };
+            }
+        } else {
+            f[..w].copy_from_slice(row);
+        }
         lower_envelope(&f[..w], &mut d[..w], &mut arg[..w], &mut v, &mut z);
         if !with_nearest {
             sq_dist[y * w..(y + 1) * w].copy_from_slice(&d[..w]);
@@ -260,6 +279,39 @@ mod tests {
                     .fold(f32::INFINITY, f32::min)
             })
             .collect()
+    }
+
+    /// Below the bound the capped transform is the exact one; at or above it, never below the
+    /// bound. On sparse maps (long empty stretches, where the cap leaves rows out) and denser ones.
+    #[test]
+    fn the_capped_transform_is_exact_below_its_bound() {
+        let mut rng = crate::rng::Pcg32::new(9, 4);
+        for (w, h, one_in) in [
+            (61u32, 45u32, 400u32),
+            (40, 33, 60),
+            (23, 17, 7),
+            (50, 3, 30),
+        ] {
+            let data: Vec<u8> = (0..w * h)
+                .map(|_| u8::from(rng.next_u32() % one_in == 0))
+                .collect();
+            let e = EdgeMap::from_raw(w, h, data).unwrap();
+            let exact = distance_transform_only(&e);
+            for max_sq in [1.0f32, 26.0, 145.0, 1e9] {
+                let capped = distance_transform_below(&e, max_sq);
+                for (i, (&c, &x)) in capped.sq_dist.iter().zip(&exact.sq_dist).enumerate() {
+                    if x < max_sq {
+                        assert_eq!(c, x, "{w}×{h}, bound {max_sq}, pixel {i}");
+                    } else {
+                        assert!(c >= max_sq, "{w}×{h}, bound {max_sq}, pixel {i}: {c} < {x}");
+                    }
+                }
+            }
+            assert_eq!(
+                distance_transform_below(&e, f32::INFINITY).sq_dist,
+                exact.sq_dist
+            );
+        }
     }
 
     #[test]

@@ -288,10 +288,10 @@ impl GlobalScorer {
                     .collect();
                 let render_px = EdgeMap::from_raw(rw, rh, self.render_edges.data.clone())?;
                 let dt_render = distance_transform_only(&render_px);
-                let b: Vec<(u32, u32)> = (0..rh)
-                    .flat_map(|y| (0..rw).map(move |x| (x, y)))
-                    .filter(|&(x, y)| photo.edges.is_edge(x + ox, y + oy))
-                    .collect();
+                let mut b: Vec<(u32, u32)> = Vec::new();
+                photo
+                    .edges
+                    .edges_in([ox, oy, ox + rw, oy + rh], |x, y| b.push((x - ox, y - oy)));
                 for (k, &tau) in CHAMFER_TAUS.iter().enumerate() {
                     let cap = out[CHAMFER_INDEX + k] * 0.5;
                     let ab = if a.is_empty() {

@@ -43,7 +43,7 @@ use super::svm::LinearSvm;
 use crate::geometry::camera::{Camera, Intrinsics};
 use crate::geometry::{Point2, Point3, Vector2, Vector3, exp_so3};
 use crate::image::canny::EdgeMap;
-use crate::image::distance::distance_transform_only;
+use crate::image::distance::distance_transform_below;
 use crate::model::mesh::Mesh;
 use crate::render::{EdgeOptions, RenderOptions, RenderedEdges, Renderer};
 
@@ -392,16 +392,17 @@ fn edges_cost(
     for [x, y] in px.iter().copied() {
         half[((y / 2) * hw + x / 2) as usize] = 255;
     }
-    let dt = distance_transform_only(&EdgeMap::from_raw(hw, hh, half).ok()?);
+    // Distances are read as min(2d, τ): only half-resolution squared distances below (τ/2)² need
+    // to be exact, and any square an integer above that reads as τ too (the margin of 1 keeps the
+    // f32 rounding of 2·sqrt away from τ).
+    let below = ((0.5 * tau) * (0.5 * tau)).ceil() + 1.0;
+    let dt = distance_transform_below(&EdgeMap::from_raw(hw, hh, half).ok()?, below);
     let (mut sum, mut n) = (0.0f64, 0usize);
-    for y in 0..edges.height {
-        for x in 0..edges.width {
-            if photo.edges.is_edge(x + ox, y + oy) {
-                sum += (2.0 * dt.dist(x / 2, y / 2)).min(tau) as f64;
-                n += 1;
-            }
-        }
-    }
+    let window = [ox, oy, ox + edges.width, oy + edges.height];
+    photo.edges.edges_in(window, |x, y| {
+        sum += (2.0 * dt.dist((x - ox) / 2, (y - oy) / 2)).min(tau) as f64;
+        n += 1;
+    });
     Some(a + if n > 0 { sum / n as f64 } else { 0.0 })
 }
 
