@@ -269,7 +269,9 @@ pub fn chi2(a: &[f32], b: &[f32]) -> f32 {
 /// detection): the nearest non-mask pixel to a mask pixel always has a mask pixel among its 8
 /// neighbours (else one of its neighbours would be nearer), so stamping a disk of radius
 /// `width_px` around every such pixel reaches exactly the pixels the transform would; the same
-/// the other way round. Identical output (tested against the transforms).
+/// the other way round. Identical output (tested against the transforms). The boundary is found
+/// from 3 × 3 minima and maxima and the disks are stamped a row span at a time (a per-pixel test
+/// of the eight neighbours, each bounds-checked, was about 3 % of a known-f detection).
 pub fn silhouette_bands(
     mask: &[u8],
     width: u32,
@@ -289,46 +291,63 @@ pub fn silhouette_bands(
     }
     let r = width_px.max(0.0).floor() as i64;
     let r2 = width_px * width_px;
-    let disk: Vec<(i64, i64)> = (-r..=r)
-        .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
-        .filter(|&(dx, dy)| ((dx * dx + dy * dy) as f32) <= r2)
+    // The disk as row spans: for each dy, the dx in -reach..=reach (a disk's row is contiguous).
+    let spans: Vec<(i64, i64)> = (-r..=r)
+        .filter_map(|dy| {
+            let reach = (0..=r)
+                .take_while(|&dx| ((dx * dx + dy * dy) as f32) <= r2)
+                .last()?;
+            Some((dy, reach))
+        })
         .collect();
-    let inside = |x: i64, y: i64| {
-        x >= 0
-            && y >= 0
-            && (x as usize) < w
-            && (y as usize) < h
-            && mask[y as usize * w + x as usize] != 0
-    };
+    let b: Vec<u8> = mask.iter().map(|&v| u8::from(v != 0)).collect();
+    // A pixel with an 8-neighbour of the other kind (inside the window) is on the boundary: its
+    // 3 × 3 neighbourhood, cut to the window, holds both values, i.e. its minimum differs from its
+    // maximum. Row minima and maxima over three columns first (loops that vectorise), then over
+    // three rows.
+    let (mut lo, mut hi) = (vec![0u8; w * h], vec![0u8; w * h]);
+    for ((row, lo), hi) in b
+        .chunks_exact(w)
+        .zip(lo.chunks_exact_mut(w))
+        .zip(hi.chunks_exact_mut(w))
+    {
+        for x in 0..w {
+            let (a, c) = (row[x.saturating_sub(1)], row[(x + 1).min(w - 1)]);
+            lo[x] = row[x].min(a).min(c);
+            hi[x] = row[x].max(a).max(c);
+        }
+    }
     let (mut band_in, mut band_out) = (vec![0u8; w * h], vec![0u8; w * h]);
-    for y in 0..h as i64 {
-        for x in 0..w as i64 {
-            let m = inside(x, y);
-            // A pixel with an 8-neighbour of the other kind (inside the window) is on the boundary.
-            let boundary = (-1..=1).any(|dy| {
-                (-1..=1).any(|dx| {
-                    let (qx, qy) = (x + dx, y + dy);
-                    qx >= 0
-                        && qy >= 0
-                        && (qx as usize) < w
-                        && (qy as usize) < h
-                        && inside(qx, qy) != m
-                })
-            });
-            if !boundary {
-                continue;
+    let mut boundary = vec![false; w];
+    for y in 0..h {
+        let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
+        for (x, on) in boundary.iter_mut().enumerate() {
+            let (mut l, mut u) = (1u8, 0u8);
+            for yy in y0..=y1 {
+                l = l.min(lo[yy * w + x]);
+                u = u.max(hi[yy * w + x]);
             }
+            *on = l != u;
+        }
+        for x in (0..w).filter(|&x| boundary[x]) {
             // A non-mask boundary pixel stamps the inside band, a mask one the outside band.
-            let target = if m { &mut band_out } else { &mut band_in };
-            for &(dx, dy) in &disk {
-                let (qx, qy) = (x + dx, y + dy);
-                if qx >= 0
-                    && qy >= 0
-                    && (qx as usize) < w
-                    && (qy as usize) < h
-                    && inside(qx, qy) != m
+            let m = b[y * w + x];
+            let target = if m != 0 { &mut band_out } else { &mut band_in };
+            for &(dy, reach) in &spans {
+                let qy = y as i64 + dy;
+                if qy < 0 || qy >= h as i64 {
+                    continue;
+                }
+                let (qa, qb) = (
+                    (x as i64 - reach).max(0) as usize,
+                    (x as i64 + reach).min(w as i64 - 1) as usize,
+                );
+                let row = qy as usize * w;
+                for (t, &v) in target[row + qa..=row + qb]
+                    .iter_mut()
+                    .zip(&b[row + qa..=row + qb])
                 {
-                    target[qy as usize * w + qx as usize] = 1;
+                    *t |= u8::from(v != m);
                 }
             }
         }

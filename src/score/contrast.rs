@@ -231,20 +231,22 @@ fn window_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; CONTR
 fn chamfer_to_outline(m: &[u8], w: usize, h: usize, cap: u16) -> Vec<u16> {
     let stride = w + 2;
     let mut d = vec![cap; stride * (h + 2)];
+    // The outline: a pixel whose value differs from a 4-neighbour's. A neighbour outside the window
+    // is read as the pixel itself (never different), so the test is branch-free.
     for y in 0..h {
         let row = &m[y * w..(y + 1) * w];
-        let above = (y > 0).then(|| &m[(y - 1) * w..y * w]);
-        let below = (y + 1 < h).then(|| &m[(y + 1) * w..(y + 2) * w]);
+        let above = if y > 0 { &m[(y - 1) * w..y * w] } else { row };
+        let below = if y + 1 < h {
+            &m[(y + 1) * w..(y + 2) * w]
+        } else {
+            row
+        };
         let out = &mut d[(y + 1) * stride + 1..(y + 1) * stride + 1 + w];
-        for x in 0..w {
+        for (x, o) in out.iter_mut().enumerate() {
             let v = row[x] != 0;
-            let differs = (x > 0 && (row[x - 1] != 0) != v)
-                || (x + 1 < w && (row[x + 1] != 0) != v)
-                || above.is_some_and(|r| (r[x] != 0) != v)
-                || below.is_some_and(|r| (r[x] != 0) != v);
-            if differs {
-                out[x] = 0;
-            }
+            let (l, r) = (row[x.saturating_sub(1)] != 0, row[(x + 1).min(w - 1)] != 0);
+            let differs = (l != v) | (r != v) | ((above[x] != 0) != v) | ((below[x] != 0) != v);
+            *o = if differs { 0 } else { *o };
         }
     }
     // Each pass takes a row's terms from the row before it (final already) in one loop without a
@@ -383,18 +385,30 @@ mod tests {
     }
 
     /// The passes split into a row's terms from its neighbour row and its own chain give the
-    /// distances of the single loop over all five terms, on random blobs and noise.
+    /// distances of the single loop over all five terms from seeds found pixel by pixel, on random
+    /// blobs and noise.
     #[test]
     fn the_split_chamfer_passes_match_the_single_loop() {
         fn single_loop(m: &[u8], w: usize, h: usize, cap: u16) -> Vec<u16> {
             let stride = w + 2;
-            let mut d = chamfer_to_outline(m, w, h, cap);
-            // Back to the seeds alone, then the passes as one loop.
-            for v in d.iter_mut() {
-                if *v != 0 {
-                    *v = cap;
+            // The seeds: pixels with a 4-neighbour of the other value inside the window.
+            let mut d = vec![cap; stride * (h + 2)];
+            let at = |x: i64, y: i64| {
+                (x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h)
+                    .then(|| m[y as usize * w + x as usize] != 0)
+            };
+            for y in 0..h as i64 {
+                for x in 0..w as i64 {
+                    let v = at(x, y);
+                    if [(-1, 0), (1, 0), (0, -1), (0, 1)]
+                        .iter()
+                        .any(|&(dx, dy)| at(x + dx, y + dy).is_some_and(|q| Some(q) != v))
+                    {
+                        d[(y as usize + 1) * stride + x as usize + 1] = 0;
+                    }
                 }
             }
+            // Then the passes as one loop.
             for y in 1..=h {
                 for x in 1..=w {
                     let i = y * stride + x;
