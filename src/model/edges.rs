@@ -9,7 +9,7 @@
 //! orientation get the same creases as clean ones.
 
 use super::mesh::Mesh;
-use crate::geometry::{Vector3, det};
+use crate::geometry::{Point3, Vector3, det};
 
 /// One welded mesh edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,6 +36,31 @@ impl MeshEdge {
     }
 }
 
+/// Each vertex's representative: the lowest index of the vertices at exactly its position (−0 as
+/// +0). Exporters split vertices along creases and seams; welding joins them again.
+pub(crate) fn weld(pos: &[Point3]) -> Vec<u32> {
+    let key = |i: usize| {
+        pos[i]
+            .coords
+            .map(|c| if c == 0.0 { 0u64 } else { c.to_bits() })
+    };
+    let mut order: Vec<usize> = (0..pos.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (ka, kb) = (key(a), key(b));
+        (ka.x, ka.y, ka.z, a).cmp(&(kb.x, kb.y, kb.z, b))
+    });
+    let mut rep: Vec<u32> = (0..pos.len() as u32).collect();
+    let mut g = 0;
+    for k in 1..order.len() {
+        if key(order[k]) == key(order[g]) {
+            rep[order[k]] = order[g] as u32;
+        } else {
+            g = k;
+        }
+    }
+    rep
+}
+
 /// The edges of a mesh with their faces and dihedral angles, built once per mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshEdges {
@@ -48,27 +73,7 @@ pub struct MeshEdges {
 impl MeshEdges {
     /// Welds vertices by exact position, matches triangle edges, and measures dihedral angles.
     pub fn new(mesh: &Mesh) -> Self {
-        let pos = mesh.positions();
-        // Weld: sort vertex indices by position bits (−0 as +0), keep the lowest index of each group.
-        let key = |i: usize| {
-            pos[i]
-                .coords
-                .map(|c| if c == 0.0 { 0u64 } else { c.to_bits() })
-        };
-        let mut order: Vec<usize> = (0..pos.len()).collect();
-        order.sort_by(|&a, &b| {
-            let (ka, kb) = (key(a), key(b));
-            (ka.x, ka.y, ka.z, a).cmp(&(kb.x, kb.y, kb.z, b))
-        });
-        let mut rep: Vec<u32> = (0..pos.len() as u32).collect();
-        let mut g = 0;
-        for k in 1..order.len() {
-            if key(order[k]) == key(order[g]) {
-                rep[order[k]] = order[g] as u32;
-            } else {
-                g = k;
-            }
-        }
+        let rep = weld(mesh.positions());
         let face_normals: Vec<Vector3> = (0..mesh.triangles().len())
             .map(|t| {
                 let n = mesh.triangle_normal(t);

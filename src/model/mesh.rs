@@ -99,6 +99,9 @@ pub struct Mesh {
     triangle_parts: Vec<u32>,
     part_names: Vec<String>,
     bounds: Aabb,
+    /// Per triangle, its side in a closed shell ([`super::shells`]): +1, −1, or 0 (none); found
+    /// the first time it is asked for.
+    sides: std::sync::OnceLock<Vec<i8>>,
 }
 
 impl Mesh {
@@ -185,6 +188,7 @@ impl Mesh {
             triangle_parts,
             part_names,
             bounds,
+            sides: std::sync::OnceLock::new(),
         })
     }
 
@@ -222,6 +226,13 @@ impl Mesh {
     /// Part names (glTF node names, or catalog part names).
     pub fn part_names(&self) -> &[String] {
         &self.part_names
+    }
+    /// Per triangle, its side in a closed shell ([`crate::model::shells`]): +1 when it lies in one
+    /// wound counter-clockwise seen from outside, −1 in one wound the other way, 0 in none. A camera
+    /// outside the mesh sees no face of a closed shell that turns away from it.
+    pub fn shell_sides(&self) -> &[i8] {
+        self.sides
+            .get_or_init(|| super::shells::shell_sides(&self.positions, &self.triangles))
     }
     /// The bounding box of the vertices used by triangles.
     pub fn bounds(&self) -> Aabb {

@@ -8,6 +8,7 @@ pub mod gltf;
 pub mod interest;
 pub mod mesh;
 pub mod shapes;
+pub mod shells;
 pub mod simplify;
 
 pub use edges::{MeshEdge, MeshEdges};

@@ -56,6 +56,14 @@ pub struct RenderOptions {
     /// image). The [`Render`] then covers just that rectangle, with `origin = [x0, y0]`. Default: `None`
     /// (the whole image).
     pub roi: Option<[u32; 4]>,
+    /// Skip the back faces of the mesh's closed shells ([`Mesh::shell_sides`]) when no shell can be
+    /// seen from inside: the camera outside the mesh's box, every vertex beyond the near plane, the
+    /// pose a rotation. Whatever such a face covers, a front face of its shell covers nearer, so the
+    /// render is the same but at pixel centres that the coverage's snap to 1/256 pixel puts just
+    /// beyond a silhouette edge, where the back face's exact plane is the nearer (tested on the
+    /// catalog: 89 of 5.4 million covered pixels differ). Default: false (the pipeline's renders
+    /// do not skip them yet: `score::window_render`).
+    pub cull_back_faces: bool,
 }
 
 impl Default for RenderOptions {
@@ -63,6 +71,7 @@ impl Default for RenderOptions {
         Self {
             near_m: DEFAULT_NEAR_M,
             roi: None,
+            cull_back_faces: false,
         }
     }
 }
@@ -72,6 +81,12 @@ impl RenderOptions {
     #[must_use]
     pub fn near_m(mut self, near_m: f64) -> Self {
         self.near_m = near_m;
+        self
+    }
+    /// These options with back faces of closed shells skipped or not. Default: drawn.
+    #[must_use]
+    pub fn cull_back_faces(mut self, cull: bool) -> Self {
+        self.cull_back_faces = cull;
         self
     }
     /// These options with a region of interest `[x0, y0, x1, y1]` in image pixels. Default: none.
@@ -419,10 +434,12 @@ impl Renderer {
         let (cx, cy) = (k.width as f64 * 0.5, k.height as f64 * 0.5);
         self.cam.clear();
         self.proj.clear();
+        let mut nearest = f64::INFINITY;
         for p in mesh.positions() {
             let xc = r00 * p.x + r01 * p.y + r02 * p.z + t.x;
             let yc = r10 * p.x + r11 * p.y + r12 * p.z + t.y;
             let zc = r20 * p.x + r21 * p.y + r22 * p.z + t.z;
+            nearest = nearest.min(zc);
             self.cam.push([xc, yc, zc]);
             // Same formula as Intrinsics::project_unchecked: u = f·x/z + W/2.
             self.proj.push(if zc >= near {
@@ -448,6 +465,17 @@ impl Renderer {
             drawn: [i64::MAX, i64::MAX, i64::MIN, i64::MIN],
         };
 
+        // Back faces of closed shells, when none can be seen from inside: +1 or −1 per shell side.
+        let sides: &[i8] = if options.cull_back_faces {
+            mesh.shell_sides()
+        } else {
+            &[]
+        };
+        let cull = options.cull_back_faces
+            && nearest >= near
+            && sides.iter().any(|&s| s != 0)
+            && outside_looking_in(mesh, &camera.pose);
+
         // 2–4. Triangles.
         for (ti, tri) in mesh.triangles().iter().enumerate() {
             let [ia, ib, ic] = tri.map(|i| i as usize);
@@ -456,6 +484,9 @@ impl Renderer {
             else {
                 continue;
             };
+            if cull && turns_away(pa, pb, pc, sides.get(ti).copied().unwrap_or(0)) {
+                continue;
+            }
             let front = [pa[2] >= near, pb[2] >= near, pc[2] >= near];
             if !(front[0] || front[1] || front[2]) {
                 continue;
@@ -541,6 +572,49 @@ impl Renderer {
         }
         &self.out
     }
+}
+
+/// Whether the camera of `pose` lies outside `mesh`'s box (by a millionth of its size) and the
+/// pose is a rotation (to 1e-9), so that a face's winding seen in the camera frame is its winding
+/// seen from the camera: what culling back faces needs besides every vertex beyond the near plane.
+fn outside_looking_in(mesh: &Mesh, pose: &ModelToCamera) -> bool {
+    let r = &pose.rotation;
+    let rotation = (r.transpose() * r - nalgebra::Matrix3::identity())
+        .abs()
+        .max()
+        < 1e-9
+        && r.determinant() > 0.0;
+    if !rotation {
+        return false;
+    }
+    let centre = -(r.transpose() * pose.translation);
+    let b = mesh.bounds();
+    let margin = 1e-6 * (b.max - b.min).norm();
+    (0..3).any(|k| centre[k] < b.min[k] - margin || centre[k] > b.max[k] + margin)
+}
+
+/// Whether the triangle (camera-frame corners) of a closed shell's `side` turns its outer face
+/// away from the camera at the origin: a back face. Faces seen nearly edge-on (to a relative 1e-9)
+/// are kept.
+#[inline]
+fn turns_away(a: [f64; 3], b: [f64; 3], c: [f64; 3], side: i8) -> bool {
+    if side == 0 {
+        return false;
+    }
+    let (u, v) = (
+        [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+        [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+    );
+    let n = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
+    // The outer normal along the ray to the face: the camera sees its back.
+    let along = f64::from(side) * (n[0] * a[0] + n[1] * a[1] + n[2] * a[2]);
+    let scale = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+        * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    along > 1e-9 * scale
 }
 
 /// Where fragments go: the buffers and the rectangle they cover.
@@ -822,6 +896,125 @@ mod tests {
             let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
             e * area.signum() > eps * len
         })
+    }
+
+    /// Skipping the back faces of closed shells leaves the render as it was, up to the pixels where
+    /// a back face won only by the snapping: the coverage snaps vertices to 1/256 pixel, the depth
+    /// is the exact plane's, so a pixel centre within the snap of a silhouette edge can lie beyond
+    /// the edge, where the back face's plane is the nearer one. On every catalog model (each a union
+    /// of closed parts) from 24 views each, near and far, whole images and windows: the covered
+    /// pixels are the same; where the face differs (that, or a back face of one part lying on a front
+    /// face of another that touches it, a tie), its depth is within 1 % of the full render's (all
+    /// but two of 89 within 1e-4; those two on curved parts seen at a grazing angle); and such
+    /// pixels are at most one in 20 000 covered ones (89 of 5.4 million).
+    #[test]
+    fn skipping_closed_shells_back_faces_changes_only_silhouette_ties() {
+        use crate::geometry::camera::Orbit;
+        let mut rng = Pcg32::new(21, 8);
+        let (mut all, mut culled) = (Renderer::new(), Renderer::new());
+        let (mut pixels, mut differ, mut closed) = (0usize, 0usize, 0usize);
+        for model in crate::model::catalog::catalog() {
+            let mesh = model.mesh;
+            closed += mesh.shell_sides().iter().filter(|&&s| s != 0).count();
+            for k in 0..24 {
+                let pose = ModelToCamera::look_at(&Orbit {
+                    elevation_deg: rng.uniform(-20.0, 80.0),
+                    azimuth_deg: rng.uniform(0.0, 360.0),
+                    roll_deg: rng.uniform(-15.0, 15.0),
+                    distance_m: rng.uniform(1.2, 6.0),
+                    target: mesh.bounds().centre(),
+                });
+                let camera = Camera {
+                    intrinsics: Intrinsics::new(rng.uniform(400.0, 1400.0), 320, 240)
+                        .expect("valid"),
+                    pose,
+                };
+                let roi = if k % 3 == 0 {
+                    Some([40, 30, 250, 200])
+                } else {
+                    None
+                };
+                let options = |cull: bool| RenderOptions {
+                    roi,
+                    ..RenderOptions::default().cull_back_faces(cull)
+                };
+                let a = all.render_with(&mesh, &camera, &options(false));
+                let b = culled.render_with(&mesh, &camera, &options(true));
+                for (i, (&fa, &fb)) in a.face.iter().zip(&b.face).enumerate() {
+                    assert_eq!(
+                        fa == NO_FACE,
+                        fb == NO_FACE,
+                        "{} view {k} pixel {i}",
+                        model.name
+                    );
+                    if fa == NO_FACE {
+                        continue;
+                    }
+                    pixels += 1;
+                    if fa != fb {
+                        differ += 1;
+                        let (da, db) = (a.depth[i], b.depth[i]);
+                        assert!(
+                            (db - da).abs() <= 1e-2 * da,
+                            "{} view {k}: {da} {db}",
+                            model.name
+                        );
+                    }
+                }
+            }
+        }
+        assert!(pixels > 100_000, "only {pixels} covered pixels compared");
+        assert!(
+            differ * 20_000 <= pixels,
+            "{differ} of {pixels} pixels differ"
+        );
+        assert!(closed > 100, "only {closed} triangles in closed shells");
+    }
+
+    /// Where a closed shell may be seen from inside (the camera within the model's box) or the pose
+    /// mirrors (a face's winding in the camera frame is the opposite of what the camera sees), no
+    /// face is skipped: the render is the full one to the bit.
+    #[test]
+    fn culling_stands_down_inside_the_box_and_for_mirrored_poses() {
+        use crate::geometry::camera::Orbit;
+        let mesh = crate::model::catalog::by_name("malm")
+            .expect("catalog")
+            .mesh;
+        assert!(mesh.shell_sides().iter().all(|&s| s != 0));
+        let (mut all, mut culled) = (Renderer::new(), Renderer::new());
+        let inside = ModelToCamera::look_at(&Orbit {
+            elevation_deg: 10.0,
+            azimuth_deg: 30.0,
+            roll_deg: 0.0,
+            distance_m: 0.05,
+            target: mesh.bounds().centre(),
+        });
+        let mut mirrored = ModelToCamera::look_at(&Orbit {
+            elevation_deg: 20.0,
+            azimuth_deg: 40.0,
+            roll_deg: 0.0,
+            distance_m: 3.0,
+            target: mesh.bounds().centre(),
+        });
+        mirrored.rotation.row_mut(0).neg_mut();
+        for pose in [inside, mirrored] {
+            let camera = Camera {
+                intrinsics: Intrinsics::new(500.0, 160, 120).expect("valid"),
+                pose,
+            };
+            let a = all.render_with(
+                &mesh,
+                &camera,
+                &RenderOptions::default().cull_back_faces(false),
+            );
+            let b = culled.render_with(
+                &mesh,
+                &camera,
+                &RenderOptions::default().cull_back_faces(true),
+            );
+            assert!(a.face.iter().any(|&f| f != NO_FACE));
+            assert_eq!(a.face, b.face);
+        }
     }
 
     #[test]

@@ -320,11 +320,7 @@ pub fn pose_contrast(
     {
         last
     } else {
-        renderer.render_with(
-            mesh,
-            &cam,
-            &crate::render::RenderOptions::default().roi(roi),
-        )
+        renderer.render_with(mesh, &cam, &super::window_render(roi))
     };
     outline_contrast(rgb, &render.mask(), render.origin)
 }

@@ -32,7 +32,7 @@ use crate::image::gray::GrayF32;
 use crate::image::hog::{HOG_DIMS, HogCellMask, HogMap, cosine, hog, hog_masked};
 use crate::image::lbp::{chi2, silhouette_bands};
 use crate::model::mesh::Mesh;
-use crate::render::{EdgeOptions, Mask, RenderOptions, RenderedEdges, Renderer};
+use crate::render::{EdgeOptions, Mask, RenderedEdges, Renderer};
 
 /// Number of f_corr entries.
 pub const CORR_BITS: usize = 6;
@@ -245,7 +245,7 @@ impl GlobalScorer {
         };
         let render = self
             .renderer
-            .render_with(mesh, &cam, &RenderOptions::default().roi(roi));
+            .render_with(mesh, &cam, &super::window_render(roi));
         render.mask_into(&mut self.mask);
         let area = self.mask.area();
         if area == 0 {

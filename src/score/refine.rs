@@ -45,7 +45,7 @@ use crate::geometry::{Point2, Point3, Vector2, Vector3, exp_so3};
 use crate::image::canny::EdgeMap;
 use crate::image::distance::distance_transform_below;
 use crate::model::mesh::Mesh;
-use crate::render::{EdgeOptions, RenderOptions, RenderedEdges, Renderer};
+use crate::render::{EdgeOptions, RenderedEdges, Renderer};
 
 /// The largest factor by which refinement may change the projected box diagonal (module docs).
 pub const MAX_SIZE_CHANGE: f64 = 1.25;
@@ -357,7 +357,7 @@ fn full_cost(
 ) -> Option<f64> {
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
-    let render = renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi));
+    let render = renderer.render_with(mesh, &cam, &super::window_render(roi));
     edges_cost(
         &render.edge_map(&EdgeOptions::default()),
         render.origin,
@@ -444,7 +444,7 @@ pub fn oriented_coverage_counts(
     let cam = c.camera(photo.width, photo.height).ok()?;
     let roi = window(mesh, c, photo.width, photo.height)?;
     render_coverage_counts(
-        renderer.render_with(mesh, &cam, &RenderOptions::default().roi(roi)),
+        renderer.render_with(mesh, &cam, &super::window_render(roi)),
         photo,
         radii_px,
     )
@@ -788,11 +788,7 @@ impl Refiner {
         } else {
             Frame::full(&cam, roi)
         };
-        let render = renderer.render_with(
-            mesh,
-            &frame.camera,
-            &RenderOptions::default().roi(frame.roi),
-        );
+        let render = renderer.render_with(mesh, &frame.camera, &super::window_render(frame.roi));
         // Coarse to fine: the silhouette alone first (unambiguous), then creases and depth edges.
         let silhouette_only = it < options.silhouette_iterations;
         let silhouette_options = EdgeOptions {
