@@ -48,24 +48,17 @@ pub fn shell_sides(positions: &[Point3], triangles: &[[u32; 3]]) -> Vec<i8> {
         }
         i
     }
-    let mut i = 0;
-    while i < half.len() {
-        let mut j = i + 1;
-        while j < half.len() && half[j].0 == half[i].0 && half[j].1 == half[i].1 {
-            j += 1;
-        }
-        if j - i == 2 && half[i].3 != half[i + 1].3 {
-            let (a, b) = (
-                root(&mut parent, half[i].2),
-                root(&mut parent, half[i + 1].2),
-            );
+    for edge in half.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
+        if let [(_, _, s, fs), (_, _, t, ft)] = *edge
+            && fs != ft
+        {
+            let (a, b) = (root(&mut parent, s), root(&mut parent, t));
             parent[a.max(b) as usize] = a.min(b);
         } else {
-            for h in &half[i..j] {
+            for h in edge {
                 bad[h.2 as usize] = true;
             }
         }
-        i = j;
     }
     // Per shell: any bad triangle, the volume (six times, about the mesh's first vertex to keep
     // the sums small) and the area (twice).

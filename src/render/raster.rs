@@ -434,12 +434,10 @@ impl Renderer {
         let (cx, cy) = (k.width as f64 * 0.5, k.height as f64 * 0.5);
         self.cam.clear();
         self.proj.clear();
-        let mut nearest = f64::INFINITY;
         for p in mesh.positions() {
             let xc = r00 * p.x + r01 * p.y + r02 * p.z + t.x;
             let yc = r10 * p.x + r11 * p.y + r12 * p.z + t.y;
             let zc = r20 * p.x + r21 * p.y + r22 * p.z + t.z;
-            nearest = nearest.min(zc);
             self.cam.push([xc, yc, zc]);
             // Same formula as Intrinsics::project_unchecked: u = f·x/z + W/2.
             self.proj.push(if zc >= near {
@@ -472,8 +470,8 @@ impl Renderer {
             &[]
         };
         let cull = options.cull_back_faces
-            && nearest >= near
             && sides.iter().any(|&s| s != 0)
+            && self.cam.iter().all(|c| c[2] >= near)
             && outside_looking_in(mesh, &camera.pose);
 
         // 2–4. Triangles.
@@ -601,20 +599,10 @@ fn turns_away(a: [f64; 3], b: [f64; 3], c: [f64; 3], side: i8) -> bool {
     if side == 0 {
         return false;
     }
-    let (u, v) = (
-        [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-        [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-    );
-    let n = [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ];
+    let [a, b, c] = [a, b, c].map(crate::geometry::Vector3::from);
+    let n = (b - a).cross(&(c - a));
     // The outer normal along the ray to the face: the camera sees its back.
-    let along = f64::from(side) * (n[0] * a[0] + n[1] * a[1] + n[2] * a[2]);
-    let scale = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
-        * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    along > 1e-9 * scale
+    f64::from(side) * n.dot(&a) > 1e-9 * n.norm() * a.norm()
 }
 
 /// Where fragments go: the buffers and the rectangle they cover.
