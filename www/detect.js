@@ -15,7 +15,7 @@
 // view outlines each model's best kept detection in its colour, with a legend.
 import { download } from "./draw.js";
 import { scoreTable, shortName } from "./terms.js";
-import { Run, DISPOSED } from "./run.js";
+import { Run, DISPOSED, warmUp, spareFigures } from "./run.js";
 import { errorText } from "./errors.js";
 import { ViewPainter, modelColour } from "./paint.js";
 import { $, byId } from "./dom.js";
@@ -68,7 +68,7 @@ const UNVERIFIED = " (Stop: nothing is verified yet, so the run goes on; Cancel 
 /**
  * Builds the detection panel over the picture `canvas` (its context `ctx`). `setState(state,
  * message)` and `status(text)` are the page's; `redraw()` draws the pose view; `onResult()` is called
- * when a result appears or is dropped. Returns {start, reset, cancel, isRunning, teaching}.
+ * when a result appears or is dropped. Returns {start, reset, cancel, isRunning, teaching, warm}.
  * @param {{fp: typeof import("finepose"), app: App, canvas: HTMLCanvasElement, ctx: CanvasRenderingContext2D,
  *   setState: (state: string, message?: string) => void, status: (text: string) => void, redraw: () => void,
  *   useWorker?: boolean, onResult?: () => void}} page
@@ -458,5 +458,50 @@ export function setupDetection({ fp, app, canvas, ctx, setState, status, redraw,
     return { run, focus, models, json };
   }
 
-  return { start, reset, cancel: () => finish("cancelled"), isRunning: () => !!job, teaching };
+  /**
+   * Warms up a worker for the next run (run.js's spare) on the page's inputs: the first model and the
+   * photo shrunk to a short side of about WARM_SIDE pixels, the focal length shrunk with it.
+   */
+  function warm() {
+    if (!useWorker) return;
+    hooks.spare = spareFigures;
+    warmUp(() => {
+      if (!app.models.length || !app.image) return null;
+      const k = Math.max(1, Math.floor(Math.min(app.image.width, app.image.height) / WARM_SIDE));
+      const { bytes, name } = app.models[0];
+      const focal = (app.focalGiven ?? Number(byId("s-focal", HTMLInputElement).value)) / k;
+      return { models: [{ bytes, name }], photoPixels: shrink(app.image, k), options: { focal, seed: 1 }, scoreColumns: SCORE_COLUMNS };
+    });
+  }
+
+  return { start, reset, cancel: () => finish("cancelled"), isRunning: () => !!job, teaching, warm };
+}
+
+/** The warm-up photo's short side, pixels (a 640 × 480 photo: 160 × 120). */
+const WARM_SIDE = 120;
+
+/**
+ * `image` shrunk by a whole factor `k` (the rest cut off), each pixel the mean of at most 4 × 4
+ * samples spread over its k × k block: a few milliseconds whatever the photo's size.
+ * @param {ImageData} image
+ * @param {number} k
+ * @returns {{rgba: Uint8Array, width: number, height: number}}
+ */
+export function shrink(image, k) {
+  const width = Math.floor(image.width / k), height = Math.floor(image.height / k);
+  const rgba = new Uint8Array(width * height * 4);
+  const src = image.data, step = Math.max(1, Math.floor(k / 4)), per = Math.ceil(k / step);
+  for (let y = 0; y < height; y++) {
+    for (let x = 0; x < width; x++) {
+      for (let c = 0; c < 4; c++) {
+        let sum = 0;
+        for (let dy = 0; dy < k; dy += step) {
+          const row = ((y * k + dy) * image.width + x * k) * 4 + c;
+          for (let dx = 0; dx < k; dx += step) sum += src[row + dx * 4];
+        }
+        rgba[(y * width + x) * 4 + c] = Math.round(sum / (per * per));
+      }
+    }
+  }
+  return { rgba, width, height };
 }

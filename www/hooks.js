@@ -26,6 +26,8 @@
  *   JSON, parsed) once done; undefined while running or after new inputs
  * @property {Outline | undefined} outline  the pose view's outline
  * @property {import("./run.js").RunFigures | undefined} steps  the last run's figures (run.js)
+ * @property {typeof import("./run.js").spareFigures | undefined} spare  the worker made ahead for the
+ *   next run and its warm-up (run.js)
  * @property {Promise<void>} drawing  settles when the view last asked for is drawn
  * @property {Record<string, number>} viewTimes  each view's last time from its request to its pixels, ms
  * @property {Hits | undefined} hits  the hits view as last drawn
@@ -39,6 +41,7 @@ export const hooks = {
   result: undefined,
   outline: undefined,
   steps: undefined,
+  spare: undefined,
   drawing: Promise.resolve(),
   viewTimes: {},
   hits: undefined,

@@ -388,6 +388,8 @@ let teach = null;
 
 function ready() {
   detection?.reset();
+  // A worker warms up on the new inputs for the next run (unless one is warm already).
+  detection?.warm();
   setState("idle");
   status(label?.isActive()
     ? `${app.modelName} over ${app.photoName}: click a point on the model, then the same point in the photo.`

@@ -75,6 +75,10 @@ let workersFailed = false;
  * @property {number | undefined} memoryBytes  the worker's wasm memory
  * @property {number | undefined} workerStartMs  how long the worker took to start, ms
  * @property {WorkerWork | undefined} worker  where the worker's time went
+ * @property {{ms: number, complete: boolean} | undefined} warmUp  the worker's warm-up before this
+ *   run (the spare's, below): its stepping time and whether it ran to the end
+ * @property {boolean} warming  the run cut the worker's warm-up short
+ * @property {number} earlierRuns  runs the worker did before this one
  */
 
 /** @param {"worker" | "main"} mode @returns {RunFigures} */
@@ -82,6 +86,7 @@ function newFigures(mode) {
   return {
     mode, sliceBudgetMs: mode === "main" ? FRAME_BUDGET_MS : undefined, slices: 0, sliceLongestMs: 0,
     sliceLongestStage: "", draws: 0, drawLongestMs: 0, drawTotalMs: 0, memoryBytes: undefined, workerStartMs: undefined, worker: undefined,
+    warmUp: undefined, warming: false, earlierRuns: 0,
   };
 }
 
@@ -104,60 +109,196 @@ function newFigures(mode) {
 /**
  * The session in a module worker: `ready` resolves true once its wasm is up (false if it cannot
  * load: the caller falls back to the main thread), and `sliceMs` is then its slice of work (ms);
- * `start(inputs)` begins the run; `keep()` asks it to stop keeping the best (it answers "done" or
- * "unverified"). Throws if the browser cannot make a module worker.
- * @param {WorkerEvents} on
+ * `listen(on)` gives it its run's events; `start(inputs)` begins the run; `keep()` asks it to stop
+ * keeping the best (it answers "done" or "unverified"); `warm(inputs)` runs a warm-up session that
+ * reports nothing but its end (`warmUp`); `release()` frees a finished run and keeps the worker (the
+ * spare, below); `stop()` terminates it. Throws if the browser cannot make a module worker.
  */
-function workerSession(on) {
+function workerSession() {
   const worker = new Worker(WORKER_URL, { type: "module" });
+  /** @type {WorkerEvents | null} */
+  let on = null;
   /** @type {Map<number, {resolve: (data: ViewData) => void, reject: (e: unknown) => void}>} */
   const pending = new Map();
-  let nextId = 0, stopped = false, isReady = false;
+  let nextId = 0, released = false, isReady = false;
   /** @type {(ok: boolean) => void} */
   let settle = () => {};
   /** @type {Promise<boolean>} */
   const ready = new Promise((resolve) => { settle = resolve; });
+  const refusePending = () => {
+    for (const p of pending.values()) p.reject(DISPOSED);
+    pending.clear();
+  };
   worker.onmessage = ({ data: m }) => {
     if (m.type === "ready") {
       isReady = true;
       session.sliceMs = m.sliceMs;
       settle(true);
     } else if (m.type === "fatal") settle(false);
-    else if (m.type === "reply") {
+    else if (m.type === "warmed") {
+      session.warmUp = { ms: m.ms, complete: m.complete };
+      if (m.error) session.broken = true;
+      warmed(session);
+    } else if (m.type === "reply") {
       const p = pending.get(m.id);
       pending.delete(m.id);
       if (m.error !== undefined) p?.reject(new Error(m.error)); else p?.resolve(m.data);
-    } else if (m.type === "progress") on.progress(m);
+    } else if (!on) return; // a spare's: nothing of a run
+    else if (m.type === "progress") on.progress(m);
     else if (m.type === "done") on.done(m);
     else if (m.type === "unverified") on.unverified();
     else if (m.type === "error") on.error(m);
   };
   worker.onerror = (e) => {
     e.preventDefault();
-    if (isReady) on.failure(e.message || "the worker stopped"); else settle(false);
+    session.broken = true;
+    if (!isReady) settle(false);
+    else if (on) on.failure(e.message || "the worker stopped");
+    else warmed(session);
   };
-  worker.onmessageerror = () => on.failure("a message from the worker could not be read");
+  worker.onmessageerror = () => on?.failure("a message from the worker could not be read");
   const session = {
     /** @type {"worker"} */
     mode: "worker", ready, /** @type {number | undefined} */ sliceMs: undefined,
+    /** The constructor it was made with (a page may replace `Worker`, as the hostile test does). */
+    made: Worker,
+    /** Its warm-up, once ended: stepping time (ms) and whether it ran to the end. */
+    /** @type {{ms: number, complete: boolean} | undefined} */
+    warmUp: undefined,
+    warming: false,
+    /** Runs started in it. */
+    runs: 0,
+    /** Its warm-up failed or it stopped on its own: not to be used again. */
+    broken: false,
+    /** @param {WorkerEvents} events */
+    listen(events) { on = events; released = false; },
     /** @param {object} inputs the start message's fields (session-worker.js) */
-    start(inputs) { worker.postMessage({ type: "start", ...inputs }); },
+    start(inputs) { session.runs++; worker.postMessage({ type: "start", ...inputs }); },
+    /** @param {object} inputs the warm-up's (session-worker.js's start fields) */
+    warm(inputs) { session.warming = true; worker.postMessage({ type: "warm", ...inputs }); },
     keep() { worker.postMessage({ type: "stop" }); },
     /** @param {ViewRequest} req @returns {Promise<ViewData>} */
     view(req) {
-      if (stopped) return Promise.reject(DISPOSED);
+      if (released) return Promise.reject(DISPOSED);
       const id = ++nextId;
       worker.postMessage({ type: "view", id, req });
       return new Promise((resolve, reject) => pending.set(id, { resolve, reject }));
     },
+    release() {
+      released = true;
+      on = null;
+      worker.postMessage({ type: "release" });
+      refusePending();
+    },
     stop() {
-      stopped = true;
+      released = true;
+      on = null;
       worker.terminate();
-      for (const p of pending.values()) p.reject(DISPOSED);
-      pending.clear();
+      refusePending();
     },
   };
   return session;
+}
+
+/** @typedef {ReturnType<typeof workerSession>} WorkerSession */
+
+// ---- the spare worker ----
+//
+// A run does not wait for a worker to start and V8 to tier up its wasm: one worker is made ahead
+// (`warmUp`, when the page has its inputs) and warms up on a small copy of the photo while the user
+// looks at the page; a run takes it (`takeWorker`), and when a finished run is disposed its worker,
+// warm from that run, becomes the spare again. A cancelled or failed run's worker is terminated
+// (that releases its memory at once) and a new spare is made and warmed.
+
+/**
+ * @typedef {object} WarmInputs  A warm-up session's inputs (session-worker.js's start fields).
+ * @property {{bytes: Uint8Array, name: string}[]} models
+ * @property {{rgba: Uint8Array, width: number, height: number}} photoPixels  the small photo
+ * @property {import("finepose").DetectorOptions} options
+ * @property {number} scoreColumns
+ */
+
+/** @type {WorkerSession | null} */
+let spare = null;
+/** @type {(() => WarmInputs | null) | null} */
+let warmInputs = null;
+
+/**
+ * The spare worker's state, for tests and the bench (window.finepose.spare): "none", "starting"
+ * (its wasm loading), "warming", "warm" (warmed up or kept from a run), "idle" (up, nothing to warm
+ * up on); `warmUp` its warm-up once ended.
+ * @type {{state: "none" | "starting" | "warming" | "warm" | "idle", warmUp: {ms: number, complete: boolean} | undefined}}
+ */
+export const spareFigures = { state: "none", warmUp: undefined };
+
+function spareChanged() {
+  const s = spare;
+  spareFigures.warmUp = s?.warmUp;
+  spareFigures.state = !s ? "none" : s.warmUp || s.runs ? "warm" : s.warming ? "warming" : s.sliceMs === undefined ? "starting" : "idle";
+}
+
+/** A spare's warm-up ended: a broken spare is dropped (and not replaced: it would likely break again). */
+function warmed(/** @type {WorkerSession} */ s) {
+  s.warming = false;
+  if (s === spare && s.broken) { s.stop(); spare = null; }
+  spareChanged();
+}
+
+/**
+ * Gives the spare worker its warm-up inputs (`inputs()`: the page's model and a small copy of its
+ * photo, made when a spare is to warm up; null: nothing to warm up on), making the spare if there
+ * is none; a spare already warm stays as it is.
+ * @param {() => WarmInputs | null} inputs
+ */
+export function warmUp(inputs) {
+  warmInputs = inputs;
+  if (!spare) makeSpare(); else if (!spare.warming && !spare.warmUp && !spare.runs && spare.sliceMs !== undefined) warmSpare(spare);
+  spareChanged();
+}
+
+function warmSpare(/** @type {WorkerSession} */ s) {
+  const inputs = warmInputs?.();
+  if (inputs) s.warm(inputs);
+}
+
+function makeSpare() {
+  if (workersFailed || typeof Worker !== "function") return;
+  let s;
+  try {
+    s = workerSession();
+  } catch {
+    return;
+  }
+  spare = s;
+  s.ready.then((ok) => {
+    if (s !== spare) return;
+    if (!ok) { s.stop(); spare = null; } else warmSpare(s);
+    spareChanged();
+  });
+  spareChanged();
+}
+
+/** A worker for a run: the spare if it is usable, else a new one. Throws if no module worker can be made. */
+function takeWorker() {
+  const s = spare;
+  spare = null;
+  spareChanged();
+  if (s && !s.broken && s.made === Worker) return s;
+  s?.stop();
+  return workerSession();
+}
+
+/** A disposed run's worker: kept as the spare (its run freed) if it is sound, else terminated and replaced. */
+function giveBack(/** @type {WorkerSession} */ s, /** @type {boolean} */ sound) {
+  if (!sound || s.broken) {
+    s.stop();
+    if (!spare) makeSpare();
+  } else {
+    s.release();
+    spare?.stop();
+    spare = s;
+  }
+  spareChanged();
 }
 
 /**
@@ -206,7 +347,7 @@ function mainSession(fp, { models, photo, options, scoreColumns }) {
 export class Run {
   /** @type {"running" | "done" | "failed" | "disposed"} */
   #state = "running";
-  /** @type {ReturnType<typeof workerSession> | ReturnType<typeof mainSession> | null} */
+  /** @type {WorkerSession | ReturnType<typeof mainSession> | null} */
   #session = null;
   #frame = 0;
   /** @type {(outcome: Outcome) => void} */
@@ -300,9 +441,19 @@ export class Run {
     const was = this.#state;
     this.#state = "disposed";
     cancelAnimationFrame(this.#frame);
-    this.#session?.stop();
-    this.#session = null;
+    this.#endSession(was === "done");
     if (was === "running") this.#reject(reason);
+  }
+
+  /**
+   * Ends the session: a worker goes back to the spare (kept if its run finished, else terminated and
+   * replaced), the main thread's Detectors are freed.
+   * @param {boolean} finished
+   */
+  #endSession(finished) {
+    const s = this.#session;
+    this.#session = null;
+    if (s?.mode === "worker") giveBack(s, finished); else s?.stop();
   }
 
   // ---- figures ----
@@ -335,7 +486,7 @@ export class Run {
     if (this.#state !== "running") return;
     this.#state = "failed";
     cancelAnimationFrame(this.#frame);
-    this.#session?.stop();
+    this.#endSession(false);
     this.#reject(new Error(sentence));
   }
 
@@ -345,31 +496,34 @@ export class Run {
     const mine = /** @template T @param {(m: T) => void} f */ (f) => /** @param {T} m */ (m) => { if (this.#state === "running") f(m); };
     let session;
     try {
-      session = workerSession({
-        progress: mine((m) => {
-          this.latest = m;
-          this.#slice(m.sliceMs, m.sliceStage);
-          Object.assign(this.figures, { memoryBytes: m.memoryBytes, worker: m.work });
-          // The drawing waits for the next animation frame; progress that arrives before it is drawn
-          // replaces the older.
-          if (!this.#frame) this.#frame = requestAnimationFrame(() => {
-            this.#frame = 0;
-            if (this.#state !== "running") return;
-            const t0 = performance.now();
-            this.onProgress(this);
-            this.#draw(performance.now() - t0);
-          });
-        }),
-        done: mine((m) => this.#done(m)),
-        unverified: () => { if (this.#state === "running") this.onUnverified(this); },
-        error: mine((m) => this.#fail(`${m.during === "start" ? "Cannot start" : "Detection failed"}: ${m.message}`)),
-        failure: mine((text) => this.#fail(`Detection failed: ${text}`)),
-      });
+      session = takeWorker();
     } catch {
       workersFailed = true; // no module workers here
       this.#startOnMain();
       return;
     }
+    // How warm its worker is: a spare's warm-up, and the runs it did before.
+    Object.assign(this.figures, { warmUp: session.warmUp, warming: session.warming, earlierRuns: session.runs });
+    session.listen({
+      progress: mine((m) => {
+        this.latest = m;
+        this.#slice(m.sliceMs, m.sliceStage);
+        Object.assign(this.figures, { memoryBytes: m.memoryBytes, worker: m.work, warmUp: session.warmUp });
+        // The drawing waits for the next animation frame; progress that arrives before it is drawn
+        // replaces the older.
+        if (!this.#frame) this.#frame = requestAnimationFrame(() => {
+          this.#frame = 0;
+          if (this.#state !== "running") return;
+          const t0 = performance.now();
+          this.onProgress(this);
+          this.#draw(performance.now() - t0);
+        });
+      }),
+      done: mine((m) => this.#done(m)),
+      unverified: () => { if (this.#state === "running") this.onUnverified(this); },
+      error: mine((m) => this.#fail(`${m.during === "start" ? "Cannot start" : "Detection failed"}: ${m.message}`)),
+      failure: mine((text) => this.#fail(`Detection failed: ${text}`)),
+    });
     this.#session = session;
     session.ready.then((ok) => {
       if (this.#state !== "running") return; // ended before the worker was up (it was stopped)

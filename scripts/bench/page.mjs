@@ -21,9 +21,14 @@
 //     whether the detections agree.
 // Native and page runs alternate per scene, in one process, on the same inputs.
 //
-//   node scripts/bench/page.mjs [N] [SEED] [known|unknown] [worker|main]
+//   node scripts/bench/page.mjs [N] [SEED] [known|unknown] [worker|main|warm]
 //     default 4 scenes of seed 2026, f known, the session in a worker; "unknown" passes no focal length to
-//     either (both estimate it); "main" opens the page with ?worker=0 (the main-thread fallback).
+//     either (both estimate it); "main" opens the page with ?worker=0 (the main-thread fallback);
+//     "warm" opens it without ?run=1, waits until the worker made ahead has warmed up on the small
+//     photo (window.finepose.spare, run.js), as it does while a user looks at the page, and presses Run.
+//   FRESH=1: a new browser (a new profile) per scene, as for a first-time visitor: no compiled wasm
+//     in Chromium's code cache (by default one browser serves every scene, and from the second page
+//     on V8 may take the module's optimised code from that cache).
 //     Needs pkg/ (scripts/build-wasm.sh --release) and target/release/finepose.
 import { ROOT, serve, browser } from "../../tests/browser/harness.mjs";
 import { execFileSync } from "node:child_process";
@@ -36,6 +41,7 @@ const n = Number(process.argv[2] ?? 4);
 const seed = process.argv[3] ?? "2026";
 const known = (process.argv[4] ?? "known") === "known";
 const onMain = process.argv[5] === "main";
+const warm = process.argv[5] === "warm";
 const bin = join(ROOT, "target/release/finepose");
 const dir = join(ROOT, "target/bench-page"); // inside the served root, ignored by git
 const load = () => loadavg().map((x) => x.toFixed(2)).join(", ");
@@ -47,12 +53,14 @@ execFileSync(bin, ["scenes", "--out", join(dir, "scenes"), "--seed", seed, "--co
   "--backgrounds", join(ROOT, "tests/data/fetched/photos/val")], { stdio: "ignore" });
 const stems = readdirSync(join(dir, "scenes/images")).map((f) => f.replace(/\.png$/, "")).sort();
 
-console.log(`load average before: ${load()} (${cpus().length} cores); ${n} scenes of seed ${seed}, f ${known ? "known" : "unknown"}${onMain ? ", ?worker=0" : ""}`);
+console.log(`load average before: ${load()} (${cpus().length} cores); ${n} scenes of seed ${seed}, f ${known ? "known" : "unknown"}${onMain ? ", ?worker=0" : ""}${warm ? ", Run pressed once the worker is warm" : ""}`);
+const fresh = process.env.FRESH === "1";
 const server = await serve({ layout: "www" }); // the repository root: its scenes are in target/
-const { context, close } = await browser();
+let { context, close } = await browser();
 const rows = [];
 try {
   for (const stem of stems) {
+    if (fresh && rows.length) { await close(); ({ context, close } = await browser()); }
     const gt = JSON.parse(readFileSync(join(dir, "scenes/gt", `${stem}.json`), "utf8")).objects[0];
     const focal = String(Math.round(gt.f));
     const model = `scenes/models/${gt.model}`, image = `scenes/images/${stem}.png`;
@@ -77,8 +85,14 @@ try {
       WebAssembly.instantiate = (...a) => keep(instantiate.apply(WebAssembly, a));
       if (instantiateStreaming) WebAssembly.instantiateStreaming = (...a) => keep(instantiateStreaming.apply(WebAssembly, a));
     });
-    const q = new URLSearchParams({ model: `../target/bench-page/${model}`, image: `../target/bench-page/${image}`, ...(known ? { focal } : {}), run: "1", ...(onMain ? { worker: "0" } : {}) });
+    const q = new URLSearchParams({ model: `../target/bench-page/${model}`, image: `../target/bench-page/${image}`, ...(known ? { focal } : {}), ...(warm ? {} : { run: "1" }), ...(onMain ? { worker: "0" } : {}) });
     await page.goto(`${server.url}/www/?${q}`);
+    let warmUp = null;
+    if (warm) {
+      await page.waitForFunction(() => window.finepose.spare?.state === "warm", null, { timeout: 120000, polling: 50 });
+      warmUp = await page.evaluate(() => window.finepose.spare.warmUp);
+      await page.click("#run");
+    }
     await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 300000, polling: 50 });
     const r = await page.evaluate(() => ({
       state: document.body.dataset.state, error: document.body.dataset.error, states: window.__states,
@@ -106,11 +120,12 @@ try {
       steps, longTask: inRun.length ? Math.max(...inRun) : 0, memory: st.memoryBytes ?? r.memory, same: JSON.stringify(r.result.detections) === JSON.stringify(native.detections),
       pageStages: r.result.timings_ms, nativeStages: native.timings_ms,
       // From the worker's start message to the slice that verified the first detection (worker only).
-      firstVerified: st.worker?.firstVerifiedMs,
+      firstVerified: st.worker?.firstVerifiedMs, warmUp,
     };
     rows.push(row);
     console.log(`  ${stem} ${gt.model}: native ${(nativeSum / 1000).toFixed(2)} s, page ${(row.pageRun / 1000).toFixed(2)} s` +
-      (row.firstVerified === undefined ? "" : `, first verified outline after ${(row.firstVerified / 1000).toFixed(2)} s`));
+      (row.firstVerified === undefined ? "" : `, first verified outline after ${(row.firstVerified / 1000).toFixed(2)} s`) +
+      (warmUp ? ` (after a ${(warmUp.ms / 1000).toFixed(2)} s warm-up${warmUp.complete ? "" : ", cut short"})` : ""));
   }
 } finally {
   await close();

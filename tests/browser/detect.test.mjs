@@ -372,9 +372,12 @@ test("the detection session in the page", async (t) => {
     console.log(`  info result views: normals ${v.normalsMs.toFixed(1)} ms, novel ${v.novelMs.toFixed(1)} ms (keyboard step ${key.ms.toFixed(1)} ms); long tasks of these interactions: ${longAfter.map(Math.round).join(", ") || "none"}`);
     await check(longAfter.every((x) => x <= LONGEST_TASK_MS), `the result views add no main-thread task over ${LONGEST_TASK_MS} ms`, JSON.stringify(longAfter));
 
-    // Cancel mid-run (in the image stage's slices), then run again to the end.
+    // Cancel mid-run (in the image stage's slices), then run again to the end. The run Cancel ends
+    // is in the first run's worker, kept for it (run.js's spare); the next is in a new worker.
     await page.click("#run");
     await page.waitForFunction(() => document.body.dataset.state === "running" && (window.finepose.steps?.slices ?? 0) > 0, null, { timeout: 30000, polling: 10 });
+    const reused = await page.evaluate(() => window.finepose.steps.earlierRuns);
+    await check(reused === 1, "a run after a finished one is in that run's worker (kept warm)", String(reused));
     const cancelMs = await page.evaluate(() => new Promise((resolve) => {
       const t0 = performance.now();
       new MutationObserver((_, o) => { if (document.body.dataset.state === "idle") { o.disconnect(); resolve(performance.now() - t0); } })
@@ -385,8 +388,9 @@ test("the detection session in the page", async (t) => {
     await check(cancelMs < 50, "Cancel stops a run at once (the worker is terminated)", `${cancelMs.toFixed(1)} ms`);
     await page.click("#run");
     await page.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
-    const again = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.finepose.result }));
+    const again = await page.evaluate(() => ({ state: document.body.dataset.state, result: window.finepose.result, earlierRuns: window.finepose.steps.earlierRuns }));
     await check(again.state === "done" && JSON.stringify(again.result.detections) === JSON.stringify(d), "a second run gives the same detections");
+    await check(again.earlierRuns === 0, "... in a new worker after a Cancel (the cancelled one was terminated)", String(again.earlierRuns));
     // Stop: before anything is verified the run goes on (and says so); once the refinement has
     // verified a detection, Stop ends the run at once with the best so far, marked stopped.
     await page.click("#run");
@@ -419,6 +423,29 @@ test("the detection session in the page", async (t) => {
     // The worker and everything it loads come from the page's folder (a sub-path, for the site).
     await check(requests.urls.includes(`${server.page}session-worker.js`) && requests.outside(server.scope).length === 0,
       `the worker loads from ${server.page} and no request of the runs leaves ${server.scope}`, JSON.stringify(requests.outside(server.scope)));
+
+    // A worker made ahead warms up on a small copy of the photo while the page waits for the user
+    // (run.js's spare); the run Run starts in it, and a second run in the same worker, give the same
+    // detections as the cold run above: neither the warm-up nor an earlier run leaves anything behind.
+    const warm = await context.newPage();
+    const warmErrors = pageErrors(warm);
+    await warm.goto(`${server.page}?${new URLSearchParams({ model: pair.model, image: pair.image, focal: String(pair.view.focal) })}`);
+    const warmed = await warm.waitForFunction(() => window.finepose.spare?.state === "warm", null, { timeout: 60000, polling: 20 })
+      .then(() => warm.evaluate(() => window.finepose.spare.warmUp), () => warm.evaluate(() => window.finepose.spare));
+    await check(warmed?.complete === true && warmed.ms > 0, "with nothing to do, the page warms up a worker for the next run", JSON.stringify(warmed));
+    const warmRuns = [];
+    for (let i = 0; i < 2; i++) {
+      await warm.click("#run");
+      await warm.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
+      warmRuns.push(await warm.evaluate(() => ({ state: document.body.dataset.state, result: window.finepose.result, steps: window.finepose.steps })));
+    }
+    console.log(`  info warm-up ${warmed?.ms?.toFixed(0)} ms; runs after it ${warmRuns.map((x) => x.steps.worker?.wallMs?.toFixed(0)).join(" and ")} ms (the cold run ${steps.worker?.wallMs?.toFixed(0)} ms)`);
+    await check(warmRuns[0].steps.warmUp?.complete === true && warmRuns[0].steps.earlierRuns === 0 && warmRuns[1].steps.earlierRuns === 1,
+      "... the first run is in the warmed worker, the second in the same worker", JSON.stringify(warmRuns.map((x) => [x.steps.warmUp, x.steps.earlierRuns])));
+    await check(warmRuns.every((x) => x.state === "done" && JSON.stringify(x.result.detections) === JSON.stringify(d)),
+      "... and both give the cold run's detections", JSON.stringify(warmRuns.map((x) => x.result?.detections?.[0]?.score)));
+    await check(warmErrors.length === 0, "no console errors with the warm-up", warmErrors.join(" | "));
+    await warm.close();
 
     // The fallback: without Workers, the session runs on the main thread, a slice per animation frame,
     // and gives the same detections; its views are drawn too.
