@@ -83,7 +83,11 @@ pub fn felzenszwalb_gray(
     }
 }
 
-/// Union–find whose root is the smallest index of its set (as scikit-image's `join_trees`).
+/// Union–find by size with path halving. scikit-image's `join_trees` makes the smallest index the
+/// root; nothing here reads which element is the root (the merges read a set's size and inner
+/// weight, stored at whichever root it has, and the labels follow each set's first pixel), so the
+/// sets, and the superpixels, are the same, and the trees stay shallow: the finds were two thirds
+/// of the segmentation's time with the smallest-index roots.
 #[derive(Debug, Clone)]
 struct Forest {
     parent: Vec<u32>,
@@ -99,10 +103,14 @@ impl Forest {
         }
         n
     }
-    /// Joins two roots; returns the new root (the smaller).
+    /// Joins two roots, the smaller set under the larger (`size`, per root); returns the new root.
     #[inline]
-    fn join(&mut self, a: u32, b: u32) -> u32 {
-        let (r, o) = if a < b { (a, b) } else { (b, a) };
+    fn join(&mut self, a: u32, b: u32, size: &[u32]) -> u32 {
+        let (r, o) = if size[a as usize] >= size[b as usize] {
+            (a, b)
+        } else {
+            (b, a)
+        };
         self.parent[o as usize] = r;
         r
     }
@@ -429,7 +437,7 @@ impl Segmenter {
             let ta = inner[ra as usize] + k / size[ra as usize] as f32;
             let tb = inner[rb as usize] + k / size[rb as usize] as f32;
             if c < ta.min(tb) {
-                let r = f.join(ra, rb);
+                let r = f.join(ra, rb, size);
                 size[r as usize] = size[ra as usize] + size[rb as usize];
                 inner[r as usize] = c;
             }
@@ -446,7 +454,7 @@ impl Segmenter {
                 && (size[ra as usize] < self.params.min_size
                     || size[rb as usize] < self.params.min_size)
             {
-                let r = f.join(ra, rb);
+                let r = f.join(ra, rb, size);
                 size[r as usize] = size[ra as usize] + size[rb as usize];
             }
         }
@@ -528,5 +536,113 @@ mod tests {
                 .count,
             1
         );
+    }
+
+    /// The segmentation as written the plain way: the edges sorted by (weight, position), a
+    /// union–find whose root is its set's smallest index (scikit-image's), no chunks.
+    fn reference(img: &GrayF32, scale: f32, min_size: u32) -> Vec<u32> {
+        let (w, h) = (img.w(), img.h());
+        let v = |i: usize| img.data[i] / 255.0;
+        let mut edges: Vec<(f32, usize, usize)> = Vec::new();
+        // Each direction's pixels (x, y) and its neighbour's offset: right, down, up-left, down-left
+        // (the graph's order).
+        let dirs: [(std::ops::Range<usize>, std::ops::Range<usize>, [isize; 2]); 4] = [
+            (0..w - 1, 0..h, [1, 0]),
+            (0..w, 1..h, [0, -1]),
+            (1..w, 1..h, [-1, -1]),
+            (1..w, 0..h - 1, [-1, 1]),
+        ];
+        for (k, (xs, ys, [dx, dy])) in dirs.into_iter().enumerate() {
+            for y in ys {
+                for x in xs.clone() {
+                    let (p, q) = (
+                        y * w + x,
+                        (y as isize + dy) as usize * w + (x as isize + dx) as usize,
+                    );
+                    // The graph's first direction starts its edges at the right-hand pixel.
+                    let (a, b) = if k == 0 { (q, p) } else { (p, q) };
+                    edges.push(((v(a) - v(b)).abs(), a, b));
+                }
+            }
+        }
+        let mut order: Vec<usize> = (0..edges.len()).collect();
+        order.sort_by(|&i, &j| edges[i].0.total_cmp(&edges[j].0).then(i.cmp(&j)));
+        let mut parent: Vec<usize> = (0..w * h).collect();
+        fn find(p: &mut [usize], mut n: usize) -> usize {
+            while p[n] != n {
+                n = p[n];
+            }
+            n
+        }
+        let (mut size, mut inner) = (vec![1u32; w * h], vec![0.0f32; w * h]);
+        let k = scale / 255.0;
+        for &e in &order {
+            let (c, a, b) = edges[e];
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            if ra != rb
+                && c < (inner[ra] + k / size[ra] as f32).min(inner[rb] + k / size[rb] as f32)
+            {
+                let (r, o) = (ra.min(rb), ra.max(rb));
+                parent[o] = r;
+                size[r] = size[ra] + size[rb];
+                inner[r] = c;
+            }
+        }
+        for &e in &order {
+            let (_, a, b) = edges[e];
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            if ra != rb && (size[ra] < min_size || size[rb] < min_size) {
+                let (r, o) = (ra.min(rb), ra.max(rb));
+                parent[o] = r;
+                size[r] = size[ra] + size[rb];
+            }
+        }
+        let mut label_of = std::collections::HashMap::new();
+        (0..w * h)
+            .map(|i| {
+                let r = find(&mut parent, i);
+                let next = label_of.len() as u32;
+                *label_of.entry(r).or_insert(next)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn union_by_size_gives_the_smallest_index_roots_sets() {
+        // Blobs, a ramp and noise, so that regions of every size merge in every order.
+        let (w, h) = (61u32, 47u32);
+        let mut state = 12345u32;
+        let img = GrayF32::from_raw(
+            w,
+            h,
+            (0..w * h)
+                .map(|i| {
+                    let (x, y) = ((i % w) as f32, (i / w) as f32);
+                    state = state.wrapping_mul(1664525).wrapping_add(1013904223);
+                    let noise = (state >> 24) as f32 / 8.0;
+                    let blob = if (x - 20.0).hypot(y - 15.0) < 9.0 {
+                        120.0
+                    } else {
+                        0.0
+                    };
+                    (blob + 1.5 * x + noise).min(255.0)
+                })
+                .collect(),
+        )
+        .unwrap();
+        for (scale, min_size) in [(20.0, 1), (100.0, 20), (200.0, 30)] {
+            let got = felzenszwalb_gray(
+                &img,
+                &SuperpixelParams {
+                    scale,
+                    sigma: 0.0,
+                    min_size,
+                },
+            )
+            .unwrap();
+            let want = reference(&img, scale, min_size);
+            assert!(got.count > 2, "scale {scale}: {} regions", got.count);
+            assert_eq!(got.labels, want, "scale {scale}, min_size {min_size}");
+        }
     }
 }
