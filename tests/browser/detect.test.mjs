@@ -444,6 +444,17 @@ test("the detection session in the page", async (t) => {
       "... the first run is in the warmed worker, the second in the same worker", JSON.stringify(warmRuns.map((x) => [x.steps.warmUp, x.steps.earlierRuns])));
     await check(warmRuns.every((x) => x.state === "done" && JSON.stringify(x.result.detections) === JSON.stringify(d)),
       "... and both give the cold run's detections", JSON.stringify(warmRuns.map((x) => x.result?.detections?.[0]?.score)));
+    // Run pressed while the warm-up is still going: it gives way at its next slice, and the run (in
+    // that worker) gives the same detections.
+    await warm.goto(`${server.page}?${new URLSearchParams({ model: pair.model, image: pair.image, focal: String(pair.view.focal) })}`);
+    const during = await warm.waitForFunction(() => window.finepose.spare?.state === "warming", null, { timeout: 60000, polling: 5 }).then(() => true, () => false);
+    await warm.click("#run");
+    await warm.waitForFunction(() => ["done", "error"].includes(document.body.dataset.state), null, { timeout: 120000 });
+    const cut = await warm.evaluate(() => ({ state: document.body.dataset.state, result: window.finepose.result, steps: window.finepose.steps }));
+    await check(during && cut.steps.warming === true && cut.steps.warmUp?.complete === false && cut.steps.earlierRuns === 0,
+      "Run during the warm-up cuts it short and runs in its worker", JSON.stringify({ during, warming: cut.steps.warming, warmUp: cut.steps.warmUp }));
+    await check(cut.state === "done" && JSON.stringify(cut.result.detections) === JSON.stringify(d), "... with the cold run's detections",
+      JSON.stringify(cut.result?.detections?.[0]?.score));
     await check(warmErrors.length === 0, "no console errors with the warm-up", warmErrors.join(" | "));
     await warm.close();
 
