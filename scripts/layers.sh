@@ -23,6 +23,7 @@ cd "$(dirname "$0")/.."
 # that it may use every stage, below the faces so that no stage may use it.
 ranks='
 geometry 0
+work 0
 detection 1
 image 1
 model 1

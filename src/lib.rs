@@ -40,6 +40,7 @@ pub mod rng;
 pub mod score;
 pub mod search;
 pub mod session;
+pub mod work;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;

@@ -34,6 +34,46 @@ fn run(known_focal: bool) -> (String, Vec<Stage>) {
     )
 }
 
+/// The kernels' work per stage (finepose::work) is a property of the inputs: two runs count the
+/// same, and each stage counts the kernels it runs (the photo's features render nothing; the
+/// screening renders, rasterises and iterates; the refinement iterates).
+#[test]
+fn a_sessions_work_is_counted_per_stage_and_deterministic() {
+    use finepose::work::Kernel;
+    let count = || {
+        let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
+        let options = SessionOptions {
+            model_name: "lack.glb".into(),
+            focal_px: Some(scene.object.focal_px),
+            ..SessionOptions::default()
+        };
+        let mut s = Session::new(mesh, scene_photo(&scene), options).expect("session");
+        s.run(|_| {}).expect("run");
+        s.work().collect::<Vec<_>>()
+    };
+    let (a, b) = (count(), count());
+    assert_eq!(a, b, "the same inputs, the same work");
+    let of = |stage: Stage, k: Kernel| {
+        a.iter()
+            .find(|(s, _)| *s == stage)
+            .map_or(0, |(_, w)| w.get(k))
+    };
+    assert_eq!(of(Stage::Image, Kernel::Renders), 0);
+    assert!(
+        of(Stage::Image, Kernel::HogCells) > 0 && of(Stage::Image, Kernel::DistanceTransforms) > 0
+    );
+    let renders = of(Stage::Scoring, Kernel::Renders);
+    assert!(renders >= 100, "{renders} renders in the scoring");
+    assert!(of(Stage::Scoring, Kernel::Pixels) > 1000 * renders);
+    assert!(
+        of(Stage::Scoring, Kernel::EdgeMaps) > 0 && of(Stage::Scoring, Kernel::CoverageLookups) > 0
+    );
+    assert!(
+        of(Stage::Scoring, Kernel::LmIterations) > 0
+            && of(Stage::Refinement, Kernel::LmIterations) > 0
+    );
+}
+
 #[test]
 fn a_session_is_deterministic_well_formed_and_matches_the_golden_file() {
     let (json, stages) = run(true);

@@ -100,6 +100,7 @@ fn transform(edges: &EdgeMap, with_nearest: bool) -> DistanceMap {
 }
 
 fn transform_impl(edges: &EdgeMap, with_nearest: bool, max_sq: f32) -> DistanceMap {
+    crate::work::add(crate::work::Kernel::DistanceTransforms, 1);
     let (w, h) = (edges.width as usize, edges.height as usize);
     let n = w.max(h);
     // Scratch for one 1-D transform.

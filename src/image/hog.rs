@@ -216,6 +216,7 @@ impl HogBuilder {
         let (w, h) = (img.w(), img.h());
         let (bx, by) = blocks(img.width, img.height, sbin);
         let (ox, oy) = (bx.saturating_sub(2), by.saturating_sub(2));
+        crate::work::add(crate::work::Kernel::HogCells, (ox * oy) as u64);
         let s = sbin as usize;
         let empty = ox == 0 || oy == 0 || w < 3 || h < 3;
         let (vis_x, vis_y) = if empty { (0, 0) } else { (bx * s, by * s) };

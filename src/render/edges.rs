@@ -148,6 +148,7 @@ impl Render {
 
     /// [`Render::edge_map`] into an existing map, reusing its buffer.
     pub fn edge_map_into(&self, options: &EdgeOptions, out: &mut RenderedEdges) {
+        crate::work::add(crate::work::Kernel::EdgeMaps, 1);
         let (w, h) = (self.width as usize, self.height as usize);
         out.width = self.width;
         out.height = self.height;

@@ -461,6 +461,7 @@ impl Renderer {
             ],
             centre: [cx, cy],
             drawn: [i64::MAX, i64::MAX, i64::MIN, i64::MIN],
+            pixels: 0,
         };
 
         // Back faces of closed shells, when none can be seen from inside: +1 or −1 per shell side.
@@ -538,6 +539,8 @@ impl Renderer {
             }
         }
         let drawn = target.drawn;
+        crate::work::add(crate::work::Kernel::Renders, 1);
+        crate::work::add(crate::work::Kernel::Pixels, target.pixels);
 
         // 5. 1/z to z, by the ray–plane intersection at each covered pixel centre.
         let out = &mut self.out;
@@ -618,6 +621,8 @@ struct Target<'a> {
     centre: [f64; 2],
     /// The box [x0, y0, x1, y1] (inclusive, image pixels) of pixels the polygons drawn so far can reach.
     drawn: [i64; 4],
+    /// Pixels rasterised so far (each triangle's covered pixels; [`crate::work`]).
+    pixels: u64,
 }
 
 impl Target<'_> {
@@ -669,10 +674,11 @@ impl Target<'_> {
         dr[2] = dr[2].max((hi[0] as i64 + 1).min(rect[2] - 1));
         dr[3] = dr[3].max((hi[1] as i64 + 1).min(rect[3] - 1));
         let w = (rect[2] - rect[0]) as usize;
-        let (depth, face) = (&mut *self.depth, &mut *self.face);
+        let (depth, face, pixels) = (&mut *self.depth, &mut *self.face, &mut self.pixels);
         let [a, b, c] = plane;
         for k in 1..pts.len() - 1 {
             scan_spans([pts[0], pts[k], pts[k + 1]], rect, |y, xa, xb| {
+                *pixels += (xb - xa + 1) as u64;
                 let row = (y - rect[1]) as usize * w;
                 let (ia, ib) = (row + (xa - rect[0]) as usize, row + (xb - rect[0]) as usize);
                 let (Some(ds), Some(fs)) = (depth.get_mut(ia..=ib), face.get_mut(ia..=ib)) else {
@@ -1002,6 +1008,57 @@ mod tests {
             );
             assert!(a.face.iter().any(|&f| f != NO_FACE));
             assert_eq!(a.face, b.face);
+        }
+    }
+
+    /// The work counters ([`crate::work`]): a render counts one render and every pixel each of its
+    /// triangles covered. A flat mesh facing the camera covers each pixel once, so its count is the
+    /// covered pixels; a closed box covers its silhouette twice over (its front and back faces).
+    #[test]
+    fn a_render_counts_the_pixels_its_triangles_cover() {
+        use crate::work::{Kernel, snapshot};
+        let camera = Camera {
+            intrinsics: Intrinsics::new(500.0, 160, 120).expect("valid"),
+            pose: ModelToCamera::look_at(&crate::geometry::camera::Orbit {
+                elevation_deg: 20.0,
+                azimuth_deg: 30.0,
+                roll_deg: 0.0,
+                distance_m: 3.0,
+                target: nalgebra::Point3::origin(),
+            }),
+        };
+        let square = Mesh::new(
+            vec![
+                [-0.5, -0.5, 0.0],
+                [0.5, -0.5, 0.0],
+                [0.5, 0.5, 0.0],
+                [-0.5, 0.5, 0.0],
+            ]
+            .into_iter()
+            .map(|[x, y, z]| nalgebra::Point3::new(x, y, z))
+            .collect(),
+            vec![[0, 1, 2], [0, 2, 3]],
+            vec![],
+            vec![],
+        )
+        .expect("valid square");
+        let lack = crate::model::catalog::by_name("lack")
+            .expect("catalog")
+            .mesh;
+        let mut renderer = Renderer::new();
+        for (mesh, layers) in [(&square, 1.0..1.0001), (&lack, 1.5..3.0)] {
+            let before = snapshot();
+            let covered = renderer
+                .render_with(mesh, &camera, &RenderOptions::default())
+                .face
+                .iter()
+                .filter(|&&f| f != u32::MAX)
+                .count() as f64;
+            let d = snapshot() - before;
+            assert_eq!(d.get(Kernel::Renders), 1);
+            assert!(covered > 100.0, "{covered} pixels covered");
+            let per = d.get(Kernel::Pixels) as f64 / covered;
+            assert!(layers.contains(&per), "{per} rasterised per covered pixel");
         }
     }
 

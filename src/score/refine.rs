@@ -539,6 +539,7 @@ fn edges_coverage_counts(
             }
         }
     }
+    crate::work::add(crate::work::Kernel::CoverageLookups, n as u64);
     (n > 0).then_some((hits, n))
 }
 
@@ -773,6 +774,7 @@ impl Refiner {
         let (w, h) = (photo.width, photo.height);
         let options = self.options;
         let it = self.iterations;
+        crate::work::add(crate::work::Kernel::LmIterations, 1);
         self.iterations += 1;
         let current = self.current;
         if !self.local(mesh, &current, w, h) {

@@ -489,6 +489,8 @@ pub struct Session {
     /// Every admissible candidate of the search as RANSAC made it, in its order (inliers, then D),
     /// before the cut to [`SessionOptions::score_top`] and the screening ([`Session::search_errors`]).
     searched: Vec<Proposal>,
+    /// The kernels' work per stage so far ([`Session::work`]).
+    work: std::collections::BTreeMap<Stage, crate::work::Work>,
 }
 
 /// Multiply-adds per correspondence unit (about 2–5 ms natively).
@@ -563,6 +565,7 @@ impl Session {
             result: None,
             reported: Vec::new(),
             searched: Vec::new(),
+            work: std::collections::BTreeMap::new(),
         })
     }
 
@@ -587,8 +590,17 @@ impl Session {
                 return Ok(self.progress());
             }
             first = false;
-            self.unit()?;
+            let (stage, before) = (self.stage(), crate::work::snapshot());
+            let done = self.unit();
+            *self.work.entry(stage).or_default() += crate::work::snapshot() - before;
+            done?;
         }
+    }
+
+    /// The kernels' work so far per stage, in stage order ([`crate::work`]): the same inputs and
+    /// options give the same counts natively and in wasm.
+    pub fn work(&self) -> impl Iterator<Item = (Stage, crate::work::Work)> + '_ {
+        self.work.iter().map(|(&s, &w)| (s, w))
     }
 
     /// Runs to the end; `on_unit` is called after every unit with the progress (the CLI times stages

@@ -510,6 +510,19 @@ impl Detector {
         self.session.best_so_far().is_some()
     }
 
+    /// The kernels' work so far per stage (`finepose::work`): `{stage: {renders, pixels_rasterised,
+    /// edge_maps, distance_transforms, hog_cells, coverage_lookups, lm_iterations}}`, the same
+    /// counts as the native CLI's `--work` for the same inputs.
+    #[wasm_bindgen(unchecked_return_type = "Record<string, Record<string, number>>")]
+    pub fn work(&self) -> Result<JsValue, JsError> {
+        let table: std::collections::BTreeMap<&str, std::collections::BTreeMap<&str, u64>> = self
+            .session
+            .work()
+            .map(|(stage, w)| (stage.name(), w.named().collect()))
+            .collect();
+        to_js(&table)
+    }
+
     /// Number of candidates found so far (RANSAC, then scored).
     #[wasm_bindgen(js_name = candidateCount)]
     pub fn candidate_count(&self) -> usize {

@@ -104,14 +104,23 @@ pub struct DetectArgs {
     /// (the JSON then says "stopped": true; before anything is verified the run goes on)
     #[arg(long)]
     time_limit: Option<f64>,
+    /// Write the kernels' work and the time per stage into this JSON file (one photo only):
+    /// {"stage": {"ms": …, "renders": …, "pixels_rasterised": …, …}} (finepose::work).
+    #[arg(long, conflicts_with = "images")]
+    work: Option<PathBuf>,
 }
 
-/// One photo, every model: detections sorted best first, with per-stage timings.
+/// Per stage (the keys of `timings_ms`), the kernels' work.
+type StageWork = BTreeMap<String, finepose::work::Work>;
+
+/// One photo, every model: detections sorted best first, with per-stage timings, and the kernels'
+/// work per stage.
 pub fn detect_one(
     models: &[(String, finepose::Mesh)],
     image: &Path,
     a: &DetectArgs,
-) -> Result<Detections, String> {
+) -> Result<(Detections, StageWork), String> {
+    let mut work = StageWork::new();
     let bytes = std::fs::read(image)
         .map_err(|e| format!("cannot read the image {}: {e}", image.display()))?;
     let photo = decode_image(&bytes, &DecodeLimits::default())
@@ -214,13 +223,18 @@ pub fn detect_one(
         }
         all.detections.extend(result.detections.iter().cloned());
         all.stopped |= result.stopped;
-        for (s, ms) in timings {
-            let key = if models.len() > 1 {
+        let key = |s: Stage| {
+            if models.len() > 1 {
                 format!("{} ({name})", s.name())
             } else {
                 s.name().to_owned()
-            };
-            *all.timings_ms.entry(key).or_default() += ms;
+            }
+        };
+        for (s, ms) in timings {
+            *all.timings_ms.entry(key(s)).or_default() += ms;
+        }
+        for (s, w) in session.work() {
+            *work.entry(key(s)).or_default() += w;
         }
     }
     // Best first; with several models, one object region is explained by one model (the better
@@ -239,7 +253,7 @@ pub fn detect_one(
         }
         .to_owned(),
     );
-    Ok(all)
+    Ok((all, work))
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
@@ -271,8 +285,24 @@ pub fn run(a: DetectArgs) -> Result<(), String> {
         })
         .collect::<Result<_, String>>()?;
     if let Some(image) = &a.image {
-        let det = detect_one(&models, image, &a)?;
+        let (det, work) = detect_one(&models, image, &a)?;
         let json = write_detections(&det).map_err(|e| e.to_string())?;
+        if let Some(p) = &a.work {
+            let table: serde_json::Map<String, serde_json::Value> = work
+                .iter()
+                .map(|(stage, w)| {
+                    let mut row = serde_json::Map::new();
+                    let ms = det.timings_ms.get(stage).copied().unwrap_or(0.0);
+                    row.insert("ms".into(), serde_json::json!(ms));
+                    for (k, n) in w.named() {
+                        row.insert(k.into(), serde_json::json!(n));
+                    }
+                    (stage.clone(), serde_json::Value::Object(row))
+                })
+                .collect();
+            let text = serde_json::to_string_pretty(&table).map_err(|e| e.to_string())?;
+            std::fs::write(p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        }
         match &a.out {
             Some(p) => {
                 std::fs::write(p, json).map_err(|e| format!("cannot write {}: {e}", p.display()))?
@@ -343,7 +373,7 @@ pub fn run(a: DetectArgs) -> Result<(), String> {
     let start = Instant::now();
     use rayon::prelude::*;
     todo.par_iter().for_each(|p| {
-        match detect_one(&models, p, &a) {
+        match detect_one(&models, p, &a).map(|(det, _)| det) {
             Ok(det) => {
                 let target = out.join(json_name(p));
                 let tmp = target.with_extension("json.partial");
