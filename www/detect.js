@@ -108,25 +108,29 @@ export function setupDetection({ fp, app, canvas, ctx, setState, status, redraw,
   ui.bars.replaceChildren(...STAGES.map((s) => {
     const row = document.createElement("div");
     row.className = "stage-row";
-    row.innerHTML = `<span>${s}</span><progress id="p-${s}" max="1" value="0"></progress><output id="t-${s}"></output>`;
+    row.innerHTML = `<span>${s}</span><progress id="p-${s}" max="1" value="0"></progress><output id="t-${s}"></output><small id="w-${s}" class="stage-work"></small>`;
     return row;
   }));
-  const bars = STAGES.map((s) => ({ stage: s, bar: byId(`p-${s}`, HTMLProgressElement), time: byId(`t-${s}`, HTMLOutputElement) }));
+  const bars = STAGES.map((s) => ({ stage: s, bar: byId(`p-${s}`, HTMLProgressElement), time: byId(`t-${s}`, HTMLOutputElement), work: byId(`w-${s}`, HTMLElement) }));
 
   function resetBars() {
-    for (const { bar, time } of bars) { bar.value = 0; time.value = ""; }
+    for (const { bar, time, work } of bars) { bar.value = 0; time.value = ""; work.textContent = ""; }
+    hooks.work = undefined;
   }
 
   /**
    * @param {import("./model-run.js").RunProgress} p
    * @param {Record<string, number>} times
+   * @param {Record<string, Record<string, number>> | undefined} kernels  the work per stage
    */
-  function showProgress(p, times) {
+  function showProgress(p, times, kernels) {
     const k = STAGES.indexOf(p.stage);
-    bars.forEach(({ stage, bar, time }, i) => {
+    bars.forEach(({ stage, bar, time, work }, i) => {
       bar.value = i < k || p.finished || p.modelFinished ? 1 : i === k ? (p.total ? p.done / p.total : 0) : 0;
       time.value = times[stage] ? `${Math.round(times[stage])} ms` : "";
+      work.textContent = workText(kernels?.[stage]);
     });
+    hooks.work = kernels;
   }
 
   // ---- The views: a request to the run's session, its answer painted ----
@@ -294,8 +298,8 @@ export function setupDetection({ fp, app, canvas, ctx, setState, status, redraw,
   function drawProgress(j) {
     const { run } = j;
     if (!run.latest) return;
-    const { progress: p, stageTimes, candidates, work } = run.latest;
-    showProgress(p, stageTimes);
+    const { progress: p, stageTimes, candidates, work, kernels } = run.latest;
+    showProgress(p, stageTimes, kernels);
     // Several models: which one, e.g. "model 2 of 3: kallax — scoring: 3 / 32 — ...".
     const which = run.models.length > 1 ? `model ${(p.model ?? 0) + 1} of ${run.models.length}: ${shortName(run.models[p.model ?? 0])} — ` : "";
     // The first verified outline (the session's first answer, drawn in the candidates view) and when.
@@ -333,7 +337,7 @@ export function setupDetection({ fp, app, canvas, ctx, setState, status, redraw,
       lastResult = { run, json: detail.result, models: run.models, shown: detail.shown ?? [0], focus };
       const result = showResults(detail.result, run.models);
       hooks.result = result;
-      if (run.latest) showProgress(run.latest.progress, run.latest.stageTimes);
+      if (run.latest) showProgress(run.latest.progress, run.latest.stageTimes, run.latest.kernels);
       ui.view.value = "result";
       ui.angle.disabled = false;
       ui.scores.hidden = !scoreTable(ui.scoreTable, detail.scores);
@@ -475,6 +479,25 @@ export function setupDetection({ fp, app, canvas, ctx, setState, status, redraw,
   }
 
   return { start, reset, cancel: () => finish("cancelled"), isRunning: () => !!job, teaching, warm };
+}
+
+/** What each counter of a stage's work is called under its bar (wasm `Detector.work()`'s keys). */
+const WORK_NAMES = [
+  ["renders", "render"], ["pixels_rasterised", "px rasterised"], ["edge_maps", "edge map"],
+  ["distance_transforms", "distance transform"], ["hog_cells", "HOG cell"], ["coverage_lookups", "coverage lookup"],
+  ["lm_iterations", "LM iteration"],
+];
+
+/**
+ * A stage's work in a line: "924 renders · 39.7 M px rasterised · …", the counters that are not 0.
+ * @param {Record<string, number> | undefined} w
+ */
+export function workText(w) {
+  if (!w) return "";
+  const n = (/** @type {number} */ x) => x >= 1e6 ? `${(x / 1e6).toFixed(1)} M` : x >= 1e4 ? `${Math.round(x / 1e3)} k` : String(x);
+  // "px" stays as it is; the rest take an "s" but for one.
+  const name = (/** @type {string} */ s, /** @type {number} */ x) => x === 1 || s.startsWith("px") ? s : `${s}s`;
+  return WORK_NAMES.filter(([key]) => w[key] > 0).map(([key, s]) => `${n(w[key])} ${name(s, w[key])}`).join(" · ");
 }
 
 /** The warm-up photo's short side, pixels (a 640 × 480 photo: 160 × 120). */

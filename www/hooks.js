@@ -26,6 +26,8 @@
  *   JSON, parsed) once done; undefined while running or after new inputs
  * @property {Outline | undefined} outline  the pose view's outline
  * @property {import("./run.js").RunFigures | undefined} steps  the last run's figures (run.js)
+ * @property {Record<string, Record<string, number>> | undefined} work  the running (or last) run's
+ *   kernel work per stage, as its bars show it (wasm `Detector.work()`)
  * @property {typeof import("./run.js").spareFigures | undefined} spare  the worker made ahead for the
  *   next run and its warm-up (run.js)
  * @property {Promise<void>} drawing  settles when the view last asked for is drawn
@@ -42,6 +44,7 @@ export const hooks = {
   outline: undefined,
   steps: undefined,
   spare: undefined,
+  work: undefined,
   drawing: Promise.resolve(),
   viewTimes: {},
   hits: undefined,

@@ -103,6 +103,9 @@ export class ModelRun {
   /** How many candidates the current model's session has. */
   candidates() { return this.detector().candidateCount(); }
 
+  /** The current model's kernel work so far per stage (wasm `Detector.work()`). */
+  kernels() { return this.detector().work(); }
+
   /** Whether the current model's session has verified a detection yet (its best so far exists). */
   verified() { return this.detector().hasVerified(); }
 

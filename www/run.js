@@ -58,6 +58,8 @@ let workersFailed = false;
  * @property {RunProgress} progress
  * @property {Record<string, number>} stageTimes  wall time per stage of the current model, ms
  * @property {number} candidates  how many candidates the current model's session has
+ * @property {Record<string, Record<string, number>>} kernels  the current model's kernel work per stage
+ *   (wasm `Detector.work()`: renders, pixels rasterised, …)
  * @property {WorkerWork} [work]  in the worker only
  */
 
@@ -317,6 +319,7 @@ function mainSession(fp, { models, photo, options, scoreColumns }) {
     /** @param {number} budgetMs */
     step: (budgetMs) => run.step(budgetMs),
     candidates: () => run.candidates(),
+    kernels: () => run.kernels(),
     result: () => run.outcome(),
     /** Stop keeping the best: the outcome (stopped), or null while nothing is verified. */
     keep: () => run.stop(),
@@ -571,7 +574,7 @@ export class Run {
       const stage = this.latest?.progress.stage ?? "image";
       const p = s.step(FRAME_BUDGET_MS);
       this.#slice(performance.now() - t0, stage);
-      this.latest = { progress: p, stageTimes: this.#stageTimes(p), candidates: s.candidates() };
+      this.latest = { progress: p, stageTimes: this.#stageTimes(p), candidates: s.candidates(), kernels: s.kernels() };
       this.onProgress(this);
       this.#draw(performance.now() - t0);
       if (p.modelFinished && !p.finished) { this.#marks = {}; this.#lastStage = "image"; } // the next model's bars start afresh

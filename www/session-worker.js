@@ -20,8 +20,9 @@
 //   (session-views.js; `req.model` the model's index, default the current one), {type: "stop"} (end
 //   now, keeping the best verified detections: the current model's, skipping the rest).
 // Worker → page: {type: "ready", sliceMs}, {type: "fatal", message} (no wasm: the page falls back to the main
-//   thread), {type: "progress", progress, stageTimes, candidates, sliceMs, sliceStage, memoryBytes}
-//   (progress.model, progress.models: which model of how many; stageTimes the current model's),
+//   thread), {type: "progress", progress, stageTimes, candidates, kernels, sliceMs, sliceStage, memoryBytes}
+//   (progress.model, progress.models: which model of how many; stageTimes and kernels, its work per
+//   stage, the current model's),
 //   {type: "done", result, scores, standIn, shown} (ModelRun.outcome()), {type: "unverified"} (a Stop before anything was verified),
 //   {type: "warmed", ms, complete, error} (the warm-up ended: its stepping time; complete: it ran to
 //   the end, not cut short by a start; error: it failed, and the page does not use this worker),
@@ -77,11 +78,12 @@ function slice() {
   const { run } = session;
   const t0 = performance.now();
   const sliceStage = session.lastStage;
-  let p, candidates;
+  let p, candidates, kernels;
   try {
     // A slice ends with its model: the next model's times and bars start afresh.
     do p = run.step(STEP_MS); while (!p.modelFinished && performance.now() - t0 < SLICE_MS);
     candidates = run.candidates();
+    kernels = run.kernels();
     if (session.work.firstVerifiedMs === undefined && run.verified()) session.work.firstVerifiedMs = performance.now() - session.work.t0;
   } catch (e) {
     session = null;
@@ -97,7 +99,7 @@ function slice() {
   work.sliceMs += now - t0;
   work.wallMs = now - work.t0;
   postMessage({
-    type: "progress", progress: p, stageTimes: session.stageTimes, candidates,
+    type: "progress", progress: p, stageTimes: session.stageTimes, candidates, kernels,
     sliceMs: now - t0, sliceStage, memoryBytes: memory?.buffer.byteLength, work,
   });
   if (p.modelFinished && !p.finished) { session.stageTimes = {}; session.lastStage = "image"; }

@@ -10,7 +10,8 @@
 // fallback) and gets the same detections.
 import test from "node:test";
 import { ROOT, serve, browser, checker, watchRequests, pageErrors } from "./harness.mjs";
-import { readFileSync } from "node:fs";
+import { mkdtempSync, readFileSync } from "node:fs";
+import { tmpdir } from "node:os";
 import { execFileSync } from "node:child_process";
 import { join } from "node:path";
 
@@ -69,10 +70,20 @@ test("the detection session in the page", async (t) => {
     // Determinism across builds: the page's detections equal the native CLI's for the same inputs and
     // seed, number for number (the JSON without the timings); the focal length is the URL's, as given
     // (not the slider's whole pixels).
+    const workFile = join(mkdtempSync(join(tmpdir(), "finepose-work-")), "work.json");
     const native = JSON.parse(execFileSync(join(ROOT, "target/release/finepose"),
-      ["detect", "--model", join(ROOT, "www", pair.model), "--image", join(ROOT, "www", pair.image), "--focal", String(pair.view.focal), "--seed", "1"], { encoding: "utf8" }));
+      ["detect", "--model", join(ROOT, "www", pair.model), "--image", join(ROOT, "www", pair.image), "--focal", String(pair.view.focal), "--seed", "1",
+        "--work", workFile], { encoding: "utf8" }));
     await check(JSON.stringify(d) === JSON.stringify(native.detections), "Chromium's detections equal the native CLI's, number for number",
       `${JSON.stringify(d[0] ?? null).slice(0, 160)} vs ${JSON.stringify(native.detections[0] ?? null).slice(0, 160)}`);
+    // The kernels' work per stage under the bars (renders, pixels rasterised, ...): the native CLI's
+    // counts, to the unit (the CLI's model stage, done at page load in the page, aside).
+    const nativeWork = Object.fromEntries(Object.entries(JSON.parse(readFileSync(workFile, "utf8")))
+      .filter(([stage]) => stage !== "model").map(([stage, { ms, ...counts }]) => [stage, counts]));
+    const pageWork = await page.evaluate(() => ({ work: window.finepose.work, scoring: document.getElementById("w-scoring").textContent }));
+    const sameWork = Object.entries(nativeWork).every(([stage, counts]) => JSON.stringify(counts) === JSON.stringify(pageWork.work?.[stage]));
+    await check(sameWork && /\d+ renders · [\d.]+ M px rasterised/.test(pageWork.scoring),
+      "each stage's bar shows its work, the native CLI's counts to the unit", JSON.stringify({ nativeWork, pageWork }).slice(0, 600));
     // Each detection carries a calibrated confidence, and the list says whether it reaches the line.
     await check(d.every((x) => typeof x.confidence === "number" && x.confidence >= 0 && x.confidence <= 1),
       "every detection carries a confidence in [0, 1]", JSON.stringify(d.map((x) => x.confidence)));
