@@ -7,7 +7,9 @@
 // (the outcome, also after a Stop that kept the best verified detections) or in an error; is
 // cancelled by the AbortSignal it was given, which terminates its worker (as squoosh's worker bridge
 // cancels a job); and once done answers the views of its session (`view(req)`, session-views.js)
-// until it is disposed. detect.js paints what it reports.
+// until it is disposed, when its worker becomes the spare for the next run (below: a worker made
+// ahead and warmed up, so that a run finds the wasm's hot code compiled). detect.js paints what it
+// reports.
 import { viewData } from "./session-views.js";
 import { ModelRun } from "./model-run.js";
 import { errorText } from "./errors.js";
