@@ -23,6 +23,9 @@ Options:
   --time-limit S      stop after S seconds, keeping the best detections verified so far (the JSON
                       then says "stopped": true); without it the run goes to its end
   --out FILE          write the detections JSON here (default: standard output)
+  --work FILE         write each stage's time and kernel work (renders, pixels rasterised, edge maps,
+                      distance transforms, HOG cells, coverage lookups, LM iterations) here as JSON,
+                      as \`finepose detect --work\` does
   -h, --help          this text
 
 Progress goes to standard error (one line per stage when it is not a terminal).`;
@@ -59,7 +62,7 @@ try {
     options: {
       model: { type: "string" }, image: { type: "string" }, focal: { type: "string" },
       "ignore-exif": { type: "boolean" }, seed: { type: "string" }, top: { type: "string" },
-      "time-limit": { type: "string" }, out: { type: "string" }, help: { type: "boolean", short: "h" },
+      "time-limit": { type: "string" }, out: { type: "string" }, work: { type: "string" }, help: { type: "boolean", short: "h" },
     },
     strict: true,
   });
@@ -99,6 +102,15 @@ try {
   }
   json ??= detector.result(); // focal_source included ("given", "exif" or "estimated")
   if (JSON.parse(json).stopped) process.stderr.write(`stopped after ${((performance.now() - t0) / 1000).toFixed(1)} s: the best detections verified so far\n`);
+  if (a.work) {
+    // Per stage its time and counts, each row's keys in order (the native CLI's shape).
+    const timings = JSON.parse(json).timings_ms ?? {};
+    const rows = Object.entries(detector.work()).map(([stage, counts]) => {
+      const row = { ...counts, ms: timings[stage] ?? 0 };
+      return [stage, Object.fromEntries(Object.entries(row).sort(([x], [y]) => (x < y ? -1 : 1)))];
+    });
+    writeFileSync(a.work, JSON.stringify(Object.fromEntries(rows), null, 2));
+  }
   detector.free(); photo.free(); model.free();
   if (a.out) writeFileSync(a.out, json); else process.stdout.write(json + "\n");
 } catch (e) {

@@ -13,10 +13,17 @@ test("node www/cli.mjs against the native CLI", async (t) => {
   const model = join(ROOT, "www", pair.model);
   const image = join(ROOT, "www", pair.image);
   const focal = String(pair.view.focal);
-  const wasm = JSON.parse(execFileSync("node", [join(ROOT, "www/cli.mjs"), "--model", model, "--image", image, "--focal", focal], { encoding: "utf8", stdio: ["ignore", "pipe", "ignore"] }));
-  const native = JSON.parse(execFileSync(join(ROOT, "target/release/finepose"), ["detect", "--model", model, "--image", image, "--focal", focal], { encoding: "utf8" }));
+  const tmp = mkdtempSync(join(tmpdir(), "finepose-cli-"));
+  const [wasmWork, nativeWork] = [join(tmp, "wasm-work.json"), join(tmp, "native-work.json")];
+  const wasm = JSON.parse(execFileSync("node", [join(ROOT, "www/cli.mjs"), "--model", model, "--image", image, "--focal", focal, "--work", wasmWork], { encoding: "utf8", stdio: ["ignore", "pipe", "ignore"] }));
+  const native = JSON.parse(execFileSync(join(ROOT, "target/release/finepose"), ["detect", "--model", model, "--image", image, "--focal", focal, "--work", nativeWork], { encoding: "utf8" }));
   await check(wasm.detections.length > 0, "the Node entry point reports detections");
   await check(JSON.stringify(wasm.detections) === JSON.stringify(native.detections), "they equal the native CLI's, number for number");
+  // --work: each stage's kernel work, the same counts in wasm as natively (the times aside).
+  const counts = (file) => Object.fromEntries(Object.entries(JSON.parse(readFileSync(file, "utf8"))).map(([stage, { ms, ...c }]) => [stage, c]));
+  const [cw, cn] = [counts(wasmWork), counts(nativeWork)];
+  await check(JSON.stringify(cw) === JSON.stringify(cn) && cn.scoring?.renders > 0,
+    "--work: the kernels' work per stage, the same in wasm as natively", `${JSON.stringify(cw.scoring)} vs ${JSON.stringify(cn.scoring)}`);
   let failed = false;
   try {
     execFileSync("node", [join(ROOT, "www/cli.mjs"), "--model", image, "--image", image], { stdio: "pipe" });
