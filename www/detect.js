@@ -513,7 +513,7 @@ const WARM_SIDE = 120;
 export function shrink(image, k) {
   const width = Math.floor(image.width / k), height = Math.floor(image.height / k);
   const rgba = new Uint8Array(width * height * 4);
-  const src = image.data, step = Math.max(1, Math.floor(k / 4)), per = Math.ceil(k / step);
+  const src = image.data, step = Math.ceil(k / 4), per = Math.ceil(k / step);
   for (let y = 0; y < height; y++) {
     for (let x = 0; x < width; x++) {
       for (let c = 0; c < 4; c++) {

@@ -146,6 +146,7 @@ function workerSession() {
     } else if (m.type === "reply") {
       const p = pending.get(m.id);
       pending.delete(m.id);
+      if (m.trapped) session.broken = true;
       if (m.error !== undefined) p?.reject(new Error(m.error)); else p?.resolve(m.data);
     } else if (!on) return; // a spare's: nothing of a run
     else if (m.type === "progress") on.progress(m);
@@ -211,8 +212,10 @@ function workerSession() {
 // A run does not wait for a worker to start and V8 to tier up its wasm: one worker is made ahead
 // (`warmUp`, when the page has its inputs) and warms up on a small copy of the photo while the user
 // looks at the page; a run takes it (`takeWorker`), and when a finished run is disposed its worker,
-// warm from that run, becomes the spare again. A cancelled or failed run's worker is terminated
-// (that releases its memory at once) and a new spare is made and warmed.
+// warm from that run, becomes the spare again (keeping its wasm memory at that run's peak: linear
+// memory never shrinks). A cancelled or failed run's worker is terminated (that releases its memory
+// at once) and a new spare is made and warmed; a worker whose wasm trapped (in a warm-up or a view)
+// is not kept. A warm-up that fails is not tried again on the same inputs.
 
 /**
  * @typedef {object} WarmInputs  A warm-up session's inputs (session-worker.js's start fields).
@@ -226,6 +229,8 @@ function workerSession() {
 let spare = null;
 /** @type {(() => WarmInputs | null) | null} */
 let warmInputs = null;
+// A warm-up failed on these inputs: later spares (after a Cancel) are made but not warmed on them.
+let warmFailed = false;
 
 /**
  * The spare worker's state, for tests and the bench (window.finepose.spare): "none", "starting"
@@ -244,6 +249,7 @@ function spareChanged() {
 /** A spare's warm-up ended: a broken spare is dropped (and not replaced: it would likely break again). */
 function warmed(/** @type {WorkerSession} */ s) {
   s.warming = false;
+  if (s.broken) warmFailed = true;
   if (s === spare && s.broken) { s.stop(); spare = null; }
   spareChanged();
 }
@@ -256,11 +262,13 @@ function warmed(/** @type {WorkerSession} */ s) {
  */
 export function warmUp(inputs) {
   warmInputs = inputs;
+  warmFailed = false;
   if (!spare) makeSpare(); else if (!spare.warming && !spare.warmUp && !spare.runs && spare.sliceMs !== undefined) warmSpare(spare);
   spareChanged();
 }
 
 function warmSpare(/** @type {WorkerSession} */ s) {
+  if (warmFailed) return;
   const inputs = warmInputs?.();
   if (inputs) s.warm(inputs);
 }
@@ -276,7 +284,8 @@ function makeSpare() {
   spare = s;
   s.ready.then((ok) => {
     if (s !== spare) return;
-    if (!ok) { s.stop(); spare = null; } else warmSpare(s);
+    // No wasm in a worker here: every later run goes to the main thread, as a run's own worker would decide.
+    if (!ok) { s.stop(); spare = null; workersFailed = true; } else warmSpare(s);
     spareChanged();
   });
   spareChanged();

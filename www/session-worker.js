@@ -27,7 +27,7 @@
 //   {type: "warmed", ms, complete, error} (the warm-up ended: its stepping time; complete: it ran to
 //   the end, not cut short by a start; error: it failed, and the page does not use this worker),
 //   {type: "error", during: "start" | "step", message},
-//   {type: "reply", id, data} or {type: "reply", id, error}.
+//   {type: "reply", id, data} or {type: "reply", id, error, trapped} (trapped: a wasm trap, the instance unusable).
 import init, * as fp from "../pkg/finepose.js";
 import { viewData } from "./session-views.js";
 import { ModelRun } from "./model-run.js";
@@ -153,7 +153,8 @@ function answer({ id, req }) {
     const { data, transfer } = viewData(session.run.detector(i), session.run.model(i), req);
     postMessage({ type: "reply", id, data }, { transfer });
   } catch (e) {
-    postMessage({ type: "reply", id, error: errorText(e) });
+    // A trap inside wasm leaves the instance unusable: the page does not keep this worker.
+    postMessage({ type: "reply", id, error: errorText(e), trapped: e instanceof WebAssembly.RuntimeError });
   }
   session.work.viewMs += performance.now() - t0;
   session.work.views++;
@@ -231,7 +232,8 @@ function release() {
 
 /** @param {StartMessage} m */
 function warmUp(m) {
-  if (session || warming) return; // a run came first: the worker is warm enough
+  // A run came first (the worker is warm enough), or a warm-up is going: nothing more to do.
+  if (session || warming) { if (!warming) postMessage({ type: "warmed", ms: 0, complete: false }); return; }
   try {
     warming = { ...makeRun(m), ms: 0 };
   } catch (e) {
