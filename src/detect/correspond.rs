@@ -195,6 +195,52 @@ pub fn detect(
     m.into_correspondences()
 }
 
+/// The score of a `c` × `c`-cell template (`weights`, row by row, and `bias`) at every window of
+/// the HOG map `m` (at least `c` cells each way), into `scores` (row-major, `nx − c + 1` across);
+/// `before` is scratch. Per row of cells it counts how many cells before each column hold anything:
+/// a window's row of `c` cells that are all zero has a dot product of exactly +0.0, which leaves its
+/// score as it is, so it is skipped (the photo's edge HOG is empty wherever the photo has no edges).
+fn window_scores(
+    weights: &[f32],
+    bias: f32,
+    c: usize,
+    m: &crate::image::hog::HogMap,
+    scores: &mut Vec<f32>,
+    before: &mut Vec<u32>,
+) {
+    let (nx, ny) = (m.cells_x as usize, m.cells_y as usize);
+    let (wx, wy) = (nx + 1 - c, ny + 1 - c);
+    let row_len = c * HOG_DIMS;
+    scores.clear();
+    scores.resize(wx * wy, bias);
+    let stride = nx + 1;
+    before.clear();
+    before.resize(ny * stride, 0);
+    for (y, row) in m.data[..nx * ny * HOG_DIMS]
+        .chunks_exact(nx * HOG_DIMS)
+        .enumerate()
+    {
+        for (x, cell) in row.chunks_exact(HOG_DIMS).enumerate() {
+            let full = u32::from(cell.iter().any(|&v| v != 0.0));
+            before[y * stride + x + 1] = before[y * stride + x] + full;
+        }
+    }
+    for j in 0..c {
+        let wrow = &weights[j * row_len..(j + 1) * row_len];
+        for cy in 0..wy {
+            let hrow = &m.data[(cy + j) * nx * HOG_DIMS..(cy + j + 1) * nx * HOG_DIMS];
+            let full = &before[(cy + j) * stride..(cy + j + 1) * stride];
+            let out = &mut scores[cy * wx..(cy + 1) * wx];
+            for (cx, s) in out.iter_mut().enumerate() {
+                if full[cx + c] == full[cx] {
+                    continue;
+                }
+                *s += dot(wrow, &hrow[cx * HOG_DIMS..cx * HOG_DIMS + row_len]);
+            }
+        }
+    }
+}
+
 /// One template over every level: local maxima ≥ α, NMS, the best `keep`.
 pub fn detect_template(
     bank: &TemplateBank,
@@ -209,10 +255,10 @@ pub fn detect_template(
         return Vec::new();
     };
     let c = t.cells as usize;
-    let row_len = c * HOG_DIMS;
     let mut cands: Vec<TemplateHit> = Vec::new();
     let mut kept: Vec<TemplateHit> = Vec::new();
     let mut scores: Vec<f32> = Vec::new();
+    let mut before: Vec<u32> = Vec::new();
     let per_level = DetectOptions {
         keep: o.keep_per_level,
         ..*o
@@ -227,18 +273,7 @@ pub fn detect_template(
             continue;
         }
         let (wx, wy) = (nx - c + 1, ny - c + 1);
-        scores.clear();
-        scores.resize(wx * wy, t.bias);
-        for j in 0..c {
-            let wrow = &t.weights[j * row_len..(j + 1) * row_len];
-            for cy in 0..wy {
-                let hrow = &m.data[(cy + j) * nx * HOG_DIMS..(cy + j + 1) * nx * HOG_DIMS];
-                let out = &mut scores[cy * wx..(cy + 1) * wx];
-                for (cx, s) in out.iter_mut().enumerate() {
-                    *s += dot(wrow, &hrow[cx * HOG_DIMS..cx * HOG_DIMS + row_len]);
-                }
-            }
-        }
+        window_scores(&t.weights, t.bias, c, m, &mut scores, &mut before);
         let rx = base.size.0 as f64 / level.size.0 as f64;
         let ry = base.size.1 as f64 / level.size.1 as f64;
         let sbin = m.sbin as f64;
@@ -355,6 +390,62 @@ mod tests {
     use crate::detect::lda::{LdaOptions, train_for_mesh};
     use crate::detect::viewpoints::ViewpointOptions;
     use crate::eval::scenes::{SceneConfig, SceneModel, generate};
+
+    /// Skipping the rows of empty cells gives every window the plain correlation's score, to the bit,
+    /// on maps where empty cells come alone, in runs and in whole rows.
+    #[test]
+    fn window_scores_equal_the_plain_correlation() {
+        let mut rng = crate::rng::Pcg32::new(9, 4);
+        let (mut scores, mut before) = (Vec::new(), Vec::new());
+        for (nx, ny, c, empty) in [
+            (23, 17, 5, 0.5),
+            (12, 30, 7, 0.9),
+            (9, 9, 9, 0.2),
+            (40, 6, 3, 0.97),
+        ] {
+            let mut data = vec![0.0f32; nx * ny * HOG_DIMS];
+            for (i, cell) in data.chunks_exact_mut(HOG_DIMS).enumerate() {
+                // Whole empty rows as well as scattered empty cells.
+                if (i / nx) % 4 == 3 || rng.uniform(0.0, 1.0) < empty {
+                    continue;
+                }
+                for v in cell {
+                    *v = rng.uniform(0.0, 0.4) as f32;
+                }
+            }
+            let m = crate::image::hog::HogMap {
+                cells_x: nx as u32,
+                cells_y: ny as u32,
+                sbin: 8,
+                data,
+            };
+            let weights: Vec<f32> = (0..c * c * HOG_DIMS)
+                .map(|_| rng.uniform(-1.0, 1.0) as f32)
+                .collect();
+            let bias = -0.37f32;
+            window_scores(&weights, bias, c, &m, &mut scores, &mut before);
+            let (wx, wy) = (nx + 1 - c, ny + 1 - c);
+            let row_len = c * HOG_DIMS;
+            let mut skipped = 0;
+            for cy in 0..wy {
+                for cx in 0..wx {
+                    let mut s = bias;
+                    for j in 0..c {
+                        let at = ((cy + j) * nx + cx) * HOG_DIMS;
+                        let h = &m.data[at..at + row_len];
+                        skipped += usize::from(h.iter().all(|&v| v == 0.0));
+                        s += dot(&weights[j * row_len..(j + 1) * row_len], h);
+                    }
+                    assert_eq!(
+                        scores[cy * wx + cx].to_bits(),
+                        s.to_bits(),
+                        "window ({cx}, {cy}) of {nx} × {ny}, c {c}"
+                    );
+                }
+            }
+            assert!(skipped > 0, "{nx} × {ny}: nothing to skip");
+        }
+    }
 
     #[test]
     fn dot_matches_a_plain_sum() {
