@@ -7,7 +7,8 @@ use finepose::eval::contract::{read_detections, write_detections};
 use finepose::eval::scenes::fixture::{catalog_scene, scene_photo};
 use finepose::session::{Session, SessionOptions, Stage, Units};
 
-fn run(known_focal: bool) -> (String, Vec<Stage>) {
+/// A session of the LACK catalog scene, not yet stepped.
+fn lack_session(known_focal: bool) -> Session {
     let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
     let photo = scene_photo(&scene);
     let options = SessionOptions {
@@ -15,7 +16,11 @@ fn run(known_focal: bool) -> (String, Vec<Stage>) {
         focal_px: known_focal.then_some(scene.object.focal_px),
         ..SessionOptions::default()
     };
-    let mut s = Session::new(mesh, photo, options).expect("session");
+    Session::new(mesh, photo, options).expect("session")
+}
+
+fn run(known_focal: bool) -> (String, Vec<Stage>) {
+    let mut s = lack_session(known_focal);
     // One unit per step (`Units(0)`), so that every stage, even a one-unit one, is seen.
     let mut stages = Vec::new();
     loop {
@@ -41,13 +46,7 @@ fn run(known_focal: bool) -> (String, Vec<Stage>) {
 fn a_sessions_work_is_counted_per_stage_and_deterministic() {
     use finepose::work::Kernel;
     let count = || {
-        let (mesh, scene) = catalog_scene("lack", 11, 0).expect("scene");
-        let options = SessionOptions {
-            model_name: "lack.glb".into(),
-            focal_px: Some(scene.object.focal_px),
-            ..SessionOptions::default()
-        };
-        let mut s = Session::new(mesh, scene_photo(&scene), options).expect("session");
+        let mut s = lack_session(true);
         s.run(|_| {}).expect("run");
         s.work().collect::<Vec<_>>()
     };

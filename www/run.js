@@ -240,10 +240,14 @@ let warmFailed = false;
  */
 export const spareFigures = { state: "none", warmUp: undefined };
 
+/** A spare's state (spareFigures.state). @param {WorkerSession | null} s */
+function stateOf(s) {
+  return !s ? "none" : s.warmUp || s.runs ? "warm" : s.warming ? "warming" : s.sliceMs === undefined ? "starting" : "idle";
+}
+
 function spareChanged() {
-  const s = spare;
-  spareFigures.warmUp = s?.warmUp;
-  spareFigures.state = !s ? "none" : s.warmUp || s.runs ? "warm" : s.warming ? "warming" : s.sliceMs === undefined ? "starting" : "idle";
+  spareFigures.warmUp = spare?.warmUp;
+  spareFigures.state = stateOf(spare);
 }
 
 /** A spare's warm-up ended: a broken spare is dropped (and not replaced: it would likely break again). */
@@ -263,7 +267,7 @@ function warmed(/** @type {WorkerSession} */ s) {
 export function warmUp(inputs) {
   warmInputs = inputs;
   warmFailed = false;
-  if (!spare) makeSpare(); else if (!spare.warming && !spare.warmUp && !spare.runs && spare.sliceMs !== undefined) warmSpare(spare);
+  if (!spare) makeSpare(); else if (stateOf(spare) === "idle") warmSpare(spare);
   spareChanged();
 }
 
