@@ -169,11 +169,27 @@ fn a_session_started_from_a_nearby_pose_returns_a_correct_pose() {
         -(truth.rotation.transpose() * truth.translation).y
     );
     assert!(before > 0.02, "the start must be off ({before})");
-    // The start is always refined and verified; the top detection must be a correct pose.
+    // The start is always refined and verified; the answer reported first must be a correct pose
+    // (0.019 measured; the start's own refinement ended at 0.026, or 0.087 with the scoring's
+    // renders culled, before the answer became the best verified pose near the start).
     assert!(
-        after < 0.05,
+        after < 0.03,
         "top detection from a nearby start: {before:.4} -> {after:.4}"
     );
+    // ... and the best verified pose near the start: no other reported pose within the NMS's Eq. 9
+    // bound of the start scores higher.
+    let near = |p: &finepose::ModelToCamera| {
+        finepose::geometry::pose_error::pose_error(&vertices, p, &start) < 0.1
+    };
+    assert!(near(&top.pose), "the answer is not near the start");
+    for d in &det.detections[1..] {
+        assert!(
+            !near(&d.pose) || d.score <= top.score,
+            "a detection near the start scores {:.3} above the answer's {:.3}",
+            d.score,
+            top.score
+        );
+    }
 }
 
 #[test]

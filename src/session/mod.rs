@@ -236,8 +236,10 @@ pub struct SessionOptions {
     pub report_top: usize,
     /// A starting pose and focal length (working pixels), e.g. from the labelling tool: it joins
     /// the candidates, is always refined (on the plain Canny map, where every edge helps a pose
-    /// already close; the search's candidates on the inhibited one) and verified first, and its
-    /// refined pose is reported first (the other detections follow). Default: `None`.
+    /// already close; the search's candidates on the inhibited one) and verified first, and the
+    /// answer to it is reported first (the other detections follow): the best verified pose
+    /// within Eq. 9 0.1 of the start, its own refinement or a candidate of the search beside it.
+    /// Default: `None`.
     pub initial: Option<(ModelToCamera, f64)>,
 }
 

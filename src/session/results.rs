@@ -7,6 +7,7 @@ use crate::detect::TemplateHit;
 use crate::detect::lda::TemplateBank;
 use crate::detection::{BBox, Detection, Detections};
 use crate::geometry::camera::{Camera, Intrinsics, ModelToCamera};
+use crate::geometry::pose_error::pose_error;
 #[cfg(doc)]
 use crate::image::canny::CannyParams;
 use crate::image::canny::EdgeMap;
@@ -15,9 +16,35 @@ use crate::image::hog::HogPyramid;
 use crate::model::interest::InterestPoint;
 use crate::model::mesh::Mesh;
 use crate::render::stand_in::StandInCheck;
+use crate::score::nms::box_iou;
 use crate::score::{NmsOptions, PhotoFeatures};
 
 impl Session {
+    /// With a given start ([`SessionOptions::initial`](super::SessionOptions::initial)), the
+    /// detection reported first: of the verified candidates whose pose is within the NMS's Eq. 9
+    /// bound of the start (the start itself, refined, always among them), the best verified. The
+    /// answer the user asked for is the best pose where they put the model: the refinement of one
+    /// start can stop at a worse pose than a candidate of the search beside it (on the LACK test
+    /// scene the refined start scored −0.24 at Eq. 9 0.026 from the truth, a search candidate
+    /// 2.39 at 0.019; with a pixel of its render changed the refined start ended at 0.087).
+    /// `None` without a start, or when the start was not verified.
+    // The Eq. 9 is the plain one: a symmetric twin of the start is another pose of the model.
+    fn answer_to_the_start(&self, verified: &[usize]) -> Option<usize> {
+        let (start, _) = self.options.initial?;
+        self.scored.first()?.coverage?;
+        let bound = NmsOptions::default().max_pose_error;
+        let score = |i: usize| self.scored[i].coverage.unwrap_or(f64::NEG_INFINITY);
+        let mut answer = 0;
+        for &i in verified {
+            let near =
+                pose_error(self.pose_points(), &self.scored[i].proposal.pose, &start) < bound;
+            if i != 0 && near && score(i) > score(answer) {
+                answer = i;
+            }
+        }
+        Some(answer)
+    }
+
     /// The detections: the final NMS over the verified candidates (a given start first), each with
     /// its calibrated confidence, in the original photo's pixels.
     pub(super) fn finish(&mut self) {
@@ -33,15 +60,29 @@ impl Session {
             .collect();
         let mut order = self.suppress_by(
             &verified,
-            |s| s.coverage.unwrap_or(0.0),
+            |i| self.scored[i].coverage.unwrap_or(0.0),
             &NmsOptions::default(),
         );
-        if self.options.initial.is_some()
-            && self.scored.first().is_some_and(|s| s.coverage.is_some())
-        {
-            // The user's start, refined, is the answer they asked for: reported first.
-            order.retain(|&i| i != 0);
-            order.insert(0, 0);
+        if let Some(answer) = self.answer_to_the_start(&verified) {
+            // The answer to a given start goes first. What the NMS would suppress under it goes
+            // (its pose, or its region at no higher a score: a symmetric twin, a worse reading);
+            // a pose of its region verified above it stays, the user's alternative (a wrong
+            // front's better turn).
+            let nms = NmsOptions::default();
+            let bbox = |c: &ScoredCandidate| {
+                c.proposal
+                    .projected_box(&self.rendered, w, h)
+                    .unwrap_or([0.0; 4])
+            };
+            let a = &self.scored[answer];
+            let under = |i: usize| {
+                let c = &self.scored[i];
+                pose_error(self.pose_points(), &c.proposal.pose, &a.proposal.pose)
+                    < nms.max_pose_error
+                    || (box_iou(&bbox(c), &bbox(a)) > nms.max_iou && c.coverage <= a.coverage)
+            };
+            order.retain(|&i| !under(i));
+            order.insert(0, answer);
         }
         // Each reported detection's confidence compares it with the best of the others; the
         // runner-up counts even when only the top is reported.
@@ -146,8 +187,7 @@ impl Session {
     // Stage views (for the page and for teaching): borrowed, never copied.
 
     /// The photo's plain Canny map (OpenCV's, automatic thresholds), once computed: the page's
-    /// view, and the map a given start is refined on; everything else reads
-    /// [`Self::inhibited_edge_map`].
+    /// view; the pipeline reads [`Self::inhibited_edge_map`].
     pub fn plain_edge_map(&self) -> Option<&EdgeMap> {
         self.plain_edges.as_ref()
     }

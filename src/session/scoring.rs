@@ -135,11 +135,12 @@ impl Session {
         }))
     }
 
-    /// Non-maximum suppression over `indices` of the scored candidates by `key` (higher first).
+    /// Non-maximum suppression over `indices` of the scored candidates by `key` of a candidate's
+    /// index (higher first).
     pub(super) fn suppress_by(
         &self,
         indices: &[usize],
-        key: impl Fn(&ScoredCandidate) -> f64,
+        key: impl Fn(usize) -> f64,
         options: &NmsOptions,
     ) -> Vec<usize> {
         let (w, h) = self.size();
@@ -149,7 +150,7 @@ impl Session {
                 let s = &self.scored[i];
                 crate::score::nms::Scored {
                     candidate: s.proposal,
-                    score: key(s),
+                    score: key(i),
                     bbox: s
                         .proposal
                         .projected_box(&self.rendered, w, h)
@@ -173,7 +174,8 @@ impl Session {
             max_overlapping: PRE_NMS_OVERLAPPING,
             ..NmsOptions::default()
         };
-        let mut kept = self.suppress_by(&all, |s| self.preselection_score(s), &options);
+        let mut kept =
+            self.suppress_by(&all, |i| self.preselection_score(&self.scored[i]), &options);
         if self.options.initial.is_some() && !self.scored.is_empty() {
             // The given start (scored first) is refined first, whatever its score.
             kept.retain(|&i| i != 0);
