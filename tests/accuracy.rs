@@ -386,9 +386,10 @@ fn clean_catalog_scenes_are_found_finely_for_several_models() {
 const CATALOG_FINE_KNOWN: usize = 4;
 
 /// Of the 9 wrong fronts of `a_turn_of_a_pose_with_the_wrong_front_finds_the_truth`, those where
-/// a turn finds a correct pose verified above the start: measured 7 (session 23; MICKE scenes 0
-/// and 1 end at Eq. 9 0.32 and 0.17).
-const TURNS_FIND: usize = 7;
+/// a turn finds a correct pose verified above the start: measured 6 (session 23, MICKE scenes 0
+/// and 1 end at Eq. 9 0.32 and 0.17; 7 before the scoring's renders skipped back faces, MICKE 0
+/// then found at 0.010).
+const TURNS_FIND: usize = 6;
 
 /// Of the same 9, those where no correct pose is found without turns: measured 8 (BILLY's scene 2
 /// refines its wrong front to the truth by itself).

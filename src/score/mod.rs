@@ -27,14 +27,16 @@ pub use svm::{LinearSvm, SvmParams};
 use crate::image::gray::FeatureError;
 
 /// The options of every render the scoring makes of a pose (its chamfers, HOGs, coverages,
-/// contrast and refinement): over the candidate's window `roi`. Skipping the back faces of closed
-/// shells ([`crate::render::RenderOptions::cull_back_faces`]) here took 0.92× of the time per image
-/// with correct tops within noise on both domains over four RANSAC seeds (own 224 → 222 of 288,
-/// path-traced 80 → 84 of 120), but moved the labelling tool's refinement of a nearby start on
-/// LACK from Eq. 9 0.026 to 0.087 (`tests/session.rs`): not adopted yet (docs/history/
-/// PERFORMANCE-log.md, session 21).
+/// contrast and refinement): over the candidate's window `roi`, without the back faces of closed
+/// shells ([`crate::render::RenderOptions::cull_back_faces`]; the renderer stands down where
+/// that is not exact: a camera inside the model's box, a vertex behind the near plane, a mirrored
+/// pose). It halves the overdraw of boxes inside boxes (MICKE) and took 0.92× of the time per
+/// image, with correct tops within noise on both domains over four RANSAC seeds (own 224 → 222 of
+/// 288, path-traced 80 → 84 of 120; docs/history/PERFORMANCE-log.md, sessions 21 and 23).
 pub(crate) fn window_render(roi: [u32; 4]) -> crate::render::RenderOptions {
-    crate::render::RenderOptions::default().roi(roi)
+    crate::render::RenderOptions::default()
+        .roi(roi)
+        .cull_back_faces(true)
 }
 
 /// What scoring can fail on. Each message is a sentence a person understands.
