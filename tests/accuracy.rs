@@ -510,7 +510,7 @@ fn a_turn_of_a_pose_with_the_wrong_front_finds_the_truth() {
     }
     eprintln!("control holds in {control} of 9, a turn finds the truth in {found} of 9");
     assert!(
-        control >= 7,
+        control >= TURNS_CONTROL,
         "wrong fronts refined to the truth without turns: {control} of 9"
     );
     assert!(
