@@ -185,8 +185,22 @@ fn an_orientation_6_jpeg_is_the_upright_photo_to_every_command() {
         &up_top.pose,
     );
     eprintln!("top pose on the turned file vs the upright one: Eq. 9 {error:.4}");
+    // A photo read sideways gives no correct pose at all. Read upright, the two files' pixels
+    // differ by the JPEG's re-encoding, and the pipeline may settle on two correct poses a few
+    // hundredths apart (session 23: 0.040 and 0.010 off the truth, 0.043 apart; 0.02 was the bound
+    // before): both must be correct to 0.05, and each other's neighbours to Eq. 9 0.1.
+    let sym = detect_symmetry(&mesh);
+    let truth = &gt.objects[0].pose;
+    for (name, d) in [("upright", &up_top), ("turned", &turned_top)] {
+        let e = symmetric_pose_error(mesh.positions(), &sym, &d.pose, truth);
+        eprintln!("{name} file's top pose: Eq. 9 {e:.4} off the truth");
+        assert!(
+            e < 0.05,
+            "the {name} file's top pose is {e:.3} (Eq. 9) off the truth"
+        );
+    }
     assert!(
-        error < 0.02,
+        error < 0.1,
         "the turned file's top pose is {error:.3} (Eq. 9) off the upright one's"
     );
 
