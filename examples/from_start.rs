@@ -2,7 +2,8 @@
 //! start a few degrees and centimetres off the truth (seeded, the same for every build), the
 //! session run from it (f known), and the symmetric Eq. 9 error of the start and of the detection
 //! reported first (the answer to the start).
-//! `cargo run --release --example from_start -- SCENES N`
+//! `cargo run --release --example from_start -- SCENES N`; with `FP_START_ALONE=1` the start is
+//! refined and verified alone (no search candidate scored or refined): its own refinement.
 mod common;
 
 use finepose::eval::symmetry::{detect_symmetry, symmetric_pose_error};
@@ -21,7 +22,9 @@ fn draw(scene: usize, k: u64) -> f64 {
 
 fn main() {
     let common::SceneArgs { dir, n, .. } = common::SceneArgs::from_env();
+    let alone = std::env::var("FP_START_ALONE").is_ok();
     let mut rows: Vec<(f64, f64)> = Vec::new();
+    let mut shifts: Vec<f64> = Vec::new();
     for i in 0..n {
         let Some(common::SceneCase {
             stem,
@@ -46,11 +49,18 @@ fn main() {
             translation: o.pose.translation
                 + shift.normalize() * depth * (0.03 + 0.02 * draw(i, 8).abs()),
         };
-        let options = SessionOptions {
+        let mut options = SessionOptions {
             focal_px: Some(o.focal_px),
             initial: Some((start, o.focal_px)),
             ..SessionOptions::default()
         };
+        if alone {
+            // The start alone: scored, refined and verified without the search's candidates.
+            options.score_top = 1;
+            options.full_top = 1;
+            options.refine_top = 1;
+            options.turn_parents = 0;
+        }
         let det = Session::new(mesh.clone(), photo, options)
             .unwrap()
             .run(|_| {})
@@ -61,11 +71,22 @@ fn main() {
             continue;
         };
         let (before, after) = (err(&start), err(&first.pose));
+        // How far the start moves the object's origin in the image.
+        let image = |t: &Vector3| Vector3::new(t.x / t.z, t.y / t.z, 0.0) * o.focal_px;
+        let shift_px = (image(&start.translation) - image(&o.pose.translation)).norm();
         println!(
-            "{stem} {} start {before:.3} answer {after:.3} score {:.2}",
+            "{stem} {} start {before:.3} answer {after:.3} score {:.2} shift {shift_px:.0} px",
             o.model, first.score
         );
         rows.push((before, after));
+        shifts.push(shift_px);
+    }
+    shifts.sort_by(f64::total_cmp);
+    if let (Some(lo), Some(hi)) = (shifts.first(), shifts.last()) {
+        println!(
+            "the starts move the object {lo:.0}–{hi:.0} px in the image (median {:.0})",
+            shifts[shifts.len() / 2]
+        );
     }
     let within = |b: f64, pick: fn(&(f64, f64)) -> f64| rows.iter().filter(|r| pick(r) < b).count();
     for b in [0.02, 0.05, 0.1] {
