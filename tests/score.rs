@@ -284,7 +284,7 @@ fn quick_refine_moves_a_rough_start_nearer_and_measures_both_ends() {
 #[test]
 fn outline_contrast_separates_an_outline_on_the_object_from_one_across_it() {
     use finepose::render::Mask;
-    use finepose::score::contrast::outline_contrast;
+    use finepose::score::contrast::{ColourBins, outline_contrast};
     // A red rectangle on a blue photo; masks over a 200 × 150 window at the photo's origin.
     let photo = image::RgbImage::from_fn(200, 150, |x, y| {
         if (70..130).contains(&x) && (50..90).contains(&y) {
@@ -304,7 +304,7 @@ fn outline_contrast_separates_an_outline_on_the_object_from_one_across_it() {
             })
             .collect(),
     };
-    let on = outline_contrast(&photo, &rect(70, 50), [0, 0]);
+    let on = outline_contrast(&photo, &ColourBins::new(&photo), &rect(70, 50), [0, 0]);
     assert!(
         on[0] > 0.99 && on[1] > 0.99,
         "disjoint colours on the two sides: χ² {on:?}"
@@ -312,7 +312,7 @@ fn outline_contrast_separates_an_outline_on_the_object_from_one_across_it() {
     assert!(on[2] > 0.95, "a colour step all along the outline: {on:?}");
 
     // Shifted by half its width, the outline cuts across the rectangle: mixed bands, fewer steps.
-    let across = outline_contrast(&photo, &rect(100, 50), [0, 0]);
+    let across = outline_contrast(&photo, &ColourBins::new(&photo), &rect(100, 50), [0, 0]);
     assert!(
         across[0] < 0.7 * on[0] && across[1] < 0.7 * on[1],
         "{across:?} vs {on:?}"
@@ -320,12 +320,13 @@ fn outline_contrast_separates_an_outline_on_the_object_from_one_across_it() {
     assert!(across[2] < 0.8 * on[2], "{across:?} vs {on:?}");
     // On the flat background nothing changes; an empty mask gives zeros.
     assert_eq!(
-        outline_contrast(&photo, &rect(5, 100), [0, 0])[..3],
+        outline_contrast(&photo, &ColourBins::new(&photo), &rect(5, 100), [0, 0])[..3],
         [0.0, 0.0, 0.0]
     );
     assert_eq!(
         outline_contrast(
             &photo,
+            &ColourBins::new(&photo),
             &Mask {
                 width: 200,
                 height: 150,
@@ -345,13 +346,13 @@ fn outline_contrast_separates_an_outline_on_the_object_from_one_across_it() {
             })
             .collect(),
     };
-    let moved = outline_contrast(&photo, &window, [50, 30]);
+    let moved = outline_contrast(&photo, &ColourBins::new(&photo), &window, [50, 30]);
     assert!(moved[0] > 0.99 && moved[2] > 0.95, "{moved:?}");
 }
 
 #[test]
 fn the_true_pose_has_more_outline_contrast_than_a_shifted_one() {
-    use finepose::score::contrast::pose_contrast;
+    use finepose::score::contrast::{ColourBins, pose_contrast};
     let mut renderer = Renderer::new();
     for (model, index) in [("lack", 0), ("kallax", 1), ("micke", 2)] {
         let (mesh, s) = scene(model, index);
@@ -359,12 +360,14 @@ fn the_true_pose_has_more_outline_contrast_than_a_shifted_one() {
             pose: s.object.pose,
             focal_px: s.object.focal_px,
         };
-        let ct = pose_contrast(&mut renderer, &mesh, &s.image, &truth);
+        let bins = ColourBins::new(&s.image);
+        let ct = pose_contrast(&mut renderer, &mesh, &s.image, &bins, &truth);
         for (dx, dy) in [(10.0, 0.0), (0.0, -10.0), (-7.0, 7.0)] {
             let cs = pose_contrast(
                 &mut renderer,
                 &mesh,
                 &s.image,
+                &bins,
                 &shifted(&mesh, &truth, dx, dy),
             );
             assert!(

@@ -40,6 +40,39 @@ fn bin(p: &[u8; 3]) -> usize {
     (q(p[0]) * BINS + q(p[1])) * BINS + q(p[2])
 }
 
+/// The photo's colour bin ([`BINS`]³ cells of the histograms) at every pixel, made once per photo:
+/// every pose's contrast reads the same photo pixels, which [`outline_contrast`] quantised anew for
+/// each pose before (session 23).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ColourBins {
+    width: u32,
+    height: u32,
+    data: Vec<u8>,
+}
+
+impl ColourBins {
+    /// The bins of `rgb`'s pixels.
+    pub fn new(rgb: &RgbImage) -> Self {
+        let (width, height) = rgb.dimensions();
+        let data = rgb
+            .as_raw()
+            .chunks_exact(3)
+            .map(|p| bin(&[p[0], p[1], p[2]]) as u8)
+            .collect();
+        Self {
+            width,
+            height,
+            data,
+        }
+    }
+
+    /// Whether these are the bins of a photo of `rgb`'s size.
+    fn fits(&self, rgb: &RgbImage) -> bool {
+        (self.width, self.height) == rgb.dimensions()
+            && self.data.len() == self.width as usize * self.height as usize
+    }
+}
+
 fn chi2(a: &[f32], b: &[f32]) -> f64 {
     let (sa, sb) = (
         a.iter().sum::<f32>().max(1.0),
@@ -60,7 +93,8 @@ fn chi2(a: &[f32], b: &[f32]) -> f64 {
 }
 
 /// The colour evidence (module docs) of a mask `mask` whose pixel (0, 0) is the photo's pixel
-/// `origin`; zeros when the mask is empty or lies outside the photo.
+/// `origin`; zeros when the mask is empty or lies outside the photo. `bins` are the photo `rgb`'s
+/// ([`ColourBins::new`]; bins of another size are made anew from `rgb`).
 ///
 /// The bands come from one distance transform of the outline (the mask's pixels with a 4-neighbour
 /// outside it and the outside pixels with one inside): a pixel lies in a band of width r when its
@@ -76,7 +110,12 @@ fn chi2(a: &[f32], b: &[f32]) -> f64 {
 /// at or beyond the cap, and a shortest chamfer path runs inside the rectangle of its ends, so the
 /// distances left are those of the whole window (the same vector; the render's window has a margin
 /// of 15 % of the box, which the passes no longer visit).
-pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; CONTRAST_DIM] {
+pub fn outline_contrast(
+    rgb: &RgbImage,
+    bins: &ColourBins,
+    mask: &Mask,
+    origin: [u32; 2],
+) -> [f64; CONTRAST_DIM] {
     let (w, h) = (mask.width, mask.height);
     let Some([bx0, by0, bx1, by1]) = mask.bbox().filter(|_| mask.data.len() == (w * h) as usize)
     else {
@@ -88,7 +127,7 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
     );
     let (x1, y1) = ((bx1 + CROP_MARGIN_PX).min(w), (by1 + CROP_MARGIN_PX).min(h));
     if (x0, y0, x1, y1) == (0, 0, w, h) {
-        return window_contrast(rgb, mask, origin);
+        return window_contrast(rgb, bins, mask, origin);
     }
     let cw = (x1 - x0) as usize;
     let mut data = Vec::with_capacity(cw * (y1 - y0) as usize);
@@ -101,7 +140,7 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
         height: y1 - y0,
         data,
     };
-    window_contrast(rgb, &cropped, [origin[0] + x0, origin[1] + y0])
+    window_contrast(rgb, bins, &cropped, [origin[0] + x0, origin[1] + y0])
 }
 
 /// How far beyond the mask's box [`outline_contrast`] looks, pixels: past the widest band and the
@@ -109,8 +148,20 @@ pub fn outline_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; 
 pub const CROP_MARGIN_PX: u32 = WIDE_MAX_PX as u32 + 3;
 
 /// [`outline_contrast`] over the whole window of `mask`.
-fn window_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; CONTRAST_DIM] {
+fn window_contrast(
+    rgb: &RgbImage,
+    bins: &ColourBins,
+    mask: &Mask,
+    origin: [u32; 2],
+) -> [f64; CONTRAST_DIM] {
     let mut out = [0.0; CONTRAST_DIM];
+    let own;
+    let bins = if bins.fits(rgb) {
+        bins
+    } else {
+        own = ColourBins::new(rgb);
+        &own
+    };
     let (w, h) = (mask.width as usize, mask.height as usize);
     if w == 0 || h == 0 || mask.data.len() != w * h || mask.area() == 0 {
         return out;
@@ -126,11 +177,7 @@ fn window_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; CONTR
         return out;
     }
     let m = &mask.data;
-    let raw = rgb.as_raw();
-    let photo_at = |x: usize, y: usize| -> [u8; 3] {
-        let i = ((y + oy) * pw as usize + x + ox) * 3;
-        [raw[i], raw[i + 1], raw[i + 2]]
-    };
+    let bin_at = |x: usize, y: usize| usize::from(bins.data[(y + oy) * pw as usize + x + ox]);
 
     // Chamfer distances to the outline, in thirds of a pixel.
     let wide = {
@@ -164,7 +211,7 @@ fn window_contrast(rgb: &RgbImage, mask: &Mask, origin: [u32; 2]) -> [f64; CONTR
                 continue;
             }
             let inner = m[i] != 0;
-            let b = bin(&photo_at(x, y));
+            let b = bin_at(x, y);
             if di < thin {
                 if inner {
                     thin_in[b] += 1.0
@@ -303,6 +350,7 @@ pub fn pose_contrast(
     renderer: &mut crate::render::Renderer,
     mesh: &crate::model::mesh::Mesh,
     rgb: &RgbImage,
+    bins: &ColourBins,
     candidate: &super::Proposal,
 ) -> [f64; CONTRAST_DIM] {
     let (w, h) = rgb.dimensions();
@@ -322,7 +370,7 @@ pub fn pose_contrast(
     } else {
         renderer.render_with(mesh, &cam, &super::window_render(roi))
     };
-    outline_contrast(rgb, &render.mask(), render.origin)
+    outline_contrast(rgb, bins, &render.mask(), render.origin)
 }
 
 #[cfg(test)]
@@ -343,6 +391,11 @@ mod tests {
                 (y * 3 % 256) as u8,
             ])
         });
+        // The photo's bins, and another photo's (which the contrast replaces with the right ones).
+        let (bins, other) = (
+            ColourBins::new(&photo),
+            ColourBins::new(&RgbImage::new(3, 2)),
+        );
         let mut checked = 0;
         for case in 0..40 {
             let (w, h) = (60 + next() % 200, 50 + next() % 150);
@@ -369,11 +422,16 @@ mod tests {
             } else {
                 [next() % 80, next() % 60]
             };
-            let whole = window_contrast(&photo, &mask, origin);
+            let whole = window_contrast(&photo, &bins, &mask, origin);
             assert_eq!(
-                outline_contrast(&photo, &mask, origin),
+                outline_contrast(&photo, &bins, &mask, origin),
                 whole,
                 "case {case}"
+            );
+            assert_eq!(
+                outline_contrast(&photo, &other, &mask, origin),
+                whole,
+                "case {case}, another photo's bins"
             );
             checked += usize::from(whole.iter().any(|&v| v > 0.0));
         }

@@ -101,9 +101,9 @@ use crate::render::Renderer;
 use crate::render::stand_in::StandInCheck;
 #[cfg(doc)]
 use crate::score::RefineOptions;
-use crate::score::contrast::CONTRAST_DIM;
 #[cfg(doc)]
 use crate::score::contrast::outline_contrast;
+use crate::score::contrast::{CONTRAST_DIM, ColourBins};
 use crate::score::refine::Refiner;
 #[cfg(doc)]
 use crate::score::refine::oriented_coverage_counts;
@@ -424,6 +424,8 @@ pub struct Session {
     /// How the stand-in compares with the model and its triangles, when there is one.
     stand_in: Option<(StandInCheck, usize)>,
     photo: Photo,
+    /// The photo's colour bins, which every pose's outline contrast reads.
+    colour_bins: ColourBins,
     options: SessionOptions,
     cursor: Cursor,
     parts: ImageParts,
@@ -525,6 +527,7 @@ impl Session {
             rendered: mesh.clone(),
             mesh,
             stand_in: None,
+            colour_bins: ColourBins::new(&photo.rgb),
             photo,
             options,
             cursor: Cursor::Image(0),

@@ -116,9 +116,12 @@ impl Session {
         let contrast = Some(
             match (job.contrast, self.scorer.render_at(&job.proposal, w, h)) {
                 (Some(k), _) => k,
-                (None, Some(render)) => {
-                    outline_contrast(&self.photo.rgb, &render.mask(), render.origin)
-                }
+                (None, Some(render)) => outline_contrast(
+                    &self.photo.rgb,
+                    &self.colour_bins,
+                    &render.mask(),
+                    render.origin,
+                ),
                 (None, None) => self.pose_contrast_of(&job.proposal, of),
             },
         );

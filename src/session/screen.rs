@@ -168,6 +168,7 @@ impl Session {
                     &mut self.renderer,
                     &self.rendered,
                     &self.photo.rgb,
+                    &self.colour_bins,
                     &pose,
                 ));
             }
@@ -289,7 +290,13 @@ impl Session {
     /// [`Self::pose_contrast`] of a render of the stand-in or of the model.
     pub(super) fn pose_contrast_of(&mut self, pose: &Proposal, of: Of) -> [f64; CONTRAST_DIM] {
         let mesh = of.pick(&self.rendered, &self.mesh);
-        pose_contrast(&mut self.renderer, mesh, &self.photo.rgb, pose)
+        pose_contrast(
+            &mut self.renderer,
+            mesh,
+            &self.photo.rgb,
+            &self.colour_bins,
+            pose,
+        )
     }
 
     /// Keeps the [`SessionOptions::full_top`] candidates best by the screening score (a given start
