@@ -40,7 +40,7 @@ fn bin(p: &[u8; 3]) -> usize {
     (q(p[0]) * BINS + q(p[1])) * BINS + q(p[2])
 }
 
-/// The photo's colour bin ([`BINS`]³ cells of the histograms) at every pixel, made once per photo:
+/// The photo's colour bin (one of the histograms' 4 × 4 × 4 cells) at every pixel, made once per photo:
 /// every pose's contrast reads the same photo pixels, which [`outline_contrast`] quantised anew for
 /// each pose before (session 23).
 #[derive(Debug, Clone, PartialEq, Eq)]
