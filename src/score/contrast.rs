@@ -40,9 +40,9 @@ fn bin(p: &[u8; 3]) -> usize {
     (q(p[0]) * BINS + q(p[1])) * BINS + q(p[2])
 }
 
-/// The photo's colour bin (one of the histograms' 4 × 4 × 4 cells) at every pixel, made once per photo:
-/// every pose's contrast reads the same photo pixels, which [`outline_contrast`] quantised anew for
-/// each pose before (session 23).
+/// The photo's colour bin (one of the histograms' 4 × 4 × 4 cells) at every pixel, made once per
+/// photo: every pose's contrast reads the same photo pixels, which [`outline_contrast`] quantised
+/// anew for each pose before (session 23: 0.955× of the user time per image).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ColourBins {
     width: u32,
