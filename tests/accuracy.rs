@@ -407,7 +407,7 @@ impl TurnCase {
     /// Without turns nothing within Eq. 9 0.1 of the truth is reported (the control: a wrong front
     /// does not refine to the truth).
     fn control_holds(&self) -> bool {
-        self.without.iter().all(|&(e, _)| e > 0.1)
+        !self.without.is_empty() && self.without.iter().all(|&(e, _)| e > 0.1)
     }
     /// With turns a correct pose (Eq. 9 < 0.1) is reported, verified above the wrong start's own
     /// refinement (the first detection without turns).

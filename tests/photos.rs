@@ -188,7 +188,7 @@ fn an_orientation_6_jpeg_is_the_upright_photo_to_every_command() {
     // A photo read sideways gives no correct pose at all. Read upright, the two files' pixels
     // differ by the JPEG's re-encoding, and the pipeline may settle on two correct poses a few
     // hundredths apart (session 23: 0.040 and 0.010 off the truth, 0.043 apart; 0.02 was the bound
-    // before): both must be correct to 0.05, and each other's neighbours to Eq. 9 0.1.
+    // before): both must be correct to 0.05, and within 0.06 of each other.
     let sym = detect_symmetry(&mesh);
     let truth = &gt.objects[0].pose;
     for (name, d) in [("upright", &up_top), ("turned", &turned_top)] {
@@ -200,7 +200,7 @@ fn an_orientation_6_jpeg_is_the_upright_photo_to_every_command() {
         );
     }
     assert!(
-        error < 0.1,
+        error < 0.06,
         "the turned file's top pose is {error:.3} (Eq. 9) off the upright one's"
     );
 

@@ -43,7 +43,7 @@ fn bin(p: &[u8; 3]) -> usize {
 /// The photo's colour bin (one of the histograms' 4 × 4 × 4 cells) at every pixel, made once per
 /// photo: every pose's contrast reads the same photo pixels, which [`outline_contrast`] quantised
 /// anew for each pose before (session 23: 0.955× of the user time per image).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct ColourBins {
     width: u32,
     height: u32,
@@ -66,7 +66,7 @@ impl ColourBins {
         }
     }
 
-    /// Whether these are the bins of a photo of `rgb`'s size.
+    /// Whether these are the bins of a photo of `rgb`'s size (not whether of `rgb` itself).
     fn fits(&self, rgb: &RgbImage) -> bool {
         (self.width, self.height) == rgb.dimensions()
             && self.data.len() == self.width as usize * self.height as usize
@@ -94,7 +94,8 @@ fn chi2(a: &[f32], b: &[f32]) -> f64 {
 
 /// The colour evidence (module docs) of a mask `mask` whose pixel (0, 0) is the photo's pixel
 /// `origin`; zeros when the mask is empty or lies outside the photo. `bins` are the photo `rgb`'s
-/// ([`ColourBins::new`]; bins of another size are made anew from `rgb`).
+/// ([`ColourBins::new`]; bins of another size are made anew from `rgb`, while those of another
+/// photo of the same size would be read as they are: the caller keeps the two together).
 ///
 /// The bands come from one distance transform of the outline (the mask's pixels with a 4-neighbour
 /// outside it and the outside pixels with one inside): a pixel lies in a band of width r when its
@@ -155,6 +156,10 @@ fn window_contrast(
     origin: [u32; 2],
 ) -> [f64; CONTRAST_DIM] {
     let mut out = [0.0; CONTRAST_DIM];
+    let (w, h) = (mask.width as usize, mask.height as usize);
+    if w == 0 || h == 0 || mask.data.len() != w * h || mask.area() == 0 {
+        return out;
+    }
     let own;
     let bins = if bins.fits(rgb) {
         bins
@@ -162,10 +167,6 @@ fn window_contrast(
         own = ColourBins::new(rgb);
         &own
     };
-    let (w, h) = (mask.width as usize, mask.height as usize);
-    if w == 0 || h == 0 || mask.data.len() != w * h || mask.area() == 0 {
-        return out;
-    }
     let (pw, ph) = rgb.dimensions();
     let (ox, oy) = (origin[0] as usize, origin[1] as usize);
     // The part of the window inside the photo.

@@ -11,6 +11,7 @@ use crate::image::hog::{HogBuilder, HogFinisher, HogLevel, HogMap, HogPyramid, h
 use crate::image::lbp::{LbpCodes, LbpMethod, local_binary_pattern_rows};
 use crate::image::superpixels::{Segmenter, SuperpixelParams, Superpixels};
 use crate::score::PhotoFeatures;
+use crate::score::contrast::ColourBins;
 use crate::score::image_side::{FINE_SBIN, PhotoParams};
 
 /// Photo features computed in separate units (each an indivisible step).
@@ -60,7 +61,10 @@ impl Session {
         let p = &mut self.parts;
         let canny = PhotoParams::default().canny;
         match i {
-            0 => p.gray = Some(rgb_to_gray(&self.photo.rgb).map_err(|x| e(&x))?),
+            0 => {
+                p.gray = Some(rgb_to_gray(&self.photo.rgb).map_err(|x| e(&x))?);
+                self.colour_bins = ColourBins::new(&self.photo.rgb);
+            }
             1 => {
                 // The Sobel gradients of the smoothed grey image serve both Canny and the refinement.
                 let g = p.gray.as_ref().ok_or_else(|| e(&"no grey image"))?;

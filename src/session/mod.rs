@@ -424,7 +424,7 @@ pub struct Session {
     /// How the stand-in compares with the model and its triangles, when there is one.
     stand_in: Option<(StandInCheck, usize)>,
     photo: Photo,
-    /// The photo's colour bins, which every pose's outline contrast reads.
+    /// The photo's colour bins, which every pose's outline contrast reads (image unit 0).
     colour_bins: ColourBins,
     options: SessionOptions,
     cursor: Cursor,
@@ -527,7 +527,7 @@ impl Session {
             rendered: mesh.clone(),
             mesh,
             stand_in: None,
-            colour_bins: ColourBins::new(&photo.rgb),
+            colour_bins: ColourBins::default(),
             photo,
             options,
             cursor: Cursor::Image(0),

@@ -33,7 +33,7 @@ impl Session {
         let (start, _) = self.options.initial?;
         self.scored.first()?.coverage?;
         let bound = NmsOptions::default().max_pose_error;
-        let score = |i: usize| self.scored[i].coverage.unwrap_or(f64::NEG_INFINITY);
+        let score = |i: usize| self.verified_score(i);
         let mut answer = 0;
         for &i in verified {
             let near =
@@ -45,7 +45,36 @@ impl Session {
         Some(answer)
     }
 
-    /// The detections: the final NMS over the verified candidates (a given start first), each with
+    /// Candidate `i`'s verification score; −∞ when it has none (or NaN).
+    fn verified_score(&self, i: usize) -> f64 {
+        self.scored[i]
+            .coverage
+            .filter(|v| !v.is_nan())
+            .unwrap_or(f64::NEG_INFINITY)
+    }
+
+    /// Whether the final NMS would suppress verified candidate `i` under `answer` (the answer to
+    /// a given start, reported first whatever its score) at no higher a score: the answer itself,
+    /// its duplicates (Eq. 9 within the NMS's bound), a symmetric twin or a worse reading of its
+    /// region (boxes overlapping beyond the NMS's bound). A pose verified above it stays: the
+    /// user's alternative (a wrong front's better turn).
+    fn under_answer(&self, i: usize, answer: usize) -> bool {
+        let (w, h) = self.size();
+        let nms = NmsOptions::default();
+        let bbox = |c: &ScoredCandidate| {
+            c.proposal
+                .projected_box(&self.rendered, w, h)
+                .unwrap_or([0.0; 4])
+        };
+        let (c, a) = (&self.scored[i], &self.scored[answer]);
+        let same = pose_error(self.pose_points(), &c.proposal.pose, &a.proposal.pose)
+            < nms.max_pose_error
+            || box_iou(&bbox(c), &bbox(a)) > nms.max_iou;
+        i == answer || (same && self.verified_score(i) <= self.verified_score(answer))
+    }
+
+    /// The detections: the final NMS over the verified candidates (the answer to a given start
+    /// first, [`Self::answer_to_the_start`]), each with
     /// its calibrated confidence, in the original photo's pixels.
     pub(super) fn finish(&mut self) {
         let (w, h) = self.size();
@@ -58,31 +87,23 @@ impl Session {
             .copied()
             .filter(|&i| self.scored[i].coverage.is_some())
             .collect();
+        // With a given start, its answer goes first and the NMS runs over what it leaves.
+        let answer = self.answer_to_the_start(&verified);
+        let rest: Vec<usize> = match answer {
+            Some(a) => verified
+                .iter()
+                .copied()
+                .filter(|&i| !self.under_answer(i, a))
+                .collect(),
+            None => verified.clone(),
+        };
         let mut order = self.suppress_by(
-            &verified,
+            &rest,
             |i| self.scored[i].coverage.unwrap_or(0.0),
             &NmsOptions::default(),
         );
-        if let Some(answer) = self.answer_to_the_start(&verified) {
-            // The answer to a given start goes first. What the NMS would suppress under it goes
-            // (its pose, or its region at no higher a score: a symmetric twin, a worse reading);
-            // a pose of its region verified above it stays, the user's alternative (a wrong
-            // front's better turn).
-            let nms = NmsOptions::default();
-            let bbox = |c: &ScoredCandidate| {
-                c.proposal
-                    .projected_box(&self.rendered, w, h)
-                    .unwrap_or([0.0; 4])
-            };
-            let a = &self.scored[answer];
-            let under = |i: usize| {
-                let c = &self.scored[i];
-                pose_error(self.pose_points(), &c.proposal.pose, &a.proposal.pose)
-                    < nms.max_pose_error
-                    || (box_iou(&bbox(c), &bbox(a)) > nms.max_iou && c.coverage <= a.coverage)
-            };
-            order.retain(|&i| !under(i));
-            order.insert(0, answer);
+        if let Some(a) = answer {
+            order.insert(0, a);
         }
         // Each reported detection's confidence compares it with the best of the others; the
         // runner-up counts even when only the top is reported.
@@ -187,7 +208,8 @@ impl Session {
     // Stage views (for the page and for teaching): borrowed, never copied.
 
     /// The photo's plain Canny map (OpenCV's, automatic thresholds), once computed: the page's
-    /// view; the pipeline reads [`Self::inhibited_edge_map`].
+    /// view, and the map a given start is refined on; everything else reads
+    /// [`Self::inhibited_edge_map`].
     pub fn plain_edge_map(&self) -> Option<&EdgeMap> {
         self.plain_edges.as_ref()
     }
