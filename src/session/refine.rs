@@ -205,7 +205,7 @@ impl Session {
             .collect();
         let order = self.suppress_by(
             &verified,
-            |i| self.scored[i].coverage.unwrap_or(0.0),
+            |s| s.coverage.unwrap_or(0.0),
             &NmsOptions::default(),
         );
         let scores: Vec<f64> = order

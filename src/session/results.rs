@@ -59,17 +59,11 @@ impl Session {
     /// region (boxes overlapping beyond the NMS's bound). A pose verified above it stays: the
     /// user's alternative (a wrong front's better turn).
     fn under_answer(&self, i: usize, answer: usize) -> bool {
-        let (w, h) = self.size();
         let nms = NmsOptions::default();
-        let bbox = |c: &ScoredCandidate| {
-            c.proposal
-                .projected_box(&self.rendered, w, h)
-                .unwrap_or([0.0; 4])
-        };
         let (c, a) = (&self.scored[i], &self.scored[answer]);
         let same = pose_error(self.pose_points(), &c.proposal.pose, &a.proposal.pose)
             < nms.max_pose_error
-            || box_iou(&bbox(c), &bbox(a)) > nms.max_iou;
+            || box_iou(&self.nms_box(c), &self.nms_box(a)) > nms.max_iou;
         i == answer || (same && self.verified_score(i) <= self.verified_score(answer))
     }
 
@@ -97,11 +91,8 @@ impl Session {
                 .collect(),
             None => verified.clone(),
         };
-        let mut order = self.suppress_by(
-            &rest,
-            |i| self.scored[i].coverage.unwrap_or(0.0),
-            &NmsOptions::default(),
-        );
+        let mut order =
+            self.suppress_by(&rest, |s| s.coverage.unwrap_or(0.0), &NmsOptions::default());
         if let Some(a) = answer {
             order.insert(0, a);
         }

@@ -138,26 +138,21 @@ impl Session {
         }))
     }
 
-    /// Non-maximum suppression over `indices` of the scored candidates by `key` of a candidate's
-    /// index (higher first).
+    /// Non-maximum suppression over `indices` of the scored candidates by `key` (higher first).
     pub(super) fn suppress_by(
         &self,
         indices: &[usize],
-        key: impl Fn(usize) -> f64,
+        key: impl Fn(&ScoredCandidate) -> f64,
         options: &NmsOptions,
     ) -> Vec<usize> {
-        let (w, h) = self.size();
         let items: Vec<crate::score::nms::Scored> = indices
             .iter()
             .map(|&i| {
                 let s = &self.scored[i];
                 crate::score::nms::Scored {
                     candidate: s.proposal,
-                    score: key(i),
-                    bbox: s
-                        .proposal
-                        .projected_box(&self.rendered, w, h)
-                        .unwrap_or([0.0; 4]),
+                    score: key(s),
+                    bbox: self.nms_box(s),
                 }
             })
             .collect();
@@ -165,6 +160,15 @@ impl Session {
             .into_iter()
             .map(|k| indices[k])
             .collect()
+    }
+
+    /// The box the NMS compares of candidate `s`: its model's projected box in the working photo
+    /// (none: the empty box).
+    pub(super) fn nms_box(&self, s: &ScoredCandidate) -> [f64; 4] {
+        let (w, h) = self.size();
+        s.proposal
+            .projected_box(&self.rendered, w, h)
+            .unwrap_or([0.0; 4])
     }
 
     /// NMS by the SVM score (poses and boxes, [`NmsOptions::default`]) before refinement. (Merging
@@ -177,8 +181,7 @@ impl Session {
             max_overlapping: PRE_NMS_OVERLAPPING,
             ..NmsOptions::default()
         };
-        let mut kept =
-            self.suppress_by(&all, |i| self.preselection_score(&self.scored[i]), &options);
+        let mut kept = self.suppress_by(&all, |s| self.preselection_score(s), &options);
         if self.options.initial.is_some() && !self.scored.is_empty() {
             // The given start (scored first) is refined first, whatever its score.
             kept.retain(|&i| i != 0);
